@@ -1,0 +1,57 @@
+//! The CPU reference: one module per GPU pass, with the shader's name, formulas and order of
+//! operations (SPEC §5). Functions take the flat arrays of `layout` in binding order so that
+//! each can be read side by side with its `.wgsl` twin. Loops run in parallel over vertices
+//! where that pays; every output element depends only on the inputs, so results are the same
+//! for any thread count.
+
+pub mod forward_map;
+pub mod normals;
+pub mod relax;
+pub mod slice_frames;
+
+pub use forward_map::forward_map;
+pub use normals::normals;
+pub use relax::{relax, residual, RelaxOutcome};
+pub use slice_frames::slice_frames;
+
+use crate::layout::SliceFrame;
+use crate::model::{FrameInput, Model};
+
+/// Everything one frame produces, in welded vertex order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameOutput {
+    pub slice_frames: Vec<SliceFrame>,
+    /// Virtual anchors in world space (`A`).
+    pub anchors: Vec<[f32; 4]>,
+    pub positions: Vec<[f32; 4]>,
+    pub normals: Vec<[f32; 4]>,
+    pub relax: RelaxOutcome,
+}
+
+/// One whole frame on the CPU: slice_frames, forward_map, relax (starting from `x = A`), normals.
+/// `iterations` overrides the model's schedule when given.
+pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> FrameOutput {
+    let p = &model.packed;
+    let mut frames = vec![SliceFrame::default(); p.slices.len()];
+    slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames);
+
+    let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
+    forward_map(&input.component_world, &frames, &model.anchors, &mut anchors);
+
+    let mut x = anchors.clone();
+    let mut scratch = Vec::new();
+    let outcome = relax(
+        &model.relax_params,
+        &anchors,
+        &model.spring_offsets,
+        &model.springs,
+        &mut x,
+        &mut scratch,
+        iterations.unwrap_or(model.params.iterations),
+        model.params.check_every,
+    );
+
+    let mut n = vec![[0.0f32; 4]; model.vertex_count()];
+    normals(&x, &model.skin.triangles, &model.skin.triangle_offsets, &model.skin.vertex_triangles, &mut n);
+    FrameOutput { slice_frames: frames, anchors, positions: x, normals: n, relax: outcome }
+}

@@ -1,0 +1,117 @@
+//! The flat, GPU-shaped data that both the CPU reference (`cpu::*`) and the WGSL passes
+//! (`shaders/*.wgsl`) read and write. Every struct here has a twin of the same name in
+//! `shaders/common.wgsl`; the layouts are checked against naga's reflection in the tests.
+//!
+//! Rules (see ENVIRONMENT.md): `#[repr(C)]`, `Pod`, only `u32/f32/[f32; N]` fields, padding
+//! written out, sizes asserted. No glam types cross this boundary.
+
+use bytemuck::{Pod, Zeroable};
+
+pub use crate::math::Affine34;
+
+/// Marks a muscle anchor in `VertexAnchor::code`; the low bits are then a global slice index.
+pub const ANCHOR_MUSCLE_BIT: u32 = 0x8000_0000;
+
+/// Static description of one muscle for `slice_frames`. WGSL twin: `struct Muscle`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct MuscleGpu {
+    /// The two origins and two insertions in their segments' frames (`.w` unused, 1).
+    pub origin1: [f32; 4],
+    pub origin2: [f32; 4],
+    pub insertion1: [f32; 4],
+    pub insertion2: [f32; 4],
+    /// Segment index of origin1, origin2, insertion1, insertion2.
+    pub segments: [u32; 4],
+    /// First slice of this muscle in the global slice arrays, and how many it has.
+    pub slice_base: u32,
+    pub slice_count: u32,
+    /// Segment whose X (then Y) axis replaces a degenerate end direction.
+    pub fallback_segment: u32,
+    pub _pad0: u32,
+    /// Rest axis length `L0`, volume exponent `γ`.
+    pub rest_length: f32,
+    pub volume_exponent: f32,
+    pub _pad1: [f32; 2],
+}
+const _: () = assert!(std::mem::size_of::<MuscleGpu>() == 112);
+
+/// Static per-slice data. WGSL twin: `struct Slice`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct SliceGpu {
+    /// Offset of the slice center in its own frame (X_k, Y_k, Z); `.w` = u_k = k/(N-1).
+    pub offset_u: [f32; 4],
+    /// Rest radii a0, b0; twist (radians); 1.0 for an end slice (keeps rest radii), else 0.0.
+    pub rest_twist_end: [f32; 4],
+    /// Index of the muscle this slice belongs to.
+    pub muscle: u32,
+    pub _pad: [u32; 3],
+}
+const _: () = assert!(std::mem::size_of::<SliceGpu>() == 48);
+
+/// One slice of a muscle in world space this frame. WGSL twin: `struct SliceFrame`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable, Default)]
+pub struct SliceFrame {
+    /// Center C_k; `.w` = a_k (radius along X_k).
+    pub center: [f32; 4],
+    /// X_k; `.w` = b_k (radius along Y_k).
+    pub x_axis: [f32; 4],
+    /// Y_k = Z × X_k; `.w` = the axis length L this frame.
+    pub y_axis: [f32; 4],
+    /// P_k(s, t) at (-1,-1), (+1,-1), (-1,+1), (+1,+1): index = (s>0) + 2 (t>0).
+    pub corners: [[f32; 4]; 4],
+}
+const _: () = assert!(std::mem::size_of::<SliceFrame>() == 112);
+
+/// A skin vertex's virtual anchor. WGSL twin: `struct VertexAnchor` (vec3 + u32 = 16 bytes).
+///
+/// Rigid: `q` are the component's parameters (unit-sphere or box), `code` the component index.
+/// Muscle: `q = (s, t, u)` of section k, `code = ANCHOR_MUSCLE_BIT | global slice index of k`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct VertexAnchor {
+    pub q: [f32; 3],
+    pub code: u32,
+}
+const _: () = assert!(std::mem::size_of::<VertexAnchor>() == 16);
+
+impl VertexAnchor {
+    pub fn rigid(component: u32, q: [f32; 3]) -> Self {
+        VertexAnchor { q, code: component }
+    }
+    pub fn muscle(global_slice: u32, stu: [f32; 3]) -> Self {
+        VertexAnchor { q: stu, code: ANCHOR_MUSCLE_BIT | global_slice }
+    }
+    pub fn is_muscle(&self) -> bool {
+        self.code & ANCHOR_MUSCLE_BIT != 0
+    }
+    pub fn index(&self) -> u32 {
+        self.code & !ANCHOR_MUSCLE_BIT
+    }
+}
+
+/// One directed spring of the skin from vertex i to neighbour j. WGSL twin: `struct Spring`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct Spring {
+    pub neighbour: u32,
+    /// r_ij = (1 - prestretch) |rest_i - rest_j|.
+    pub rest_length: f32,
+    /// k_e c_ij.
+    pub stiffness: f32,
+}
+const _: () = assert!(std::mem::size_of::<Spring>() == 12);
+
+/// Uniform parameters of `relax`. WGSL twin: `struct RelaxParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct RelaxParams {
+    pub vertex_count: u32,
+    pub anchor_stiffness: f32,
+    pub compress_ratio: f32,
+    /// Converged when the largest step falls below this (tolerance x mean rest edge length).
+    pub step_threshold: f32,
+}
+const _: () = assert!(std::mem::size_of::<RelaxParams>() == 16);

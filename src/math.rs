@@ -1,0 +1,167 @@
+//! Small math shared by the CPU reference and the GPU mirror structs.
+//!
+//! Affine maps cross to the GPU as three row vectors (`Affine34`): `p' = (dot(r0, [p,1]),
+//! dot(r1, [p,1]), dot(r2, [p,1]))`. The CPU reference evaluates them with exactly that
+//! formula, so both sides round the same way up to FMA contraction.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Affine3A, EulerRot, Mat3, Quat, Vec3};
+
+/// An affine map as three rows of a 3x4 matrix. WGSL twin: `struct Affine` in `common.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct Affine34 {
+    pub rows: [[f32; 4]; 3],
+}
+const _: () = assert!(std::mem::size_of::<Affine34>() == 48);
+
+impl Affine34 {
+    pub const IDENTITY: Affine34 = Affine34 {
+        rows: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+    };
+
+    pub fn from_affine(a: &Affine3A) -> Self {
+        let m = a.matrix3;
+        let t = a.translation;
+        Affine34 {
+            rows: [
+                [m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x],
+                [m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y],
+                [m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z],
+            ],
+        }
+    }
+
+    pub fn to_affine(&self) -> Affine3A {
+        let r = &self.rows;
+        Affine3A::from_mat3_translation(
+            Mat3::from_cols(
+                Vec3::new(r[0][0], r[1][0], r[2][0]),
+                Vec3::new(r[0][1], r[1][1], r[2][1]),
+                Vec3::new(r[0][2], r[1][2], r[2][2]),
+            ),
+            Vec3::new(r[0][3], r[1][3], r[2][3]),
+        )
+    }
+
+    /// `dot(row, vec4(p, 1))` per row, the same expression as `affine_point` in WGSL.
+    #[inline]
+    pub fn point(&self, p: [f32; 3]) -> [f32; 3] {
+        let r = &self.rows;
+        [
+            r[0][0] * p[0] + r[0][1] * p[1] + r[0][2] * p[2] + r[0][3],
+            r[1][0] * p[0] + r[1][1] * p[1] + r[1][2] * p[2] + r[1][3],
+            r[2][0] * p[0] + r[2][1] * p[1] + r[2][2] * p[2] + r[2][3],
+        ]
+    }
+
+    /// Column `c` (0..3) of the linear part: the image of a local axis.
+    #[inline]
+    pub fn axis(&self, c: usize) -> [f32; 3] {
+        [self.rows[0][c], self.rows[1][c], self.rows[2][c]]
+    }
+}
+
+/// `Rx(a) * Ry(b) * Rz(c)` from degrees (SPEC §1; glam's `EulerRot::XYZ`).
+pub fn quat_from_euler_deg(deg: [f32; 3]) -> Quat {
+    quat_from_euler_rad(Vec3::from(deg) * (std::f32::consts::PI / 180.0))
+}
+
+/// `Rx(a) * Ry(b) * Rz(c)` from radians.
+pub fn quat_from_euler_rad(r: Vec3) -> Quat {
+    Quat::from_euler(EulerRot::XYZ, r.x, r.y, r.z)
+}
+
+/// Degrees of a quaternion as intrinsic XYZ Euler angles (inverse of `quat_from_euler_deg`).
+pub fn euler_deg_from_quat(q: Quat) -> [f32; 3] {
+    let (a, b, c) = q.to_euler(EulerRot::XYZ);
+    [a.to_degrees(), b.to_degrees(), c.to_degrees()]
+}
+
+#[inline]
+pub fn v3(a: [f32; 3]) -> Vec3 {
+    Vec3::from(a)
+}
+
+#[inline]
+pub fn v4(p: Vec3, w: f32) -> [f32; 4] {
+    [p.x, p.y, p.z, w]
+}
+
+/// A tiny deterministic PRNG (SplitMix64) so seeded test bodies need no extra dependency and
+/// come out the same on every machine.
+#[derive(Clone, Debug)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn next_f32(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.next_f32()
+    }
+    /// Uniform integer in [0, n).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
+    /// A point uniformly inside the unit ball.
+    pub fn in_unit_ball(&mut self) -> Vec3 {
+        loop {
+            let p = Vec3::new(self.range(-1.0, 1.0), self.range(-1.0, 1.0), self.range(-1.0, 1.0));
+            if p.length_squared() <= 1.0 {
+                return p;
+            }
+        }
+    }
+    /// A uniformly random unit vector.
+    pub fn unit_vector(&mut self) -> Vec3 {
+        loop {
+            let p = self.in_unit_ball();
+            let l = p.length();
+            if l > 1e-3 {
+                return p / l;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euler_xyz_is_rx_ry_rz() {
+        let (a, b, c) = (0.3f32, -0.7f32, 1.1f32);
+        let q = quat_from_euler_rad(Vec3::new(a, b, c));
+        let m = Mat3::from_rotation_x(a) * Mat3::from_rotation_y(b) * Mat3::from_rotation_z(c);
+        let d = (Mat3::from_quat(q) - m).to_cols_array();
+        assert!(d.iter().all(|x| x.abs() < 1e-6), "{d:?}");
+        let back = euler_deg_from_quat(q);
+        assert!((back[0] - a.to_degrees()).abs() < 1e-3);
+        assert!((back[1] - b.to_degrees()).abs() < 1e-3);
+        assert!((back[2] - c.to_degrees()).abs() < 1e-3);
+    }
+
+    #[test]
+    fn affine34_round_trip_and_point() {
+        let a = Affine3A::from_scale_rotation_translation(
+            Vec3::new(1.0, 2.0, 0.5),
+            Quat::from_rotation_y(0.4),
+            Vec3::new(3.0, -1.0, 2.0),
+        );
+        let m = Affine34::from_affine(&a);
+        let p = Vec3::new(0.2, -0.5, 1.5);
+        let q = Vec3::from(m.point(p.into()));
+        assert!((q - a.transform_point3(p)).length() < 1e-5);
+        assert_eq!(m.to_affine(), a);
+    }
+}
