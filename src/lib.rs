@@ -25,6 +25,7 @@ pub mod math;
 pub mod model;
 pub mod rig;
 pub mod skin;
+pub mod stats;
 pub mod testgen;
 
 pub use error::{Error, Result};

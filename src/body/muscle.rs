@@ -11,7 +11,7 @@
 //! this module holds the static description, the rest profile, the tri-affine map with its
 //! analytic Jacobian and inverse, and the drawn mesh.
 
-use glam::{Mat3, Vec3};
+use glam::{DMat3, DVec3, Mat3, Vec3};
 
 use crate::layout::SliceFrame;
 
@@ -162,23 +162,42 @@ impl TriAffine {
     }
 
     /// Solves `F(s, t, u) = x` by Newton's method from `start`, with step halving when a step
-    /// does not reduce the error. Stops when the error is below `tolerance`.
+    /// does not reduce the error. Runs in f64 so that tolerances near f32 rounding (SPEC §4 asks
+    /// for ~1e-7 of the muscle length) are reachable; stops below `tolerance`.
     pub fn inverse(&self, x: Vec3, start: Vec3, tolerance: f32, max_iterations: u32) -> InverseResult {
-        let mut stu = start;
-        let mut err_v = self.eval(stu) - x;
+        let c = self.corners.map(|s| s.map(|p| p.as_dvec3()));
+        let bil = |k: usize, s: f64, t: f64| {
+            let (sm, sp, tm, tp) = ((1.0 - s) * 0.5, (1.0 + s) * 0.5, (1.0 - t) * 0.5, (1.0 + t) * 0.5);
+            c[k][0] * (sm * tm) + c[k][1] * (sp * tm) + c[k][2] * (sm * tp) + c[k][3] * (sp * tp)
+        };
+        let eval = |p: DVec3| bil(0, p.x, p.y) * (1.0 - p.z) + bil(1, p.x, p.y) * p.z;
+        let jac = |p: DVec3| {
+            let (s, t, u) = (p.x, p.y, p.z);
+            let d_ds = |q: &[DVec3; 4]| ((q[1] - q[0]) * (1.0 - t) + (q[3] - q[2]) * (1.0 + t)) * 0.25;
+            let d_dt = |q: &[DVec3; 4]| ((q[2] - q[0]) * (1.0 - s) + (q[3] - q[1]) * (1.0 + s)) * 0.25;
+            DMat3::from_cols(
+                d_ds(&c[0]) * (1.0 - u) + d_ds(&c[1]) * u,
+                d_dt(&c[0]) * (1.0 - u) + d_dt(&c[1]) * u,
+                bil(1, s, t) - bil(0, s, t),
+            )
+        };
+        let target = x.as_dvec3();
+        let tol = tolerance as f64;
+        let mut stu = start.as_dvec3();
+        let mut err_v = eval(stu) - target;
         let mut err = err_v.length();
         let mut it = 0;
-        while it < max_iterations && err > tolerance {
+        while it < max_iterations && err > tol {
             it += 1;
-            let j = self.jacobian(stu);
-            if j.determinant().abs() < 1e-30 {
+            let j = jac(stu);
+            if j.determinant().abs() < 1e-300 {
                 break;
             }
             let step = j.inverse() * err_v;
-            let mut lambda = 1.0f32;
+            let mut lambda = 1.0f64;
             loop {
                 let cand = stu - step * lambda;
-                let cand_v = self.eval(cand) - x;
+                let cand_v = eval(cand) - target;
                 let cand_err = cand_v.length();
                 if cand_err < err || lambda < 1.0 / 64.0 {
                     stu = cand;
@@ -192,7 +211,7 @@ impl TriAffine {
                 break;
             }
         }
-        InverseResult { stu, converged: err <= tolerance && stu.is_finite(), iterations: it, error: err }
+        InverseResult { stu: stu.as_vec3(), converged: err <= tol && stu.is_finite(), iterations: it, error: err as f32 }
     }
 }
 
