@@ -14,15 +14,20 @@
 //!    on the CPU reference (`cpu`), which share names, formulas and data layout (`layout`).
 
 pub mod anchor;
+pub mod app;
 pub mod animation;
 pub mod body;
+pub mod conformance;
 pub mod cpu;
+pub mod creature;
 pub mod error;
 pub mod gpu;
+pub mod import;
 pub mod io;
 pub mod layout;
 pub mod math;
 pub mod model;
+pub mod output;
 pub mod rig;
 pub mod skin;
 pub mod stats;

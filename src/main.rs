@@ -1,1 +1,12 @@
-fn main() {}
+//! The `sinew` command line (SPEC §7). Exit status: 0 success, 1 runtime failure, 2 bad input
+//! or usage (clap's own usage errors exit with 2 as well).
+
+use clap::Parser;
+
+fn main() {
+    let cli = sinew::app::Cli::parse();
+    if let Err(e) = sinew::app::run(cli) {
+        eprintln!("sinew: {e}");
+        std::process::exit(e.exit_code());
+    }
+}

@@ -6,17 +6,23 @@ use rayon::prelude::*;
 
 use crate::layout::{Affine34, SliceFrame, VertexAnchor};
 
-use super::slice_frames::{add, scale, xyz};
+use super::slice_frames::{add, scale, sub, xyz};
 
 /// Bilinear blend of a slice's four corners at (s, t), in the shader's order of operations.
+///
+/// Written around the corners' mean `M` as `M + s dS + t dT + (s t) dST`: the same map as the
+/// corner weights `((1±s)/2)((1±t)/2)`, better conditioned. Skin far outside a muscle has
+/// |s t| in the thousands; the corner-weight form then sums terms that much larger than its
+/// result, loses their precision, and a shader compiler's (legal) reassociation changes the
+/// answer by as much. Here every term is about the size of the offset it stands for.
 #[inline]
 fn bilinear(c: &[[f32; 4]; 4], s: f32, t: f32) -> [f32; 3] {
-    let (sm, sp) = ((1.0 - s) * 0.5, (1.0 + s) * 0.5);
-    let (tm, tp) = ((1.0 - t) * 0.5, (1.0 + t) * 0.5);
-    add(
-        add(scale(xyz(c[0]), sm * tm), scale(xyz(c[1]), sp * tm)),
-        add(scale(xyz(c[2]), sm * tp), scale(xyz(c[3]), sp * tp)),
-    )
+    let [p0, p1, p2, p3] = c.map(xyz);
+    let mean = scale(add(add(p0, p1), add(p2, p3)), 0.25);
+    let ds = scale(add(sub(p1, p0), sub(p3, p2)), 0.25);
+    let dt = scale(add(sub(p2, p0), sub(p3, p1)), 0.25);
+    let dst = scale(sub(sub(p3, p2), sub(p1, p0)), 0.25);
+    add(add(mean, scale(ds, s)), add(scale(dt, t), scale(dst, s * t)))
 }
 
 /// World position of one virtual anchor.

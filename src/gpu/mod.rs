@@ -1,1 +1,34 @@
-//! (in progress)
+//! The GPU engine: the passes of SPEC §5 as WGSL compute shaders on wgpu.
+//!
+//! - [`context`]: the adapter policy (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME`) and the device, or a
+//!   device and queue the caller already owns.
+//! - [`pipelines`]: one table declaring every pipeline, its shader and its bindings in order;
+//!   layouts and pipelines are built from it and nothing else.
+//! - [`schedule`]: the GPU-side convergence state (`ControlGpu`) and where each dispatch of a
+//!   relaxation finds its indirect arguments.
+//! - [`engine`]: buffers uploaded once per model, one submit per frame (slice_frames,
+//!   forward_map, relax iterations with on-GPU convergence checks, finalize, normals), and
+//!   read-back as a separate step.
+//!
+//! Each shader in `shaders/` has a CPU twin of the same stem in `crate::cpu`; the conformance
+//! suite (`crate::conformance`) holds them together.
+
+pub mod context;
+pub mod engine;
+pub mod pipelines;
+pub mod schedule;
+
+pub use context::{AdapterRequest, AdapterSummary, GpuContext};
+pub use engine::{BufferLimits, Engine, EngineOptions, FrameResult, PassMs};
+pub use schedule::RelaxRun;
+
+/// Invocations per workgroup of the per-vertex and per-slice passes. The shaders take it as the
+/// pipeline-overridable constant `WORKGROUP_SIZE`, so this is the one place to change it. It must
+/// be a power of two (the residual reduction halves it) and at most the adapter's 256.
+pub const WORKGROUP_SIZE: u32 = 64;
+const _: () = assert!(WORKGROUP_SIZE.is_power_of_two() && WORKGROUP_SIZE <= 256);
+
+/// Build shader modules with wgpu's runtime bounds checks off (`create_shader_module_trusted`).
+/// A speed lever for these internal, validated shaders (ENVIRONMENT.md measured ~15% on relax
+/// through lavapipe); off until the benchmarks and the conformance suite have been run with it.
+pub const TRUSTED_SHADERS: bool = false;

@@ -1,1 +1,147 @@
-//! (in progress)
+//! The rig file (SPEC §6): a JSON description of a body, its skin and an animation.
+//!
+//! - `schema`: the file as written, serde structs with the file's names and units.
+//! - `validate`: what the values must mean, with `file: item.field: message` errors.
+//! - `load`: parsing and building the engine's types (`Body`, skin mesh, `SkinParams`,
+//!   `Animation`).
+//!
+//! Loading keeps the parsed file (`Rig::source`) so a rig can be edited and saved again;
+//! `save_rig` writes it back in a stable, readable layout and load -> save -> load gives an equal
+//! rig. Paths inside a rig are relative to the rig file, so a rig saved into another directory
+//! must have its paths adjusted by the caller.
+
+pub mod load;
+pub mod schema;
+mod validate;
+
+use std::path::{Path, PathBuf};
+
+pub use load::{build_rig, load_rig, parse_rig};
+pub use schema::RigFile;
+pub use validate::MAX_MUSCLE_DIVISIONS;
+
+use crate::animation::Animation;
+use crate::body::Body;
+use crate::error::{Error, Result};
+use crate::io::obj::ObjMesh;
+use crate::model::SkinParams;
+use crate::skin::Skin;
+
+/// A loaded rig: the engine's types and the file they came from.
+#[derive(Clone, Debug)]
+pub struct Rig {
+    /// Segments in body order (every parent before its children); components are bones in file
+    /// order, then stuffing, then muscles.
+    pub body: Body,
+    /// The skin as read, in the file's own vertex order (for writing frames back).
+    pub skin_mesh: ObjMesh,
+    pub params: SkinParams,
+    /// Keys indexed by body segment order.
+    pub animation: Animation,
+    /// The parsed file, for editing and saving.
+    pub source: RigFile,
+    /// Where the rig was loaded from.
+    pub path: PathBuf,
+}
+
+impl Rig {
+    /// The skin's spring network (welded seams, 1-ring, rest lengths).
+    pub fn skin(&self) -> Skin {
+        Skin::new(&self.skin_mesh.positions, &self.skin_mesh.triangles)
+    }
+}
+
+/// Writes a rig file, whole or not at all (temporary file, then rename).
+pub fn save_rig(path: &Path, rig: &RigFile) -> Result<()> {
+    let text = to_json(rig)?;
+    crate::io::write_bytes_atomically(path, text.as_bytes())
+}
+
+/// The rig file's JSON text: serde_json's pretty layout, with every array or object whose
+/// contents fit on one line (`[0.0, 1.2, 0.0]`, `{ "bone": "tibia", "at": [0.6, 0.9, 0.2] }`)
+/// joined onto it, so a rig reads and diffs like a hand-written one.
+pub fn to_json(rig: &RigFile) -> Result<String> {
+    let pretty = serde_json::to_string_pretty(rig)
+        .map_err(|e| Error::Runtime(format!("writing a rig: {e}")))?;
+    let mut text = compact_short_blocks(&pretty, 100);
+    text.push('\n');
+    Ok(text)
+}
+
+/// Joins each block (array or object) of serde_json's pretty output onto one line when all its
+/// children are single lines and the result fits in `width` columns. Works bottom up: a block
+/// closes after its children, which were joined first.
+///
+/// It relies only on the pretty printer's layout: a line ending in `[` or `{` opens a block, a
+/// line starting with `]` or `}` closes one, every other line is one complete value (strings
+/// are escaped onto a single line), and items are separated by a trailing comma.
+fn compact_short_blocks(pretty: &str, width: usize) -> String {
+    let mut out: Vec<String> = Vec::new();
+    // Per open block: index of its opening line in `out`, and whether a child stayed multi-line.
+    let mut open: Vec<(usize, bool)> = Vec::new();
+    for line in pretty.lines() {
+        let t = line.trim_start();
+        if t.starts_with(']') || t.starts_with('}') {
+            let (start, has_block) = open.pop().unwrap_or((0, true));
+            let items: Vec<&str> = out[start + 1..]
+                .iter()
+                .map(|l| {
+                    let l = l.trim();
+                    l.strip_suffix(',').unwrap_or(l)
+                })
+                .collect();
+            let (lo, hi) = if t.starts_with(']') {
+                ("", "")
+            } else {
+                (" ", " ")
+            };
+            let joined = format!("{}{lo}{}{hi}{}", out[start], items.join(", "), t);
+            if !has_block && joined.len() <= width {
+                out.truncate(start);
+                out.push(joined);
+            } else {
+                out.push(line.to_string());
+                if let Some(parent) = open.last_mut() {
+                    parent.1 = true;
+                }
+            }
+        } else {
+            out.push(line.to_string());
+            if t.ends_with('[') || t.ends_with('{') {
+                open.push((out.len() - 1, false));
+            }
+        }
+    }
+    out.join("\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_blocks_join_long_ones_stay() {
+        let v = serde_json::json!({
+            "a": [1.5, 2, 3],
+            "b": { "c": [[1, 1], [2, 2]], "d": "x, ] {" },
+            "long": (0..40).collect::<Vec<_>>(),
+            "e": [],
+        });
+        let pretty = serde_json::to_string_pretty(&v).unwrap();
+        let text = compact_short_blocks(&pretty, 60);
+        // The same JSON value, whatever the layout.
+        let back: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, v);
+        assert!(text.contains("\"a\": [1.5, 2, 3],"), "{text}");
+        assert!(
+            text.contains("\"b\": { \"c\": [[1, 1], [2, 2]], \"d\": \"x, ] {\" },"),
+            "{text}"
+        );
+        // 40 numbers do not fit in 60 columns: one per line, as serde_json wrote them.
+        assert!(text.contains("\"long\": [\n"), "{text}");
+        assert!(
+            text.lines().all(|l| l.len() <= 60 || !l.contains('[')),
+            "{text}"
+        );
+    }
+}

@@ -1,0 +1,53 @@
+// forward_map.wgsl: each skin vertex's virtual anchor in world space, A (SPEC §5.3). Twin of
+// src/cpu/forward_map.rs.
+//
+// A rigid anchor is one affine map (segment world * component local) of the component's
+// parameters; a muscle anchor is the tri-affine map of its section, evaluated with this
+// frame's corners: bilinear in (s, t) on slices k and k+1, then linear in u.
+
+@group(0) @binding(0) var<storage, read> components: array<Affine>;
+@group(0) @binding(1) var<storage, read> frames: array<SliceFrame>;
+@group(0) @binding(2) var<storage, read> vertex_anchors: array<VertexAnchor>;
+@group(0) @binding(3) var<storage, read_write> anchors: array<vec4<f32>>;
+
+// Bilinear blend of slice k's four corners at (s, t), in the CPU twin's order of operations:
+// M + s dS + t dT + (s t) dST around the corners' mean M. The same map as the corner weights
+// ((1±s)/2)((1±t)/2), but with every term about the size of the offset it stands for, so
+// anchors far outside a muscle (|s t| in the thousands) keep their precision whatever the
+// shader compiler reassociates.
+fn bilinear(k: u32, s: f32, t: f32) -> vec3<f32> {
+    let c = frames[k].corners;
+    let p0 = c[0].xyz;
+    let p1 = c[1].xyz;
+    let p2 = c[2].xyz;
+    let p3 = c[3].xyz;
+    let mean = ((p0 + p1) + (p2 + p3)) * 0.25;
+    let ds = ((p1 - p0) + (p3 - p2)) * 0.25;
+    let dt = ((p2 - p0) + (p3 - p1)) * 0.25;
+    let dst = ((p3 - p2) - (p1 - p0)) * 0.25;
+    return (mean + ds * s) + (dt * t + dst * (s * t));
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn main(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = linear_index(wid, nwg, lid);
+    if i >= arrayLength(&anchors) {
+        return;
+    }
+    let anchor = vertex_anchors[i];
+    let q = anchor.q;
+    let index = anchor.code & ~ANCHOR_MUSCLE_BIT;
+    var p: vec3<f32>;
+    if (anchor.code & ANCHOR_MUSCLE_BIT) != 0u {
+        let b0 = bilinear(index, q.x, q.y);
+        let b1 = bilinear(index + 1u, q.x, q.y);
+        p = b0 * (1.0 - q.z) + b1 * q.z;
+    } else {
+        p = affine_point(components[index], q);
+    }
+    anchors[i] = vec4<f32>(p, 1.0);
+}

@@ -1,0 +1,56 @@
+// relax.wgsl: one Jacobi iteration of the skin's springs (SPEC §5.4). Twin of
+// src/cpu/relax.rs (`relax_vertex`), statement for statement; the 1-ring is summed in CSR
+// order, which is the order the CPU sums it.
+//
+//   x_i' = ( k_a A_i + Σ_j w_ij (x_j + r_ij d_ij) ) / ( k_a + Σ_j w_ij )
+//
+// Every invocation reads `x` and writes only `x_out[i]`, so the engine ping-pongs two buffers,
+// one dispatch per iteration.
+
+@group(0) @binding(0) var<uniform> params: RelaxParams;
+@group(0) @binding(1) var<storage, read> anchors: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> spring_offsets: array<u32>;
+@group(0) @binding(3) var<storage, read> springs: array<Spring>;
+@group(0) @binding(4) var<storage, read> x: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read_write> x_out: array<vec4<f32>>;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn main(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let i = linear_index(wid, nwg, lid);
+    if i >= params.vertex_count {
+        return;
+    }
+    let xi = x[i].xyz;
+    let ai = anchors[i].xyz;
+    var num = ai * params.anchor_stiffness;
+    var den = params.anchor_stiffness;
+    let end = spring_offsets[i + 1u];
+    for (var e = spring_offsets[i]; e < end; e++) {
+        let spring = springs[e];
+        let j = spring.neighbour;
+        let xj = x[j].xyz;
+        let diff = xi - xj;
+        let d2 = dot(diff, diff);
+        let dist = sqrt(d2);
+        // The spring pushes along x_i - x_j; when the two coincide, along their anchors.
+        var dir = vec3<f32>(0.0);
+        if d2 > COINCIDENT_EPS2 {
+            dir = diff * (1.0 / dist);
+        } else {
+            let da = ai - anchors[j].xyz;
+            let da2 = dot(da, da);
+            if da2 > COINCIDENT_EPS2 {
+                dir = da * (1.0 / sqrt(da2));
+            }
+        }
+        // A compressed spring is weaker by compress_ratio.
+        let w = spring.stiffness * select(params.compress_ratio, 1.0, dist >= spring.rest_length);
+        num = num + (xj + dir * spring.rest_length) * w;
+        den = den + w;
+    }
+    x_out[i] = vec4<f32>(num * (1.0 / den), 1.0);
+}

@@ -1,0 +1,115 @@
+//! Which machine deforms: the GPU engine or the CPU reference (SPEC §7 `--backend`).
+//!
+//! `auto` takes a GPU adapter when there is one and otherwise the CPU reference, saying so on
+//! stderr; `gpu` fails with the adapter error (which says how to get one); `cpu` never opens a
+//! device. Both give the same `Deformed` frame, in welded vertex order.
+
+use crate::cpu;
+use crate::error::Result;
+use crate::gpu::{Engine, GpuContext, PassMs};
+use crate::model::{FrameInput, Model};
+
+/// The `--backend` choice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendChoice {
+    #[default]
+    Auto,
+    Gpu,
+    Cpu,
+}
+
+/// One deformed frame, whichever backend made it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Deformed {
+    pub positions: Vec<[f32; 4]>,
+    pub normals: Vec<[f32; 4]>,
+    /// The virtual anchors this frame (`A`), for the anchor-distance measure.
+    pub anchors: Vec<[f32; 4]>,
+    pub iterations: u32,
+    pub residual: f32,
+    pub pass_ms: Option<PassMs>,
+}
+
+/// A model bound to a backend.
+pub enum Deformer<'m> {
+    Cpu { model: &'m Model },
+    Gpu { model: &'m Model, engine: Box<Engine>, ctx: GpuContext },
+}
+
+impl<'m> Deformer<'m> {
+    /// Opens the backend `choice` asks for. `auto` falls back to the CPU with a note on stderr.
+    pub fn new(model: &'m Model, choice: BackendChoice) -> Result<Deformer<'m>> {
+        match choice {
+            BackendChoice::Cpu => Ok(Deformer::Cpu { model }),
+            BackendChoice::Gpu => Self::gpu(model),
+            BackendChoice::Auto => match GpuContext::new() {
+                Ok(ctx) => {
+                    let engine = Engine::new(&ctx, model)?;
+                    Ok(Deformer::Gpu { model, engine: Box::new(engine), ctx })
+                }
+                Err(e) => {
+                    eprintln!("sinew: no GPU adapter ({e}); using the CPU reference");
+                    Ok(Deformer::Cpu { model })
+                }
+            },
+        }
+    }
+
+    fn gpu(model: &'m Model) -> Result<Deformer<'m>> {
+        let ctx = GpuContext::new()?;
+        let engine = Engine::new(&ctx, model)?;
+        Ok(Deformer::Gpu { model, engine: Box::new(engine), ctx })
+    }
+
+    /// "cpu" or the adapter's description.
+    pub fn backend_name(&self) -> &'static str {
+        match self {
+            Deformer::Cpu { .. } => "cpu",
+            Deformer::Gpu { .. } => "gpu",
+        }
+    }
+
+    pub fn adapter(&self) -> String {
+        match self {
+            Deformer::Cpu { .. } => format!("CPU reference ({} threads)", rayon::current_num_threads()),
+            Deformer::Gpu { ctx, .. } => ctx.summary().to_string(),
+        }
+    }
+
+    pub fn model(&self) -> &Model {
+        match self {
+            Deformer::Cpu { model } | Deformer::Gpu { model, .. } => model,
+        }
+    }
+
+    /// Deforms one frame and brings the result to the CPU.
+    pub fn frame(&mut self, input: &FrameInput) -> Result<Deformed> {
+        match self {
+            Deformer::Cpu { model } => {
+                let out = cpu::frame(model, input, None);
+                Ok(Deformed {
+                    positions: out.positions,
+                    normals: out.normals,
+                    anchors: out.anchors,
+                    iterations: out.relax.iterations,
+                    residual: out.relax.residual,
+                    pass_ms: None,
+                })
+            }
+            Deformer::Gpu { engine, .. } => {
+                engine.frame(input)?;
+                let r = engine.read_back()?;
+                let anchors = engine.read_anchors()?;
+                Ok(Deformed {
+                    positions: r.positions,
+                    normals: r.normals,
+                    anchors,
+                    iterations: r.iterations,
+                    residual: r.residual,
+                    pass_ms: r.pass_ms,
+                })
+            }
+        }
+    }
+}

@@ -1,0 +1,106 @@
+//! The command line's commands, as library functions so that tests can drive them.
+
+pub mod backend;
+pub mod info;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+pub use backend::{BackendChoice, Deformed, Deformer};
+
+use crate::error::Result;
+
+#[derive(Parser, Debug)]
+#[command(name = "sinew", version, about = "Anatomy-driven skin deformation on the GPU (Schneider & Wilhelms 1998)")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// The built-in creature deformed through its trot; writes frames, a report and pictures.
+    Demo {
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+        /// Number of frames (default: one trot cycle).
+        #[arg(long)]
+        frames: Option<usize>,
+        /// Approximate number of skin vertices of the generated creature.
+        #[arg(long, default_value_t = 20000)]
+        resolution: usize,
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
+        /// Replace existing output files.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Deforms a rig's skin through its animation.
+    Deform {
+        rig: PathBuf,
+        /// Half-open frame range A..B (frames A to B-1).
+        #[arg(long)]
+        frames: Option<String>,
+        #[arg(long, default_value = "out/deform")]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value_t = OutputFormat::Obj)]
+        format: OutputFormat,
+        /// Also render pictures (PNG per frame, a contact sheet and an animated GIF).
+        #[arg(long)]
+        render: bool,
+        /// Where to write the JSON report (default: DIR/report.json).
+        #[arg(long)]
+        report: Option<PathBuf>,
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
+        #[arg(long)]
+        force: bool,
+    },
+    /// Anchoring only: per-component counts and distances, Newton failures.
+    Anchor {
+        rig: PathBuf,
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+    /// Builds an editable rig with an anatomy fitted inside a rigged glTF skin.
+    Fit {
+        gltf: PathBuf,
+        #[arg(long)]
+        clip: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+    /// Runs every pass on the CPU reference and on this machine's adapter and compares them.
+    Conformance {
+        rig: Option<PathBuf>,
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+    /// The benchmarks of SPEC §9.
+    Bench {
+        #[arg(long, default_value = "64k,256k,1m")]
+        sizes: String,
+        #[arg(long, default_value_t = 64)]
+        iterations: u32,
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+    /// Adapters, backend, limits and features.
+    Info,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OutputFormat {
+    Obj,
+    Gltf,
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Info => info::run(),
+        other => Err(crate::Error::Runtime(format!("{other:?}: not available in this build yet"))),
+    }
+}

@@ -1,0 +1,282 @@
+//! Conformance: every GPU pass against its CPU twin (`crate::cpu`), on the same inputs and the
+//! same iteration counts, with the bounds of SPEC §8.
+//!
+//! Each pass is compared *alone*, from identical inputs, so that its bound measures that pass
+//! and not the ones before it: forward_map gets the CPU's slice frames, relax the CPU's anchors,
+//! normals the CPU's relaxed positions. The whole frame then runs each side's own chain from
+//! the pose, which bounds how the passes' differences add up. Besides the bounds, a case checks
+//! that the same frame twice on the GPU is bit-identical, and records the iterations each side
+//! ran under the model's own (early-stopping) schedule.
+//!
+//! The whole-frame bound presumes well-conditioned anchors. A muscle anchor at `(s, t, u)`
+//! moves by up to [`anchor_amplification`] times any change of its section's corners; the GPU's
+//! slice frames differ from the CPU's by an ulp or two (other `sin`, `pow`, fused multiply-adds),
+//! so an anchor extrapolated far outside its muscle (|s t| in the hundreds) can put the whole
+//! frame past its bound while every pass alone is within its own. `CaseReport::amplification`
+//! says how far a case's anchors amplify.
+
+use crate::cpu;
+use crate::error::Result;
+use crate::gpu::{AdapterSummary, Engine, GpuContext, RelaxRun};
+use crate::layout::SliceFrame;
+use crate::model::{FrameInput, Model};
+
+/// SPEC §8: bounds on the largest absolute difference, as fractions of the skin's extent
+/// (normals: radians).
+pub const SLICE_FRAMES_BOUND: f64 = 1e-6;
+pub const FORWARD_MAP_BOUND: f64 = 2e-6;
+pub const RELAX_BOUND: f64 = 1e-5;
+pub const NORMALS_BOUND_RAD: f64 = 1e-4;
+pub const WHOLE_FRAME_BOUND: f64 = 1e-5;
+/// Iterations of the relax and whole-frame comparisons.
+pub const RELAX_ITERATIONS: u32 = 64;
+
+/// A vertex normal is compared only where its triangles' summed cross product is at least this
+/// fraction of the sum of their edge-length products `Σ |b-a| |c-a|`: below, the sum cancels,
+/// the direction is decided by rounding, and no bound in radians means anything.
+pub const NORMAL_MIN_AREA_RATIO: f64 = 0.05;
+
+/// One pass of one case (or the worst case of a run).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PassReport {
+    pub name: String,
+    /// Largest |GPU - CPU| over the compared values (skin units; normals: radians).
+    pub max_abs_error: f64,
+    pub bound: f64,
+    pub ok: bool,
+    /// How many points (or normals) were compared.
+    pub compared: usize,
+}
+
+impl PassReport {
+    fn new(name: &str, bound: f64) -> PassReport {
+        PassReport { name: name.to_string(), max_abs_error: 0.0, bound, ok: true, compared: 0 }
+    }
+
+    fn add(&mut self, error: f64, compared: usize) {
+        // NaN counts as a failure, never as "no error".
+        if error.is_nan() || error > self.max_abs_error {
+            self.max_abs_error = error;
+        }
+        self.compared += compared;
+        self.ok = !self.max_abs_error.is_nan() && self.max_abs_error <= self.bound;
+    }
+}
+
+/// The iterations run under the model's schedule on each side for one frame.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ScheduleReport {
+    pub cpu_iterations: u32,
+    pub gpu_iterations: u32,
+    pub cpu_residual: f32,
+    pub gpu_residual: f32,
+}
+
+/// One model through several frames.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CaseReport {
+    /// Set by the caller (`run_case` leaves it empty).
+    pub name: String,
+    pub vertices: usize,
+    pub frames: usize,
+    pub extent: f64,
+    /// The largest [`anchor_amplification`] over the model's anchors (1 when all are rigid).
+    pub amplification: f64,
+    pub passes: Vec<PassReport>,
+    /// The first frame run twice on the GPU gave the same bits.
+    pub deterministic: bool,
+    pub schedule: Vec<ScheduleReport>,
+    pub ok: bool,
+}
+
+/// A whole run: the adapter, every case, and per pass the worst case (largest error / bound).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ConformanceReport {
+    pub adapter: AdapterSummary,
+    pub cases: Vec<CaseReport>,
+    pub passes: Vec<PassReport>,
+    pub ok: bool,
+}
+
+impl ConformanceReport {
+    pub fn new(adapter: AdapterSummary, cases: Vec<CaseReport>) -> ConformanceReport {
+        let mut passes: Vec<PassReport> = Vec::new();
+        for case in &cases {
+            for p in &case.passes {
+                match passes.iter_mut().find(|q| q.name == p.name) {
+                    None => passes.push(p.clone()),
+                    Some(q) => {
+                        let worse = p.max_abs_error.is_nan() || p.max_abs_error / p.bound > q.max_abs_error / q.bound;
+                        let compared = q.compared + p.compared;
+                        let ok = q.ok && p.ok;
+                        if worse {
+                            *q = p.clone();
+                        }
+                        q.compared = compared;
+                        q.ok = ok;
+                    }
+                }
+            }
+        }
+        let ok = cases.iter().all(|c| c.ok);
+        ConformanceReport { adapter, cases, passes, ok }
+    }
+}
+
+/// Runs every pass of `model` for every input on the GPU and on the CPU and compares them.
+pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Result<CaseReport> {
+    let extent = model.skin.extent() as f64;
+    let mut engine = Engine::new(ctx, model)?;
+    let mut slice_frames = PassReport::new("slice_frames", SLICE_FRAMES_BOUND * extent);
+    let mut forward_map = PassReport::new("forward_map", FORWARD_MAP_BOUND * extent);
+    let mut relax = PassReport::new("relax", RELAX_BOUND * extent);
+    let mut normals = PassReport::new("normals", NORMALS_BOUND_RAD);
+    let mut whole = PassReport::new("whole_frame", WHOLE_FRAME_BOUND * extent);
+    let mut schedule = Vec::with_capacity(inputs.len());
+    let mut deterministic = true;
+    let p = &model.packed;
+    let v = model.vertex_count();
+
+    for (f, input) in inputs.iter().enumerate() {
+        // slice_frames, from the same segment transforms.
+        let mut frames_cpu = vec![SliceFrame::default(); p.slices.len()];
+        cpu::slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames_cpu);
+        engine.run_slice_frames(input)?;
+        let frames_gpu = engine.read_slice_frames()?;
+        slice_frames.add(slice_frame_error(&frames_cpu, &frames_gpu), 5 * frames_cpu.len());
+
+        // forward_map, from the CPU's slice frames.
+        let mut anchors_cpu = vec![[0.0f32; 4]; v];
+        cpu::forward_map(&input.component_world, &frames_cpu, &model.anchors, &mut anchors_cpu);
+        engine.run_forward_map(input, Some(&frames_cpu))?;
+        forward_map.add(max_point_error(&anchors_cpu, &engine.read_anchors()?), v);
+
+        // relax, exactly RELAX_ITERATIONS from the CPU's anchors.
+        let positions_cpu = relax_exactly(model, &anchors_cpu, RELAX_ITERATIONS);
+        engine.run_relax(&anchors_cpu, RelaxRun::exactly(RELAX_ITERATIONS))?;
+        relax.add(max_point_error(&positions_cpu, &engine.read_back()?.positions), v);
+
+        // normals, of the CPU's relaxed positions.
+        let mut normals_cpu = vec![[0.0f32; 4]; v];
+        let skin = &model.skin;
+        cpu::normals(&positions_cpu, &skin.triangles, &skin.triangle_offsets, &skin.vertex_triangles, &mut normals_cpu);
+        engine.run_normals(&positions_cpu)?;
+        let (angle, compared) = normal_error(model, &positions_cpu, &normals_cpu, &engine.read_back()?.normals);
+        normals.add(angle, compared);
+
+        // The whole frame: each side its own chain from the pose. The CPU's chain is the one
+        // above (its relax started from its own anchors).
+        engine.frame_with(input, RelaxRun::exactly(RELAX_ITERATIONS))?;
+        let gpu = engine.read_back()?;
+        whole.add(max_point_error(&positions_cpu, &gpu.positions), v);
+        if f == 0 {
+            engine.frame_with(input, RelaxRun::exactly(RELAX_ITERATIONS))?;
+            let again = engine.read_back()?;
+            deterministic = bytemuck::cast_slice::<_, u8>(&gpu.positions) == bytemuck::cast_slice::<_, u8>(&again.positions)
+                && bytemuck::cast_slice::<_, u8>(&gpu.normals) == bytemuck::cast_slice::<_, u8>(&again.normals);
+        }
+
+        // The model's own schedule, early stop included, from the same anchors.
+        let mut x = anchors_cpu.clone();
+        let outcome = cpu::relax(
+            &model.relax_params,
+            &anchors_cpu,
+            &model.spring_offsets,
+            &model.springs,
+            &mut x,
+            &mut Vec::new(),
+            model.params.iterations,
+            model.params.check_every,
+        );
+        engine.run_relax(&anchors_cpu, engine.schedule())?;
+        let gpu = engine.read_back()?;
+        schedule.push(ScheduleReport { cpu_iterations: outcome.iterations, gpu_iterations: gpu.iterations, cpu_residual: outcome.residual, gpu_residual: gpu.residual });
+    }
+
+    let passes = vec![slice_frames, forward_map, relax, normals, whole];
+    let ok = deterministic && passes.iter().all(|p| p.ok);
+    let amplification = model.anchors.iter().map(anchor_amplification).fold(1.0, f64::max);
+    Ok(CaseReport { name: String::new(), vertices: v, frames: inputs.len(), extent, amplification, passes, deterministic, schedule, ok })
+}
+
+/// How much an anchor's world position can move per unit move of the corners it depends on:
+/// the sum of the absolute trilinear weights, `max(1,|s|) max(1,|t|) max(1,|2u-1|)` for a muscle
+/// anchor (1 inside the section), 1 for a rigid one.
+pub fn anchor_amplification(anchor: &crate::layout::VertexAnchor) -> f64 {
+    if !anchor.is_muscle() {
+        return 1.0;
+    }
+    let [s, t, u] = anchor.q.map(|x| x as f64);
+    s.abs().max(1.0) * t.abs().max(1.0) * (2.0 * u - 1.0).abs().max(1.0)
+}
+
+/// The CPU reference's relaxation with no early stop: exactly `iterations` steps from `x = A`.
+pub fn relax_exactly(model: &Model, anchors: &[[f32; 4]], iterations: u32) -> Vec<[f32; 4]> {
+    let mut params = model.relax_params;
+    // No step is below a negative threshold.
+    params.step_threshold = -1.0;
+    let mut x = anchors.to_vec();
+    cpu::relax(&params, anchors, &model.spring_offsets, &model.springs, &mut x, &mut Vec::new(), iterations, model.params.check_every);
+    x
+}
+
+/// Largest distance between corresponding points (xyz), in f64. NaN anywhere gives NaN.
+pub fn max_point_error(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
+    if a.len() != b.len() {
+        return f64::NAN;
+    }
+    a.iter().zip(b).map(|(p, q)| point_distance(p, q)).fold(0.0, nan_max)
+}
+
+fn point_distance(p: &[f32; 4], q: &[f32; 4]) -> f64 {
+    (0..3).map(|k| (p[k] as f64 - q[k] as f64).powi(2)).sum::<f64>().sqrt()
+}
+
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// Largest distance over slice centers and corners.
+fn slice_frame_error(a: &[SliceFrame], b: &[SliceFrame]) -> f64 {
+    if a.len() != b.len() {
+        return f64::NAN;
+    }
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (0..4).map(|c| point_distance(&p.corners[c], &q.corners[c])).fold(point_distance(&p.center, &q.center), nan_max))
+        .fold(0.0, nan_max)
+}
+
+/// Largest angle (radians) between CPU and GPU normals over the non-degenerate vertices (see
+/// [`NORMAL_MIN_AREA_RATIO`]), and how many those were.
+pub fn normal_error(model: &Model, positions: &[[f32; 4]], cpu: &[[f32; 4]], gpu: &[[f32; 4]]) -> (f64, usize) {
+    if cpu.len() != gpu.len() || cpu.len() != positions.len() {
+        return (f64::NAN, 0);
+    }
+    let skin = &model.skin;
+    let p = |i: u32| glam::DVec3::new(positions[i as usize][0] as f64, positions[i as usize][1] as f64, positions[i as usize][2] as f64);
+    let mut worst = 0.0f64;
+    let mut compared = 0;
+    for i in 0..positions.len() {
+        let mut sum = glam::DVec3::ZERO;
+        let mut scale = 0.0f64;
+        for &t in &skin.vertex_triangles[skin.triangle_offsets[i] as usize..skin.triangle_offsets[i + 1] as usize] {
+            let [a, b, c] = skin.triangles[t as usize].map(p);
+            sum += (b - a).cross(c - a);
+            scale += (b - a).length() * (c - a).length();
+        }
+        if scale <= 0.0 || sum.length() < NORMAL_MIN_AREA_RATIO * scale {
+            continue;
+        }
+        let n = |a: &[f32; 4]| glam::DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64);
+        let (a, b) = (n(&cpu[i]), n(&gpu[i]));
+        let angle = a.cross(b).length().atan2(a.dot(b));
+        worst = nan_max(worst, angle);
+        compared += 1;
+    }
+    (worst, compared)
+}

@@ -1,0 +1,78 @@
+//! The built-in creature of `sinew demo`: a four-legged animal made entirely by the project —
+//! anatomy, skin and a trot — so the deformer can be shown and tested with no files at all.
+//!
+//! - [`anatomy`]: 29 segments (pelvis as root, spine, chest, neck, head, tail, and four legs of
+//!   four segments each), an ellipsoid bone along every segment, stuffing in the barrel, chest,
+//!   neck and haunches, and seven muscles per side across shoulders, elbows, hips, stifles and
+//!   hocks.
+//! - [`skin`]: the skin is *not* derived from those components. It is an implicit surface of
+//!   its own (a smooth union of tapered capsules and ellipsoids with its own radii, modelled
+//!   over the same joint positions, as an artist would model around a skeleton), polygonized
+//!   by marching tetrahedra into a closed, one-piece mesh with everything inside it.
+//! - [`trot`]: one looping stride, diagonal legs in phase.
+//!
+//! The creature is about 1 unit tall at the withers, stands on `y = 0` and faces +Z, with its
+//! left side toward +X. Everything is deterministic: the same resolution gives the same skin,
+//! bit for bit, on any machine and thread count.
+
+pub mod anatomy;
+pub mod skin;
+pub mod trot;
+
+use crate::animation::Animation;
+use crate::body::Body;
+use crate::error::{Error, Result};
+use crate::model::SkinParams;
+use crate::skin::{EdgeWeights, Skin};
+
+/// Smallest and largest accepted `resolution` (target skin vertex count).
+pub const MIN_RESOLUTION: usize = 1_000;
+pub const MAX_RESOLUTION: usize = 20_000_000;
+
+/// The built-in creature: its body, its skin at rest (over that body), the trot and skin
+/// parameters that suit it.
+#[derive(Clone, Debug)]
+pub struct Creature {
+    pub body: Body,
+    pub skin: Skin,
+    pub animation: Animation,
+    pub params: SkinParams,
+    /// The polygonizer's cell size the skin was made with (skin units).
+    pub cell: f32,
+}
+
+impl Creature {
+    /// The creature with a skin of about `resolution` vertices. The resolution is clamped to
+    /// `[MIN_RESOLUTION, MAX_RESOLUTION]`; below a few thousand vertices the skin may come out
+    /// with more vertices than asked, since the grid must stay fine enough for the thinnest
+    /// parts (see `skin::max_cell`).
+    pub fn new(resolution: usize) -> Creature {
+        let r = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
+        // In range, the creature's own shape and box always polygonize.
+        Creature::try_new(r).unwrap_or_else(|e| unreachable!("built-in creature at resolution {r}: {e}"))
+    }
+
+    /// As [`Creature::new`], but a resolution out of range is an error instead of clamped.
+    pub fn try_new(resolution: usize) -> Result<Creature> {
+        if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&resolution) {
+            return Err(Error::input(
+                "creature: resolution",
+                format!("{resolution} vertices is outside [{MIN_RESOLUTION}, {MAX_RESOLUTION}]"),
+            ));
+        }
+        let body = anatomy::body();
+        let shape = skin::SkinShape::new();
+        let (vertices, triangles, cell) = skin::polygonize(&shape, resolution)?;
+        let skin = Skin::new(&vertices, &triangles);
+        let animation = trot::trot(&body.skeleton);
+        Ok(Creature { body, skin, animation, params: params(), cell })
+    }
+}
+
+/// Skin parameters for the creature. Marching tetrahedra make irregular triangles (slivers next
+/// to fat ones), so springs are weighted by area over rest length squared, which keeps a
+/// sliver's short edge from dominating its vertex. The skin pulls back toward rest harder than
+/// it pushes (`compress_ratio` 0.5), so creases at flexed joints stay soft.
+pub fn params() -> SkinParams {
+    SkinParams { edge_weights: EdgeWeights::Area, ..SkinParams::default() }
+}

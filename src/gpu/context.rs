@@ -1,0 +1,156 @@
+//! The adapter policy and the device.
+//!
+//! `GpuContext::new` follows the environment the way wgpu's own tools do: `WGPU_BACKEND` picks
+//! the backends (e.g. `vulkan`), `WGPU_ADAPTER_NAME` a case-insensitive substring of the
+//! adapter's name (e.g. `llvmpipe`). Without a name it takes wgpu's default adapter
+//! (`initialize_adapter_from_env_or_default`). A name that matches no adapter is an error that
+//! lists the adapters there are, never a silent fallback to another one.
+//!
+//! The device gets exactly the limits the adapter has (so a 128 MiB binding on lavapipe, more
+//! on a real GPU) and, of the optional features, only `TIMESTAMP_QUERY` when the adapter has it
+//! (per-pass timings; never required). A renderer that already owns a device and queue builds
+//! the context with [`GpuContext::from_device`] and shares the output buffers directly.
+
+use crate::error::{Error, Result};
+
+/// How to get a GPU and what to set when there is none: the advice every adapter error ends with.
+pub const ADAPTER_ADVICE: &str = "to run on the CPU through Mesa lavapipe, install it \
+     (`apt-get install -y mesa-vulkan-drivers libvulkan1`) and set WGPU_BACKEND=vulkan \
+     WGPU_ADAPTER_NAME=llvmpipe; or use --backend cpu";
+
+/// Which adapter to open.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AdapterRequest {
+    /// Backends to search; `None` = wgpu's defaults.
+    pub backends: Option<wgpu::Backends>,
+    /// A case-insensitive substring of the adapter's name; `None` = the default adapter.
+    pub name: Option<String>,
+}
+
+impl AdapterRequest {
+    /// `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`, as wgpu reads them.
+    pub fn from_env() -> AdapterRequest {
+        AdapterRequest { backends: wgpu::Backends::from_env(), name: std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty()) }
+    }
+}
+
+/// What a report says about the adapter (serializable; wgpu's `AdapterInfo` is not, here).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct AdapterSummary {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+    pub driver_info: String,
+}
+
+impl AdapterSummary {
+    pub fn new(info: &wgpu::AdapterInfo) -> AdapterSummary {
+        AdapterSummary {
+            name: info.name.clone(),
+            backend: format!("{:?}", info.backend),
+            device_type: format!("{:?}", info.device_type),
+            driver: info.driver.clone(),
+            driver_info: info.driver_info.clone(),
+        }
+    }
+}
+
+impl std::fmt::Display for AdapterSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({}, {}, {} {})", self.name, self.backend, self.device_type, self.driver, self.driver_info)
+    }
+}
+
+/// A device and its queue, with what is known about the adapter behind them. wgpu 30 handles
+/// are reference-counted, so clones share the device.
+#[derive(Clone, Debug)]
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+}
+
+impl GpuContext {
+    /// Opens the adapter the environment asks for (see the module docs).
+    pub fn new() -> Result<GpuContext> {
+        GpuContext::with_request(&AdapterRequest::from_env())
+    }
+
+    /// Opens the adapter `request` asks for.
+    pub fn with_request(request: &AdapterRequest) -> Result<GpuContext> {
+        let instance = instance(request);
+        let adapter = match &request.name {
+            Some(name) => {
+                let wanted = name.to_lowercase();
+                let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+                let found: Vec<String> = adapters.iter().map(|a| describe(&a.get_info())).collect();
+                adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&wanted)).ok_or_else(|| {
+                    Error::Gpu(format!(
+                        "no adapter named like {name:?} (WGPU_ADAPTER_NAME); adapters found: {}; {ADAPTER_ADVICE}",
+                        if found.is_empty() { "none".to_string() } else { found.join(", ") }
+                    ))
+                })?
+            }
+            None if std::env::var_os("WGPU_ADAPTER_NAME").is_none() => {
+                pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, None))
+                    .map_err(|e| Error::Gpu(format!("no GPU adapter ({e}); {ADAPTER_ADVICE}")))?
+            }
+            // The caller asked for the default adapter while the environment names one: do not
+            // let wgpu read the variable behind our back.
+            None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+                .map_err(|e| Error::Gpu(format!("no GPU adapter ({e}); {ADAPTER_ADVICE}")))?,
+        };
+        let info = adapter.get_info();
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("sinew"),
+            required_features: features,
+            required_limits: adapter.limits(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| Error::Gpu(format!("adapter {} refused a device: {e}", describe(&info))))?;
+        Ok(GpuContext { device, queue, info })
+    }
+
+    /// Wraps a device and queue the caller owns (e.g. a renderer's), so that the engine's output
+    /// buffers can be bound as vertex buffers on the same device.
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> GpuContext {
+        GpuContext { device, queue, info }
+    }
+
+    pub fn limits(&self) -> wgpu::Limits {
+        self.device.limits()
+    }
+
+    pub fn has_timestamps(&self) -> bool {
+        self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+    }
+
+    pub fn summary(&self) -> AdapterSummary {
+        AdapterSummary::new(&self.info)
+    }
+}
+
+/// Every adapter wgpu can see (for `sinew info`), with its limits and features.
+pub fn list_adapters() -> Vec<(wgpu::AdapterInfo, wgpu::Limits, wgpu::Features)> {
+    let instance = instance(&AdapterRequest::from_env());
+    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
+        .into_iter()
+        .map(|a| (a.get_info(), a.limits(), a.features()))
+        .collect()
+}
+
+fn instance(request: &AdapterRequest) -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    if let Some(b) = request.backends {
+        desc.backends = b;
+    }
+    wgpu::Instance::new(desc)
+}
+
+fn describe(info: &wgpu::AdapterInfo) -> String {
+    AdapterSummary::new(info).to_string()
+}

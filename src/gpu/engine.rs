@@ -1,0 +1,802 @@
+//! The engine: one model's buffers on the device and the frame loop of SPEC §5.
+//!
+//! Everything static (muscles, slices, virtual anchors, springs, triangles) is uploaded once
+//! when the engine is built, together with every bind group it will ever use. A frame uploads
+//! only the segment and component transforms and the relaxation's initial control state, then
+//! records, in ONE submit:
+//!
+//! 1. `slice_frames` (skipped when there are no muscles),
+//! 2. `forward_map` (anchors `A`),
+//! 3. `relax`: `iterations` indirect dispatches ping-ponging between the output buffer and a
+//!    scratch buffer (the first reads `A` directly, since relaxation starts at `x = A`), each
+//!    check followed by `residual` and `control` (see [`super::schedule`]), then `finalize`,
+//!    which copies the scratch buffer into the output when an early stop left the result there,
+//! 4. `normals`.
+//!
+//! The positions and normals end in two fixed buffers (`VERTEX | STORAGE | COPY_SRC`,
+//! `vec4<f32>` per welded vertex: `Float32x4`, stride 16) that a renderer on the same device
+//! can bind directly; [`Engine::read_back`] is a separate, optional step. The `run_*` methods
+//! run one pass alone from given inputs, for the conformance suite.
+
+use wgpu::util::DeviceExt;
+
+use crate::error::{Error, Result};
+use crate::layout::{Affine34, SliceFrame, VertexAnchor};
+use crate::model::{FrameInput, Model};
+
+use super::context::GpuContext;
+use super::pipelines::{PipelineId, Pipelines};
+use super::schedule::{ControlGpu, RelaxRun, ARGS_SLOT_BYTES};
+use super::WORKGROUP_SIZE;
+
+/// The buffer limits the engine checks before it creates anything.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BufferLimits {
+    pub max_storage_buffer_binding_size: u64,
+    pub max_buffer_size: u64,
+}
+
+impl BufferLimits {
+    pub fn of(limits: &wgpu::Limits) -> BufferLimits {
+        BufferLimits { max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64, max_buffer_size: limits.max_buffer_size }
+    }
+
+    /// The tighter of two sets of limits.
+    pub fn min(self, other: BufferLimits) -> BufferLimits {
+        BufferLimits {
+            max_storage_buffer_binding_size: self.max_storage_buffer_binding_size.min(other.max_storage_buffer_binding_size),
+            max_buffer_size: self.max_buffer_size.min(other.max_buffer_size),
+        }
+    }
+}
+
+/// Options for [`Engine::with_options`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EngineOptions {
+    /// Limits tighter than the device's (e.g. to test the refusal path, or to leave room for a
+    /// renderer). The device's own limits always apply as well.
+    pub limits: Option<BufferLimits>,
+    /// A smaller `max_compute_workgroups_per_dimension` than the device's, so that tests can
+    /// reach the 2D dispatch grid with a small skin.
+    pub max_workgroups_per_dimension: Option<u32>,
+}
+
+/// GPU time per pass of the last frame, in milliseconds (timestamp queries; absent without them).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct PassMs {
+    pub slice_frames: f64,
+    pub forward_map: f64,
+    /// All relax iterations with their checks and the finalize copy.
+    pub relax: f64,
+    pub normals: f64,
+}
+
+/// What [`Engine::read_back`] returns, in welded vertex order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameResult {
+    /// `w` = 1.
+    pub positions: Vec<[f32; 4]>,
+    /// Unit normals, `w` = 0; zero where the surrounding area is zero.
+    pub normals: Vec<[f32; 4]>,
+    /// Relax iterations run (the iteration of the last check).
+    pub iterations: u32,
+    /// The largest step at the last check.
+    pub residual: f32,
+    /// True when the relaxation stopped because the step fell below the threshold.
+    pub converged: bool,
+    pub pass_ms: Option<PassMs>,
+}
+
+/// Which passes one submit records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Stages {
+    slice_frames: bool,
+    forward_map: bool,
+    relax: bool,
+    normals: bool,
+}
+
+impl Stages {
+    const ALL: Stages = Stages { slice_frames: true, forward_map: true, relax: true, normals: true };
+    const NONE: Stages = Stages { slice_frames: false, forward_map: false, relax: false, normals: false };
+}
+
+/// Where a relax dispatch reads `x` from or writes it to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Side {
+    Anchors,
+    Output,
+    Scratch,
+}
+
+/// The four (source, destination) pairs a relaxation uses; one bind group each.
+const RELAX_PAIRS: [(Side, Side); 4] =
+    [(Side::Anchors, Side::Output), (Side::Anchors, Side::Scratch), (Side::Output, Side::Scratch), (Side::Scratch, Side::Output)];
+
+fn pair_index(src: Side, dst: Side) -> usize {
+    RELAX_PAIRS.iter().position(|&p| p == (src, dst)).expect("relax only ping-pongs between the listed pairs")
+}
+
+/// Timestamp queries, two per pass (begin, end), when the device has them.
+struct Timestamps {
+    query_set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    period_ns: f64,
+}
+
+const PASS_COUNT: u32 = 4;
+const TIMESTAMP_BYTES: u64 = 8 * 2 * PASS_COUNT as u64;
+
+/// One model on one device. See the module docs.
+pub struct Engine {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipelines: Pipelines,
+    limits: BufferLimits,
+
+    vertex_count: u32,
+    slice_count: u32,
+    segment_count: usize,
+    component_count: usize,
+    /// Workgroup grid of the per-vertex passes and of slice_frames.
+    grid: (u32, u32),
+    slice_grid: (u32, u32),
+    schedule: RelaxRun,
+
+    segments: wgpu::Buffer,
+    components: wgpu::Buffer,
+    frames: wgpu::Buffer,
+    anchors: wgpu::Buffer,
+    positions: wgpu::Buffer,
+    normals: wgpu::Buffer,
+    control: wgpu::Buffer,
+    args: wgpu::Buffer,
+    args_slots: u64,
+
+    slice_frames_group: wgpu::BindGroup,
+    forward_map_group: wgpu::BindGroup,
+    relax_groups: Vec<wgpu::BindGroup>,
+    residual_groups: Vec<wgpu::BindGroup>,
+    control_group: wgpu::BindGroup,
+    finalize_group: wgpu::BindGroup,
+    normals_group: wgpu::BindGroup,
+    /// Kept for rebuilding the control bind group when the arguments buffer grows.
+    relax_params: wgpu::Buffer,
+
+    timestamps: Option<Timestamps>,
+    staging: Option<wgpu::Buffer>,
+    /// True when the last submit was a whole frame (so the timestamps describe one).
+    last_was_frame: bool,
+}
+
+impl Engine {
+    /// Uploads `model` to the context's device.
+    pub fn new(ctx: &GpuContext, model: &Model) -> Result<Engine> {
+        Engine::with_options(ctx, model, &EngineOptions::default())
+    }
+
+    pub fn with_options(ctx: &GpuContext, model: &Model, options: &EngineOptions) -> Result<Engine> {
+        let device_limits = ctx.device.limits();
+        let mut limits = BufferLimits::of(&device_limits);
+        if let Some(l) = options.limits {
+            limits = limits.min(l);
+        }
+        validate_model(model)?;
+
+        let v = model.vertex_count() as u64;
+        let schedule = RelaxRun::schedule(&model.params);
+        let plan = BufferPlan::new(model, &schedule);
+        plan.check(&limits)?;
+
+        let max_workgroups = options
+            .max_workgroups_per_dimension
+            .map_or(device_limits.max_compute_workgroups_per_dimension, |m| m.clamp(1, device_limits.max_compute_workgroups_per_dimension));
+        let grid = workgroup_grid(v as u32, max_workgroups, "skin vertices")?;
+        let slice_count = model.packed.slices.len() as u32;
+        let slice_grid = workgroup_grid(slice_count, max_workgroups, "muscle slices")?;
+
+        let device = ctx.device.clone();
+        let scope = ErrorScope::push(&device);
+        let pipelines = Pipelines::new(&device)?;
+
+        use wgpu::BufferUsages as U;
+        let init = |label: &str, contents: &[u8], usage: U| device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage });
+        let empty = |label: &str, size: u64, usage: U| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false });
+
+        let storage_in = U::STORAGE | U::COPY_DST;
+        let segments = init("segments", bytemuck::cast_slice(&Model::padded(&vec![Affine34::IDENTITY; model.body.skeleton.len()], Affine34::IDENTITY)), storage_in);
+        let components = init("components", bytemuck::cast_slice(&Model::padded(&vec![Affine34::IDENTITY; model.body.rigids.len()], Affine34::IDENTITY)), storage_in);
+        let muscles = init("muscles", bytemuck::cast_slice(&Model::padded(&model.packed.muscles, bytemuck::Zeroable::zeroed())), storage_in);
+        let slices = init("slices", bytemuck::cast_slice(&Model::padded(&model.packed.slices, bytemuck::Zeroable::zeroed())), storage_in);
+        let frames = empty("slice frames", plan.frames, U::STORAGE | U::COPY_SRC | U::COPY_DST);
+        let vertex_anchors = init("vertex anchors", bytemuck::cast_slice(&model.anchors), storage_in);
+        let anchors = empty("anchors", 16 * v, U::STORAGE | U::COPY_SRC | U::COPY_DST);
+        let positions = empty("positions", 16 * v, U::STORAGE | U::VERTEX | U::COPY_SRC | U::COPY_DST);
+        let scratch = empty("relax scratch", 16 * v, U::STORAGE);
+        let normals = empty("normals", 16 * v, U::STORAGE | U::VERTEX | U::COPY_SRC);
+        let spring_offsets = init("spring offsets", bytemuck::cast_slice(&model.spring_offsets), storage_in);
+        let springs = init("springs", bytemuck::cast_slice(&Model::padded(&model.springs, bytemuck::Zeroable::zeroed())), storage_in);
+        let triangles = init("triangles", bytemuck::cast_slice(&Model::padded(&model.skin.triangles, [0u32; 3])), storage_in);
+        let triangle_offsets = init("triangle offsets", bytemuck::cast_slice(&model.skin.triangle_offsets), storage_in);
+        let vertex_triangles = init("vertex triangles", bytemuck::cast_slice(&Model::padded(&model.skin.vertex_triangles, 0u32)), storage_in);
+        let relax_params = init("relax params", bytemuck::bytes_of(&model.relax_params), U::UNIFORM | U::COPY_DST);
+        let control = empty("control", std::mem::size_of::<ControlGpu>() as u64, U::STORAGE | U::COPY_SRC | U::COPY_DST);
+        let args_slots = schedule.slot_count();
+        let args = empty("indirect args", args_slots * ARGS_SLOT_BYTES, U::STORAGE | U::INDIRECT | U::COPY_DST);
+
+        let bind = |id, label: &str, buffers: &[&wgpu::Buffer]| pipelines.bind_group(&device, id, label, buffers);
+        let slice_frames_group = bind(PipelineId::SliceFrames, "slice_frames", &[&segments, &muscles, &slices, &frames]);
+        let forward_map_group = bind(PipelineId::ForwardMap, "forward_map", &[&components, &frames, &vertex_anchors, &anchors]);
+        let side = |s: Side| match s {
+            Side::Anchors => &anchors,
+            Side::Output => &positions,
+            Side::Scratch => &scratch,
+        };
+        let relax_groups = RELAX_PAIRS
+            .iter()
+            .map(|&(src, dst)| bind(PipelineId::Relax, "relax", &[&relax_params, &anchors, &spring_offsets, &springs, side(src), side(dst)]))
+            .collect();
+        let residual_groups = RELAX_PAIRS.iter().map(|&(src, dst)| bind(PipelineId::Residual, "residual", &[side(dst), side(src), &control])).collect();
+        let control_group = bind(PipelineId::Control, "control", &[&relax_params, &control, &args]);
+        let finalize_group = bind(PipelineId::Finalize, "finalize", &[&scratch, &positions]);
+        let normals_group = bind(PipelineId::Normals, "normals", &[&positions, &triangles, &triangle_offsets, &vertex_triangles, &normals]);
+
+        let timestamps = ctx.has_timestamps().then(|| Timestamps {
+            query_set: device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("pass timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 * PASS_COUNT }),
+            resolve: empty("timestamp resolve", TIMESTAMP_BYTES, U::QUERY_RESOLVE | U::COPY_SRC),
+            period_ns: ctx.queue.get_timestamp_period() as f64,
+        });
+        scope.pop("creating the GPU engine's buffers and pipelines")?;
+
+        Ok(Engine {
+            device,
+            queue: ctx.queue.clone(),
+            pipelines,
+            limits,
+            vertex_count: v as u32,
+            slice_count,
+            segment_count: model.body.skeleton.len(),
+            component_count: model.body.rigids.len(),
+            grid,
+            slice_grid,
+            schedule,
+            segments,
+            components,
+            frames,
+            anchors,
+            positions,
+            normals,
+            control,
+            args,
+            args_slots,
+            slice_frames_group,
+            forward_map_group,
+            relax_groups,
+            residual_groups,
+            control_group,
+            finalize_group,
+            normals_group,
+            relax_params,
+            timestamps,
+            staging: None,
+            last_was_frame: false,
+        })
+    }
+
+    /// Welded skin vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.vertex_count as usize
+    }
+
+    /// The output positions: `vec4<f32>` (w = 1) per welded vertex, usable as a vertex buffer.
+    pub fn positions_buffer(&self) -> &wgpu::Buffer {
+        &self.positions
+    }
+
+    /// The output normals: `vec4<f32>` (w = 0) per welded vertex, usable as a vertex buffer.
+    pub fn normals_buffer(&self) -> &wgpu::Buffer {
+        &self.normals
+    }
+
+    /// The limits this engine checked its buffers against.
+    pub fn limits(&self) -> BufferLimits {
+        self.limits
+    }
+
+    /// The relaxation schedule of the model (rig `skin_params`).
+    pub fn schedule(&self) -> RelaxRun {
+        self.schedule
+    }
+
+    /// One whole frame with the model's relaxation schedule, in one submit.
+    pub fn frame(&mut self, input: &FrameInput) -> Result<()> {
+        self.frame_with(input, self.schedule)
+    }
+
+    /// One whole frame with the given relaxation (e.g. `RelaxRun::exactly(64)`).
+    pub fn frame_with(&mut self, input: &FrameInput, run: RelaxRun) -> Result<()> {
+        self.upload_transforms(input)?;
+        self.submit(Stages::ALL, run)
+    }
+
+    /// slice_frames alone, from this input's segment transforms.
+    pub fn run_slice_frames(&mut self, input: &FrameInput) -> Result<()> {
+        self.upload_transforms(input)?;
+        self.submit(Stages { slice_frames: true, ..Stages::NONE }, RelaxRun::exactly(0))
+    }
+
+    /// forward_map alone, from this input's component transforms and either the given slice
+    /// frames (one per slice) or those already on the device.
+    pub fn run_forward_map(&mut self, input: &FrameInput, frames: Option<&[SliceFrame]>) -> Result<()> {
+        self.upload_transforms(input)?;
+        if let Some(f) = frames {
+            if f.len() != self.slice_count as usize {
+                return Err(Error::input("slice frames", format!("{} given, the model has {} slices", f.len(), self.slice_count)));
+            }
+            if !f.is_empty() {
+                self.queue.write_buffer(&self.frames, 0, bytemuck::cast_slice(f));
+            }
+        }
+        self.submit(Stages { forward_map: true, ..Stages::NONE }, RelaxRun::exactly(0))
+    }
+
+    /// relax alone (with its checks and finalize), starting from `x = anchors`, one per vertex.
+    pub fn run_relax(&mut self, anchors: &[[f32; 4]], run: RelaxRun) -> Result<()> {
+        self.check_vertex_array("anchors", anchors.len())?;
+        self.queue.write_buffer(&self.anchors, 0, bytemuck::cast_slice(anchors));
+        self.submit(Stages { relax: true, ..Stages::NONE }, run)
+    }
+
+    /// normals alone, of the given positions, one per vertex.
+    pub fn run_normals(&mut self, positions: &[[f32; 4]]) -> Result<()> {
+        self.check_vertex_array("positions", positions.len())?;
+        self.queue.write_buffer(&self.positions, 0, bytemuck::cast_slice(positions));
+        self.submit(Stages { normals: true, ..Stages::NONE }, RelaxRun::exactly(0))
+    }
+
+    /// Positions, normals and the relaxation's outcome of the last submit, copied to the host.
+    pub fn read_back(&mut self) -> Result<FrameResult> {
+        let v = 16 * self.vertex_count as u64;
+        let control_size = std::mem::size_of::<ControlGpu>() as u64;
+        let ts = self.timestamps.as_ref().filter(|_| self.last_was_frame).map(|t| t.resolve.clone());
+        let mut parts: Vec<(&wgpu::Buffer, u64)> = vec![(&self.positions, v), (&self.normals, v), (&self.control, control_size)];
+        if let Some(ts) = &ts {
+            parts.push((ts, TIMESTAMP_BYTES));
+        }
+        let parts: Vec<(wgpu::Buffer, u64)> = parts.into_iter().map(|(b, s)| (b.clone(), s)).collect();
+        let bytes = self.read_buffers(&parts)?;
+        let control: ControlGpu = bytemuck::pod_read_unaligned(&bytes[2]);
+        let pass_ms = (bytes.len() > 3).then(|| {
+            let t: Vec<u64> = bytes[3].chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect();
+            let period = self.timestamps.as_ref().map_or(1.0, |t| t.period_ns);
+            let ms = |k: usize| t[2 * k + 1].saturating_sub(t[2 * k]) as f64 * period * 1e-6;
+            PassMs { slice_frames: ms(0), forward_map: ms(1), relax: ms(2), normals: ms(3) }
+        });
+        Ok(FrameResult {
+            positions: bytemuck::pod_collect_to_vec(&bytes[0]),
+            normals: bytemuck::pod_collect_to_vec(&bytes[1]),
+            iterations: control.iterations,
+            residual: control.residual,
+            converged: control.converged != 0,
+            pass_ms,
+        })
+    }
+
+    /// The slice frames of the last slice_frames pass (or as uploaded by `run_forward_map`).
+    pub fn read_slice_frames(&mut self) -> Result<Vec<SliceFrame>> {
+        if self.slice_count == 0 {
+            return Ok(Vec::new());
+        }
+        let size = self.slice_count as u64 * std::mem::size_of::<SliceFrame>() as u64;
+        let bytes = self.read_buffers(&[(self.frames.clone(), size)])?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes[0]))
+    }
+
+    /// The anchors `A` of the last forward_map pass (or as uploaded by `run_relax`).
+    pub fn read_anchors(&mut self) -> Result<Vec<[f32; 4]>> {
+        let bytes = self.read_buffers(&[(self.anchors.clone(), 16 * self.vertex_count as u64)])?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes[0]))
+    }
+
+    fn check_vertex_array(&self, what: &str, len: usize) -> Result<()> {
+        if len != self.vertex_count as usize {
+            return Err(Error::input(what, format!("{len} given, the skin has {} vertices", self.vertex_count)));
+        }
+        Ok(())
+    }
+
+    fn upload_transforms(&mut self, input: &FrameInput) -> Result<()> {
+        if input.segment_world.len() != self.segment_count {
+            return Err(Error::input(
+                "frame input: segment_world",
+                format!("{} transforms given, the body has {} segments", input.segment_world.len(), self.segment_count),
+            ));
+        }
+        if input.component_world.len() != self.component_count {
+            return Err(Error::input(
+                "frame input: component_world",
+                format!("{} transforms given, the body has {} rigid components", input.component_world.len(), self.component_count),
+            ));
+        }
+        if !input.segment_world.is_empty() {
+            self.queue.write_buffer(&self.segments, 0, bytemuck::cast_slice(&input.segment_world));
+        }
+        if !input.component_world.is_empty() {
+            self.queue.write_buffer(&self.components, 0, bytemuck::cast_slice(&input.component_world));
+        }
+        Ok(())
+    }
+
+    /// Grows the indirect-arguments buffer (and the one bind group that holds it) when a run
+    /// needs more slots than any before it. Not per frame: only when the capacity grows.
+    fn ensure_args(&mut self, run: &RelaxRun) -> Result<()> {
+        let slots = run.slot_count();
+        if slots <= self.args_slots {
+            return Ok(());
+        }
+        let slots = slots.max(2 * self.args_slots);
+        let size = slots * ARGS_SLOT_BYTES;
+        check_binding(&self.limits, "indirect dispatch arguments", size, "ask for fewer relax iterations per frame")?;
+        let scope = ErrorScope::push(&self.device);
+        self.args = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("indirect args"),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        self.control_group = self.pipelines.bind_group(&self.device, PipelineId::Control, "control", &[&self.relax_params, &self.control, &self.args]);
+        scope.pop("growing the indirect-arguments buffer")?;
+        self.args_slots = slots;
+        Ok(())
+    }
+
+    /// Records the chosen passes and submits them once.
+    fn submit(&mut self, stages: Stages, run: RelaxRun) -> Result<()> {
+        if stages.relax {
+            self.ensure_args(&run)?;
+            let args = run.initial_args(self.grid);
+            self.queue.write_buffer(&self.args, 0, bytemuck::cast_slice(&args));
+            self.queue.write_buffer(&self.control, 0, bytemuck::bytes_of(&run.initial_control(self.grid)));
+        }
+        let scope = ErrorScope::push(&self.device);
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sinew frame") });
+        let timed = stages == Stages::ALL && self.timestamps.is_some();
+        let timestamp_writes = |k: u32| {
+            self.timestamps.as_ref().filter(|_| timed).map(|t| wgpu::ComputePassTimestampWrites {
+                query_set: &t.query_set,
+                beginning_of_pass_write_index: Some(2 * k),
+                end_of_pass_write_index: Some(2 * k + 1),
+            })
+        };
+        let pass_desc = |label, k| wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: timestamp_writes(k) };
+
+        if stages.slice_frames {
+            let mut pass = encoder.begin_compute_pass(&pass_desc("slice_frames", 0));
+            // No muscles: an empty pass (it still carries the timestamps).
+            if self.slice_count > 0 {
+                pass.set_pipeline(self.pipelines.pipeline(PipelineId::SliceFrames));
+                pass.set_bind_group(0, &self.slice_frames_group, &[]);
+                pass.dispatch_workgroups(self.slice_grid.0, self.slice_grid.1, 1);
+            }
+        }
+        if stages.forward_map {
+            let mut pass = encoder.begin_compute_pass(&pass_desc("forward_map", 1));
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::ForwardMap));
+            pass.set_bind_group(0, &self.forward_map_group, &[]);
+            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+        }
+        if stages.relax {
+            if run.iterations == 0 {
+                // No iteration: the result is the start, x = A.
+                encoder.copy_buffer_to_buffer(&self.anchors, 0, &self.positions, 0, 16 * self.vertex_count as u64);
+            }
+            let mut pass = encoder.begin_compute_pass(&pass_desc("relax", 2));
+            self.record_relax(&mut pass, &run);
+        }
+        if stages.normals {
+            let mut pass = encoder.begin_compute_pass(&pass_desc("normals", 3));
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::Normals));
+            pass.set_bind_group(0, &self.normals_group, &[]);
+            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+        }
+        if timed {
+            let t = self.timestamps.as_ref().expect("timed implies timestamps");
+            encoder.resolve_query_set(&t.query_set, 0..2 * PASS_COUNT, &t.resolve, 0);
+        }
+        self.queue.submit([encoder.finish()]);
+        scope.pop("recording or submitting a frame")?;
+        self.last_was_frame = stages == Stages::ALL;
+        Ok(())
+    }
+
+    /// The relaxation: every iteration an indirect dispatch, checks after the iterations the
+    /// schedule names, then the (normally disarmed) finalize copy. See `super::schedule`.
+    fn record_relax(&self, pass: &mut wgpu::ComputePass<'_>, run: &RelaxRun) {
+        let mut src = Side::Anchors;
+        let mut check = 0;
+        for it in 1..=run.iterations {
+            let dst = if run.writes_output(it) { Side::Output } else { Side::Scratch };
+            let pair = pair_index(src, dst);
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::Relax));
+            pass.set_bind_group(0, &self.relax_groups[pair], &[]);
+            pass.dispatch_workgroups_indirect(&self.args, run.relax_slot(it) * ARGS_SLOT_BYTES);
+            if run.checks_after(it) {
+                pass.set_pipeline(self.pipelines.pipeline(PipelineId::Residual));
+                pass.set_bind_group(0, &self.residual_groups[pair], &[]);
+                pass.dispatch_workgroups_indirect(&self.args, run.residual_slot(check) * ARGS_SLOT_BYTES);
+                pass.set_pipeline(self.pipelines.pipeline(PipelineId::Control));
+                pass.set_bind_group(0, &self.control_group, &[]);
+                pass.dispatch_workgroups(1, 1, 1);
+                check += 1;
+            }
+            src = dst;
+        }
+        // Only an early stop can leave the result in the scratch buffer.
+        if run.early_stop && run.iterations > 1 {
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::Finalize));
+            pass.set_bind_group(0, &self.finalize_group, &[]);
+            pass.dispatch_workgroups_indirect(&self.args, run.finalize_slot() * ARGS_SLOT_BYTES);
+        }
+    }
+
+    /// Copies `(buffer, bytes)` parts into the staging buffer in one submit and maps it.
+    fn read_buffers(&mut self, parts: &[(wgpu::Buffer, u64)]) -> Result<Vec<Vec<u8>>> {
+        let total: u64 = parts.iter().map(|p| p.1).sum();
+        if self.staging.as_ref().is_none_or(|s| s.size() < total) {
+            if total > self.limits.max_buffer_size {
+                return Err(Error::Limit {
+                    what: "read-back staging buffer".into(),
+                    needed: total,
+                    limit: "max_buffer_size",
+                    available: self.limits.max_buffer_size,
+                    advice: "read positions and normals from their buffers on the device instead".into(),
+                });
+            }
+            let scope = ErrorScope::push(&self.device);
+            self.staging = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("read-back staging"),
+                size: total,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+            scope.pop("creating the read-back buffer")?;
+        }
+        let staging = self.staging.as_ref().expect("created above");
+        let scope = ErrorScope::push(&self.device);
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sinew read-back") });
+        let mut offset = 0;
+        for (buffer, size) in parts {
+            encoder.copy_buffer_to_buffer(buffer, 0, staging, offset, *size);
+            offset += size;
+        }
+        self.queue.submit([encoder.finish()]);
+        let slice = staging.slice(0..total);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
+        rx.recv()
+            .map_err(|_| Error::Gpu("the read-back mapping was dropped".into()))?
+            .map_err(|e| Error::Gpu(format!("mapping the read-back buffer: {e}")))?;
+        let out = {
+            let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("reading the mapped buffer: {e}")))?;
+            let mut out = Vec::with_capacity(parts.len());
+            let mut at = 0usize;
+            for (_, size) in parts {
+                out.push(view[at..at + *size as usize].to_vec());
+                at += *size as usize;
+            }
+            out
+        };
+        staging.unmap();
+        scope.pop("reading results back")?;
+        Ok(out)
+    }
+
+    /// The workgroup grid of the per-vertex passes (x, y).
+    pub fn vertex_grid(&self) -> (u32, u32) {
+        self.grid
+    }
+}
+
+/// Validation and out-of-memory errors of a block of device calls, as `Error::Gpu` rather
+/// than wgpu's default (a panic in the uncaptured-error handler).
+struct ErrorScope {
+    validation: wgpu::ErrorScopeGuard,
+    memory: wgpu::ErrorScopeGuard,
+}
+
+impl ErrorScope {
+    fn push(device: &wgpu::Device) -> ErrorScope {
+        let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        ErrorScope { validation, memory }
+    }
+
+    /// Pops both scopes (innermost first) and reports the first error.
+    fn pop(self, what: &str) -> Result<()> {
+        let validation = pollster::block_on(self.validation.pop());
+        let memory = pollster::block_on(self.memory.pop());
+        match validation.or(memory) {
+            Some(e) => Err(Error::Gpu(format!("{what}: {e}"))),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Workgroups for `count` invocations: a row when it fits one dimension, else a 2D grid.
+fn workgroup_grid(count: u32, max_per_dimension: u32, what: &str) -> Result<(u32, u32)> {
+    let groups = count.div_ceil(WORKGROUP_SIZE);
+    if groups <= max_per_dimension {
+        return Ok((groups, 1));
+    }
+    let x = max_per_dimension;
+    let y = groups.div_ceil(x);
+    if y > max_per_dimension {
+        return Err(Error::Limit {
+            what: format!("{count} {what}"),
+            needed: groups as u64,
+            limit: "max_compute_workgroups_per_dimension (squared)",
+            available: max_per_dimension as u64 * max_per_dimension as u64,
+            advice: "split the skin into smaller parts".into(),
+        });
+    }
+    Ok((x, y))
+}
+
+/// The size of every buffer an engine binds, checked before any is created.
+struct BufferPlan {
+    items: Vec<(String, u64, String)>,
+    frames: u64,
+}
+
+impl BufferPlan {
+    fn new(model: &Model, schedule: &RelaxRun) -> BufferPlan {
+        let v = model.vertex_count() as u64;
+        let per_vertex_advice = |bytes_per: u64| {
+            format!("decimate or split the skin (each vertex needs {bytes_per} bytes here), use an adapter with larger storage bindings (`sinew info`), or --backend cpu")
+        };
+        let frames = model.packed.slices.len().max(1) as u64 * std::mem::size_of::<SliceFrame>() as u64;
+        let mut items = vec![
+            (format!("skin positions ({v} vertices x 16 bytes)"), 16 * v, per_vertex_advice(16)),
+            (format!("virtual anchors ({v} vertices x 16 bytes)"), v * std::mem::size_of::<VertexAnchor>() as u64, per_vertex_advice(16)),
+            (format!("spring offsets ({} entries)", v + 1), 4 * (v + 1), per_vertex_advice(4)),
+            (
+                format!("springs ({} directed edges x 12 bytes)", model.springs.len()),
+                12 * model.springs.len().max(1) as u64,
+                "decimate or split the skin, use an adapter with larger storage bindings, or --backend cpu".into(),
+            ),
+            (
+                format!("triangles ({} x 12 bytes)", model.skin.triangles.len()),
+                12 * model.skin.triangles.len().max(1) as u64,
+                "decimate or split the skin, use an adapter with larger storage bindings, or --backend cpu".into(),
+            ),
+            (format!("vertex triangles ({} entries)", model.skin.vertex_triangles.len()), 4 * model.skin.vertex_triangles.len().max(1) as u64, per_vertex_advice(12)),
+            (format!("slice frames ({} slices)", model.packed.slices.len()), frames, "use fewer muscle slices".into()),
+            (format!("muscles ({})", model.packed.muscles.len()), 112 * model.packed.muscles.len().max(1) as u64, "use fewer muscles".into()),
+            (format!("segment transforms ({})", model.body.skeleton.len()), 48 * model.body.skeleton.len().max(1) as u64, "use fewer segments".into()),
+            (format!("component transforms ({})", model.body.rigids.len()), 48 * model.body.rigids.len().max(1) as u64, "use fewer components".into()),
+            (
+                format!("indirect dispatch arguments ({} iterations)", schedule.iterations),
+                schedule.slot_count() * ARGS_SLOT_BYTES,
+                "ask for fewer relax iterations per frame".into(),
+            ),
+        ];
+        items.sort_by_key(|i| std::cmp::Reverse(i.1));
+        BufferPlan { items, frames }
+    }
+
+    fn check(&self, limits: &BufferLimits) -> Result<()> {
+        for (what, size, advice) in &self.items {
+            check_binding(limits, what, *size, advice)?;
+        }
+        Ok(())
+    }
+}
+
+/// A buffer bound whole must fit both the binding limit and the buffer limit.
+fn check_binding(limits: &BufferLimits, what: &str, size: u64, advice: &str) -> Result<()> {
+    let (limit, available) = if limits.max_storage_buffer_binding_size <= limits.max_buffer_size {
+        ("max_storage_buffer_binding_size", limits.max_storage_buffer_binding_size)
+    } else {
+        ("max_buffer_size", limits.max_buffer_size)
+    };
+    if size > available {
+        return Err(Error::Limit { what: what.to_string(), needed: size, limit, available, advice: advice.to_string() });
+    }
+    Ok(())
+}
+
+/// Every index the shaders follow must be in range: a model built by hand (or a bug upstream)
+/// must come back as an error naming the entry, not as a read of the wrong vertex.
+fn validate_model(model: &Model) -> Result<()> {
+    let v = model.vertex_count();
+    if v == 0 {
+        return Err(Error::input("model.skin", "the skin has no vertices; there is nothing to deform"));
+    }
+    if v > u32::MAX as usize / 2 {
+        return Err(Error::input("model.skin", format!("{v} vertices do not fit 32-bit indices")));
+    }
+    let csr = |name: &str, offsets: &[u32], len: usize| -> Result<()> {
+        if offsets.len() != v + 1 || offsets[0] != 0 || offsets[v] as usize != len || offsets.windows(2).any(|w| w[0] > w[1]) {
+            return Err(Error::input(format!("model.{name}"), format!("not a CSR index of {v} vertices over {len} entries")));
+        }
+        Ok(())
+    };
+    csr("spring_offsets", &model.spring_offsets, model.springs.len())?;
+    csr("skin.triangle_offsets", &model.skin.triangle_offsets, model.skin.vertex_triangles.len())?;
+    if let Some(e) = model.springs.iter().position(|s| s.neighbour as usize >= v) {
+        return Err(Error::input(format!("model.springs[{e}].neighbour"), format!("{} is not a vertex (the skin has {v})", model.springs[e].neighbour)));
+    }
+    if let Some(t) = model.skin.triangles.iter().position(|t| t.iter().any(|&i| i as usize >= v)) {
+        return Err(Error::input(format!("model.skin.triangles[{t}]"), format!("{:?} names a vertex past {v}", model.skin.triangles[t])));
+    }
+    let tri = model.skin.triangles.len();
+    if let Some(e) = model.skin.vertex_triangles.iter().position(|&t| t as usize >= tri) {
+        return Err(Error::input(format!("model.skin.vertex_triangles[{e}]"), format!("no triangle {} (there are {tri})", model.skin.vertex_triangles[e])));
+    }
+    if model.anchors.len() != v {
+        return Err(Error::input("model.anchors", format!("{} anchors for {v} vertices", model.anchors.len())));
+    }
+    let slices = &model.packed.slices;
+    let muscles = &model.packed.muscles;
+    let segments = model.body.skeleton.len();
+    for (i, a) in model.anchors.iter().enumerate() {
+        let k = a.index() as usize;
+        let ok = if a.is_muscle() {
+            // A section is slices k and k+1 of one muscle.
+            k + 1 < slices.len() && slices[k].muscle == slices[k + 1].muscle
+        } else {
+            k < model.body.rigids.len()
+        };
+        if !ok {
+            let what = if a.is_muscle() { "muscle section" } else { "rigid component" };
+            return Err(Error::input(format!("model.anchors[{i}]"), format!("no {what} {k}")));
+        }
+    }
+    for (i, m) in muscles.iter().enumerate() {
+        let bad_segment = m.segments.iter().chain([&m.fallback_segment]).any(|&s| s as usize >= segments);
+        let bad_slices = (m.slice_base + m.slice_count) as usize > slices.len() || m.slice_count < 2;
+        if bad_segment || bad_slices {
+            return Err(Error::input(format!("model.packed.muscles[{i}]"), "segment or slice range out of bounds"));
+        }
+    }
+    if let Some(s) = slices.iter().position(|s| s.muscle as usize >= muscles.len()) {
+        return Err(Error::input(format!("model.packed.slices[{s}].muscle"), "no such muscle"));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_is_a_row_until_it_must_wrap() {
+        assert_eq!(workgroup_grid(1, 65535, "v").unwrap(), (1, 1));
+        assert_eq!(workgroup_grid(64 * 65535, 65535, "v").unwrap(), (65535, 1));
+        let (x, y) = workgroup_grid(64 * 65535 + 1, 65535, "v").unwrap();
+        assert_eq!((x, y), (65535, 2));
+        // A small limit wraps into rows that cover every invocation.
+        let (x, y) = workgroup_grid(1000, 4, "v").unwrap();
+        assert!(x * y * WORKGROUP_SIZE >= 1000 && x <= 4 && y <= 4);
+        assert!(matches!(workgroup_grid(10_000, 4, "v"), Err(Error::Limit { .. })));
+    }
+
+    #[test]
+    fn every_relax_pair_has_a_bind_group() {
+        // The ping-pong only ever uses these pairs: A -> either, then alternating.
+        for n in 1..6u32 {
+            let run = RelaxRun::exactly(n);
+            let mut src = Side::Anchors;
+            for it in 1..=n {
+                let dst = if run.writes_output(it) { Side::Output } else { Side::Scratch };
+                assert_ne!(src, dst);
+                let _ = pair_index(src, dst);
+                src = dst;
+            }
+            assert_eq!(src, Side::Output, "the last iteration writes the output");
+        }
+    }
+}

@@ -1,0 +1,162 @@
+//! Every compute pipeline in one table: its name (the shader's stem, the `cpu::` twin's name),
+//! its WGSL source (`common.wgsl` followed by the pass), and its bindings in binding order.
+//! Bind group layouts and pipelines are built from this table and nowhere else, so a binding
+//! is declared exactly once on the Rust side (the tests check the table against naga's
+//! reflection of each shader).
+
+use crate::error::{Error, Result};
+
+use super::{TRUSTED_SHADERS, WORKGROUP_SIZE};
+
+/// How a pass sees one binding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    /// `var<uniform>`.
+    Uniform,
+    /// `var<storage, read>`.
+    ReadOnly,
+    /// `var<storage, read_write>`.
+    ReadWrite,
+}
+
+/// One pipeline: group 0 holds `bindings` at binding 0, 1, ...; the entry point is `main`.
+#[derive(Clone, Copy, Debug)]
+pub struct PipelineDecl {
+    pub name: &'static str,
+    pub source: &'static str,
+    pub bindings: &'static [BindingKind],
+}
+
+/// The shared WGSL prelude: structs, constants, helpers.
+pub const COMMON_WGSL: &str = include_str!("../../shaders/common.wgsl");
+
+macro_rules! pipeline {
+    ($name:ident, [$($kind:ident),* $(,)?]) => {
+        PipelineDecl {
+            name: stringify!($name),
+            source: concat!(
+                include_str!("../../shaders/common.wgsl"),
+                include_str!(concat!("../../shaders/", stringify!($name), ".wgsl"))
+            ),
+            bindings: &[$(BindingKind::$kind),*],
+        }
+    };
+}
+
+/// Names for the rows of [`PIPELINES`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PipelineId {
+    SliceFrames = 0,
+    ForwardMap = 1,
+    Relax = 2,
+    Residual = 3,
+    Control = 4,
+    Finalize = 5,
+    Normals = 6,
+}
+
+/// The table. Binding order is the shader's `@binding(n)` order.
+pub const PIPELINES: [PipelineDecl; 7] = [
+    // segments, muscles, slices -> frames
+    pipeline!(slice_frames, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
+    // components, frames, vertex anchors -> anchors A
+    pipeline!(forward_map, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
+    // params, anchors A, spring offsets, springs, x -> x_out
+    pipeline!(relax, [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
+    // x_new, x_old -> control (atomic max of the step)
+    pipeline!(residual, [ReadOnly, ReadOnly, ReadWrite]),
+    // params -> control, indirect arguments
+    pipeline!(control, [Uniform, ReadWrite, ReadWrite]),
+    // scratch -> positions
+    pipeline!(finalize, [ReadOnly, ReadWrite]),
+    // positions, triangles, triangle offsets, vertex triangles -> normals
+    pipeline!(normals, [ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
+];
+
+/// The built pipelines, indexed by [`PipelineId`].
+pub struct Pipelines {
+    pub layouts: Vec<wgpu::BindGroupLayout>,
+    pub pipelines: Vec<wgpu::ComputePipeline>,
+}
+
+impl Pipelines {
+    /// Builds every row of the table. Shader or layout errors come back as `Error::Gpu` (the
+    /// caller holds an error scope around this).
+    pub fn new(device: &wgpu::Device) -> Result<Pipelines> {
+        let mut layouts = Vec::with_capacity(PIPELINES.len());
+        let mut pipelines = Vec::with_capacity(PIPELINES.len());
+        for decl in &PIPELINES {
+            let entries: Vec<wgpu::BindGroupLayoutEntry> = decl
+                .bindings
+                .iter()
+                .enumerate()
+                .map(|(i, kind)| wgpu::BindGroupLayoutEntry {
+                    binding: i as u32,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: match kind {
+                            BindingKind::Uniform => wgpu::BufferBindingType::Uniform,
+                            BindingKind::ReadOnly => wgpu::BufferBindingType::Storage { read_only: true },
+                            BindingKind::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                        },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                })
+                .collect();
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(decl.name), entries: &entries });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(decl.name),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let module = shader_module(device, decl);
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(decl.name),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[("WORKGROUP_SIZE", WORKGROUP_SIZE as f64)],
+                    // Every shader writes shared memory before reading it.
+                    zero_initialize_workgroup_memory: false,
+                },
+                cache: None,
+            });
+            layouts.push(layout);
+            pipelines.push(pipeline);
+        }
+        if layouts.len() != PIPELINES.len() {
+            return Err(Error::Gpu("pipeline table was not built completely".into()));
+        }
+        Ok(Pipelines { layouts, pipelines })
+    }
+
+    pub fn layout(&self, id: PipelineId) -> &wgpu::BindGroupLayout {
+        &self.layouts[id as usize]
+    }
+
+    pub fn pipeline(&self, id: PipelineId) -> &wgpu::ComputePipeline {
+        &self.pipelines[id as usize]
+    }
+
+    /// A bind group for pipeline `id` with `buffers` bound whole, in binding order.
+    pub fn bind_group(&self, device: &wgpu::Device, id: PipelineId, label: &str, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> =
+            buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+        device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout: self.layout(id), entries: &entries })
+    }
+}
+
+/// One shader module; the only place that chooses checked or trusted compilation.
+fn shader_module(device: &wgpu::Device, decl: &PipelineDecl) -> wgpu::ShaderModule {
+    let desc = wgpu::ShaderModuleDescriptor { label: Some(decl.name), source: wgpu::ShaderSource::Wgsl(decl.source.into()) };
+    if TRUSTED_SHADERS {
+        // SAFETY: the shaders are ours, validated by naga in the tests, and the engine checks
+        // every index it uploads (neighbours, triangles, anchors) against its array first.
+        unsafe { device.create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked()) }
+    } else {
+        device.create_shader_module(desc)
+    }
+}

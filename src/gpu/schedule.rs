@@ -1,0 +1,157 @@
+//! How a relaxation runs on the GPU without the CPU in the loop (SPEC §5.4).
+//!
+//! All `iterations` relax dispatches of a frame are recorded up front, each as an *indirect*
+//! dispatch whose workgroup counts live in one small arguments buffer. Every `check_every`
+//! iterations, and after the last, a residual dispatch folds the largest step into
+//! [`ControlGpu`] and a one-thread control dispatch compares it with the threshold. Once it is
+//! below, the control pass writes zero workgroup counts into the arguments of every relax and
+//! residual dispatch still to come: they run as no-ops, and the frame needs no round trip.
+//!
+//! The arguments buffer holds one slot (3 × u32: x, y, z workgroups) per dispatch:
+//! relax iteration `it` (1-based) at slot `it - 1`, the residual of check `c` at slot
+//! `iterations + c`, and the finalize copy at slot `iterations + checks`.
+
+use bytemuck::{Pod, Zeroable};
+
+/// GPU-side state of one relaxation. WGSL twin: `struct Control` in `common.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable, Default)]
+pub struct ControlGpu {
+    /// Largest step of the current check, as `f32` bits (`atomicMax` by residual.wgsl).
+    pub residual_bits: u32,
+    /// Iterations run, as of the last check.
+    pub iterations: u32,
+    /// The largest step at the last check.
+    pub residual: f32,
+    /// 1 once the step fell below the threshold.
+    pub converged: u32,
+    /// Checks done so far.
+    pub checks: u32,
+    /// The schedule: iterations requested, check interval, whether to stop early, checks.
+    pub total_iterations: u32,
+    pub check_every: u32,
+    pub early_stop: u32,
+    pub check_count: u32,
+    /// Workgroup grid of the per-vertex passes, for arming the finalize dispatch.
+    pub workgroups_x: u32,
+    pub workgroups_y: u32,
+    pub _pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<ControlGpu>() == 48);
+
+/// Bytes of one indirect dispatch's arguments.
+pub const ARGS_SLOT_BYTES: u64 = 12;
+
+/// What one relaxation runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RelaxRun {
+    /// Iterations at most.
+    pub iterations: u32,
+    /// Check the step every this many iterations (and after the last); 0 is taken as 1.
+    pub check_every: u32,
+    /// Stop when the step falls below `RelaxParams::step_threshold`. Off: exactly `iterations`.
+    pub early_stop: bool,
+}
+
+impl RelaxRun {
+    /// The model's own schedule (rig `skin_params`).
+    pub fn schedule(params: &crate::model::SkinParams) -> RelaxRun {
+        RelaxRun { iterations: params.iterations, check_every: params.check_every, early_stop: true }
+    }
+
+    /// Exactly `iterations` iterations, no early stop (conformance, benchmarks).
+    pub fn exactly(iterations: u32) -> RelaxRun {
+        RelaxRun { iterations, check_every: u32::MAX, early_stop: false }
+    }
+
+    pub fn check_every(&self) -> u32 {
+        self.check_every.max(1)
+    }
+
+    /// Number of convergence checks: one per `check_every` iterations plus one after the last.
+    pub fn check_count(&self) -> u32 {
+        if self.iterations == 0 {
+            0
+        } else {
+            self.iterations.div_ceil(self.check_every())
+        }
+    }
+
+    /// Is there a check right after iteration `it` (1-based)? Same rule as `cpu::relax`.
+    pub fn checks_after(&self, it: u32) -> bool {
+        it % self.check_every() == 0 || it == self.iterations
+    }
+
+    /// Argument slots needed: every relax and residual dispatch, and finalize.
+    pub fn slot_count(&self) -> u64 {
+        self.iterations as u64 + self.check_count() as u64 + 1
+    }
+
+    pub fn relax_slot(&self, it: u32) -> u64 {
+        it as u64 - 1
+    }
+
+    pub fn residual_slot(&self, check: u32) -> u64 {
+        self.iterations as u64 + check as u64
+    }
+
+    pub fn finalize_slot(&self) -> u64 {
+        self.iterations as u64 + self.check_count() as u64
+    }
+
+    /// Does iteration `it` write the output buffer (else the scratch buffer)? The parity is
+    /// chosen so that the last scheduled iteration always writes the output.
+    pub fn writes_output(&self, it: u32) -> bool {
+        (self.iterations - it) % 2 == 0
+    }
+
+    /// The initial arguments: every relax and residual dispatch over the whole grid, finalize off.
+    pub fn initial_args(&self, grid: (u32, u32)) -> Vec<[u32; 3]> {
+        let mut args = vec![[grid.0, grid.1, 1]; self.slot_count() as usize];
+        args[self.finalize_slot() as usize] = [0, 0, 0];
+        args
+    }
+
+    /// The initial control state.
+    pub fn initial_control(&self, grid: (u32, u32)) -> ControlGpu {
+        ControlGpu {
+            total_iterations: self.iterations,
+            check_every: self.check_every(),
+            early_stop: self.early_stop as u32,
+            check_count: self.check_count(),
+            workgroups_x: grid.0,
+            workgroups_y: grid.1,
+            ..ControlGpu::default()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The check schedule must be the CPU's: every `check_every` and after the last iteration.
+    #[test]
+    fn checks_match_the_cpu_rule() {
+        for (n, every) in [(0u32, 8u32), (1, 8), (8, 8), (9, 8), (64, 8), (64, 3), (5, 0), (7, 1)] {
+            let run = RelaxRun { iterations: n, check_every: every, early_stop: true };
+            let at: Vec<u32> = (1..=n).filter(|&it| run.checks_after(it)).collect();
+            assert_eq!(at.len() as u32, run.check_count(), "n {n} every {every}");
+            // control.wgsl derives the iteration of check c as min((c+1) * every, n).
+            for (c, &it) in at.iter().enumerate() {
+                assert_eq!(it, ((c as u32 + 1) * run.check_every()).min(n));
+            }
+            if n > 0 {
+                assert!(run.writes_output(n));
+                assert_eq!(run.finalize_slot() + 1, run.slot_count());
+            }
+        }
+    }
+
+    #[test]
+    fn exactly_checks_once_at_the_end() {
+        let run = RelaxRun::exactly(64);
+        assert_eq!(run.check_count(), 1);
+        assert!(run.checks_after(64) && !run.checks_after(63));
+    }
+}

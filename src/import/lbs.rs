@@ -1,0 +1,85 @@
+//! Linear blend skinning (LBS), the deformation every glTF viewer applies:
+//!
+//! ```text
+//! x = Σ_j w_j · (global(joint_j) · inverse_bind_j) · x_bind
+//! ```
+//!
+//! `inverse_bind_j` takes a bind-pose point into joint `j`'s frame at bind time and
+//! `global(joint_j)` takes it back out at the current pose, so the bind pose reproduces the
+//! mesh as stored, and each vertex follows a weighted average of its joints' rigid motions.
+//! Transforms are chained and blended in f64 and rounded once to f32, so a long chain (the
+//! horse's tail is 8 nodes deep under 3 more) adds no error of its own.
+
+use glam::{DAffine3, DVec3, Vec3};
+use rayon::prelude::*;
+
+use super::clip::LocalTrs;
+use super::gltf::{GltfAsset, JointNode};
+
+/// World transform of every node of a parents-first hierarchy for the given local transforms:
+/// `global(i) = global(parent(i)) * local(i)`.
+pub fn global_transforms(joints: &[JointNode], locals: &[LocalTrs]) -> Vec<DAffine3> {
+    let mut out: Vec<DAffine3> = Vec::with_capacity(joints.len());
+    for (j, l) in joints.iter().zip(locals) {
+        let local = l.to_daffine();
+        out.push(match j.parent {
+            Some(p) => out[p] * local,
+            None => local,
+        });
+    }
+    out
+}
+
+/// World transform of every node at the bind pose: a skin joint's is its inverse bind
+/// matrix inverted; any other node's follows from its parent and its rest transform.
+pub fn bind_globals(asset: &GltfAsset) -> Vec<DAffine3> {
+    let mut out: Vec<DAffine3> = Vec::with_capacity(asset.joints.len());
+    for j in &asset.joints {
+        let g = match j.skin_joint {
+            Some(k) => asset.inverse_bind[k].as_daffine3().inverse(),
+            None => {
+                let local = j.rest.to_daffine();
+                match j.parent {
+                    Some(p) => out[p] * local,
+                    None => local,
+                }
+            }
+        };
+        out.push(g);
+    }
+    out
+}
+
+/// Per skin joint, the skinning matrix `global(joint) * inverse_bind`.
+pub fn joint_matrices(asset: &GltfAsset, locals: &[LocalTrs]) -> Vec<DAffine3> {
+    let globals = global_transforms(&asset.joints, locals);
+    asset
+        .skin_joints
+        .iter()
+        .zip(&asset.inverse_bind)
+        .map(|(&j, ibm)| globals[j] * ibm.as_daffine3())
+        .collect()
+}
+
+/// The welded skin's positions under linear blend skinning at these joint locals.
+pub fn skin_positions(asset: &GltfAsset, locals: &[LocalTrs]) -> Vec<Vec3> {
+    let mats = joint_matrices(asset, locals);
+    (0..asset.positions.len())
+        .into_par_iter()
+        .map(|v| {
+            let x = asset.positions[v].as_dvec3();
+            let mut acc = DVec3::ZERO;
+            for (j, w) in asset.influences.of(v) {
+                if w != 0.0 {
+                    acc += w as f64 * mats[j as usize].transform_point3(x);
+                }
+            }
+            acc.as_vec3()
+        })
+        .collect()
+}
+
+/// Linear blend skinning of clip `clip` at time `t`.
+pub fn skin_clip(asset: &GltfAsset, clip: &str, t: f32) -> crate::Result<Vec<Vec3>> {
+    Ok(skin_positions(asset, &asset.sample_clip(clip, t)?))
+}

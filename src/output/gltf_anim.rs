@@ -1,0 +1,175 @@
+//! The whole animation as one binary glTF 2.0 file (`.glb`) that standard viewers play: the rest
+//! skin as the base mesh, one morph target per frame (position and normal deltas), and an
+//! animation whose `weights` channel switches exactly one target on per frame (STEP sampling).
+
+use serde_json::json;
+
+/// One deformed frame in the output (input-skin) vertex order.
+pub struct MorphFrame<'a> {
+    pub positions: &'a [[f32; 3]],
+    pub normals: &'a [[f32; 3]],
+}
+
+/// Base mesh in output vertex order.
+pub struct BaseMesh<'a> {
+    pub positions: &'a [[f32; 3]],
+    pub normals: &'a [[f32; 3]],
+    pub indices: &'a [u32],
+}
+
+struct Bin {
+    data: Vec<u8>,
+    views: Vec<serde_json::Value>,
+    accessors: Vec<serde_json::Value>,
+}
+
+impl Bin {
+    fn push(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        while self.data.len() % 4 != 0 {
+            self.data.push(0);
+        }
+        let offset = self.data.len();
+        self.data.extend_from_slice(bytes);
+        let mut view = json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len() });
+        if let Some(t) = target {
+            view["target"] = json!(t);
+        }
+        self.views.push(view);
+        self.views.len() - 1
+    }
+
+    fn vec3(&mut self, v: &[[f32; 3]], with_bounds: bool) -> usize {
+        let view = self.push(bytemuck::cast_slice(v), Some(34962));
+        let mut acc = json!({ "bufferView": view, "componentType": 5126, "count": v.len(), "type": "VEC3" });
+        if with_bounds {
+            let mut lo = [f32::MAX; 3];
+            let mut hi = [f32::MIN; 3];
+            for p in v {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p[k]);
+                    hi[k] = hi[k].max(p[k]);
+                }
+            }
+            if v.is_empty() {
+                lo = [0.0; 3];
+                hi = [0.0; 3];
+            }
+            acc["min"] = json!(lo);
+            acc["max"] = json!(hi);
+        }
+        self.accessors.push(acc);
+        self.accessors.len() - 1
+    }
+}
+
+/// Builds the `.glb` bytes for `frames` played at `fps`.
+pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8> {
+    let mut bin = Bin { data: Vec::new(), views: Vec::new(), accessors: Vec::new() };
+    let pos = bin.vec3(base.positions, true);
+    let nrm = bin.vec3(base.normals, false);
+    let idx_view = bin.push(bytemuck::cast_slice(base.indices), Some(34963));
+    bin.accessors.push(json!({ "bufferView": idx_view, "componentType": 5125, "count": base.indices.len(), "type": "SCALAR" }));
+    let idx = bin.accessors.len() - 1;
+
+    let mut targets = Vec::new();
+    for f in frames {
+        let dp: Vec<[f32; 3]> = f.positions.iter().zip(base.positions).map(|(p, b)| [p[0] - b[0], p[1] - b[1], p[2] - b[2]]).collect();
+        let dn: Vec<[f32; 3]> = f.normals.iter().zip(base.normals).map(|(p, b)| [p[0] - b[0], p[1] - b[1], p[2] - b[2]]).collect();
+        let p = bin.vec3(&dp, true); // morph target POSITION accessors must carry min/max
+        let n = bin.vec3(&dn, false);
+        targets.push(json!({ "POSITION": p, "NORMAL": n }));
+    }
+
+    let mut primitive = json!({ "attributes": { "POSITION": pos, "NORMAL": nrm }, "indices": idx, "mode": 4 });
+    let mut mesh = json!({ "name": "skin", "primitives": [] });
+    let mut animations = json!([]);
+    if !frames.is_empty() {
+        primitive["targets"] = json!(targets);
+        mesh["weights"] = json!(vec![0.0f32; frames.len()]);
+        let times: Vec<f32> = (0..frames.len()).map(|k| k as f32 / fps).collect();
+        let mut weights = vec![0.0f32; frames.len() * frames.len()];
+        for k in 0..frames.len() {
+            weights[k * frames.len() + k] = 1.0;
+        }
+        let tv = bin.push(bytemuck::cast_slice(&times), None);
+        bin.accessors.push(json!({ "bufferView": tv, "componentType": 5126, "count": times.len(), "type": "SCALAR",
+            "min": [times[0]], "max": [times[times.len() - 1]] }));
+        let ta = bin.accessors.len() - 1;
+        let wv = bin.push(bytemuck::cast_slice(&weights), None);
+        bin.accessors.push(json!({ "bufferView": wv, "componentType": 5126, "count": weights.len(), "type": "SCALAR" }));
+        let wa = bin.accessors.len() - 1;
+        animations = json!([{ "name": "deform", "samplers": [{ "input": ta, "output": wa, "interpolation": "STEP" }],
+            "channels": [{ "sampler": 0, "target": { "node": 0, "path": "weights" } }] }]);
+    }
+    mesh["primitives"] = json!([primitive]);
+    while bin.data.len() % 4 != 0 {
+        bin.data.push(0);
+    }
+    let doc = json!({
+        "asset": { "version": "2.0", "generator": "sinew" },
+        "scene": 0,
+        "scenes": [{ "nodes": [0] }],
+        "nodes": [{ "name": "skin", "mesh": 0 }],
+        "meshes": [mesh],
+        "animations": animations,
+        "buffers": [{ "byteLength": bin.data.len() }],
+        "bufferViews": bin.views,
+        "accessors": bin.accessors,
+    });
+    let mut json_bytes = serde_json::to_vec(&doc).expect("JSON of plain values");
+    while json_bytes.len() % 4 != 0 {
+        json_bytes.push(b' ');
+    }
+    let total = 12 + 8 + json_bytes.len() + 8 + bin.data.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json_bytes);
+    out.extend_from_slice(&(bin.data.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin.data);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The file parses with the `gltf` crate, and frame k's morph target reproduces frame k.
+    #[test]
+    fn glb_round_trips_through_the_gltf_crate() {
+        let base_p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let base_n = [[0.0, 0.0, 1.0]; 3];
+        let f1 = [[0.0, 0.0, 0.5], [1.0, 0.0, 0.5], [0.0, 1.0, 0.5]];
+        let f2 = [[0.1, 0.0, 0.0], [1.2, 0.0, 0.0], [0.0, 1.3, 0.0]];
+        let frames = [MorphFrame { positions: &f1, normals: &base_n }, MorphFrame { positions: &f2, normals: &base_n }];
+        let bytes = animation_glb(&BaseMesh { positions: &base_p, normals: &base_n, indices: &[0, 1, 2] }, &frames, 24.0);
+        let (doc, buffers, _) = gltf::import_slice(&bytes).expect("valid glb");
+        let mesh = doc.meshes().next().unwrap();
+        let prim = mesh.primitives().next().unwrap();
+        let reader = prim.reader(|b| Some(&buffers[b.index()]));
+        let base: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+        assert_eq!(base, base_p);
+        let targets: Vec<Vec<[f32; 3]>> = reader.read_morph_targets().map(|(p, _, _)| p.unwrap().collect()).collect();
+        assert_eq!(targets.len(), 2);
+        for (t, f) in targets.iter().zip([f1, f2]) {
+            for i in 0..3 {
+                for k in 0..3 {
+                    assert!((base[i][k] + t[i][k] - f[i][k]).abs() < 1e-6);
+                }
+            }
+        }
+        let anim = doc.animations().next().unwrap();
+        let ch = anim.channels().next().unwrap();
+        assert_eq!(ch.target().property(), gltf::animation::Property::MorphTargetWeights);
+        let r = ch.reader(|b| Some(&buffers[b.index()]));
+        let times: Vec<f32> = match r.read_inputs().unwrap() {
+            gltf::accessor::Iter::Standard(it) => it.collect(),
+            _ => unreachable!(),
+        };
+        assert_eq!(times, vec![0.0, 1.0 / 24.0]);
+    }
+}

@@ -1,0 +1,285 @@
+//! From rig-file text to the engine's types: parse (with the JSON path and line of any shape
+//! error), validate, load the referenced meshes, and build the `Body`, skin mesh, parameters and
+//! animation.
+
+use std::path::{Path, PathBuf};
+
+use glam::{Affine3A, Vec3};
+
+use super::schema::*;
+use super::validate::{validate, Locator, Resolved};
+use super::Rig;
+use crate::animation::{Animation, Interpolation, Key};
+use crate::body::{
+    Body, Ellipsoid, MeshBone, Muscle, Rigid, RigidShape, Segment, Skeleton, TissueKind,
+};
+use crate::error::{Error, Result};
+use crate::io::obj::{load_obj, ObjMesh};
+use crate::math::{quat_from_euler_deg, v3};
+use crate::model::SkinParams;
+
+/// Parses rig-file text. `file` is what errors call it. Shape errors name the JSON path, the
+/// line and the column; syntax errors the line and column.
+pub fn parse_rig(text: &str, file: &str) -> Result<RigFile> {
+    check_header(text, file)?;
+    let mut de = serde_json::Deserializer::from_str(text);
+    let rig: RigFile = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        json_error(e.inner(), file, Some(&path))
+    })?;
+    // Nothing but whitespace may follow the rig's object.
+    de.end().map_err(|e| json_error(&e, file, None))?;
+    Ok(rig)
+}
+
+/// Reads `format` and `version` alone first, so that a file that is not a rig at all (a glTF, a
+/// report) is told so instead of getting "unknown field" for its first key.
+fn check_header(text: &str, file: &str) -> Result<()> {
+    #[derive(serde::Deserialize)]
+    struct Header {
+        format: Option<serde_json::Value>,
+        version: Option<serde_json::Value>,
+    }
+    let h: Header = serde_json::from_str(text).map_err(|e| json_error(&e, file, None))?;
+    let at = Locator { file };
+    match &h.format {
+        Some(serde_json::Value::String(s)) if s == "sinew-rig" => {}
+        None => {
+            return Err(at.err(
+                "format",
+                "missing: a rig file starts with \"format\": \"sinew-rig\", \"version\": 1",
+            ))
+        }
+        Some(other) => {
+            return Err(at.err("format", format!("expected \"sinew-rig\", found {other}")))
+        }
+    }
+    match &h.version {
+        Some(v) if v.as_u64() == Some(1) => Ok(()),
+        None => Err(at.err("version", "missing: this sinew reads \"version\": 1")),
+        Some(other) => Err(at.err(
+            "version",
+            format!("version {other} is not supported (this sinew reads version 1)"),
+        )),
+    }
+}
+
+/// A serde_json error as ours: `file:line:column` for syntax errors, `file: path` with the
+/// line and column in the message for shape errors.
+fn json_error(e: &serde_json::Error, file: &str, path: Option<&str>) -> Error {
+    let full = e.to_string();
+    // serde_json appends " at line L column C"; we put the position where it belongs.
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+    match (e.classify(), path) {
+        (serde_json::error::Category::Data, Some(p)) if p != "." => Error::input(
+            format!("{file}: {p}"),
+            format!("{message} (line {}, column {})", e.line(), e.column()),
+        ),
+        _ => Error::input(format!("{file}:{}:{}", e.line(), e.column()), message),
+    }
+}
+
+/// Loads, validates and builds a rig (see `rig::load_rig`).
+pub fn load_rig(path: &Path) -> Result<Rig> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let file = path.display().to_string();
+    let source = parse_rig(&text, &file)?;
+    build_rig(source, path)
+}
+
+/// Builds the engine's types from a parsed rig file; `path` is the rig file's path (meshes are
+/// relative to its directory, and errors name it).
+pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
+    let file = path.display().to_string();
+    let at = Locator { file: &file };
+    let names = validate(&source, &at)?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+
+    let skin_mesh = match (&source.skin.obj, &source.skin.gltf) {
+        (Some(obj), _) => load_referenced_obj(&dir, obj, "skin.obj", &at)?,
+        _ => {
+            return Err(at.err(
+                "skin.gltf",
+                "glTF skins are not supported yet; export the skin as OBJ and use \"skin\": { \"obj\": ... }",
+            ))
+        }
+    };
+    let extent =
+        crate::skin::bounding_box(&skin_mesh.positions).map_or(0.0, |(lo, hi)| (hi - lo).length());
+
+    let skeleton = build_skeleton(&source, &names);
+    let mut body = Body {
+        skeleton,
+        bone_count: source.bones.len(),
+        ..Default::default()
+    };
+    for (i, b) in source.bones.iter().enumerate() {
+        let shape = match (&b.ellipsoid, &b.mesh) {
+            (Some(e), _) => RigidShape::Ellipsoid(ellipsoid(e)),
+            (None, Some(m)) => {
+                RigidShape::Mesh(mesh_bone(&dir, m, &format!("bones[{i}].mesh.obj"), &at)?)
+            }
+            (None, None) => {
+                return Err(at.err(format_args!("bones[{i}]"), "give \"ellipsoid\" or \"mesh\""))
+            }
+        };
+        body.rigids.push(Rigid {
+            name: b.name.clone(),
+            kind: TissueKind::Bone,
+            segment: names.segment[&b.segment],
+            shape,
+        });
+    }
+    for s in &source.stuffing {
+        body.rigids.push(Rigid {
+            name: s.name.clone(),
+            kind: TissueKind::Stuffing,
+            segment: names.segment[&s.segment],
+            shape: RigidShape::Ellipsoid(ellipsoid(&s.ellipsoid)),
+        });
+    }
+    let rest_world = body.skeleton.rest_world();
+    for (i, m) in source.muscles.iter().enumerate() {
+        let attach = |a: &AttachDef| body.attachment(names.bone[&a.bone], v3(a.at));
+        let origins = [attach(&m.origins[0]), attach(&m.origins[1])];
+        let insertions = [attach(&m.insertions[0]), attach(&m.insertions[1])];
+        // A muscle of zero rest length has no axis to slice; this needs the bones' rest places.
+        let world = |a: &crate::body::Attachment| rest_world[a.segment].transform_point3(a.local);
+        let o = (world(&origins[0]) + world(&origins[1])) * 0.5;
+        let ins = (world(&insertions[0]) + world(&insertions[1])) * 0.5;
+        let length = (ins - o).length();
+        if length.is_nan() || length <= 1e-6 * extent.max(f32::MIN_POSITIVE) {
+            return Err(at.err(
+                format_args!("muscles[{i}]"),
+                format!(
+                    "rest length {length}: at the rest pose the insertions' midpoint {ins} is on the origins' midpoint {o}; move an end"
+                ),
+            ));
+        }
+        let mut muscle = Muscle::new(&m.name, origins, insertions, m.belly_width);
+        muscle.slices = m.slices as usize;
+        muscle.ring = m.ring as usize;
+        muscle.thickness_ratio = m.thickness_ratio;
+        muscle.scale = m.scale.clone().unwrap_or_default();
+        muscle.offset = m.offset.iter().flatten().map(|&o| v3(o)).collect();
+        muscle.twist = m
+            .twist_deg
+            .iter()
+            .flatten()
+            .map(|t| t.to_radians())
+            .collect();
+        muscle.volume_exponent = m.volume_exponent;
+        body.muscles.push(muscle);
+    }
+
+    let animation = match &source.animation {
+        None => Animation::default(),
+        Some(a) if a.gltf.is_some() => {
+            return Err(at.err(
+                "animation.gltf",
+                "glTF animation clips are not supported yet; give the animation as \"keys\" in the rig file",
+            ))
+        }
+        Some(a) => build_animation(a, &names),
+    };
+
+    Ok(Rig {
+        params: SkinParams::from(&source.skin_params),
+        body,
+        skin_mesh,
+        animation,
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn build_skeleton(source: &RigFile, names: &Resolved) -> Skeleton {
+    let segments = names
+        .order
+        .iter()
+        .map(|&f| {
+            let s = &source.segments[f];
+            let (min, max) = match &s.limits_deg {
+                Some(l) => (
+                    v3(l.min) * (std::f32::consts::PI / 180.0),
+                    v3(l.max) * (std::f32::consts::PI / 180.0),
+                ),
+                None => (Vec3::NEG_INFINITY, Vec3::INFINITY),
+            };
+            Segment {
+                name: s.name.clone(),
+                parent: s.parent.as_ref().map(|p| names.segment[p]),
+                rest_translation: v3(s.rest.translation),
+                rest_rotation: quat_from_euler_deg(s.rest.rotation_deg),
+                limits_min: min,
+                limits_max: max,
+            }
+        })
+        .collect();
+    Skeleton { segments }
+}
+
+fn ellipsoid(e: &EllipsoidDef) -> Ellipsoid {
+    Ellipsoid {
+        center: v3(e.center),
+        rotation: quat_from_euler_deg(e.rotation_deg),
+        radii: v3(e.radii),
+    }
+}
+
+/// Loads a mesh bone's OBJ and places it in its segment's frame: `T(translation) R(rotation)
+/// S(scale)` applied to the file's vertices.
+fn mesh_bone(dir: &Path, m: &MeshDef, item: &str, at: &Locator) -> Result<MeshBone> {
+    let mesh = load_referenced_obj(dir, &m.obj, item, at)?;
+    let place = Affine3A::from_scale_rotation_translation(
+        v3(m.scale),
+        quat_from_euler_deg(m.rotation_deg),
+        v3(m.translation),
+    );
+    let vertices = mesh
+        .positions
+        .iter()
+        .map(|&p| place.transform_point3(p))
+        .collect();
+    Ok(MeshBone::new(vertices, mesh.triangles))
+}
+
+/// Loads an OBJ named by the rig (relative to its directory); any failure, a missing file
+/// included, is bad input located at the rig item that names it.
+fn load_referenced_obj(dir: &Path, name: &str, item: &str, at: &Locator) -> Result<ObjMesh> {
+    let path: PathBuf = dir.join(name);
+    load_obj(&path).map_err(|e| at.err(item, e.to_string()))
+}
+
+fn build_animation(a: &AnimationDef, names: &Resolved) -> Animation {
+    let n = names.order.len();
+    let keys = a
+        .keys
+        .iter()
+        .flatten()
+        .map(|k| {
+            let mut key = Key {
+                time: k.time,
+                angles: vec![Vec3::ZERO; n],
+                translations: vec![Vec3::ZERO; n],
+            };
+            for (name, deg) in &k.angles_deg {
+                key.angles[names.segment[name]] = v3(*deg) * (std::f32::consts::PI / 180.0);
+            }
+            for (name, t) in &k.translations {
+                key.translations[names.segment[name]] = v3(*t);
+            }
+            key
+        })
+        .collect();
+    Animation {
+        fps: a.fps,
+        interpolation: match a.interpolation {
+            InterpolationDef::Linear => Interpolation::Linear,
+            InterpolationDef::Smooth => Interpolation::Smooth,
+        },
+        looping: a.looping,
+        keys,
+    }
+}

@@ -1,0 +1,766 @@
+//! Anchoring (SPEC §4) against independent truth: brute-force nearest components, the rest
+//! pose reproduced by the forward map, rigid motion of rigid anchors, and the tri-affine
+//! inverse on bent and twisted muscles.
+
+use glam::{Affine3A, DVec3, Quat, Vec3};
+use sinew::anchor::bvh::closest_point_on_triangle;
+use sinew::anchor::ellipsoid::nearest_on_axis_aligned;
+use sinew::anchor::section::MuscleSections;
+use sinew::anchor::{anchor_skin, rest_slice_frames, try_build_model, Anchoring};
+use sinew::body::muscle::drawn_mesh;
+use sinew::body::{
+    Body, Ellipsoid, MeshBone, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind,
+};
+use sinew::cpu::forward_map::forward_map_vertex;
+use sinew::layout::{SliceFrame, VertexAnchor};
+use sinew::math::SplitMix64;
+use sinew::model::{FrameInput, PackedMuscles, SkinParams};
+
+fn v3(a: [f32; 4]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
+}
+
+/// A small UV sphere (rings x segments) scaled and moved: a closed triangle mesh.
+fn uv_sphere(rings: usize, segs: usize, center: Vec3, radii: Vec3) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let mut v = vec![center + Vec3::new(0.0, radii.y, 0.0)];
+    for i in 1..rings {
+        let th = std::f32::consts::PI * i as f32 / rings as f32;
+        for j in 0..segs {
+            let ph = std::f32::consts::TAU * j as f32 / segs as f32;
+            v.push(center + Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin()) * radii);
+        }
+    }
+    v.push(center - Vec3::new(0.0, radii.y, 0.0));
+    let ring = |i: usize, j: usize| (1 + (i - 1) * segs + j % segs) as u32;
+    let last = (v.len() - 1) as u32;
+    let mut t = Vec::new();
+    for j in 0..segs {
+        t.push([0, ring(1, j + 1), ring(1, j)]);
+        t.push([last, ring(rings - 1, j), ring(rings - 1, j + 1)]);
+    }
+    for i in 1..rings - 1 {
+        for j in 0..segs {
+            t.push([ring(i, j), ring(i, j + 1), ring(i + 1, j)]);
+            t.push([ring(i, j + 1), ring(i + 1, j + 1), ring(i + 1, j)]);
+        }
+    }
+    (v, t)
+}
+
+fn segment(name: &str, parent: Option<usize>, t: Vec3, r: Quat) -> Segment {
+    Segment {
+        name: name.into(),
+        parent,
+        rest_translation: t,
+        rest_rotation: r,
+        limits_min: Vec3::splat(-2.0),
+        limits_max: Vec3::splat(2.0),
+    }
+}
+
+fn ellipsoid(
+    name: &str,
+    kind: TissueKind,
+    segment: usize,
+    center: Vec3,
+    rotation: Quat,
+    radii: Vec3,
+) -> Rigid {
+    Rigid {
+        name: name.into(),
+        kind,
+        segment,
+        shape: RigidShape::Ellipsoid(Ellipsoid {
+            center,
+            rotation,
+            radii,
+        }),
+    }
+}
+
+/// An arm: upper and lower segments (the lower turned a little at rest), two long ellipsoid
+/// bones, a mesh bone for the hand, two identical pieces of stuffing (the second can only ever
+/// tie with the first), and two muscles across the elbow, one of them twisted.
+fn arm() -> Body {
+    let segments = vec![
+        segment("upper", None, Vec3::new(0.0, 0.2, 0.0), Quat::IDENTITY),
+        segment(
+            "lower",
+            Some(0),
+            Vec3::new(0.0, -1.0, 0.0),
+            Quat::from_rotation_z(0.15),
+        ),
+    ];
+    let (hand_v, hand_t) = uv_sphere(
+        6,
+        10,
+        Vec3::new(0.0, -1.05, 0.0),
+        Vec3::new(0.1, 0.12, 0.05),
+    );
+    let rigids = vec![
+        ellipsoid(
+            "humerus",
+            TissueKind::Bone,
+            0,
+            Vec3::new(0.0, -0.5, 0.0),
+            Quat::IDENTITY,
+            Vec3::new(0.08, 0.45, 0.08),
+        ),
+        ellipsoid(
+            "ulna",
+            TissueKind::Bone,
+            1,
+            Vec3::new(0.0, -0.5, 0.0),
+            Quat::from_rotation_x(0.1),
+            Vec3::new(0.06, 0.45, 0.07),
+        ),
+        Rigid {
+            name: "hand".into(),
+            kind: TissueKind::Bone,
+            segment: 1,
+            shape: RigidShape::Mesh(MeshBone::new(hand_v, hand_t)),
+        },
+        ellipsoid(
+            "fat",
+            TissueKind::Stuffing,
+            0,
+            Vec3::new(0.1, -0.3, 0.05),
+            Quat::from_rotation_y(0.4),
+            Vec3::new(0.1, 0.2, 0.12),
+        ),
+        ellipsoid(
+            "fat_twin",
+            TissueKind::Stuffing,
+            0,
+            Vec3::new(0.1, -0.3, 0.05),
+            Quat::from_rotation_y(0.4),
+            Vec3::new(0.1, 0.2, 0.12),
+        ),
+    ];
+    let mut body = Body {
+        skeleton: Skeleton { segments },
+        rigids,
+        bone_count: 3,
+        muscles: Vec::new(),
+    };
+    let biceps = Muscle::new(
+        "biceps",
+        [
+            body.attachment(0, Vec3::new(1.0, 0.5, 0.3)),
+            body.attachment(0, Vec3::new(1.0, 0.5, -0.3)),
+        ],
+        [
+            body.attachment(1, Vec3::new(1.0, 0.8, 0.3)),
+            body.attachment(1, Vec3::new(1.0, 0.8, -0.3)),
+        ],
+        0.16,
+    );
+    let mut triceps = Muscle::new(
+        "triceps",
+        [
+            body.attachment(0, Vec3::new(-1.0, 0.6, 0.2)),
+            body.attachment(0, Vec3::new(-1.0, 0.6, -0.2)),
+        ],
+        [
+            body.attachment(1, Vec3::new(-1.0, 0.9, 0.2)),
+            body.attachment(1, Vec3::new(-1.0, 0.9, -0.2)),
+        ],
+        0.14,
+    );
+    triceps.twist = (0..triceps.slices).map(|k| 0.25 * k as f32).collect();
+    body.muscles = vec![biceps, triceps];
+    body
+}
+
+/// Skin-like points: a lat-long ellipsoid around the arm plus random points near it.
+fn skin_points(rng: &mut SplitMix64) -> Vec<Vec3> {
+    let mut p = Vec::new();
+    for i in 0..=30 {
+        for j in 0..40 {
+            let th = std::f32::consts::PI * i as f32 / 30.0;
+            let ph = std::f32::consts::TAU * j as f32 / 40.0;
+            p.push(
+                Vec3::new(0.0, -0.75, 0.0)
+                    + Vec3::new(
+                        0.22 * th.sin() * ph.cos(),
+                        1.05 * th.cos(),
+                        0.2 * th.sin() * ph.sin(),
+                    ),
+            );
+        }
+    }
+    for _ in 0..3000 {
+        p.push(Vec3::new(0.0, -0.75, 0.0) + rng.in_unit_ball() * Vec3::new(0.3, 1.1, 0.3));
+    }
+    p
+}
+
+/// Distances from `x` to every component by brute force: ellipsoids in their own frame (the
+/// solid), mesh bones and muscles by scanning every triangle.
+fn brute_distances(
+    body: &Body,
+    input: &FrameInput,
+    frames: &[SliceFrame],
+    packed: &PackedMuscles,
+    x: Vec3,
+) -> Vec<f64> {
+    let mut d = Vec::new();
+    for r in &body.rigids {
+        let seg = input.segment_world[r.segment].to_affine();
+        match &r.shape {
+            RigidShape::Ellipsoid(e) => {
+                let frame = seg * Affine3A::from_rotation_translation(e.rotation, e.center);
+                let local = frame.inverse().transform_point3(x).as_dvec3();
+                let radii = e.radii.as_dvec3();
+                d.push(if (local / radii).length_squared() <= 1.0 {
+                    0.0
+                } else {
+                    (nearest_on_axis_aligned(radii, local) - local).length()
+                });
+            }
+            RigidShape::Mesh(m) => {
+                let w: Vec<Vec3> = m
+                    .vertices
+                    .iter()
+                    .map(|v| seg.transform_point3(*v))
+                    .collect();
+                d.push(triangle_scan(&w, &m.triangles, x));
+            }
+        }
+    }
+    for (m, muscle) in body.muscles.iter().enumerate() {
+        let (w, t) = drawn_mesh(packed.frames_of(m, frames), muscle.ring);
+        d.push(triangle_scan(&w, &t, x));
+    }
+    d
+}
+
+fn triangle_scan(v: &[Vec3], t: &[[u32; 3]], x: Vec3) -> f64 {
+    t.iter()
+        .map(|tr| {
+            let [a, b, c] = tr.map(|i| v[i as usize]);
+            (closest_point_on_triangle(x, a, b, c) - x).length() as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+struct Setup {
+    body: Body,
+    packed: PackedMuscles,
+    frames: Vec<SliceFrame>,
+    rest: FrameInput,
+    points: Vec<Vec3>,
+    anchoring: Anchoring,
+    extent: f32,
+}
+
+fn setup() -> Setup {
+    let body = arm();
+    let packed = PackedMuscles::new(&body);
+    let frames = rest_slice_frames(&body, &packed);
+    let rest = FrameInput::new(&body, &Pose::rest(body.skeleton.len()));
+    let mut rng = SplitMix64(17);
+    let points = skin_points(&mut rng);
+    let anchoring = anchor_skin(&body, &packed, &frames, &points).unwrap();
+    let (lo, hi) = points.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(l, h), p| (l.min(*p), h.max(*p)),
+    );
+    Setup {
+        body,
+        packed,
+        frames,
+        rest,
+        points,
+        anchoring,
+        extent: (hi - lo).length(),
+    }
+}
+
+#[test]
+fn every_vertex_goes_to_the_brute_force_nearest_component() {
+    let s = setup();
+    let a = &s.anchoring;
+    let mut clear_wins = 0;
+    let mut kinds = [0usize; 3];
+    for (i, &x) in s.points.iter().enumerate() {
+        let d = brute_distances(&s.body, &s.rest, &s.frames, &s.packed, x);
+        let (best, best_d) =
+            d.iter().enumerate().fold(
+                (0, f64::INFINITY),
+                |b, (c, &dc)| if dc < b.1 { (c, dc) } else { b },
+            );
+        let chosen = a.component[i] as usize;
+        // The chosen component is as near as the nearest, up to f32 rounding...
+        let tol = 1e-6 * s.extent as f64;
+        assert!(
+            d[chosen] <= best_d + tol,
+            "vertex {i} at {x}: chose {chosen} at {}, nearest is {best} at {best_d}",
+            d[chosen]
+        );
+        assert!(
+            (a.distance[i] as f64 - d[chosen]).abs() <= tol,
+            "vertex {i}: reported {} vs {}",
+            a.distance[i],
+            d[chosen]
+        );
+        // ...and is the nearest outright whenever the runner-up is not within rounding.
+        let runner_up = d
+            .iter()
+            .enumerate()
+            .filter(|&(c, _)| c != best)
+            .map(|(_, &dc)| dc)
+            .fold(f64::INFINITY, f64::min);
+        if runner_up - best_d > 10.0 * tol {
+            assert_eq!(chosen, best, "vertex {i} at {x}: distances {d:?}");
+            clear_wins += 1;
+        }
+        // Exact ties (several solids holding the vertex): the lowest index.
+        if best_d == 0.0 {
+            assert_eq!(
+                chosen,
+                d.iter().position(|&dc| dc == 0.0).unwrap(),
+                "vertex {i}: tie not to the lower index"
+            );
+        }
+        kinds[match s.body.component_kind(chosen).as_str() {
+            "bone" => 0,
+            "stuffing" => 1,
+            _ => 2,
+        }] += 1;
+    }
+    assert!(clear_wins > s.points.len() * 9 / 10, "{clear_wins}");
+    assert!(
+        kinds.iter().all(|&k| k > 50),
+        "every kind gets vertices: {kinds:?}"
+    );
+}
+
+#[test]
+fn report_counts_and_ties() {
+    let s = setup();
+    let r = &s.anchoring.report;
+    assert_eq!(r.vertices, s.points.len());
+    assert_eq!(
+        r.components.iter().map(|c| c.vertices).sum::<usize>(),
+        s.points.len()
+    );
+    let names: Vec<&str> = r.components.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["humerus", "ulna", "hand", "fat", "fat_twin", "biceps", "triceps"]
+    );
+    // The twin is identical to "fat" and comes later: it ties every time and never wins.
+    assert!(r.components[3].vertices > 0);
+    assert_eq!(r.components[4].vertices, 0);
+    for (c, cr) in r.components.iter().enumerate() {
+        let mine: Vec<f32> = (0..s.points.len())
+            .filter(|&i| s.anchoring.component[i] as usize == c)
+            .map(|i| s.anchoring.distance[i])
+            .collect();
+        assert_eq!(cr.vertices, mine.len());
+        assert_eq!(cr.max_distance, mine.iter().copied().fold(0.0, f32::max));
+    }
+    assert!(r.failures.is_empty(), "{:?}", r.failures);
+    // Far: the threshold is a tenth of the extent; these points are all close to the arm.
+    assert!((r.far.threshold - 0.1 * s.extent).abs() < 1e-6);
+    let worst = s.anchoring.distance.iter().copied().fold(0.0, f32::max);
+    assert_eq!(r.far.worst_distance, worst);
+    assert_eq!(s.anchoring.distance[r.far.worst_vertex.unwrap()], worst);
+    assert_eq!(
+        r.far.count,
+        s.anchoring
+            .distance
+            .iter()
+            .filter(|&&d| d > r.far.threshold)
+            .count()
+    );
+    // The JSON names kinds as the rig file does.
+    let json = serde_json::to_value(r).unwrap();
+    let kinds: Vec<&str> = json["components"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        kinds,
+        ["bone", "bone", "bone", "stuffing", "stuffing", "muscle", "muscle"]
+    );
+}
+
+#[test]
+fn a_far_vertex_is_reported() {
+    let s = setup();
+    let mut points = s.points.clone();
+    points.push(Vec3::new(3.0, -0.75, 0.0));
+    let a = anchor_skin(&s.body, &s.packed, &s.frames, &points).unwrap();
+    let far = &a.report.far;
+    assert_eq!(far.worst_vertex, Some(points.len() - 1));
+    assert!(far.count >= 1 && far.worst_distance > 2.5, "{far:?}");
+}
+
+#[test]
+fn rest_pose_forward_map_gives_back_the_skin() {
+    let s = setup();
+    let a = &s.anchoring;
+    let tol = 1e-6 * s.extent;
+    let mut muscle_vertices = 0;
+    for (i, (anchor, x)) in a.anchors.iter().zip(&s.points).enumerate() {
+        let p = v3(forward_map_vertex(
+            &s.rest.component_world,
+            &s.frames,
+            anchor,
+        ));
+        assert!(
+            (p - *x).length() <= tol,
+            "vertex {i} ({anchor:?}): {p} vs {x}"
+        );
+        let c = a.component[i] as usize;
+        if c >= s.body.rigids.len() {
+            // A muscle anchor names one of its muscle's sections (not its last slice).
+            let g = &s.packed.muscles[c - s.body.rigids.len()];
+            assert!(anchor.is_muscle());
+            assert!(
+                (g.slice_base..g.slice_base + g.slice_count - 1).contains(&anchor.index()),
+                "{anchor:?}"
+            );
+            muscle_vertices += 1;
+        } else {
+            assert_eq!(
+                *anchor,
+                VertexAnchor {
+                    q: anchor.q,
+                    code: c as u32
+                }
+            );
+        }
+        // The anchor point (nearest point of the component) is at the reported distance.
+        let q = v3(forward_map_vertex(
+            &s.rest.component_world,
+            &s.frames,
+            &a.surface[i],
+        ));
+        assert!(
+            ((q - *x).length() - a.distance[i]).abs() <= 2.0 * tol,
+            "vertex {i}: anchor point {q} at {} not {}",
+            (q - *x).length(),
+            a.distance[i]
+        );
+    }
+    assert!(muscle_vertices > 100, "{muscle_vertices}");
+}
+
+#[test]
+fn rigid_anchors_move_rigidly_with_their_segment() {
+    let s = setup();
+    let mut pose = Pose::rest(2);
+    pose.angles[0] = Vec3::new(0.2, -0.3, 0.1);
+    pose.angles[1] = Vec3::new(0.0, 0.4, -0.9);
+    pose.translations[0] = Vec3::new(0.5, 0.1, -0.2);
+    let posed = FrameInput::new(&s.body, &pose);
+    let mut frames = vec![SliceFrame::default(); s.packed.slices.len()];
+    sinew::cpu::slice_frames(
+        &posed.segment_world,
+        &s.packed.muscles,
+        &s.packed.slices,
+        &mut frames,
+    );
+    for (i, anchor) in s.anchoring.anchors.iter().enumerate() {
+        if anchor.is_muscle() {
+            continue;
+        }
+        let seg = s.body.rigids[anchor.index() as usize].segment;
+        let motion =
+            posed.segment_world[seg].to_affine() * s.rest.segment_world[seg].to_affine().inverse();
+        let expect = motion.transform_point3(s.points[i]);
+        let p = v3(forward_map_vertex(&posed.component_world, &frames, anchor));
+        assert!(
+            (p - expect).length() <= 4e-6 * s.extent,
+            "vertex {i}: {p} vs {expect}"
+        );
+    }
+}
+
+/// Muscles of `arm()` bent at the elbow (and one twisted): frames at that pose.
+fn bent_frames(body: &Body, packed: &PackedMuscles) -> Vec<SliceFrame> {
+    let mut pose = Pose::rest(2);
+    pose.angles[1] = Vec3::new(0.3, 0.2, 1.1);
+    let input = FrameInput::new(body, &pose);
+    let mut frames = vec![SliceFrame::default(); packed.slices.len()];
+    sinew::cpu::slice_frames(
+        &input.segment_world,
+        &packed.muscles,
+        &packed.slices,
+        &mut frames,
+    );
+    frames
+}
+
+#[test]
+fn tri_affine_inverse_round_trips_inside_and_outside() {
+    let body = arm();
+    let packed = PackedMuscles::new(&body);
+    let mut rng = SplitMix64(23);
+    for frames in [
+        rest_slice_frames(&body, &packed),
+        bent_frames(&body, &packed),
+    ] {
+        for m in 0..body.muscles.len() {
+            let g = packed.muscles[m];
+            let mf = packed.frames_of(m, &frames);
+            let length = packed.rest[m].rest_length as f64;
+            let sections = MuscleSections::new(mf, packed.rest[m].rest_length);
+            for k in 0..mf.len() - 1 {
+                for trial in 0..200 {
+                    let reach = if trial < 100 { 1.0 } else { 3.0 };
+                    let stu = [
+                        rng.range(-reach, reach),
+                        rng.range(-reach, reach),
+                        rng.range(0.0, 1.0),
+                    ];
+                    let x = v3(forward_map_vertex(
+                        &[],
+                        &frames,
+                        &VertexAnchor::muscle(g.slice_base + k as u32, stu),
+                    ));
+                    let r = sections.solve_in(k, x.as_dvec3());
+                    assert!(r.converged, "muscle {m} section {k} stu {stu:?}: {r:?}");
+                    assert!(r.error <= 1e-7 * length);
+                    let back = sections.sections[k].eval(r.stu);
+                    assert!(
+                        (back - x.as_dvec3()).length() <= 1e-7 * length,
+                        "{back} vs {x}"
+                    );
+                    // Inside the muscle the map is one-to-one: the same parameters come back.
+                    if reach == 1.0 {
+                        let d = r.stu - DVec3::new(stu[0] as f64, stu[1] as f64, stu[2] as f64);
+                        assert!(
+                            d.abs().max_element() < 1e-4,
+                            "muscle {m} section {k}: {stu:?} -> {}",
+                            r.stu
+                        );
+                    }
+                    // Through f32 and the forward map, x comes back to f32 precision.
+                    let a = VertexAnchor::muscle(g.slice_base + k as u32, r.stu.as_vec3().into());
+                    let y = v3(forward_map_vertex(&[], &frames, &a));
+                    assert!(
+                        (y - x).length() <= 1e-6 * length as f32 * 4.0 + 1e-6,
+                        "{y} vs {x}"
+                    );
+                    // Locating over all sections keeps u in [0, 1], no farther off the axis.
+                    let p = sections.locate(x.as_dvec3()).unwrap();
+                    assert!((-1e-9..=1.0 + 1e-9).contains(&p.stu.z), "{p:?}");
+                    if (-1e-9..=1.0 + 1e-9).contains(&r.stu.z) {
+                        let radial = |v: DVec3| v.x * v.x + v.y * v.y;
+                        assert!(
+                            radial(p.stu) <= radial(r.stu) + 1e-9,
+                            "{p:?} vs {:?}",
+                            r.stu
+                        );
+                    }
+                    if reach == 1.0 && stu[2] > 0.01 && stu[2] < 0.99 {
+                        assert_eq!(p.section, k, "stu {stu:?}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn sections_join_continuously() {
+    let body = arm();
+    let packed = PackedMuscles::new(&body);
+    let mut rng = SplitMix64(31);
+    for frames in [
+        rest_slice_frames(&body, &packed),
+        bent_frames(&body, &packed),
+    ] {
+        for g in &packed.muscles {
+            for k in 0..g.slice_count - 2 {
+                for _ in 0..50 {
+                    let (s, t) = (rng.range(-3.0, 3.0), rng.range(-3.0, 3.0));
+                    let end = v3(forward_map_vertex(
+                        &[],
+                        &frames,
+                        &VertexAnchor::muscle(g.slice_base + k, [s, t, 1.0]),
+                    ));
+                    let start = v3(forward_map_vertex(
+                        &[],
+                        &frames,
+                        &VertexAnchor::muscle(g.slice_base + k + 1, [s, t, 0.0]),
+                    ));
+                    assert!(
+                        (end - start).length() <= 1e-6,
+                        "section {k} at ({s}, {t}): {end} vs {start}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_flat_muscle_falls_back_to_its_origin_bone() {
+    let mut body = arm();
+    // Zero thickness: every section's map is singular across the muscle, so Newton cannot run.
+    body.muscles[0].scale = vec![[1.0, 0.0]; body.muscles[0].slices];
+    let packed = PackedMuscles::new(&body);
+    let frames = rest_slice_frames(&body, &packed);
+    let mid = &packed.frames_of(0, &frames)[3];
+    let x = v3(mid.center) + v3(mid.y_axis) * 0.002 + v3(mid.x_axis) * 0.01;
+    let a = anchor_skin(&body, &packed, &frames, &[x]).unwrap();
+    assert_eq!(a.component[0], 5, "the flat muscle is nearest");
+    let f = &a.report.failures;
+    assert_eq!(f.len(), 1, "{f:?}");
+    assert_eq!((f[0].vertex, f[0].component), (0, 5));
+    assert!(
+        f[0].error > 0.0 && f[0].fallback.contains("humerus"),
+        "{f:?}"
+    );
+    assert_eq!(a.anchors[0].code, 0, "rigid on bone 0, the origin bone");
+    let rest = FrameInput::new(&body, &Pose::rest(2));
+    let p = v3(forward_map_vertex(
+        &rest.component_world,
+        &frames,
+        &a.anchors[0],
+    ));
+    assert!((p - x).length() < 1e-6, "{p} vs {x}");
+}
+
+#[test]
+fn build_model_anchors_the_skin_and_reports() {
+    let body = arm();
+    let (v, t) = uv_sphere(
+        24,
+        32,
+        Vec3::new(0.0, -0.75, 0.0),
+        Vec3::new(0.22, 1.05, 0.2),
+    );
+    let skin = sinew::skin::Skin::new(&v, &t);
+    let n = skin.vertex_count();
+    let (model, report) = try_build_model(body, skin, SkinParams::default()).unwrap();
+    assert_eq!(model.anchors.len(), n);
+    assert_eq!(report.vertices, n);
+    let out = sinew::cpu::frame(&model, &model.frame_input(&Pose::rest(2)), None);
+    let extent = model.skin.extent();
+    for (p, r) in out.positions.iter().zip(&model.skin.positions) {
+        assert!((v3(*p) - *r).length() <= 1e-6 * extent);
+    }
+    // No components at all: an error that names the body, not a panic.
+    let empty = Body {
+        skeleton: Skeleton {
+            segments: vec![segment("s", None, Vec3::ZERO, Quat::IDENTITY)],
+        },
+        ..Body::default()
+    };
+    let skin = sinew::skin::Skin::new(&v, &t);
+    let e = try_build_model(empty, skin, SkinParams::default()).unwrap_err();
+    assert!(e.to_string().starts_with("body:"), "{e}");
+}
+
+/// Slice frames by hand: slice k centered at `c(k)` with axes `x(k)`, `y(k)` and radii a, b.
+fn frames_from(
+    n: usize,
+    c: impl Fn(usize) -> Vec3,
+    x: impl Fn(usize) -> Vec3,
+    y: impl Fn(usize) -> Vec3,
+    a: f32,
+    b: f32,
+) -> Vec<SliceFrame> {
+    (0..n)
+        .map(|k| {
+            let (c, x, y) = (c(k), x(k), y(k));
+            let corner = |s: f32, t: f32| {
+                let p = c + x * (a * s) + y * (b * t);
+                [p.x, p.y, p.z, 1.0]
+            };
+            SliceFrame {
+                center: [c.x, c.y, c.z, a],
+                x_axis: [x.x, x.y, x.z, b],
+                y_axis: [y.x, y.y, y.z, 1.0],
+                corners: [
+                    corner(-1.0, -1.0),
+                    corner(1.0, -1.0),
+                    corner(-1.0, 1.0),
+                    corner(1.0, 1.0),
+                ],
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn the_section_nearest_the_axis_wins_and_ends_extrapolate() {
+    // A tube bent round a circle of radius 1, 0.6 rad per section: a point inside the circle
+    // is reached from its own side (small |s|) and, through the center, from the opposite side.
+    let step = 0.6f32;
+    let dir = |phi: f32| Vec3::new(phi.cos(), phi.sin(), 0.0);
+    let frames = frames_from(
+        8,
+        |k| dir(step * k as f32),
+        |k| dir(step * k as f32),
+        |_| Vec3::Z,
+        0.2,
+        0.1,
+    );
+    let sections = MuscleSections::new(&frames, 1.0);
+    let x = (dir(1.5 * step) * 0.5 + Vec3::Z * 0.02).as_dvec3();
+    let far_side = sections.solve_in(6, x);
+    assert!(
+        far_side.converged && (0.0..=1.0).contains(&far_side.stu.z),
+        "precondition: {far_side:?}"
+    );
+    assert!(far_side.stu.x < -7.0, "{far_side:?}");
+    let p = sections.locate(x).unwrap();
+    assert_eq!(p.section, 1, "{p:?}");
+    // On the bisector: u = 1/2, where the chord between the slices' directions has length
+    // cos(0.3), so (1 + 0.2 s) cos(0.3) = 0.5.
+    let s_expect = (0.5 / (0.5 * step as f64).cos() - 1.0) / 0.2;
+    assert!(
+        (p.stu - DVec3::new(s_expect, 0.2, 0.5)).length() < 1e-5,
+        "{p:?}"
+    );
+
+    // A straight muscle along +Y: points past either end take the end section, u beyond [0, 1].
+    let frames = frames_from(
+        5,
+        |k| Vec3::Y * k as f32 * 0.25,
+        |_| Vec3::X,
+        |_| Vec3::Z,
+        0.1,
+        0.05,
+    );
+    let sections = MuscleSections::new(&frames, 1.0);
+    let past = sections.locate(DVec3::new(0.02, 1.3, 0.01)).unwrap();
+    assert_eq!(past.section, 3);
+    assert!(
+        (past.stu - DVec3::new(0.2, 0.2, 2.2)).length() < 1e-6,
+        "{past:?}"
+    );
+    let before = sections.locate(DVec3::new(-0.05, -0.1, 0.0)).unwrap();
+    assert_eq!(before.section, 0);
+    assert!(
+        (before.stu - DVec3::new(-0.5, 0.0, -0.4)).length() < 1e-6,
+        "{before:?}"
+    );
+}
+
+#[test]
+#[ignore]
+fn zz_probe_random_bodies() {
+    use sinew::testgen::{random_body, RandomBodyOptions};
+    for seed in 1..=8u64 {
+        let opts = RandomBodyOptions { seed, target_vertices: 3000, ..RandomBodyOptions::default() };
+        let (body, skin) = random_body(&opts);
+        let packed = PackedMuscles::new(&body);
+        let frames = rest_slice_frames(&body, &packed);
+        let a = anchor_skin(&body, &packed, &frames, &skin.positions).unwrap();
+        let mut lam: Vec<f32> = a.anchors.iter().filter(|x| x.is_muscle()).map(|x| x.q[0].abs().max(1.0) * x.q[1].abs().max(1.0) * ((1.0 - x.q[2]).abs() + x.q[2].abs())).collect();
+        lam.sort_by(|a, b| a.total_cmp(b));
+        let n = lam.len();
+        let over = |t: f32| lam.iter().filter(|&&l| l > t).count();
+        eprintln!("seed {seed}: {n} muscle anchors of {}, lambda median {} p90 {} p99 {} max {}; >8 {} >16 {} >32 {} >64 {}", a.anchors.len(), lam[n/2], lam[n*9/10], lam[n*99/100], lam[n-1], over(8.0), over(16.0), over(32.0), over(64.0));
+    }
+}

@@ -1,0 +1,514 @@
+//! The GPU engine against the CPU reference (SPEC §8), on this machine's adapter.
+//!
+//! Run with `WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe` on a machine without a GPU (Mesa
+//! lavapipe). These tests FAIL, never skip, when no adapter is found.
+//!
+//! Each pass is compared alone from identical inputs (`conformance::run_case`), on seeded random
+//! bodies from a handful of vertices to ~100k, on hand-made edge cases (no muscles, no
+//! triangles, mesh bones, far-extrapolated muscle anchors), and on the real horse mesh. Then
+//! the engine's own machinery: early stop on both ping-pong parities against the CPU's
+//! iteration count, zero iterations, no history between frames, bit-identical reruns, the 2D
+//! dispatch grid, refusals (limits, bad input, no adapter) and per-pass timestamps.
+
+use std::sync::OnceLock;
+
+use glam::{Quat, Vec3};
+use sinew::anchor::build_model;
+use sinew::body::{Body, Ellipsoid, MeshBone, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind};
+use sinew::conformance::{self, max_point_error, run_case, CaseReport};
+use sinew::gpu::{AdapterRequest, BufferLimits, Engine, EngineOptions, GpuContext, RelaxRun};
+use sinew::layout::{Affine34, VertexAnchor};
+use sinew::math::SplitMix64;
+use sinew::model::{FrameInput, Model, PackedMuscles, SkinParams};
+use sinew::skin::Skin;
+use sinew::testgen::{random_body, random_pose, RandomBodyOptions};
+use sinew::{cpu, Error};
+
+/// One device for the whole test binary; a missing adapter fails every test that needs one.
+fn ctx() -> &'static GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| {
+        let ctx = GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
+        eprintln!("adapter: {} ; timestamps: {}", ctx.summary(), ctx.has_timestamps());
+        ctx
+    })
+}
+
+fn random_model(seed: u64, target_vertices: usize, params: SkinParams) -> Model {
+    let (body, skin) = random_body(&RandomBodyOptions { seed, target_vertices, ..RandomBodyOptions::default() });
+    build_model(body, skin, params).0
+}
+
+/// A few poses: one within the limits, one asking for angles past them (clamped by FK).
+fn poses(model: &Model, seed: u64, count: usize) -> Vec<FrameInput> {
+    (0..count).map(|k| model.frame_input(&random_pose(&model.body, seed * 31 + k as u64, if k % 2 == 0 { 0.6 } else { 1.3 }))).collect()
+}
+
+fn assert_case(name: &str, mut report: CaseReport) -> CaseReport {
+    report.name = name.to_string();
+    for p in &report.passes {
+        eprintln!(
+            "{name:>14} {:>7} v  {:<13} {:>10.3e} / {:>9.3e}  ({} compared){}",
+            report.vertices,
+            p.name,
+            p.max_abs_error,
+            p.bound,
+            p.compared,
+            if p.ok { "" } else { "  FAIL" }
+        );
+        assert!(p.compared > 0, "{name}: {} compared nothing", p.name);
+    }
+    assert!(report.deterministic, "{name}: the same frame twice on the GPU gave different bits");
+    assert!(report.ok, "{name}: {report:#?}");
+    report
+}
+
+#[test]
+fn random_bodies_every_pass_within_bounds() {
+    let mut cases = Vec::new();
+    for (seed, vertices, frames) in [(11u64, 40usize, 3usize), (12, 400, 3), (13, 2000, 2), (14, 8000, 2), (15, 25_000, 1)] {
+        let model = random_model(seed, vertices, SkinParams::default());
+        let report = run_case(ctx(), &model, &poses(&model, seed, frames)).unwrap();
+        cases.push(assert_case(&format!("seed {seed}"), report));
+    }
+    // The run-level report is the worst case per pass and stays serializable.
+    let report = conformance::ConformanceReport::new(ctx().summary(), cases);
+    assert!(report.ok);
+    assert_eq!(report.passes.len(), 5);
+    let json = serde_json::to_value(&report).unwrap();
+    assert_eq!(json["passes"][0]["name"], "slice_frames");
+    assert!(json["adapter"]["name"].is_string());
+}
+
+#[test]
+fn hundred_thousand_vertices() {
+    let model = random_model(21, 100_000, SkinParams::default());
+    assert!(model.vertex_count() > 50_000, "{} vertices", model.vertex_count());
+    let report = run_case(ctx(), &model, &poses(&model, 21, 1)).unwrap();
+    assert_case("100k", report);
+}
+
+#[test]
+fn area_weights_compression_and_prestretch() {
+    // The other branches of the spring law: area weights, prestretch, stiff anchors.
+    let params = SkinParams {
+        edge_weights: sinew::skin::EdgeWeights::Area,
+        prestretch: 0.1,
+        compress_ratio: 0.2,
+        anchor_stiffness: 3.0,
+        edge_stiffness: 2.0,
+        ..SkinParams::default()
+    };
+    let model = random_model(31, 3000, params);
+    assert_case("area/prestr", run_case(ctx(), &model, &poses(&model, 31, 2)).unwrap());
+}
+
+/// The real horse skin (1093 welded vertices, irregular triangles), with the anatomy of a
+/// seeded random body; the horse is scaled uniformly and centred into that body's own skin box
+/// so that the anchoring is of the usual kind.
+#[test]
+fn real_horse_mesh() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/horse.obj");
+    let (models, _) = tobj::load_obj(&path, &tobj::LoadOptions { triangulate: true, ..Default::default() }).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for m in &models {
+        let base = positions.len() as u32;
+        positions.extend(m.mesh.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+        triangles.extend(m.mesh.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+    }
+    let (body, body_skin) = random_body(&RandomBodyOptions { seed: 41, target_vertices: 2000, ..RandomBodyOptions::default() });
+    let (lo, hi) = sinew::skin::bounding_box(&body_skin.positions).unwrap();
+    let (hlo, hhi) = sinew::skin::bounding_box(&positions).unwrap();
+    let scale = (hi - lo).length() / (hhi - hlo).length();
+    let placed: Vec<Vec3> = positions.iter().map(|p| (*p - (hlo + hhi) * 0.5) * scale + (lo + hi) * 0.5).collect();
+    let skin = Skin::new(&placed, &triangles);
+    assert_eq!(skin.vertex_count(), 1093);
+    let model = build_model(body, skin, SkinParams::default()).0;
+    assert_case("horse", run_case(ctx(), &model, &poses(&model, 41, 4)).unwrap());
+}
+
+/// A hand-made body: two segments, two ellipsoid bones, a mesh bone, and (optionally) one
+/// muscle between the bones. Vertex i anchors on component i % 4 (the fourth being the
+/// muscle when there is one); rigid anchors are the rest positions' own parameters, muscle
+/// anchors random (s, t, u), far outside the muscle and past its ends too.
+fn hand_model(positions: &[Vec3], triangles: &[[u32; 3]], with_muscle: bool, seed: u64) -> Model {
+    let seg = |name: &str, parent, t: Vec3, r: Quat| Segment {
+        name: name.into(),
+        parent,
+        rest_translation: t,
+        rest_rotation: r,
+        limits_min: Vec3::splat(-1.5),
+        limits_max: Vec3::splat(1.5),
+    };
+    let skeleton = Skeleton {
+        segments: vec![seg("root", None, Vec3::new(0.1, 0.2, -0.1), Quat::from_rotation_y(0.3)), seg("limb", Some(0), Vec3::new(0.0, 0.5, 0.0), Quat::from_rotation_z(0.4))],
+    };
+    let ellipsoid = |center: Vec3, radii: Vec3, r: Quat| RigidShape::Ellipsoid(Ellipsoid { center, rotation: r, radii });
+    let cube: Vec<Vec3> = (0..8).map(|k| Vec3::new((k & 1) as f32, ((k >> 1) & 1) as f32, (k >> 2) as f32) * Vec3::new(0.1, 0.2, 0.05) + Vec3::new(0.0, 0.1, 0.0)).collect();
+    let rigid = |name: &str, segment, shape| Rigid { name: name.into(), kind: TissueKind::Bone, segment, shape };
+    let mut body = Body {
+        skeleton,
+        rigids: vec![
+            rigid("upper", 0, ellipsoid(Vec3::new(0.0, 0.25, 0.0), Vec3::new(0.06, 0.25, 0.05), Quat::from_rotation_x(0.2))),
+            rigid("lower", 1, ellipsoid(Vec3::new(0.0, 0.2, 0.0), Vec3::new(0.05, 0.2, 0.04), Quat::IDENTITY)),
+            rigid("block", 1, RigidShape::Mesh(MeshBone::new(cube, vec![[0, 1, 2], [1, 3, 2]]))),
+        ],
+        bone_count: 3,
+        muscles: Vec::new(),
+    };
+    if with_muscle {
+        let o = [body.attachment(0, Vec3::new(0.8, 0.3, 0.5)), body.attachment(0, Vec3::new(-0.8, 0.3, 0.5))];
+        let i = [body.attachment(1, Vec3::new(0.9, -0.5, 0.3)), body.attachment(1, Vec3::new(-0.9, -0.5, 0.3))];
+        let mut m = Muscle::new("flexor", o, i, 0.12);
+        m.slices = 5;
+        m.twist = vec![0.0, 0.1, 0.3, 0.2, 0.0];
+        m.offset = vec![Vec3::ZERO, Vec3::new(0.01, 0.0, 0.0), Vec3::new(0.02, 0.01, 0.0), Vec3::new(0.0, 0.01, 0.0), Vec3::ZERO];
+        m.volume_exponent = 0.7;
+        body.muscles.push(m);
+    }
+    let skin = Skin::new(positions, triangles);
+    let packed = PackedMuscles::new(&body);
+    let rest = FrameInput::new(&body, &Pose::rest(body.skeleton.len()));
+    let mut rng = SplitMix64(seed);
+    let anchors = skin
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            let c = i % 4;
+            if c == 3 && with_muscle {
+                let k = rng.below(packed.slices.len() - 1) as u32;
+                VertexAnchor::muscle(k, [rng.range(-6.0, 6.0), rng.range(-6.0, 6.0), rng.range(-0.5, 1.5)])
+            } else {
+                let c = c.min(2);
+                let q = rest.component_world[c].to_affine().inverse().transform_point3(*x);
+                VertexAnchor::rigid(c as u32, q.into())
+            }
+        })
+        .collect();
+    Model::new(body, skin, SkinParams::default(), packed, anchors)
+}
+
+fn uv_sphere(rings: usize, sectors: usize, radius: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let mut p = vec![Vec3::new(0.0, radius, 0.0)];
+    for r in 1..rings {
+        let th = std::f32::consts::PI * r as f32 / rings as f32;
+        for s in 0..sectors {
+            let ph = std::f32::consts::TAU * s as f32 / sectors as f32;
+            p.push(Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin()) * radius + Vec3::new(0.0, 0.4, 0.0));
+        }
+    }
+    p[0] += Vec3::new(0.0, 0.4, 0.0);
+    p.push(Vec3::new(0.0, 0.4 - radius, 0.0));
+    let south = (p.len() - 1) as u32;
+    let at = |r: usize, s: usize| (1 + (r - 1) * sectors + s % sectors) as u32;
+    let mut t = Vec::new();
+    for s in 0..sectors {
+        t.push([0, at(1, s + 1), at(1, s)]);
+        t.push([south, at(rings - 1, s), at(rings - 1, s + 1)]);
+        for r in 1..rings - 1 {
+            t.push([at(r, s), at(r, s + 1), at(r + 1, s)]);
+            t.push([at(r, s + 1), at(r + 1, s + 1), at(r + 1, s)]);
+        }
+    }
+    (p, t)
+}
+
+fn hand_poses(model: &Model) -> Vec<FrameInput> {
+    let mut pose = Pose::rest(2);
+    pose.angles[1] = Vec3::new(0.7, -0.2, 0.4);
+    pose.translations[0] = Vec3::new(0.05, -0.1, 0.2);
+    let mut bent = pose.clone();
+    bent.angles[0] = Vec3::new(-0.3, 0.5, 0.1);
+    bent.angles[1] = Vec3::new(1.4, 0.3, -0.6);
+    vec![model.frame_input(&pose), model.frame_input(&bent)]
+}
+
+#[test]
+fn handful_of_vertices_and_edge_cases() {
+    // A tetrahedron: four vertices, every kind of anchor.
+    let tet = [Vec3::new(0.3, 0.1, 0.0), Vec3::new(-0.2, 0.1, 0.25), Vec3::new(-0.2, 0.1, -0.25), Vec3::new(0.0, 0.7, 0.0)];
+    let tris = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
+    let model = hand_model(&tet, &tris, true, 1);
+    assert_case("tetrahedron", run_case(ctx(), &model, &hand_poses(&model)).unwrap());
+
+    // A sphere with far-extrapolated muscle anchors, and the same without any muscle (the
+    // slice pass is skipped and its buffers hold a dummy element).
+    let (p, t) = uv_sphere(12, 16, 0.5);
+    let model = hand_model(&p, &t, true, 2);
+    assert_case("sphere+muscle", run_case(ctx(), &model, &hand_poses(&model)).unwrap());
+    let model = hand_model(&p, &t, false, 3);
+    assert!(model.packed.slices.is_empty());
+    let report = run_case(ctx(), &model, &hand_poses(&model)).unwrap();
+    assert_eq!(report.passes[0].compared, 0, "no slices to compare");
+    assert!(report.ok && report.deterministic, "{report:#?}");
+
+    // Isolated vertices: no triangles, so no springs (relax keeps x = A) and zero normals.
+    let dots = [Vec3::new(0.1, 0.2, 0.3), Vec3::new(-0.3, 0.4, 0.1), Vec3::new(0.2, 0.9, -0.2)];
+    let model = hand_model(&dots, &[], false, 4);
+    assert!(model.springs.is_empty() && model.skin.triangles.is_empty());
+    let mut engine = Engine::new(ctx(), &model).unwrap();
+    let input = &hand_poses(&model)[1];
+    engine.frame(input).unwrap();
+    let out = engine.read_back().unwrap();
+    let cpu_out = cpu::frame(&model, input, None);
+    assert_eq!(out.positions, cpu_out.anchors, "without springs relax returns the anchors exactly");
+    assert!(out.normals.iter().all(|n| *n == [0.0; 4]));
+}
+
+/// The tri-affine evaluation (rewritten around the slice's mean for precision) is the same map
+/// as blending the eight corners with trilinear weights, evaluated here in f64.
+#[test]
+fn forward_map_is_the_trilinear_blend_of_the_corners() {
+    let model = random_model(51, 1500, SkinParams::default());
+    let input = &poses(&model, 51, 1)[0];
+    let p = &model.packed;
+    let mut frames = vec![Default::default(); p.slices.len()];
+    cpu::slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames);
+    let mut engine = Engine::new(ctx(), &model).unwrap();
+    engine.run_forward_map(input, Some(&frames)).unwrap();
+    let gpu = engine.read_anchors().unwrap();
+    let mut muscle_anchors = 0;
+    for (i, a) in model.anchors.iter().enumerate().filter(|(_, a)| a.is_muscle()) {
+        let k = a.index() as usize;
+        let [s, t, u] = a.q.map(|x| x as f64);
+        let w = [(1.0 - s) * (1.0 - t), (1.0 + s) * (1.0 - t), (1.0 - s) * (1.0 + t), (1.0 + s) * (1.0 + t)].map(|x| x / 4.0);
+        let corner = |f: usize, c: usize, d: usize| frames[f].corners[c][d] as f64;
+        let truth: Vec<f64> = (0..3).map(|d| (0..4).map(|c| w[c] * ((1.0 - u) * corner(k, c, d) + u * corner(k + 1, c, d))).sum()).collect();
+        // f32 evaluation of a map whose weights reach |s t| / 4: the error scales with them.
+        let tol = 1e-6 * (1.0 + s.abs() * t.abs() + s.abs() + t.abs()) * (1.0 + u.abs());
+        for d in 0..3 {
+            assert!((gpu[i][d] as f64 - truth[d]).abs() <= tol, "vertex {i} axis {d}: {} vs {} (q {:?})", gpu[i][d], truth[d], a.q);
+        }
+        muscle_anchors += 1;
+    }
+    assert!(muscle_anchors > 50, "{muscle_anchors} muscle anchors");
+}
+
+#[test]
+fn relax_really_moves_the_skin() {
+    // The relax comparison is only meaningful if relaxation does work: from posed anchors the
+    // springs move vertices by far more than the conformance bound.
+    let model = random_model(61, 3000, SkinParams::default());
+    let input = &poses(&model, 61, 1)[0];
+    let out = cpu::frame(&model, input, Some(64));
+    let moved = max_point_error(&out.anchors, &out.positions);
+    let bound = conformance::RELAX_BOUND * model.skin.extent() as f64;
+    assert!(moved > 100.0 * bound, "relaxation moved at most {moved}, bound {bound}");
+    let mut engine = Engine::new(ctx(), &model).unwrap();
+    engine.frame_with(input, RelaxRun::exactly(64)).unwrap();
+    let gpu = engine.read_back().unwrap();
+    assert_eq!(gpu.iterations, 64);
+    assert!(!gpu.converged);
+    assert!(max_point_error(&gpu.positions, &out.positions) <= bound);
+}
+
+/// The convergence check on the GPU stops where the CPU stops, on both ping-pong parities (an
+/// early stop on the odd one leaves the result in the scratch buffer until finalize copies it).
+#[test]
+fn early_stop_matches_the_cpu_on_both_parities() {
+    let mut seen_odd = false;
+    let mut seen_even = false;
+    for (seed, tolerance, check_every, iterations) in [(71u64, 1e-3f32, 3u32, 64u32), (72, 1e-3, 8, 64), (73, 3e-3, 5, 61), (74, 1e-2, 1, 40), (75, 1e-4, 7, 64)] {
+        let params = SkinParams { tolerance, check_every, iterations, ..SkinParams::default() };
+        let model = random_model(seed, 2500, params);
+        let input = &poses(&model, seed, 1)[0];
+        let want = cpu::frame(&model, input, None);
+        let mut engine = Engine::new(ctx(), &model).unwrap();
+        engine.frame(input).unwrap();
+        let got = engine.read_back().unwrap();
+        assert_eq!((got.iterations, got.converged), (want.relax.iterations, want.relax.converged), "seed {seed}");
+        assert!((got.residual - want.relax.residual).abs() <= 1e-3 * want.relax.residual.abs().max(1e-9) + 1e-9, "seed {seed}: residual {} vs {}", got.residual, want.relax.residual);
+        let err = max_point_error(&got.positions, &want.positions);
+        assert!(err <= conformance::WHOLE_FRAME_BOUND * model.skin.extent() as f64, "seed {seed}: {err}");
+        // The normals are those of the final positions, not of a buffer left by another iteration.
+        let mut nn = vec![[0.0f32; 4]; model.vertex_count()];
+        let s = &model.skin;
+        cpu::normals(&got.positions, &s.triangles, &s.triangle_offsets, &s.vertex_triangles, &mut nn);
+        let (angle, compared) = conformance::normal_error(&model, &got.positions, &nn, &got.normals);
+        assert!(angle <= conformance::NORMALS_BOUND_RAD && compared > model.vertex_count() / 2, "seed {seed}: normals off by {angle} rad");
+        if got.converged && got.iterations < iterations {
+            if (iterations - got.iterations) % 2 == 1 {
+                seen_odd = true;
+            } else {
+                seen_even = true;
+            }
+        }
+        eprintln!("seed {seed}: stopped after {} of {iterations} (converged {})", got.iterations, got.converged);
+    }
+    assert!(seen_odd && seen_even, "both parities of an early stop were exercised (odd {seen_odd}, even {seen_even})");
+}
+
+#[test]
+fn rest_pose_is_a_fixed_point_and_stops_at_the_first_check() {
+    let model = random_model(81, 4000, SkinParams::default());
+    let input = model.frame_input(&Pose::rest(model.body.skeleton.len()));
+    let mut engine = Engine::new(ctx(), &model).unwrap();
+    engine.frame(&input).unwrap();
+    let got = engine.read_back().unwrap();
+    let want = cpu::frame(&model, &input, None);
+    assert_eq!((got.iterations, got.converged), (want.relax.iterations, want.relax.converged));
+    eprintln!("rest pose: stopped after {} iterations (converged {})", got.iterations, got.converged);
+    // The output equals the input skin to float precision (SPEC §5.4): within the forward map's
+    // own f32 error of the rest positions.
+    let rest: Vec<[f32; 4]> = model.rest_positions.clone();
+    let from_rest = max_point_error(&got.positions, &rest);
+    let anchors_from_rest = max_point_error(&want.anchors, &rest);
+    assert!(from_rest <= anchors_from_rest + 1e-6 * model.skin.extent() as f64, "moved {from_rest}, anchors are {anchors_from_rest} off the rest skin");
+}
+
+#[test]
+fn zero_iterations_return_the_anchors() {
+    let model = random_model(91, 1000, SkinParams::default());
+    let input = &poses(&model, 91, 1)[0];
+    let mut engine = Engine::new(ctx(), &model).unwrap();
+    engine.frame_with(input, RelaxRun::exactly(0)).unwrap();
+    let got = engine.read_back().unwrap();
+    let anchors = engine.read_anchors().unwrap();
+    assert_eq!(got.positions, anchors);
+    assert_eq!((got.iterations, got.residual), (0, 0.0));
+    assert!(max_point_error(&anchors, &cpu::frame(&model, input, Some(0)).positions) <= conformance::WHOLE_FRAME_BOUND * model.skin.extent() as f64);
+}
+
+/// No history between frames: A, B, A gives the first A's bits again; and so does a new engine.
+#[test]
+fn frames_are_independent_and_bit_identical() {
+    let model = random_model(101, 3000, SkinParams::default());
+    let inputs = poses(&model, 101, 2);
+    let mut engine = Engine::new(ctx(), &model).unwrap();
+    let run = |engine: &mut Engine, input: &FrameInput| {
+        engine.frame(input).unwrap();
+        engine.read_back().unwrap()
+    };
+    let a = run(&mut engine, &inputs[0]);
+    let b = run(&mut engine, &inputs[1]);
+    let a2 = run(&mut engine, &inputs[0]);
+    let a3 = run(&mut Engine::new(ctx(), &model).unwrap(), &inputs[0]);
+    assert_ne!(a.positions, b.positions);
+    for other in [&a2, &a3] {
+        assert_eq!(bytemuck::cast_slice::<_, u32>(&a.positions), bytemuck::cast_slice::<_, u32>(&other.positions));
+        assert_eq!(bytemuck::cast_slice::<_, u32>(&a.normals), bytemuck::cast_slice::<_, u32>(&other.normals));
+        assert_eq!((a.iterations, a.residual.to_bits()), (other.iterations, other.residual.to_bits()));
+    }
+}
+
+/// With at most 3 workgroups per dimension the per-vertex passes run on a 2D grid.
+#[test]
+fn two_dimensional_dispatch_grid() {
+    let model = random_model(111, 1500, SkinParams::default());
+    let options = EngineOptions { max_workgroups_per_dimension: Some(3), ..EngineOptions::default() };
+    let inputs = poses(&model, 111, 1);
+    let mut engine = Engine::with_options(ctx(), &model, &options).unwrap();
+    let (x, y) = engine.vertex_grid();
+    assert!(x == 3 && y > 1 && (x * y * sinew::gpu::WORKGROUP_SIZE) as usize >= model.vertex_count(), "grid {x} x {y}");
+    engine.frame_with(&inputs[0], RelaxRun::exactly(conformance::RELAX_ITERATIONS)).unwrap();
+    let got = engine.read_back().unwrap();
+    let mut plain = Engine::new(ctx(), &model).unwrap();
+    plain.frame_with(&inputs[0], RelaxRun::exactly(conformance::RELAX_ITERATIONS)).unwrap();
+    let want = plain.read_back().unwrap();
+    assert_eq!((&got.positions, &got.normals, got.iterations), (&want.positions, &want.normals, want.iterations), "the same bits on either grid");
+    // And early stop (whose finalize grid the control pass writes) on the 2D grid.
+    let params = SkinParams { tolerance: 1e-3, check_every: 3, ..SkinParams::default() };
+    let model = random_model(111, 1500, params);
+    let mut engine = Engine::with_options(ctx(), &model, &options).unwrap();
+    engine.frame(&inputs[0]).unwrap();
+    let got = engine.read_back().unwrap();
+    let want = cpu::frame(&model, &inputs[0], None);
+    assert_eq!(got.iterations, want.relax.iterations);
+    assert!(max_point_error(&got.positions, &want.positions) <= conformance::WHOLE_FRAME_BOUND * model.skin.extent() as f64);
+}
+
+#[test]
+fn buffers_past_the_limits_are_refused() {
+    let model = random_model(121, 2000, SkinParams::default());
+    // A binding limit too small for the skin: refused before anything is created.
+    let small = BufferLimits { max_storage_buffer_binding_size: 16 * 1000, max_buffer_size: 1 << 30 };
+    match Engine::with_options(ctx(), &model, &EngineOptions { limits: Some(small), ..EngineOptions::default() }) {
+        Err(Error::Limit { what, needed, limit, available, advice }) => {
+            assert_eq!(limit, "max_storage_buffer_binding_size");
+            assert_eq!(available, 16 * 1000);
+            assert!(needed > available, "{what}: {needed}");
+            assert!(!advice.is_empty());
+        }
+        Err(e) => panic!("wrong error: {e}"),
+        Ok(_) => panic!("a 2000-vertex skin fit a 16000-byte binding"),
+    }
+    // A buffer limit below the binding limit names the buffer limit.
+    let small = BufferLimits { max_storage_buffer_binding_size: 1 << 30, max_buffer_size: 20_000 };
+    let err = Engine::with_options(ctx(), &model, &EngineOptions { limits: Some(small), ..EngineOptions::default() }).err().expect("refused");
+    assert!(matches!(err, Error::Limit { limit: "max_buffer_size", .. }), "{err}");
+    assert!(err.to_string().contains("max_buffer_size"), "{err}");
+    // A limit that fits works, and the engine reports what it checked against.
+    let fits = BufferLimits { max_storage_buffer_binding_size: 1 << 27, max_buffer_size: 1 << 28 };
+    let engine = Engine::with_options(ctx(), &model, &EngineOptions { limits: Some(fits), ..EngineOptions::default() }).unwrap();
+    assert!(engine.limits().max_storage_buffer_binding_size <= 1 << 27);
+}
+
+#[test]
+fn bad_inputs_are_errors_not_panics() {
+    let model = random_model(131, 500, SkinParams::default());
+    let mut engine = Engine::new(ctx(), &model).unwrap();
+    let mut input = poses(&model, 131, 1).remove(0);
+    input.segment_world.pop();
+    assert!(matches!(engine.frame(&input), Err(Error::Input { .. })));
+    let mut input = poses(&model, 131, 1).remove(0);
+    input.component_world.push(Affine34::IDENTITY);
+    let err = engine.frame(&input).unwrap_err();
+    assert!(err.to_string().contains("component_world"), "{err}");
+    assert!(matches!(engine.run_relax(&[[0.0; 4]; 3], RelaxRun::exactly(4)), Err(Error::Input { .. })));
+    assert!(matches!(engine.run_forward_map(&poses(&model, 131, 1)[0], Some(&[])), Err(Error::Input { .. })) || model.packed.slices.is_empty());
+
+    // A model whose anchor names a component that does not exist.
+    let mut broken = model.clone();
+    broken.anchors[7] = VertexAnchor::rigid(999, [0.0; 3]);
+    let err = Engine::new(ctx(), &broken).err().expect("refused");
+    assert!(err.to_string().contains("anchors[7]"), "{err}");
+    let mut broken = model.clone();
+    broken.springs[3].neighbour = 1 << 30;
+    let err = Engine::new(ctx(), &broken).err().expect("refused");
+    assert!(err.to_string().contains("springs[3]"), "{err}");
+    // The engine still works after refusing.
+    engine.frame(&poses(&model, 131, 1)[0]).unwrap();
+}
+
+#[test]
+fn no_such_adapter_says_how_to_get_one() {
+    let request = AdapterRequest { backends: None, name: Some("no-such-adapter".into()) };
+    match GpuContext::with_request(&request) {
+        Err(Error::Gpu(message)) => {
+            for needle in ["no-such-adapter", "mesa-vulkan-drivers", "libvulkan1", "WGPU_BACKEND=vulkan", "WGPU_ADAPTER_NAME=llvmpipe"] {
+                assert!(message.contains(needle), "{needle:?} missing from: {message}");
+            }
+        }
+        Err(e) => panic!("wrong error: {e}"),
+        Ok(c) => panic!("found {:?}", c.info),
+    }
+}
+
+#[test]
+fn outputs_are_vertex_buffers_and_timestamps_are_reported() {
+    let model = random_model(141, 1000, SkinParams::default());
+    let mut engine = Engine::new(ctx(), &model).unwrap();
+    for buffer in [engine.positions_buffer(), engine.normals_buffer()] {
+        let u = buffer.usage();
+        assert!(u.contains(wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC), "{u:?}");
+        assert_eq!(buffer.size(), 16 * model.vertex_count() as u64);
+    }
+    engine.frame(&poses(&model, 141, 1)[0]).unwrap();
+    let out = engine.read_back().unwrap();
+    match out.pass_ms {
+        Some(ms) => {
+            assert!(ctx().has_timestamps());
+            eprintln!("pass_ms: {ms:?}");
+            for t in [ms.slice_frames, ms.forward_map, ms.relax, ms.normals] {
+                assert!(t.is_finite() && t >= 0.0, "{ms:?}");
+            }
+            assert!(ms.relax > 0.0, "64 relax iterations took no time: {ms:?}");
+        }
+        None => assert!(!ctx().has_timestamps()),
+    }
+    // A single pass run is not a frame: no per-pass times for it.
+    engine.run_normals(&out.positions).unwrap();
+    assert!(engine.read_back().unwrap().pass_ms.is_none());
+}
