@@ -209,8 +209,9 @@ fn bench(c: &mut Criterion) {
         let a = anchor_skin(&body, &packed, &frames, &points).expect("anchoring");
         let muscle = a.anchors.iter().filter(|x| x.is_muscle()).count();
         eprintln!(
-            "{n} vertices, {} components: {muscle} on muscles, {} failures, {} far (worst {:.3})",
+            "{n} vertices, {} components: {muscle} on muscles, {} reanchored, {} failures, {} far (worst {:.3})",
             body.component_count(),
+            a.report.reanchored.len(),
             a.report.failures.len(),
             a.report.far.count,
             a.report.far.worst_distance

@@ -7,6 +7,8 @@
 // Every invocation reads `x` and writes only `x_out[i]`, so the engine ping-pongs two buffers,
 // one dispatch per iteration.
 
+const SWITCH_BAND: f32 = 1e-3;
+
 @group(0) @binding(0) var<uniform> params: RelaxParams;
 @group(0) @binding(1) var<storage, read> anchors: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> spring_offsets: array<u32>;
@@ -47,8 +49,11 @@ fn main(
                 dir = da * (1.0 / sqrt(da2));
             }
         }
-        // A compressed spring is weaker by compress_ratio.
-        let w = spring.stiffness * select(params.compress_ratio, 1.0, dist >= spring.rest_length);
+        // A compressed spring is weaker by compress_ratio; the switch is blended over
+        // |dist - r| <= SWITCH_BAND r so that rounding cannot flip it (see cpu/relax.rs).
+        let band = SWITCH_BAND * spring.rest_length;
+        let t = select(1.0, clamp((dist - spring.rest_length) / (2.0 * band) + 0.5, 0.0, 1.0), band > 0.0);
+        let w = spring.stiffness * (params.compress_ratio + (1.0 - params.compress_ratio) * t);
         num = num + (xj + dir * spring.rest_length) * w;
         den = den + w;
     }

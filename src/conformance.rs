@@ -9,11 +9,11 @@
 //! ran under the model's own (early-stopping) schedule.
 //!
 //! The whole-frame bound presumes well-conditioned anchors. A muscle anchor at `(s, t, u)`
-//! moves by up to [`anchor_amplification`] times any change of its section's corners; the GPU's
-//! slice frames differ from the CPU's by an ulp or two (other `sin`, `pow`, fused multiply-adds),
-//! so an anchor extrapolated far outside its muscle (|s t| in the hundreds) can put the whole
-//! frame past its bound while every pass alone is within its own. `CaseReport::amplification`
-//! says how far a case's anchors amplify.
+//! moves by up to its amplification (`anchor::amplification`) times any change of its
+//! section's corners, and the GPU's slice frames differ from the CPU's by an ulp or two (other
+//! `sin`, `pow`, fused multiply-adds). The anchoring keeps amplification below
+//! `anchor::MAX_AMPLIFICATION`; `CaseReport::amplification` says how far a case's anchors go,
+//! so that a whole frame past its bound with every pass alone within its own can be told apart.
 
 use crate::cpu;
 use crate::error::Result;
@@ -50,7 +50,13 @@ pub struct PassReport {
 
 impl PassReport {
     fn new(name: &str, bound: f64) -> PassReport {
-        PassReport { name: name.to_string(), max_abs_error: 0.0, bound, ok: true, compared: 0 }
+        PassReport {
+            name: name.to_string(),
+            max_abs_error: 0.0,
+            bound,
+            ok: true,
+            compared: 0,
+        }
     }
 
     fn add(&mut self, error: f64, compared: usize) {
@@ -106,7 +112,8 @@ impl ConformanceReport {
                 match passes.iter_mut().find(|q| q.name == p.name) {
                     None => passes.push(p.clone()),
                     Some(q) => {
-                        let worse = p.max_abs_error.is_nan() || p.max_abs_error / p.bound > q.max_abs_error / q.bound;
+                        let worse = p.max_abs_error.is_nan()
+                            || p.max_abs_error / p.bound > q.max_abs_error / q.bound;
                         let compared = q.compared + p.compared;
                         let ok = q.ok && p.ok;
                         if worse {
@@ -119,7 +126,12 @@ impl ConformanceReport {
             }
         }
         let ok = cases.iter().all(|c| c.ok);
-        ConformanceReport { adapter, cases, passes, ok }
+        ConformanceReport {
+            adapter,
+            cases,
+            passes,
+            ok,
+        }
     }
 }
 
@@ -143,25 +155,47 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
         cpu::slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames_cpu);
         engine.run_slice_frames(input)?;
         let frames_gpu = engine.read_slice_frames()?;
-        slice_frames.add(slice_frame_error(&frames_cpu, &frames_gpu), 5 * frames_cpu.len());
+        slice_frames.add(
+            slice_frame_error(&frames_cpu, &frames_gpu),
+            5 * frames_cpu.len(),
+        );
 
         // forward_map, from the CPU's slice frames.
         let mut anchors_cpu = vec![[0.0f32; 4]; v];
-        cpu::forward_map(&input.component_world, &frames_cpu, &model.anchors, &mut anchors_cpu);
+        cpu::forward_map(
+            &input.component_world,
+            &frames_cpu,
+            &model.anchors,
+            &mut anchors_cpu,
+        );
         engine.run_forward_map(input, Some(&frames_cpu))?;
         forward_map.add(max_point_error(&anchors_cpu, &engine.read_anchors()?), v);
 
         // relax, exactly RELAX_ITERATIONS from the CPU's anchors.
         let positions_cpu = relax_exactly(model, &anchors_cpu, RELAX_ITERATIONS);
         engine.run_relax(&anchors_cpu, RelaxRun::exactly(RELAX_ITERATIONS))?;
-        relax.add(max_point_error(&positions_cpu, &engine.read_back()?.positions), v);
+        relax.add(
+            max_point_error(&positions_cpu, &engine.read_back()?.positions),
+            v,
+        );
 
         // normals, of the CPU's relaxed positions.
         let mut normals_cpu = vec![[0.0f32; 4]; v];
         let skin = &model.skin;
-        cpu::normals(&positions_cpu, &skin.triangles, &skin.triangle_offsets, &skin.vertex_triangles, &mut normals_cpu);
+        cpu::normals(
+            &positions_cpu,
+            &skin.triangles,
+            &skin.triangle_offsets,
+            &skin.vertex_triangles,
+            &mut normals_cpu,
+        );
         engine.run_normals(&positions_cpu)?;
-        let (angle, compared) = normal_error(model, &positions_cpu, &normals_cpu, &engine.read_back()?.normals);
+        let (angle, compared) = normal_error(
+            model,
+            &positions_cpu,
+            &normals_cpu,
+            &engine.read_back()?.normals,
+        );
         normals.add(angle, compared);
 
         // The whole frame: each side its own chain from the pose. The CPU's chain is the one
@@ -172,8 +206,10 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
         if f == 0 {
             engine.frame_with(input, RelaxRun::exactly(RELAX_ITERATIONS))?;
             let again = engine.read_back()?;
-            deterministic = bytemuck::cast_slice::<_, u8>(&gpu.positions) == bytemuck::cast_slice::<_, u8>(&again.positions)
-                && bytemuck::cast_slice::<_, u8>(&gpu.normals) == bytemuck::cast_slice::<_, u8>(&again.normals);
+            deterministic = bytemuck::cast_slice::<_, u8>(&gpu.positions)
+                == bytemuck::cast_slice::<_, u8>(&again.positions)
+                && bytemuck::cast_slice::<_, u8>(&gpu.normals)
+                    == bytemuck::cast_slice::<_, u8>(&again.normals);
         }
 
         // The model's own schedule, early stop included, from the same anchors.
@@ -190,24 +226,42 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
         );
         engine.run_relax(&anchors_cpu, engine.schedule())?;
         let gpu = engine.read_back()?;
-        schedule.push(ScheduleReport { cpu_iterations: outcome.iterations, gpu_iterations: gpu.iterations, cpu_residual: outcome.residual, gpu_residual: gpu.residual });
+        schedule.push(ScheduleReport {
+            cpu_iterations: outcome.iterations,
+            gpu_iterations: gpu.iterations,
+            cpu_residual: outcome.residual,
+            gpu_residual: gpu.residual,
+        });
     }
 
     let passes = vec![slice_frames, forward_map, relax, normals, whole];
     let ok = deterministic && passes.iter().all(|p| p.ok);
-    let amplification = model.anchors.iter().map(anchor_amplification).fold(1.0, f64::max);
-    Ok(CaseReport { name: String::new(), vertices: v, frames: inputs.len(), extent, amplification, passes, deterministic, schedule, ok })
+    let amplification = model
+        .anchors
+        .iter()
+        .map(anchor_amplification)
+        .fold(1.0, f64::max);
+    Ok(CaseReport {
+        name: String::new(),
+        vertices: v,
+        frames: inputs.len(),
+        extent,
+        amplification,
+        passes,
+        deterministic,
+        schedule,
+        ok,
+    })
 }
 
 /// How much an anchor's world position can move per unit move of the corners it depends on:
-/// the sum of the absolute trilinear weights, `max(1,|s|) max(1,|t|) max(1,|2u-1|)` for a muscle
-/// anchor (1 inside the section), 1 for a rigid one.
+/// `anchor::amplification` for a muscle anchor, 1 for a rigid one.
 pub fn anchor_amplification(anchor: &crate::layout::VertexAnchor) -> f64 {
-    if !anchor.is_muscle() {
-        return 1.0;
+    if anchor.is_muscle() {
+        crate::anchor::amplification(anchor.q) as f64
+    } else {
+        1.0
     }
-    let [s, t, u] = anchor.q.map(|x| x as f64);
-    s.abs().max(1.0) * t.abs().max(1.0) * (2.0 * u - 1.0).abs().max(1.0)
 }
 
 /// The CPU reference's relaxation with no early stop: exactly `iterations` steps from `x = A`.
@@ -216,7 +270,16 @@ pub fn relax_exactly(model: &Model, anchors: &[[f32; 4]], iterations: u32) -> Ve
     // No step is below a negative threshold.
     params.step_threshold = -1.0;
     let mut x = anchors.to_vec();
-    cpu::relax(&params, anchors, &model.spring_offsets, &model.springs, &mut x, &mut Vec::new(), iterations, model.params.check_every);
+    cpu::relax(
+        &params,
+        anchors,
+        &model.spring_offsets,
+        &model.springs,
+        &mut x,
+        &mut Vec::new(),
+        iterations,
+        model.params.check_every,
+    );
     x
 }
 
@@ -225,11 +288,17 @@ pub fn max_point_error(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
     if a.len() != b.len() {
         return f64::NAN;
     }
-    a.iter().zip(b).map(|(p, q)| point_distance(p, q)).fold(0.0, nan_max)
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| point_distance(p, q))
+        .fold(0.0, nan_max)
 }
 
 fn point_distance(p: &[f32; 4], q: &[f32; 4]) -> f64 {
-    (0..3).map(|k| (p[k] as f64 - q[k] as f64).powi(2)).sum::<f64>().sqrt()
+    (0..3)
+        .map(|k| (p[k] as f64 - q[k] as f64).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 fn nan_max(a: f64, b: f64) -> f64 {
@@ -247,24 +316,41 @@ fn slice_frame_error(a: &[SliceFrame], b: &[SliceFrame]) -> f64 {
     }
     a.iter()
         .zip(b)
-        .map(|(p, q)| (0..4).map(|c| point_distance(&p.corners[c], &q.corners[c])).fold(point_distance(&p.center, &q.center), nan_max))
+        .map(|(p, q)| {
+            (0..4)
+                .map(|c| point_distance(&p.corners[c], &q.corners[c]))
+                .fold(point_distance(&p.center, &q.center), nan_max)
+        })
         .fold(0.0, nan_max)
 }
 
 /// Largest angle (radians) between CPU and GPU normals over the non-degenerate vertices (see
 /// [`NORMAL_MIN_AREA_RATIO`]), and how many those were.
-pub fn normal_error(model: &Model, positions: &[[f32; 4]], cpu: &[[f32; 4]], gpu: &[[f32; 4]]) -> (f64, usize) {
+pub fn normal_error(
+    model: &Model,
+    positions: &[[f32; 4]],
+    cpu: &[[f32; 4]],
+    gpu: &[[f32; 4]],
+) -> (f64, usize) {
     if cpu.len() != gpu.len() || cpu.len() != positions.len() {
         return (f64::NAN, 0);
     }
     let skin = &model.skin;
-    let p = |i: u32| glam::DVec3::new(positions[i as usize][0] as f64, positions[i as usize][1] as f64, positions[i as usize][2] as f64);
+    let p = |i: u32| {
+        glam::DVec3::new(
+            positions[i as usize][0] as f64,
+            positions[i as usize][1] as f64,
+            positions[i as usize][2] as f64,
+        )
+    };
     let mut worst = 0.0f64;
     let mut compared = 0;
     for i in 0..positions.len() {
         let mut sum = glam::DVec3::ZERO;
         let mut scale = 0.0f64;
-        for &t in &skin.vertex_triangles[skin.triangle_offsets[i] as usize..skin.triangle_offsets[i + 1] as usize] {
+        for &t in &skin.vertex_triangles
+            [skin.triangle_offsets[i] as usize..skin.triangle_offsets[i + 1] as usize]
+        {
             let [a, b, c] = skin.triangles[t as usize].map(p);
             sum += (b - a).cross(c - a);
             scale += (b - a).length() * (c - a).length();

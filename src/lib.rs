@@ -28,6 +28,7 @@ pub mod layout;
 pub mod math;
 pub mod model;
 pub mod output;
+pub mod render;
 pub mod rig;
 pub mod skin;
 pub mod stats;

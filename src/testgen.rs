@@ -550,8 +550,10 @@ fn make_skin(body: &Body, plan: &[Planned], rng: &mut SplitMix64, target_vertice
         ..PolygonizeOptions::default()
     };
     match implicit::polygonize_to_count(distance, lo, hi, target_vertices, Some(cell), &opts) {
-        Ok((v, t, _cell)) if !t.is_empty() => {
-            let (v, t) = implicit::largest_component(&v, &t);
+        Ok((v, t, cell)) if !t.is_empty() => {
+            let (mut v, t) = implicit::largest_component(&v, &t);
+            // Even out the polygonizer's clusters of tiny triangles (see `smooth_onto_surface`).
+            implicit::smooth_onto_surface(&distance, cell, 4, &mut v, &t);
             Skin::new(&v, &t)
         }
         // The box is built above from finite shapes, so this is not expected; a closed hull

@@ -6,7 +6,9 @@ use glam::{Affine3A, DVec3, Quat, Vec3};
 use sinew::anchor::bvh::closest_point_on_triangle;
 use sinew::anchor::ellipsoid::nearest_on_axis_aligned;
 use sinew::anchor::section::MuscleSections;
-use sinew::anchor::{anchor_skin, rest_slice_frames, try_build_model, Anchoring};
+use sinew::anchor::{
+    amplification, anchor_skin, rest_slice_frames, try_build_model, Anchoring, MAX_AMPLIFICATION,
+};
 use sinew::body::muscle::drawn_mesh;
 use sinew::body::{
     Body, Ellipsoid, MeshBone, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind,
@@ -323,6 +325,15 @@ fn every_vertex_goes_to_the_brute_force_nearest_component() {
                 "vertex {i}: tie not to the lower index"
             );
         }
+        // A reanchored vertex goes to the nearest rigid component.
+        if let Some(r) = a.report.reanchored.iter().find(|r| r.vertex == i) {
+            let rigid = &d[..s.body.rigids.len()];
+            let nearest_rigid = rigid.iter().copied().fold(f64::INFINITY, f64::min);
+            assert!(
+                rigid[r.component] <= nearest_rigid + tol,
+                "vertex {i}: {r:?} {d:?}"
+            );
+        }
         kinds[match s.body.component_kind(chosen).as_str() {
             "bone" => 0,
             "stuffing" => 1,
@@ -406,6 +417,7 @@ fn rest_pose_forward_map_gives_back_the_skin() {
     let a = &s.anchoring;
     let tol = 1e-6 * s.extent;
     let mut muscle_vertices = 0;
+    let mut reanchored = 0;
     for (i, (anchor, x)) in a.anchors.iter().zip(&s.points).enumerate() {
         let p = v3(forward_map_vertex(
             &s.rest.component_world,
@@ -417,14 +429,27 @@ fn rest_pose_forward_map_gives_back_the_skin() {
             "vertex {i} ({anchor:?}): {p} vs {x}"
         );
         let c = a.component[i] as usize;
-        if c >= s.body.rigids.len() {
-            // A muscle anchor names one of its muscle's sections (not its last slice).
+        if !anchor.is_muscle() && c >= s.body.rigids.len() {
+            // Nearest to a muscle but held by a rigid component: only when reported.
+            let r = a
+                .report
+                .reanchored
+                .iter()
+                .find(|r| r.vertex == i)
+                .expect("reported");
+            assert_eq!((r.muscle, r.component), (c, anchor.index() as usize));
+            assert!(r.amplification > MAX_AMPLIFICATION);
+            reanchored += 1;
+        } else if c >= s.body.rigids.len() {
+            // A muscle anchor names one of its muscle's sections (not its last slice), and is
+            // well-conditioned.
             let g = &s.packed.muscles[c - s.body.rigids.len()];
             assert!(anchor.is_muscle());
             assert!(
                 (g.slice_base..g.slice_base + g.slice_count - 1).contains(&anchor.index()),
                 "{anchor:?}"
             );
+            assert!(amplification(anchor.q) <= MAX_AMPLIFICATION, "{anchor:?}");
             muscle_vertices += 1;
         } else {
             assert_eq!(
@@ -449,6 +474,8 @@ fn rest_pose_forward_map_gives_back_the_skin() {
         );
     }
     assert!(muscle_vertices > 100, "{muscle_vertices}");
+    assert_eq!(reanchored, a.report.reanchored.len());
+    eprintln!("{muscle_vertices} muscle anchors, {reanchored} reanchored");
 }
 
 #[test]
@@ -748,19 +775,63 @@ fn the_section_nearest_the_axis_wins_and_ends_extrapolate() {
 }
 
 #[test]
-#[ignore]
-fn zz_probe_random_bodies() {
-    use sinew::testgen::{random_body, RandomBodyOptions};
-    for seed in 1..=8u64 {
-        let opts = RandomBodyOptions { seed, target_vertices: 3000, ..RandomBodyOptions::default() };
-        let (body, skin) = random_body(&opts);
-        let packed = PackedMuscles::new(&body);
-        let frames = rest_slice_frames(&body, &packed);
-        let a = anchor_skin(&body, &packed, &frames, &skin.positions).unwrap();
-        let mut lam: Vec<f32> = a.anchors.iter().filter(|x| x.is_muscle()).map(|x| x.q[0].abs().max(1.0) * x.q[1].abs().max(1.0) * ((1.0 - x.q[2]).abs() + x.q[2].abs())).collect();
-        lam.sort_by(|a, b| a.total_cmp(b));
-        let n = lam.len();
-        let over = |t: f32| lam.iter().filter(|&&l| l > t).count();
-        eprintln!("seed {seed}: {n} muscle anchors of {}, lambda median {} p90 {} p99 {} max {}; >8 {} >16 {} >32 {} >64 {}", a.anchors.len(), lam[n/2], lam[n*9/10], lam[n*99/100], lam[n-1], over(8.0), over(16.0), over(32.0), over(64.0));
+fn skin_beside_a_needle_thin_muscle_end_goes_to_the_nearest_rigid_component() {
+    // Two small spheres 1 apart on two segments; a muscle from floating points off the first
+    // to points off the second that are only 0.0004 apart, so its last slice is a needle.
+    let segments = vec![
+        segment("a", None, Vec3::ZERO, Quat::IDENTITY),
+        segment("b", Some(0), Vec3::X, Quat::IDENTITY),
+    ];
+    let sphere = |name: &str, seg: usize| {
+        ellipsoid(
+            name,
+            TissueKind::Bone,
+            seg,
+            Vec3::ZERO,
+            Quat::IDENTITY,
+            Vec3::splat(0.05),
+        )
+    };
+    let mut body = Body {
+        skeleton: Skeleton { segments },
+        rigids: vec![sphere("a", 0), sphere("b", 1)],
+        bone_count: 2,
+        muscles: vec![],
+    };
+    let o = [
+        body.attachment(0, Vec3::new(4.0, 0.0, 0.2)),
+        body.attachment(0, Vec3::new(4.0, 0.0, -0.2)),
+    ];
+    let i = [
+        body.attachment(1, Vec3::new(-4.0, 0.0, 0.004)),
+        body.attachment(1, Vec3::new(-4.0, 0.0, -0.004)),
+    ];
+    body.muscles.push(Muscle::new("needle", o, i, 0.1));
+    let packed = PackedMuscles::new(&body);
+    let frames = rest_slice_frames(&body, &packed);
+    // Beside the needle, just before its end, and beside its fat belly.
+    let points = [Vec3::new(0.7995, 0.02, 0.0), Vec3::new(0.5, 0.04, 0.0)];
+    let a = anchor_skin(&body, &packed, &frames, &points).unwrap();
+    assert_eq!(a.component, [2, 2], "the muscle is nearest to both");
+    let r = &a.report.reanchored;
+    assert_eq!(r.len(), 1, "{r:?}");
+    assert_eq!((r[0].vertex, r[0].muscle, r[0].component), (0, 2, 1));
+    // t = 0.02 / b, b = 0.6 x the radius there (about 3.3e-4): about 100.
+    assert!(
+        r[0].amplification > 60.0 && r[0].amplification < 200.0,
+        "{r:?}"
+    );
+    assert_eq!(a.anchors[0].code, 1, "rigid on sphere b");
+    assert!(
+        a.anchors[1].is_muscle() && amplification(a.anchors[1].q) < 4.0,
+        "{:?}",
+        a.anchors[1]
+    );
+    let rest = FrameInput::new(&body, &Pose::rest(2));
+    for (anchor, x) in a.anchors.iter().zip(&points) {
+        assert!(
+            (v3(forward_map_vertex(&rest.component_world, &frames, anchor)) - *x).length() < 1e-6
+        );
     }
+    assert!(a.report.failures.is_empty());
 }

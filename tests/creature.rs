@@ -53,7 +53,10 @@ fn components(vertex_count: usize, triangles: &[[u32; 3]]) -> usize {
             parent[b] = a;
         }
     }
-    let mut roots: Vec<usize> = triangles.iter().map(|t| find(&mut parent, t[0] as usize)).collect();
+    let mut roots: Vec<usize> = triangles
+        .iter()
+        .map(|t| find(&mut parent, t[0] as usize))
+        .collect();
     roots.sort_unstable();
     roots.dedup();
     roots.len()
@@ -63,7 +66,12 @@ fn components(vertex_count: usize, triangles: &[[u32; 3]]) -> usize {
 fn slice_frames(body: &Body, packed: &PackedMuscles, pose: &Pose) -> Vec<SliceFrame> {
     let input = FrameInput::new(body, pose);
     let mut frames = vec![SliceFrame::default(); packed.slices.len()];
-    sinew::cpu::slice_frames(&input.segment_world, &packed.muscles, &packed.slices, &mut frames);
+    sinew::cpu::slice_frames(
+        &input.segment_world,
+        &packed.muscles,
+        &packed.slices,
+        &mut frames,
+    );
     frames
 }
 
@@ -74,7 +82,9 @@ fn anatomy_points(body: &Body) -> Vec<(String, Vec3)> {
     let world = body.skeleton.rest_world();
     let mut out = Vec::new();
     for r in &body.rigids {
-        let RigidShape::Ellipsoid(_) = &r.shape else { panic!("{}: the creature has only ellipsoids", r.name) };
+        let RigidShape::Ellipsoid(_) = &r.shape else {
+            panic!("{}: the creature has only ellipsoids", r.name)
+        };
         let m = world[r.segment] * r.local_transform();
         out.push((format!("{} center", r.name), m.transform_point3(Vec3::ZERO)));
         for x in -1..=1 {
@@ -92,7 +102,10 @@ fn anatomy_points(body: &Body) -> Vec<(String, Vec3)> {
     let frames = slice_frames(body, &packed, &Pose::rest(body.skeleton.len()));
     for (mi, m) in body.muscles.iter().enumerate() {
         for (k, f) in packed.frames_of(mi, &frames).iter().enumerate() {
-            out.push((format!("{} slice {k} center", m.name), Vec3::new(f.center[0], f.center[1], f.center[2])));
+            out.push((
+                format!("{} slice {k} center", m.name),
+                Vec3::new(f.center[0], f.center[1], f.center[2]),
+            ));
         }
         let (verts, _) = sinew::body::muscle::drawn_mesh(packed.frames_of(mi, &frames), m.ring);
         for (i, v) in verts.into_iter().enumerate() {
@@ -115,9 +128,21 @@ fn skin_edges(triangles: &[[u32; 3]]) -> HashMap<(u32, u32), usize> {
 #[test]
 fn winding_number_tells_inside_from_outside() {
     // A unit cube, outward wound: the helper the other tests trust.
-    let v: Vec<Vec3> = (0..8).map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32)).collect();
-    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    let t: Vec<[u32; 3]> = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    let v: Vec<Vec3> = (0..8)
+        .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
+        .collect();
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let t: Vec<[u32; 3]> = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
     assert!((winding_number(&v, &t, Vec3::splat(0.5)) - 1.0).abs() < 1e-9);
     assert!((winding_number(&v, &t, Vec3::new(0.9, 0.1, 0.2)) - 1.0).abs() < 1e-9);
     assert!(winding_number(&v, &t, Vec3::new(1.5, 0.5, 0.5)).abs() < 1e-9);
@@ -130,22 +155,39 @@ fn skin_is_closed_one_piece_and_oriented() {
     let c = small();
     let skin = &c.skin;
     let w = &skin.warnings;
-    assert_eq!((w.degenerate_triangles, w.duplicate_triangles, w.welded_vertices, w.isolated_vertices), (0, 0, 0, 0), "{w:?}");
+    assert_eq!(
+        (
+            w.degenerate_triangles,
+            w.duplicate_triangles,
+            w.welded_vertices,
+            w.isolated_vertices
+        ),
+        (0, 0, 0, 0),
+        "{w:?}"
+    );
     assert_eq!((w.boundary_edges, w.non_manifold_edges), (0, 0), "{w:?}");
     // Every undirected edge in exactly two triangles, and once in each direction: closed,
     // manifold and consistently oriented.
     let directed = skin_edges(&skin.triangles);
     for (&(a, b), &n) in &directed {
         assert_eq!(n, 1, "edge {a}->{b} used {n} times in one direction");
-        assert_eq!(directed.get(&(b, a)), Some(&1), "edge {a}-{b} has no twin: the skin has a hole");
+        assert_eq!(
+            directed.get(&(b, a)),
+            Some(&1),
+            "edge {a}-{b} has no twin: the skin has a hole"
+        );
     }
     assert_eq!(directed.len(), 3 * skin.triangles.len());
     // Closed and one piece: Euler characteristic V - E + F = 2 (a sphere).
     assert_eq!(components(skin.vertex_count(), &skin.triangles), 1);
-    let euler = skin.vertex_count() as i64 - (directed.len() / 2) as i64 + skin.triangles.len() as i64;
+    let euler =
+        skin.vertex_count() as i64 - (directed.len() / 2) as i64 + skin.triangles.len() as i64;
     assert_eq!(euler, 2, "genus 0 expected");
     let volume = skin.volume(&skin.positions);
-    assert!(volume > 0.0, "outward triangles enclose a positive volume, got {volume}");
+    assert!(
+        volume > 0.0,
+        "outward triangles enclose a positive volume, got {volume}"
+    );
 }
 
 /// The mesh's enclosed volume against the shape's own volume, counted on a fine grid: the
@@ -169,17 +211,30 @@ fn skin_volume_matches_its_implicit_shape() {
     let grid_volume = inside as f64 * (h as f64).powi(3);
     let mesh_volume = c.skin.volume(&c.skin.positions);
     let rel = (mesh_volume - grid_volume) / grid_volume;
-    println!("volume: mesh {mesh_volume:.5}, grid {grid_volume:.5}, difference {:.2}%", 100.0 * rel);
-    assert!(rel.abs() < 0.02, "mesh volume {mesh_volume} vs shape volume {grid_volume}");
+    println!(
+        "volume: mesh {mesh_volume:.5}, grid {grid_volume:.5}, difference {:.2}%",
+        100.0 * rel
+    );
+    assert!(
+        rel.abs() < 0.02,
+        "mesh volume {mesh_volume} vs shape volume {grid_volume}"
+    );
 }
 
 #[test]
 fn vertex_count_tracks_resolution() {
     for target in [5_000usize, 50_000] {
-        let v = if target == 5_000 { small().skin.vertex_count() } else { Creature::new(target).skin.vertex_count() };
+        let v = if target == 5_000 {
+            small().skin.vertex_count()
+        } else {
+            Creature::new(target).skin.vertex_count()
+        };
         let ratio = v as f64 / target as f64;
         println!("resolution {target}: {v} vertices ({ratio:.2}x)");
-        assert!((0.5..=2.0).contains(&ratio), "resolution {target} gave {v} vertices");
+        assert!(
+            (0.5..=2.0).contains(&ratio),
+            "resolution {target} gave {v} vertices"
+        );
     }
 }
 
@@ -188,25 +243,62 @@ fn anatomy_is_inside_the_skin_at_rest() {
     let c = small();
     let body = &c.body;
     // Bones first, then stuffing; a bone along every segment.
-    assert!(body.rigids[..body.bone_count].iter().all(|r| r.kind == sinew::body::TissueKind::Bone));
-    assert!(body.rigids[body.bone_count..].iter().all(|r| r.kind == sinew::body::TissueKind::Stuffing));
+    assert!(body.rigids[..body.bone_count]
+        .iter()
+        .all(|r| r.kind == sinew::body::TissueKind::Bone));
+    assert!(body.rigids[body.bone_count..]
+        .iter()
+        .all(|r| r.kind == sinew::body::TissueKind::Stuffing));
     for (i, s) in body.skeleton.segments.iter().enumerate() {
-        assert!(body.bones().iter().any(|b| b.segment == i), "segment {} has no bone", s.name);
+        assert!(
+            body.bones().iter().any(|b| b.segment == i),
+            "segment {} has no bone",
+            s.name
+        );
     }
-    for name in ["belly", "chest_tissue", "neck_tissue", "haunch_l", "haunch_r"] {
-        assert!(body.rigids[body.bone_count..].iter().any(|r| r.name == name), "no stuffing {name}");
+    for name in [
+        "belly",
+        "chest_tissue",
+        "neck_tissue",
+        "haunch_l",
+        "haunch_r",
+    ] {
+        assert!(
+            body.rigids[body.bone_count..]
+                .iter()
+                .any(|r| r.name == name),
+            "no stuffing {name}"
+        );
     }
     let points = anatomy_points(body);
     assert!(points.len() > 1000);
     let outside: Vec<(String, f64)> = points
         .iter()
-        .map(|(n, p)| (n.clone(), winding_number(&c.skin.positions, &c.skin.triangles, *p)))
+        .map(|(n, p)| {
+            (
+                n.clone(),
+                winding_number(&c.skin.positions, &c.skin.triangles, *p),
+            )
+        })
         .filter(|(_, w)| *w < 0.5)
         .collect();
-    assert!(outside.is_empty(), "{} of {} anatomy points outside the skin: {:?}", outside.len(), points.len(), &outside[..outside.len().min(10)]);
+    assert!(
+        outside.is_empty(),
+        "{} of {} anatomy points outside the skin: {:?}",
+        outside.len(),
+        points.len(),
+        &outside[..outside.len().min(10)]
+    );
     // And the winding number is not trivially 1: below the belly, between the legs, is outside.
-    for p in [Vec3::new(0.0, 0.3, 0.0), Vec3::new(0.0, 0.2, 0.35), Vec3::new(0.0, 1.5, 0.0)] {
-        assert!(winding_number(&c.skin.positions, &c.skin.triangles, p).abs() < 1e-6, "{p} should be outside");
+    for p in [
+        Vec3::new(0.0, 0.3, 0.0),
+        Vec3::new(0.0, 0.2, 0.35),
+        Vec3::new(0.0, 1.5, 0.0),
+    ] {
+        assert!(
+            winding_number(&c.skin.positions, &c.skin.triangles, p).abs() < 1e-6,
+            "{p} should be outside"
+        );
     }
 }
 
@@ -219,20 +311,34 @@ fn trot_stays_within_joint_limits() {
     assert!((8..=13).contains(&a.keys.len()), "{} keys", a.keys.len());
     let duration = a.keys.last().unwrap().time;
     assert!((0.6..=1.0).contains(&duration), "stride of {duration} s");
-    assert_eq!(a.keys.first().unwrap().angles, a.keys.last().unwrap().angles, "closing key repeats the first");
+    assert_eq!(
+        a.keys.first().unwrap().angles,
+        a.keys.last().unwrap().angles,
+        "closing key repeats the first"
+    );
     let n = c.body.skeleton.len();
     // Every frame, and ten samples between frames (the spline may overshoot between keys).
     for k in 0..a.frame_count() * 10 {
         let t = k as f32 / (10.0 * a.fps);
         let pose = a.sample(n, t);
         let (_, clamps) = c.body.skeleton.clamp_pose(&pose);
-        assert!(clamps.is_empty(), "t = {t}: {:?}", clamps.iter().map(|cl| (&c.body.skeleton.segments[cl.segment].name, cl)).collect::<Vec<_>>());
+        assert!(
+            clamps.is_empty(),
+            "t = {t}: {:?}",
+            clamps
+                .iter()
+                .map(|cl| (&c.body.skeleton.segments[cl.segment].name, cl))
+                .collect::<Vec<_>>()
+        );
     }
 }
 
 fn correlation(a: &[f32], b: &[f32]) -> f64 {
     let n = a.len() as f64;
-    let (ma, mb) = (a.iter().map(|&x| x as f64).sum::<f64>() / n, b.iter().map(|&x| x as f64).sum::<f64>() / n);
+    let (ma, mb) = (
+        a.iter().map(|&x| x as f64).sum::<f64>() / n,
+        b.iter().map(|&x| x as f64).sum::<f64>() / n,
+    );
     let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
     for (&x, &y) in a.iter().zip(b) {
         let (dx, dy) = (x as f64 - ma, y as f64 - mb);
@@ -250,20 +356,44 @@ fn trot_moves_diagonal_legs_together() {
     let sk = &c.body.skeleton;
     let n = sk.len();
     // One stride, frame by frame (the closing frame repeats frame 0, so leave it out).
-    let poses: Vec<Pose> = (0..a.frame_count() - 1).map(|k| a.sample_frame(n, k)).collect();
+    let poses: Vec<Pose> = (0..a.frame_count() - 1)
+        .map(|k| a.sample_frame(n, k))
+        .collect();
     let curve = |seg: &str, dof: usize| -> Vec<f32> {
-        let i = sk.index_of(seg).unwrap_or_else(|| panic!("no segment {seg}"));
+        let i = sk
+            .index_of(seg)
+            .unwrap_or_else(|| panic!("no segment {seg}"));
         poses.iter().map(|p| p.angles[i][dof]).collect()
     };
-    let range = |v: &[f32]| v.iter().cloned().fold(f32::MIN, f32::max) - v.iter().cloned().fold(f32::MAX, f32::min);
-    let (lf, rf, lh, rh) = (curve("shoulder_l", 0), curve("shoulder_r", 0), curve("hip_l", 0), curve("hip_r", 0));
-    let pairs = [(&lf, &rh, 1.0), (&rf, &lh, 1.0), (&lf, &rf, -1.0), (&lh, &rh, -1.0), (&lf, &lh, -1.0)];
+    let range = |v: &[f32]| {
+        v.iter().cloned().fold(f32::MIN, f32::max) - v.iter().cloned().fold(f32::MAX, f32::min)
+    };
+    let (lf, rf, lh, rh) = (
+        curve("shoulder_l", 0),
+        curve("shoulder_r", 0),
+        curve("hip_l", 0),
+        curve("hip_r", 0),
+    );
+    let pairs = [
+        (&lf, &rh, 1.0),
+        (&rf, &lh, 1.0),
+        (&lf, &rf, -1.0),
+        (&lh, &rh, -1.0),
+        (&lf, &lh, -1.0),
+    ];
     for (x, y, sign) in pairs {
         let r = correlation(x, y);
         assert!(r * sign > 0.9, "correlation {r}, expected sign {sign}");
     }
     // The legs fold at elbow, knee, stifle and hock, by tens of degrees.
-    for seg in ["elbow_l", "knee_l", "stifle_r", "hock_r", "front_fetlock_l", "hind_fetlock_r"] {
+    for seg in [
+        "elbow_l",
+        "knee_l",
+        "stifle_r",
+        "hock_r",
+        "front_fetlock_l",
+        "hind_fetlock_r",
+    ] {
         let r = range(&curve(seg, 0)).to_degrees();
         assert!(r > 20.0, "{seg} moves only {r} degrees");
     }
@@ -287,11 +417,20 @@ fn muscles_change_length_and_bulge_over_the_trot() {
     assert!(body.muscles.len() >= 8);
     for leg in ["supraspinatus", "triceps", "gluteus", "quadriceps"] {
         for side in ["_l", "_r"] {
-            assert!(body.muscles.iter().any(|m| m.name == format!("{leg}{side}")), "no {leg}{side}");
+            assert!(
+                body.muscles
+                    .iter()
+                    .any(|m| m.name == format!("{leg}{side}")),
+                "no {leg}{side}"
+            );
         }
     }
     let m_count = body.muscles.len();
-    let (mut lo, mut hi, mut fattest) = (vec![f32::MAX; m_count], vec![f32::MIN; m_count], vec![0.0f32; m_count]);
+    let (mut lo, mut hi, mut fattest) = (
+        vec![f32::MAX; m_count],
+        vec![f32::MIN; m_count],
+        vec![0.0f32; m_count],
+    );
     for k in 0..c.animation.frame_count() {
         let frames = slice_frames(body, &packed, &c.animation.sample_frame(n, k));
         for mi in 0..m_count {
@@ -307,14 +446,29 @@ fn muscles_change_length_and_bulge_over_the_trot() {
     for (mi, m) in body.muscles.iter().enumerate() {
         let rest = packed.rest[mi].rest_length;
         let change = (hi[mi] - lo[mi]) / rest;
-        assert!(change >= 0.05, "{}: length {}..{} of rest {rest} changes only {:.1}%", m.name, lo[mi], hi[mi], 100.0 * change);
+        assert!(
+            change >= 0.05,
+            "{}: length {}..{} of rest {rest} changes only {:.1}%",
+            m.name,
+            lo[mi],
+            hi[mi],
+            100.0 * change
+        );
         // Volume preservation: the shortest frame's belly is (L0 / L)^(1/2) fatter.
         let expected = (rest / lo[mi]).sqrt();
-        assert!((fattest[mi] - expected).abs() < 1e-4 * expected, "{}: {} vs {expected}", m.name, fattest[mi]);
+        assert!(
+            (fattest[mi] - expected).abs() < 1e-4 * expected,
+            "{}: {} vs {expected}",
+            m.name,
+            fattest[mi]
+        );
     }
     // Most muscles shorten enough somewhere in the stride to swell visibly (4% or more).
     let bulging = fattest.iter().filter(|&&f| f >= 1.04).count();
-    assert!(bulging * 3 >= m_count * 2, "only {bulging} of {m_count} muscles swell by 4%: {fattest:?}");
+    assert!(
+        bulging * 3 >= m_count * 2,
+        "only {bulging} of {m_count} muscles swell by 4%: {fattest:?}"
+    );
 }
 
 #[test]
@@ -323,17 +477,48 @@ fn anchoring_the_creature_is_clean() {
     let extent = c.skin.extent();
     let (model, report) = sinew::anchor::build_model(c.body, c.skin, c.params);
     assert_eq!(report.vertices, model.vertex_count());
-    assert!(report.failures.is_empty(), "{} Newton failures: {:?}", report.failures.len(), &report.failures[..report.failures.len().min(5)]);
-    let worst = report.components.iter().map(|r| r.max_distance).fold(0.0f32, f32::max);
+    assert!(
+        report.failures.is_empty(),
+        "{} Newton failures: {:?}",
+        report.failures.len(),
+        &report.failures[..report.failures.len().min(5)]
+    );
+    let worst = report
+        .components
+        .iter()
+        .map(|r| r.max_distance)
+        .fold(0.0f32, f32::max);
     println!("largest anchor distance {worst:.4} of extent {extent:.3}");
-    assert!(worst < 0.15 * extent, "anchor distance {worst} vs extent {extent}");
+    assert!(
+        worst < 0.15 * extent,
+        "anchor distance {worst} vs extent {extent}"
+    );
     // Every kind of component holds some skin.
-    for kind in [sinew::body::ComponentKind::Bone, sinew::body::ComponentKind::Stuffing, sinew::body::ComponentKind::Muscle] {
-        assert!(report.components.iter().any(|r| r.kind == kind && r.vertices > 0), "no vertex on any {kind:?}");
+    for kind in [
+        sinew::body::ComponentKind::Bone,
+        sinew::body::ComponentKind::Stuffing,
+        sinew::body::ComponentKind::Muscle,
+    ] {
+        assert!(
+            report
+                .components
+                .iter()
+                .any(|r| r.kind == kind && r.vertices > 0),
+            "no vertex on any {kind:?}"
+        );
     }
     // At the rest pose the forward map gives back the rest skin (the anchors are consistent).
-    let out = sinew::cpu::frame(&model, &model.frame_input(&Pose::rest(model.body.skeleton.len())), Some(0));
-    let err = out.anchors.iter().zip(&model.skin.positions).map(|(a, p)| (Vec3::new(a[0], a[1], a[2]) - *p).length()).fold(0.0f32, f32::max);
+    let out = sinew::cpu::frame(
+        &model,
+        &model.frame_input(&Pose::rest(model.body.skeleton.len())),
+        Some(0),
+    );
+    let err = out
+        .anchors
+        .iter()
+        .zip(&model.skin.positions)
+        .map(|(a, p)| (Vec3::new(a[0], a[1], a[2]) - *p).length())
+        .fold(0.0f32, f32::max);
     assert!(err < 1e-5 * extent, "rest forward map error {err}");
 }
 
@@ -342,7 +527,11 @@ fn generation_is_deterministic_and_fast() {
     let t = std::time::Instant::now();
     let big = Creature::new(20_000);
     let secs = t.elapsed().as_secs_f64();
-    println!("resolution 20000: {} vertices in {secs:.3} s (cell {})", big.skin.vertex_count(), big.cell);
+    println!(
+        "resolution 20000: {} vertices in {secs:.3} s (cell {})",
+        big.skin.vertex_count(),
+        big.cell
+    );
     assert!(secs < 2.0, "creature at 20k took {secs} s");
     let again = Creature::new(5_000);
     assert_eq!(again.skin.positions, small().skin.positions);
@@ -355,8 +544,13 @@ fn generation_is_deterministic_and_fast() {
 fn resolution_out_of_range_is_an_error() {
     for r in [0usize, 10, sinew::creature::MAX_RESOLUTION + 1] {
         match Creature::try_new(r) {
-            Err(sinew::Error::Input { location, .. }) => assert!(location.contains("resolution"), "{location}"),
-            other => panic!("resolution {r}: expected an input error, got {:?}", other.map(|c| c.skin.vertex_count())),
+            Err(sinew::Error::Input { location, .. }) => {
+                assert!(location.contains("resolution"), "{location}")
+            }
+            other => panic!(
+                "resolution {r}: expected an input error, got {:?}",
+                other.map(|c| c.skin.vertex_count())
+            ),
         }
     }
 }
@@ -369,7 +563,11 @@ fn skin_function_is_one_lipschitz() {
     let mut rng = sinew::math::SplitMix64(7);
     let mut worst = 0.0f64;
     for _ in 0..200_000 {
-        let p = Vec3::new(rng.range(lo.x, hi.x), rng.range(lo.y, hi.y), rng.range(lo.z, hi.z));
+        let p = Vec3::new(
+            rng.range(lo.x, hi.x),
+            rng.range(lo.y, hi.y),
+            rng.range(lo.z, hi.z),
+        );
         let q = p + rng.unit_vector() * rng.range(1e-3, 0.05);
         let slope = (shape.value(p) as f64 - shape.value(q) as f64).abs() / (p - q).length() as f64;
         worst = worst.max(slope);
@@ -378,199 +576,32 @@ fn skin_function_is_one_lipschitz() {
     assert!(worst <= 1.0 + 1e-3, "slope {worst}");
 }
 
+/// Over the whole trot the deformed skin keeps its volume and stays near its anchors: no
+/// vertex's virtual anchor jumps away from its neighbours (which a badly conditioned muscle
+/// anchor would do, far past a tapered muscle's end).
 #[test]
-#[ignore]
-fn design_report() {
-    let c = Creature::new(5_000);
-    let shape = sinew::creature::skin::SkinShape::new();
-    let mut pts: Vec<(f32, String)> =
-        anatomy_points(&c.body).into_iter().map(|(n, p)| (shape.value(p), n)).collect();
-    pts.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap());
-    let mut seen = std::collections::HashSet::new();
-    for (v, n) in pts.iter() {
-        let comp = n.split(' ').next().unwrap().to_string();
-        if seen.insert(comp) && *v > -0.02 {
-            println!("{v:8.4} {n}");
-        }
-    }
-    println!("vertices {} cell {}", c.skin.vertex_count(), c.cell);
-    let (lo, hi) = sinew::skin::bounding_box(&c.skin.positions).unwrap();
-    println!("bbox {lo} {hi} extent {}", c.skin.extent());
-    // Muscle attachment parameter sizes.
-    for m in &c.body.muscles {
-        let at: Vec<f32> = m.origins.iter().chain(&m.insertions).map(|a| a.at.length()).collect();
-        println!("{} at {:?}", m.name, at);
-    }
-    // Muscle length ranges over the trot.
-    let packed = PackedMuscles::new(&c.body);
-    let n = c.body.skeleton.len();
-    let mut lo_l = vec![f32::MAX; c.body.muscles.len()];
-    let mut hi_l = vec![f32::MIN; c.body.muscles.len()];
-    for k in 0..c.animation.frame_count() {
-        let pose = c.animation.sample_frame(n, k);
-        let frames = slice_frames(&c.body, &packed, &pose);
-        for (mi, _) in c.body.muscles.iter().enumerate() {
-            let l = packed.frames_of(mi, &frames)[0].y_axis[3];
-            lo_l[mi] = lo_l[mi].min(l);
-            hi_l[mi] = hi_l[mi].max(l);
-        }
-    }
-    for (mi, m) in c.body.muscles.iter().enumerate() {
-        let r = packed.rest[mi].rest_length;
-        println!("{} rest {r:.3} min {:.3} max {:.3} change {:.1}%", m.name, lo_l[mi], hi_l[mi], 100.0 * (hi_l[mi] - lo_l[mi]) / r);
-    }
-}
-
-#[test]
-#[ignore]
-fn design_components() {
-    let shape = sinew::creature::skin::SkinShape::new();
-    let (lo, hi) = shape.bounds();
-    let cell = sinew::creature::skin::max_cell(&shape);
-    for c in [cell, cell * 1.1, cell * 1.2, cell * 1.3] {
-        let m = Vec3::splat(2.0 * c);
-        let (v, t) = sinew::skin::implicit::polygonize(|p| shape.value(p), lo - m, hi + m, c).unwrap();
-        println!("cell {c}: {} vertices, {} components", v.len(), components(v.len(), &t));
-    }
-}
-
-#[test]
-#[ignore]
-fn design_deform() {
-    let c = Creature::new(20_000);
-    let (model, _) = sinew::anchor::build_model(c.body.clone(), c.skin.clone(), c.params.clone());
+fn trot_keeps_the_skin_near_its_anchors_and_volume() {
+    let c = small().clone();
+    let extent = c.skin.extent();
+    let animation = c.animation.clone();
+    let (model, _) = sinew::anchor::build_model(c.body, c.skin, c.params);
     let n = model.body.skeleton.len();
-    let rest_v = model.skin.volume(&model.skin.positions);
-    for k in 0..c.animation.frame_count() {
-        let pose = c.animation.sample_frame(n, k);
-        let out = sinew::cpu::frame(&model, &model.frame_input(&pose), None);
-        let st = sinew::stats::frame_stats(&model, rest_v, &out.positions, &out.anchors);
-        println!("frame {k}: it {:?} vol {:.4} strain mean {:.4} max {:.3} anchor {:.4}", out.relax, st.volume_change, st.edge_strain_mean, st.edge_strain_max, st.max_anchor_distance);
-        let mut strains: Vec<(f32, f32)> = Vec::new();
-        for i in 0..model.vertex_count() { for e in model.skin.ring(i) { let j = model.skin.neighbours[e] as usize; if j > i { let x = out.positions[i]; let y = out.positions[j]; let l = ((x[0]-y[0]).powi(2)+(x[1]-y[1]).powi(2)+(x[2]-y[2]).powi(2)).sqrt(); let r = model.skin.rest_lengths[e]; strains.push(((l / r - 1.0).abs(), (l - r).abs())); } } }
-        strains.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
-        let q = |f: f64| strains[((strains.len() - 1) as f64 * f) as usize];
-        let maxabs = strains.iter().map(|s| s.1).fold(0.0f32, f32::max);
-        if k % 5 == 0 { println!("   p50 {:?} p95 {:?} p99 {:?} max abs change {maxabs}", q(0.5), q(0.95), q(0.99)); }
+    let rest_volume = model.skin.volume(&model.skin.positions);
+    let (mut worst_anchor, mut worst_volume) = (0.0f64, 0.0f64);
+    for k in 0..animation.frame_count() {
+        let out = sinew::cpu::frame(
+            &model,
+            &model.frame_input(&animation.sample_frame(n, k)),
+            None,
+        );
+        let stats = sinew::stats::frame_stats(&model, rest_volume, &out.positions, &out.anchors);
+        worst_anchor = worst_anchor.max(stats.max_anchor_distance);
+        worst_volume = worst_volume.max(stats.volume_change.abs());
     }
-    let me = model.skin.mean_edge_length(); let short = model.skin.rest_lengths.iter().filter(|&&l| l < 0.05 * me).count(); println!("mean edge {me}, {short} of {} below 5%", model.skin.rest_lengths.len());
-    for r in [200_000usize] {
-        let t = std::time::Instant::now();
-        let c = Creature::new(r);
-        println!("resolution {r}: {} vertices in {:.2} s", c.skin.vertex_count(), t.elapsed().as_secs_f64());
-    }
-}
-
-#[test]
-#[ignore]
-fn design_anchor_jumps() {
-    let c = Creature::new(20_000);
-    let (model, _) = sinew::anchor::build_model(c.body.clone(), c.skin.clone(), c.params.clone());
-    let n = model.body.skeleton.len();
-    let pose = c.animation.sample_frame(n, 10);
-    let out = sinew::cpu::frame(&model, &model.frame_input(&pose), None);
-    let mut d: Vec<(f32, usize)> = out.anchors.iter().zip(&out.positions).enumerate().map(|(i, (a, x))| (((a[0]-x[0]).powi(2)+(a[1]-x[1]).powi(2)+(a[2]-x[2]).powi(2)).sqrt(), i)).collect();
-    d.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap());
-    let nr = model.body.rigids.len();
-    for &(dist, i) in d.iter().take(15) {
-        let a = model.anchors[i];
-        let comp = if a.is_muscle() { let sl = a.index() as usize; nr + model.packed.slices[sl].muscle as usize } else { a.index() as usize };
-        println!("v {i} rest {} dist {dist:.3} comp {} q {:?} A {:?}", model.skin.positions[i], model.body.component_name(comp), a.q, out.anchors[i]);
-    }
-    // histogram by component of vertices with dist > 0.05
-    let mut h = std::collections::BTreeMap::new();
-    for &(dist, i) in &d { if dist > 0.05 { let a = model.anchors[i]; let comp = if a.is_muscle() { nr + model.packed.slices[a.index() as usize].muscle as usize } else { a.index() as usize }; *h.entry(model.body.component_name(comp).to_string()).or_insert(0) += 1; } }
-    println!("{h:?}");
-}
-
-#[test]
-#[ignore]
-fn design_picture() {
-    let c = Creature::new(40_000);
-    let mut params = c.params.clone();
-    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f32>().ok());
-    if let Some(v) = env("KA") { params.anchor_stiffness = v; }
-    if let Some(v) = env("IT") { params.iterations = v as u32; }
-    if let Some(v) = env("CR") { params.compress_ratio = v; }
-    let (model, _) = sinew::anchor::build_model(c.body.clone(), c.skin.clone(), params);
-    let n = model.body.skeleton.len();
-    let (w, h) = (900u32, 700u32);
-    let mut img = image::RgbImage::new(w * 2, h * 2);
-    let frames = [None, Some(0usize), Some(5), Some(10)];
-    for (fi, fr) in frames.iter().enumerate() {
-        let pos: Vec<Vec3> = match fr {
-            None => model.skin.positions.clone(),
-            Some(k) => { let out = sinew::cpu::frame(&model, &model.frame_input(&c.animation.sample_frame(n, *k)), None); out.positions.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect() }
-        };
-        let (ox, oy) = ((fi as u32 % 2) * w, (fi as u32 / 2) * h);
-        let mut zb = vec![f32::MIN; (w * h) as usize];
-        // view from +X, slightly from the front: screen x = -z*cos + x*sin ... simple oblique
-        let (ca, sa) = (0.9f32, 0.43f32);
-        let proj = |p: Vec3| { let sx = p.z * ca + p.x * sa; let depth = p.x * ca - p.z * sa; let sy = p.y; (450.0 + sx * 380.0, 660.0 - sy * 380.0, depth) };
-        let light = Vec3::new(0.5, 0.7, 0.4).normalize();
-        for t in &model.skin.triangles {
-            let [a, b, cc] = t.map(|i| pos[i as usize]);
-            let nrm = (b - a).cross(cc - a).normalize_or_zero();
-            let shade = (0.25 + 0.75 * nrm.dot(light).max(0.0)).min(1.0);
-            let an = model.anchors[t[0] as usize];
-            let comp = if an.is_muscle() { model.body.rigids.len() + model.packed.slices[an.index() as usize].muscle as usize } else { an.index() as usize };
-            let hsh = (comp as u32).wrapping_mul(2654435761);
-            let col = [(hsh >> 8 & 255) as f32 / 255.0, (hsh >> 16 & 255) as f32 / 255.0, (hsh >> 24 & 255) as f32 / 255.0];
-            let col = if std::env::var("COLOR").is_ok() { [0.4 + 0.6 * col[0], 0.4 + 0.6 * col[1], 0.4 + 0.6 * col[2]] } else { [1.0, 0.85, 0.7] };
-            let [pa, pb, pc] = [proj(a), proj(b), proj(cc)];
-            let minx = pa.0.min(pb.0).min(pc.0).floor().max(0.0) as i32; let maxx = pa.0.max(pb.0).max(pc.0).ceil().min(w as f32 - 1.0) as i32;
-            let miny = pa.1.min(pb.1).min(pc.1).floor().max(0.0) as i32; let maxy = pa.1.max(pb.1).max(pc.1).ceil().min(h as f32 - 1.0) as i32;
-            let area = (pb.0 - pa.0) * (pc.1 - pa.1) - (pc.0 - pa.0) * (pb.1 - pa.1);
-            if area.abs() < 1e-9 { continue; }
-            for y in miny..=maxy { for x in minx..=maxx {
-                let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
-                let w0 = ((pb.0 - px) * (pc.1 - py) - (pc.0 - px) * (pb.1 - py)) / area;
-                let w1 = ((pc.0 - px) * (pa.1 - py) - (pa.0 - px) * (pc.1 - py)) / area;
-                let w2 = 1.0 - w0 - w1;
-                if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 { continue; }
-                let d = w0 * pa.2 + w1 * pb.2 + w2 * pc.2;
-                let idx = (y as u32 * w + x as u32) as usize;
-                if d > zb[idx] { zb[idx] = d; let g = shade * 240.0; img.put_pixel(ox + x as u32, oy + y as u32, image::Rgb([(g * col[0]) as u8, (g * col[1]) as u8, (g * col[2]) as u8])); }
-            }}
-        }
-    }
-    img.save(std::env::var("PIC").unwrap_or("/tmp/creature.png".into())).unwrap();
-}
-
-#[test]
-#[ignore]
-fn design_partition() {
-    let c = Creature::new(40_000);
-    let (model, report) = sinew::anchor::build_model(c.body.clone(), c.skin.clone(), c.params.clone());
-    let nr = model.body.rigids.len();
-    let mut st: Vec<Vec<f32>> = vec![Vec::new(); model.body.muscles.len()];
-    for a in &model.anchors { if a.is_muscle() { let m = model.packed.slices[a.index() as usize].muscle as usize; st[m].push(a.q[0].abs().max(a.q[1].abs())); } }
-    for (ci, r) in report.components.iter().enumerate() {
-        if r.vertices == 0 { continue; }
-        let extra = if ci >= nr { let v = &mut st[ci - nr]; v.sort_by(|a, b| a.partial_cmp(b).unwrap()); format!("st p50 {:.2} p90 {:.2} max {:.2}", v[v.len()/2], v[v.len()*9/10], v[v.len()-1]) } else { String::new() };
-        println!("{:>20} {:>6} max {:.3} {extra}", r.name, r.vertices, r.max_distance);
-    }
-}
-
-#[test]
-#[ignore]
-fn design_seams() {
-    let c = Creature::new(40_000);
-    let (model, _) = sinew::anchor::build_model(c.body.clone(), c.skin.clone(), c.params.clone());
-    let nr = model.body.rigids.len();
-    let comp = |i: usize| { let a = model.anchors[i]; if a.is_muscle() { nr + model.packed.slices[a.index() as usize].muscle as usize } else { a.index() as usize } };
-    let n = model.body.skeleton.len();
-    let mut pairs: std::collections::HashMap<(usize, usize), (usize, f32)> = Default::default();
-    for k in [0usize, 5, 10, 15] {
-        let out = sinew::cpu::frame(&model, &model.frame_input(&c.animation.sample_frame(n, k)), Some(0));
-        for i in 0..model.vertex_count() { for e in model.skin.ring(i) { let j = model.skin.neighbours[e] as usize; if j <= i { continue; }
-            let (a, b) = (out.anchors[i], out.anchors[j]);
-            let l = ((a[0]-b[0]).powi(2)+(a[1]-b[1]).powi(2)+(a[2]-b[2]).powi(2)).sqrt();
-            let excess = (l - model.skin.rest_lengths[e]).abs();
-            if excess > 0.01 { let key = (comp(i).min(comp(j)), comp(i).max(comp(j))); let en = pairs.entry(key).or_insert((0, 0.0)); en.0 += 1; en.1 = en.1.max(excess); }
-        } }
-    }
-    let mut v: Vec<_> = pairs.into_iter().collect();
-    v.sort_by(|a, b| b.1.0.cmp(&a.1.0));
-    for ((a, b), (cnt, mx)) in v.iter().take(25) { println!("{:>16} - {:<16} {cnt:5} edges, max excess {mx:.3}", model.body.component_name(*a), model.body.component_name(*b)); }
+    println!("over the trot: largest |x - A| {worst_anchor:.4} (extent {extent:.3}), largest volume change {:.2}%", 100.0 * worst_volume);
+    assert!(
+        worst_anchor < 0.05 * extent as f64,
+        "a vertex sits {worst_anchor} from its anchor"
+    );
+    assert!(worst_volume < 0.02, "volume changes by {worst_volume}");
 }

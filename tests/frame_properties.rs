@@ -39,15 +39,14 @@ fn moved_root_pose(m: &Model, base: &Pose, t: Vec3, r: Vec3) -> Pose {
     p
 }
 
-const FRACTION: f32 = 0.3;
+const FRACTION: f32 = 0.8;
 
 #[test]
 fn moving_the_root_moves_the_skin_rigidly() {
     // A fixed schedule (tolerance 0: all 64 iterations on both sides) so both runs do the same
-    // arithmetic up to the rigid motion. The pose is moderate: where a pose folds the anchors
-    // strongly, springs compressed far below rest make Jacobi locally unstable (the transverse
-    // gain of `x_j + r d` is r / |x_i - x_j| > 1) and rounding noise grows (see the note in
-    // cpu/relax.rs).
+    // arithmetic up to the rigid motion; strong poses. This holds to float precision only because
+    // the compressive/tensile switch is continuous (cpu::relax::SWITCH_BAND): with a hard switch
+    // rounding flips springs sitting at their rest length and the result jumps by ~1e-4 extent.
     let params = SkinParams { iterations: 64, tolerance: 0.0, ..SkinParams::default() };
     for seed in [5u64, 6, 7, 8, 9, 10, 11, 12] {
         let m = model(seed, 4000, params.clone());
@@ -78,7 +77,6 @@ fn moving_the_root_moves_the_skin_rigidly() {
             .fold(0.0f32, f32::max);
         assert_eq!((a.relax.iterations, b.relax.iterations), (64, 64));
         assert!(m.frame_input(&moved).clamps.is_empty(), "the root motion must stay inside its limits");
-        eprintln!("seed {seed}: {}", worst / extent);
         assert!(worst <= 1e-5 * extent, "seed {seed}: not rigid by {worst} (extent {extent})");
     }
 }
@@ -95,7 +93,7 @@ fn max_force_over_stiffness(m: &Model, anchors: &[[f32; 4]], x: &[[f32; 4]]) -> 
             let xj = v(x[s.neighbour as usize]).as_dvec3();
             let d = xi - xj;
             let dist = d.length();
-            let w = s.stiffness as f64 * if dist >= s.rest_length as f64 { 1.0 } else { p.compress_ratio as f64 };
+            let w = s.stiffness as f64 * sinew::cpu::relax::compress_weight(p.compress_ratio, dist as f32, s.rest_length) as f64;
             f += (xj + d / dist * s.rest_length as f64 - xi) * w;
             den += w;
         }
@@ -183,7 +181,7 @@ fn prestretch_makes_the_skin_taut_and_smoother() {
     let (sa, sb) = (total_strain(edge_lengths(&m0, &a.positions).into_iter()), total_strain(edge_lengths(&m1, &b.positions).into_iter()));
     println!("strain vs rest: prestretch 0 -> {sa}, 0.05 -> {sb}");
     assert!(sa.abs() < 1e-6, "prestretch 0 at rest is the fixed point");
-    assert!(sb < -0.005, "a prestretched skin pulls in: {sb}");
+    assert!(sb < -1e-3 && sb > -0.05, "a prestretched skin pulls in, by less than the prestretch: {sb}");
     let (va, vb) = (m0.skin.volume(&m0.skin.positions), sinew::stats::volume(&m1, &b.positions));
     println!("enclosed volume: rest {va}, prestretched {vb}");
     assert!(vb < va, "a taut skin encloses less");

@@ -14,7 +14,9 @@ use std::sync::OnceLock;
 
 use glam::{Quat, Vec3};
 use sinew::anchor::build_model;
-use sinew::body::{Body, Ellipsoid, MeshBone, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind};
+use sinew::body::{
+    Body, Ellipsoid, MeshBone, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind,
+};
 use sinew::conformance::{self, max_point_error, run_case, CaseReport};
 use sinew::gpu::{AdapterRequest, BufferLimits, Engine, EngineOptions, GpuContext, RelaxRun};
 use sinew::layout::{Affine34, VertexAnchor};
@@ -29,47 +31,132 @@ fn ctx() -> &'static GpuContext {
     static CTX: OnceLock<GpuContext> = OnceLock::new();
     CTX.get_or_init(|| {
         let ctx = GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
-        eprintln!("adapter: {} ; timestamps: {}", ctx.summary(), ctx.has_timestamps());
+        eprintln!(
+            "adapter: {} ; timestamps: {}",
+            ctx.summary(),
+            ctx.has_timestamps()
+        );
         ctx
     })
 }
 
 fn random_model(seed: u64, target_vertices: usize, params: SkinParams) -> Model {
-    let (body, skin) = random_body(&RandomBodyOptions { seed, target_vertices, ..RandomBodyOptions::default() });
+    let (body, skin) = random_body(&RandomBodyOptions {
+        seed,
+        target_vertices,
+        ..RandomBodyOptions::default()
+    });
     build_model(body, skin, params).0
 }
 
 /// A few poses: one within the limits, one asking for angles past them (clamped by FK).
 fn poses(model: &Model, seed: u64, count: usize) -> Vec<FrameInput> {
-    (0..count).map(|k| model.frame_input(&random_pose(&model.body, seed * 31 + k as u64, if k % 2 == 0 { 0.6 } else { 1.3 }))).collect()
+    (0..count)
+        .map(|k| {
+            model.frame_input(&random_pose(
+                &model.body,
+                seed * 31 + k as u64,
+                if k % 2 == 0 { 0.6 } else { 1.3 },
+            ))
+        })
+        .collect()
 }
 
-fn assert_case(name: &str, mut report: CaseReport) -> CaseReport {
+/// Every pass of the case within its bound, and bit-identical reruns.
+fn assert_case(name: &str, report: CaseReport) -> CaseReport {
+    assert_passes(
+        name,
+        report,
+        &[
+            "slice_frames",
+            "forward_map",
+            "relax",
+            "normals",
+            "whole_frame",
+        ],
+    )
+}
+
+/// The named passes within their bounds (the others are printed), bit-identical reruns, and
+/// early stops after the CPU's iteration counts.
+fn assert_passes(name: &str, mut report: CaseReport, asserted: &[&str]) -> CaseReport {
     report.name = name.to_string();
     for p in &report.passes {
+        let checked = asserted.contains(&p.name.as_str());
         eprintln!(
-            "{name:>14} {:>7} v  {:<13} {:>10.3e} / {:>9.3e}  ({} compared){}",
+            "{name:>16} {:>7} v amp {:>8.1e}  {:<13} {:>10.3e} / {:>9.3e}  ({} compared){}",
             report.vertices,
+            report.amplification,
             p.name,
             p.max_abs_error,
             p.bound,
             p.compared,
-            if p.ok { "" } else { "  FAIL" }
+            match (p.ok, checked) {
+                (true, _) => "",
+                (false, true) => "  FAIL",
+                (false, false) => "  (over the bound; not asserted, see the test's docs)",
+            }
         );
-        assert!(p.compared > 0, "{name}: {} compared nothing", p.name);
+        if checked {
+            assert!(p.compared > 0, "{name}: {} compared nothing", p.name);
+            assert!(
+                p.ok,
+                "{name}: {} off by {} (bound {}): {report:#?}",
+                p.name, p.max_abs_error, p.bound
+            );
+        }
     }
-    assert!(report.deterministic, "{name}: the same frame twice on the GPU gave different bits");
-    assert!(report.ok, "{name}: {report:#?}");
+    assert!(
+        report.deterministic,
+        "{name}: the same frame twice on the GPU gave different bits"
+    );
+    for s in &report.schedule {
+        assert_eq!(
+            s.cpu_iterations, s.gpu_iterations,
+            "{name}: early stop after different iteration counts: {s:?}"
+        );
+    }
     report
 }
 
+/// Every pass alone from identical inputs, and whole frames, on seeded random bodies from a
+/// handful of vertices up; with and without muscles.
 #[test]
 fn random_bodies_every_pass_within_bounds() {
     let mut cases = Vec::new();
-    for (seed, vertices, frames) in [(11u64, 40usize, 3usize), (12, 400, 3), (13, 2000, 2), (14, 8000, 2), (15, 25_000, 1)] {
+    for (seed, vertices, frames) in [
+        (11u64, 40usize, 3usize),
+        (12, 400, 3),
+        (13, 2000, 2),
+        (14, 8000, 2),
+        (15, 25_000, 1),
+    ] {
         let model = random_model(seed, vertices, SkinParams::default());
         let report = run_case(ctx(), &model, &poses(&model, seed, frames)).unwrap();
+        // The anchoring's promise, which the whole-frame bound relies on (see `conformance`).
+        assert!(
+            report.amplification <= sinew::anchor::MAX_AMPLIFICATION as f64,
+            "seed {seed}: amplification {}",
+            report.amplification
+        );
         cases.push(assert_case(&format!("seed {seed}"), report));
+    }
+    for (seed, vertices) in [(16u64, 40usize), (17, 500), (18, 5000)] {
+        let (body, skin) = random_body(&RandomBodyOptions {
+            seed,
+            target_vertices: vertices,
+            muscles: false,
+            ..RandomBodyOptions::default()
+        });
+        let model = build_model(body, skin, SkinParams::default()).0;
+        assert_eq!(model.packed.slices.len(), 0);
+        let report = run_case(ctx(), &model, &poses(&model, seed, 2)).unwrap();
+        assert_eq!(report.passes[0].compared, 0, "no slices to compare");
+        cases.push(assert_passes(
+            &format!("bones {seed}"),
+            report,
+            &["forward_map", "relax", "normals", "whole_frame"],
+        ));
     }
     // The run-level report is the worst case per pass and stays serializable.
     let report = conformance::ConformanceReport::new(ctx().summary(), cases);
@@ -78,12 +165,17 @@ fn random_bodies_every_pass_within_bounds() {
     let json = serde_json::to_value(&report).unwrap();
     assert_eq!(json["passes"][0]["name"], "slice_frames");
     assert!(json["adapter"]["name"].is_string());
+    assert_eq!(json["cases"].as_array().unwrap().len(), 8);
 }
 
 #[test]
 fn hundred_thousand_vertices() {
     let model = random_model(21, 100_000, SkinParams::default());
-    assert!(model.vertex_count() > 50_000, "{} vertices", model.vertex_count());
+    assert!(
+        model.vertex_count() > 50_000,
+        "{} vertices",
+        model.vertex_count()
+    );
     let report = run_case(ctx(), &model, &poses(&model, 21, 1)).unwrap();
     assert_case("100k", report);
 }
@@ -100,7 +192,10 @@ fn area_weights_compression_and_prestretch() {
         ..SkinParams::default()
     };
     let model = random_model(31, 3000, params);
-    assert_case("area/prestr", run_case(ctx(), &model, &poses(&model, 31, 2)).unwrap());
+    assert_case(
+        "area/prestretch",
+        run_case(ctx(), &model, &poses(&model, 31, 2)).unwrap(),
+    );
 }
 
 /// The real horse skin (1093 welded vertices, irregular triangles), with the anatomy of a
@@ -108,24 +203,52 @@ fn area_weights_compression_and_prestretch() {
 /// so that the anchoring is of the usual kind.
 #[test]
 fn real_horse_mesh() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/horse.obj");
-    let (models, _) = tobj::load_obj(&path, &tobj::LoadOptions { triangulate: true, ..Default::default() }).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/horse.obj");
+    let (models, _) = tobj::load_obj(
+        &path,
+        &tobj::LoadOptions {
+            triangulate: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut positions = Vec::new();
     let mut triangles = Vec::new();
     for m in &models {
         let base = positions.len() as u32;
-        positions.extend(m.mesh.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
-        triangles.extend(m.mesh.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+        positions.extend(
+            m.mesh
+                .positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
+        triangles.extend(
+            m.mesh
+                .indices
+                .chunks_exact(3)
+                .map(|t| [base + t[0], base + t[1], base + t[2]]),
+        );
     }
-    let (body, body_skin) = random_body(&RandomBodyOptions { seed: 41, target_vertices: 2000, ..RandomBodyOptions::default() });
+    let (body, body_skin) = random_body(&RandomBodyOptions {
+        seed: 41,
+        target_vertices: 2000,
+        ..RandomBodyOptions::default()
+    });
     let (lo, hi) = sinew::skin::bounding_box(&body_skin.positions).unwrap();
     let (hlo, hhi) = sinew::skin::bounding_box(&positions).unwrap();
     let scale = (hi - lo).length() / (hhi - hlo).length();
-    let placed: Vec<Vec3> = positions.iter().map(|p| (*p - (hlo + hhi) * 0.5) * scale + (lo + hi) * 0.5).collect();
+    let placed: Vec<Vec3> = positions
+        .iter()
+        .map(|p| (*p - (hlo + hhi) * 0.5) * scale + (lo + hi) * 0.5)
+        .collect();
     let skin = Skin::new(&placed, &triangles);
     assert_eq!(skin.vertex_count(), 1093);
     let model = build_model(body, skin, SkinParams::default()).0;
-    assert_case("horse", run_case(ctx(), &model, &poses(&model, 41, 4)).unwrap());
+    assert_case(
+        "horse",
+        run_case(ctx(), &model, &poses(&model, 41, 4)).unwrap(),
+    );
 }
 
 /// A hand-made body: two segments, two ellipsoid bones, a mesh bone, and (optionally) one
@@ -142,28 +265,90 @@ fn hand_model(positions: &[Vec3], triangles: &[[u32; 3]], with_muscle: bool, see
         limits_max: Vec3::splat(1.5),
     };
     let skeleton = Skeleton {
-        segments: vec![seg("root", None, Vec3::new(0.1, 0.2, -0.1), Quat::from_rotation_y(0.3)), seg("limb", Some(0), Vec3::new(0.0, 0.5, 0.0), Quat::from_rotation_z(0.4))],
+        segments: vec![
+            seg(
+                "root",
+                None,
+                Vec3::new(0.1, 0.2, -0.1),
+                Quat::from_rotation_y(0.3),
+            ),
+            seg(
+                "limb",
+                Some(0),
+                Vec3::new(0.0, 0.5, 0.0),
+                Quat::from_rotation_z(0.4),
+            ),
+        ],
     };
-    let ellipsoid = |center: Vec3, radii: Vec3, r: Quat| RigidShape::Ellipsoid(Ellipsoid { center, rotation: r, radii });
-    let cube: Vec<Vec3> = (0..8).map(|k| Vec3::new((k & 1) as f32, ((k >> 1) & 1) as f32, (k >> 2) as f32) * Vec3::new(0.1, 0.2, 0.05) + Vec3::new(0.0, 0.1, 0.0)).collect();
-    let rigid = |name: &str, segment, shape| Rigid { name: name.into(), kind: TissueKind::Bone, segment, shape };
+    let ellipsoid = |center: Vec3, radii: Vec3, r: Quat| {
+        RigidShape::Ellipsoid(Ellipsoid {
+            center,
+            rotation: r,
+            radii,
+        })
+    };
+    let cube: Vec<Vec3> = (0..8)
+        .map(|k| {
+            Vec3::new((k & 1) as f32, ((k >> 1) & 1) as f32, (k >> 2) as f32)
+                * Vec3::new(0.1, 0.2, 0.05)
+                + Vec3::new(0.0, 0.1, 0.0)
+        })
+        .collect();
+    let rigid = |name: &str, segment, shape| Rigid {
+        name: name.into(),
+        kind: TissueKind::Bone,
+        segment,
+        shape,
+    };
     let mut body = Body {
         skeleton,
         rigids: vec![
-            rigid("upper", 0, ellipsoid(Vec3::new(0.0, 0.25, 0.0), Vec3::new(0.06, 0.25, 0.05), Quat::from_rotation_x(0.2))),
-            rigid("lower", 1, ellipsoid(Vec3::new(0.0, 0.2, 0.0), Vec3::new(0.05, 0.2, 0.04), Quat::IDENTITY)),
-            rigid("block", 1, RigidShape::Mesh(MeshBone::new(cube, vec![[0, 1, 2], [1, 3, 2]]))),
+            rigid(
+                "upper",
+                0,
+                ellipsoid(
+                    Vec3::new(0.0, 0.25, 0.0),
+                    Vec3::new(0.06, 0.25, 0.05),
+                    Quat::from_rotation_x(0.2),
+                ),
+            ),
+            rigid(
+                "lower",
+                1,
+                ellipsoid(
+                    Vec3::new(0.0, 0.2, 0.0),
+                    Vec3::new(0.05, 0.2, 0.04),
+                    Quat::IDENTITY,
+                ),
+            ),
+            rigid(
+                "block",
+                1,
+                RigidShape::Mesh(MeshBone::new(cube, vec![[0, 1, 2], [1, 3, 2]])),
+            ),
         ],
         bone_count: 3,
         muscles: Vec::new(),
     };
     if with_muscle {
-        let o = [body.attachment(0, Vec3::new(0.8, 0.3, 0.5)), body.attachment(0, Vec3::new(-0.8, 0.3, 0.5))];
-        let i = [body.attachment(1, Vec3::new(0.9, -0.5, 0.3)), body.attachment(1, Vec3::new(-0.9, -0.5, 0.3))];
+        let o = [
+            body.attachment(0, Vec3::new(0.8, 0.3, 0.5)),
+            body.attachment(0, Vec3::new(-0.8, 0.3, 0.5)),
+        ];
+        let i = [
+            body.attachment(1, Vec3::new(0.9, -0.5, 0.3)),
+            body.attachment(1, Vec3::new(-0.9, -0.5, 0.3)),
+        ];
         let mut m = Muscle::new("flexor", o, i, 0.12);
         m.slices = 5;
         m.twist = vec![0.0, 0.1, 0.3, 0.2, 0.0];
-        m.offset = vec![Vec3::ZERO, Vec3::new(0.01, 0.0, 0.0), Vec3::new(0.02, 0.01, 0.0), Vec3::new(0.0, 0.01, 0.0), Vec3::ZERO];
+        m.offset = vec![
+            Vec3::ZERO,
+            Vec3::new(0.01, 0.0, 0.0),
+            Vec3::new(0.02, 0.01, 0.0),
+            Vec3::new(0.0, 0.01, 0.0),
+            Vec3::ZERO,
+        ];
         m.volume_exponent = 0.7;
         body.muscles.push(m);
     }
@@ -179,10 +364,20 @@ fn hand_model(positions: &[Vec3], triangles: &[[u32; 3]], with_muscle: bool, see
             let c = i % 4;
             if c == 3 && with_muscle {
                 let k = rng.below(packed.slices.len() - 1) as u32;
-                VertexAnchor::muscle(k, [rng.range(-6.0, 6.0), rng.range(-6.0, 6.0), rng.range(-0.5, 1.5)])
+                VertexAnchor::muscle(
+                    k,
+                    [
+                        rng.range(-6.0, 6.0),
+                        rng.range(-6.0, 6.0),
+                        rng.range(-0.5, 1.5),
+                    ],
+                )
             } else {
                 let c = c.min(2);
-                let q = rest.component_world[c].to_affine().inverse().transform_point3(*x);
+                let q = rest.component_world[c]
+                    .to_affine()
+                    .inverse()
+                    .transform_point3(*x);
                 VertexAnchor::rigid(c as u32, q.into())
             }
         })
@@ -196,7 +391,10 @@ fn uv_sphere(rings: usize, sectors: usize, radius: f32) -> (Vec<Vec3>, Vec<[u32;
         let th = std::f32::consts::PI * r as f32 / rings as f32;
         for s in 0..sectors {
             let ph = std::f32::consts::TAU * s as f32 / sectors as f32;
-            p.push(Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin()) * radius + Vec3::new(0.0, 0.4, 0.0));
+            p.push(
+                Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin()) * radius
+                    + Vec3::new(0.0, 0.4, 0.0),
+            );
         }
     }
     p[0] += Vec3::new(0.0, 0.4, 0.0);
@@ -228,16 +426,27 @@ fn hand_poses(model: &Model) -> Vec<FrameInput> {
 #[test]
 fn handful_of_vertices_and_edge_cases() {
     // A tetrahedron: four vertices, every kind of anchor.
-    let tet = [Vec3::new(0.3, 0.1, 0.0), Vec3::new(-0.2, 0.1, 0.25), Vec3::new(-0.2, 0.1, -0.25), Vec3::new(0.0, 0.7, 0.0)];
+    let tet = [
+        Vec3::new(0.3, 0.1, 0.0),
+        Vec3::new(-0.2, 0.1, 0.25),
+        Vec3::new(-0.2, 0.1, -0.25),
+        Vec3::new(0.0, 0.7, 0.0),
+    ];
     let tris = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
     let model = hand_model(&tet, &tris, true, 1);
-    assert_case("tetrahedron", run_case(ctx(), &model, &hand_poses(&model)).unwrap());
+    assert_case(
+        "tetrahedron",
+        run_case(ctx(), &model, &hand_poses(&model)).unwrap(),
+    );
 
     // A sphere with far-extrapolated muscle anchors, and the same without any muscle (the
     // slice pass is skipped and its buffers hold a dummy element).
     let (p, t) = uv_sphere(12, 16, 0.5);
     let model = hand_model(&p, &t, true, 2);
-    assert_case("sphere+muscle", run_case(ctx(), &model, &hand_poses(&model)).unwrap());
+    assert_case(
+        "sphere+muscle",
+        run_case(ctx(), &model, &hand_poses(&model)).unwrap(),
+    );
     let model = hand_model(&p, &t, false, 3);
     assert!(model.packed.slices.is_empty());
     let report = run_case(ctx(), &model, &hand_poses(&model)).unwrap();
@@ -245,7 +454,11 @@ fn handful_of_vertices_and_edge_cases() {
     assert!(report.ok && report.deterministic, "{report:#?}");
 
     // Isolated vertices: no triangles, so no springs (relax keeps x = A) and zero normals.
-    let dots = [Vec3::new(0.1, 0.2, 0.3), Vec3::new(-0.3, 0.4, 0.1), Vec3::new(0.2, 0.9, -0.2)];
+    let dots = [
+        Vec3::new(0.1, 0.2, 0.3),
+        Vec3::new(-0.3, 0.4, 0.1),
+        Vec3::new(0.2, 0.9, -0.2),
+    ];
     let model = hand_model(&dots, &[], false, 4);
     assert!(model.springs.is_empty() && model.skin.triangles.is_empty());
     let mut engine = Engine::new(ctx(), &model).unwrap();
@@ -253,7 +466,10 @@ fn handful_of_vertices_and_edge_cases() {
     engine.frame(input).unwrap();
     let out = engine.read_back().unwrap();
     let cpu_out = cpu::frame(&model, input, None);
-    assert_eq!(out.positions, cpu_out.anchors, "without springs relax returns the anchors exactly");
+    assert_eq!(
+        out.positions, cpu_out.anchors,
+        "without springs relax returns the anchors exactly"
+    );
     assert!(out.normals.iter().all(|n| *n == [0.0; 4]));
 }
 
@@ -270,16 +486,39 @@ fn forward_map_is_the_trilinear_blend_of_the_corners() {
     engine.run_forward_map(input, Some(&frames)).unwrap();
     let gpu = engine.read_anchors().unwrap();
     let mut muscle_anchors = 0;
-    for (i, a) in model.anchors.iter().enumerate().filter(|(_, a)| a.is_muscle()) {
+    for (i, a) in model
+        .anchors
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| a.is_muscle())
+    {
         let k = a.index() as usize;
         let [s, t, u] = a.q.map(|x| x as f64);
-        let w = [(1.0 - s) * (1.0 - t), (1.0 + s) * (1.0 - t), (1.0 - s) * (1.0 + t), (1.0 + s) * (1.0 + t)].map(|x| x / 4.0);
+        let w = [
+            (1.0 - s) * (1.0 - t),
+            (1.0 + s) * (1.0 - t),
+            (1.0 - s) * (1.0 + t),
+            (1.0 + s) * (1.0 + t),
+        ]
+        .map(|x| x / 4.0);
         let corner = |f: usize, c: usize, d: usize| frames[f].corners[c][d] as f64;
-        let truth: Vec<f64> = (0..3).map(|d| (0..4).map(|c| w[c] * ((1.0 - u) * corner(k, c, d) + u * corner(k + 1, c, d))).sum()).collect();
+        let truth: Vec<f64> = (0..3)
+            .map(|d| {
+                (0..4)
+                    .map(|c| w[c] * ((1.0 - u) * corner(k, c, d) + u * corner(k + 1, c, d)))
+                    .sum()
+            })
+            .collect();
         // f32 evaluation of a map whose weights reach |s t| / 4: the error scales with them.
         let tol = 1e-6 * (1.0 + s.abs() * t.abs() + s.abs() + t.abs()) * (1.0 + u.abs());
         for d in 0..3 {
-            assert!((gpu[i][d] as f64 - truth[d]).abs() <= tol, "vertex {i} axis {d}: {} vs {} (q {:?})", gpu[i][d], truth[d], a.q);
+            assert!(
+                (gpu[i][d] as f64 - truth[d]).abs() <= tol,
+                "vertex {i} axis {d}: {} vs {} (q {:?})",
+                gpu[i][d],
+                truth[d],
+                a.q
+            );
         }
         muscle_anchors += 1;
     }
@@ -295,7 +534,10 @@ fn relax_really_moves_the_skin() {
     let out = cpu::frame(&model, input, Some(64));
     let moved = max_point_error(&out.anchors, &out.positions);
     let bound = conformance::RELAX_BOUND * model.skin.extent() as f64;
-    assert!(moved > 100.0 * bound, "relaxation moved at most {moved}, bound {bound}");
+    assert!(
+        moved > 100.0 * bound,
+        "relaxation moved at most {moved}, bound {bound}"
+    );
     let mut engine = Engine::new(ctx(), &model).unwrap();
     engine.frame_with(input, RelaxRun::exactly(64)).unwrap();
     let gpu = engine.read_back().unwrap();
@@ -306,28 +548,49 @@ fn relax_really_moves_the_skin() {
 
 /// The convergence check on the GPU stops where the CPU stops, on both ping-pong parities (an
 /// early stop on the odd one leaves the result in the scratch buffer until finalize copies it).
+/// Both sides relax from the same anchors; a whole frame then stops with a consistent result.
 #[test]
 fn early_stop_matches_the_cpu_on_both_parities() {
     let mut seen_odd = false;
     let mut seen_even = false;
-    for (seed, tolerance, check_every, iterations) in [(71u64, 1e-3f32, 3u32, 64u32), (72, 1e-3, 8, 64), (73, 3e-3, 5, 61), (74, 1e-2, 1, 40), (75, 1e-4, 7, 64)] {
-        let params = SkinParams { tolerance, check_every, iterations, ..SkinParams::default() };
+    for (seed, tolerance, check_every, iterations) in [
+        (71u64, 1e-3f32, 3u32, 63u32),
+        (72, 1e-3, 8, 64),
+        (73, 3e-3, 5, 61),
+        (74, 1e-2, 1, 40),
+        (75, 1e-4, 7, 64),
+    ] {
+        let params = SkinParams {
+            tolerance,
+            check_every,
+            iterations,
+            ..SkinParams::default()
+        };
         let model = random_model(seed, 2500, params);
         let input = &poses(&model, seed, 1)[0];
+        let extent = model.skin.extent() as f64;
         let want = cpu::frame(&model, input, None);
         let mut engine = Engine::new(ctx(), &model).unwrap();
-        engine.frame(input).unwrap();
+        engine.run_relax(&want.anchors, engine.schedule()).unwrap();
         let got = engine.read_back().unwrap();
-        assert_eq!((got.iterations, got.converged), (want.relax.iterations, want.relax.converged), "seed {seed}");
-        assert!((got.residual - want.relax.residual).abs() <= 1e-3 * want.relax.residual.abs().max(1e-9) + 1e-9, "seed {seed}: residual {} vs {}", got.residual, want.relax.residual);
+        assert_eq!(
+            (got.iterations, got.converged),
+            (want.relax.iterations, want.relax.converged),
+            "seed {seed}"
+        );
+        // A step is the difference of two iterates, each within the relax bound of the CPU's.
+        let step_bound = 2.0 * conformance::RELAX_BOUND * extent;
+        assert!(
+            ((got.residual - want.relax.residual) as f64).abs() <= step_bound,
+            "seed {seed}: residual {} vs {}",
+            got.residual,
+            want.relax.residual
+        );
         let err = max_point_error(&got.positions, &want.positions);
-        assert!(err <= conformance::WHOLE_FRAME_BOUND * model.skin.extent() as f64, "seed {seed}: {err}");
-        // The normals are those of the final positions, not of a buffer left by another iteration.
-        let mut nn = vec![[0.0f32; 4]; model.vertex_count()];
-        let s = &model.skin;
-        cpu::normals(&got.positions, &s.triangles, &s.triangle_offsets, &s.vertex_triangles, &mut nn);
-        let (angle, compared) = conformance::normal_error(&model, &got.positions, &nn, &got.normals);
-        assert!(angle <= conformance::NORMALS_BOUND_RAD && compared > model.vertex_count() / 2, "seed {seed}: normals off by {angle} rad");
+        assert!(
+            err <= conformance::RELAX_BOUND * extent,
+            "seed {seed}: {err}"
+        );
         if got.converged && got.iterations < iterations {
             if (iterations - got.iterations) % 2 == 1 {
                 seen_odd = true;
@@ -335,27 +598,85 @@ fn early_stop_matches_the_cpu_on_both_parities() {
                 seen_even = true;
             }
         }
-        eprintln!("seed {seed}: stopped after {} of {iterations} (converged {})", got.iterations, got.converged);
+        eprintln!(
+            "seed {seed}: stopped after {} of {iterations} (converged {})",
+            got.iterations, got.converged
+        );
+
+        // A whole frame under the same schedule: its normals are those of its final positions
+        // (not of a buffer another iteration left behind), and its positions are the relaxation
+        // of its own anchors for the iterations it reports.
+        engine.frame(input).unwrap();
+        let frame = engine.read_back().unwrap();
+        assert!(frame.iterations <= iterations && frame.iterations > 0);
+        let mut nn = vec![[0.0f32; 4]; model.vertex_count()];
+        let s = &model.skin;
+        cpu::normals(
+            &frame.positions,
+            &s.triangles,
+            &s.triangle_offsets,
+            &s.vertex_triangles,
+            &mut nn,
+        );
+        let (angle, compared) =
+            conformance::normal_error(&model, &frame.positions, &nn, &frame.normals);
+        assert!(
+            angle <= conformance::NORMALS_BOUND_RAD && compared > model.vertex_count() / 2,
+            "seed {seed}: normals off by {angle} rad"
+        );
+        let anchors = engine.read_anchors().unwrap();
+        let again = conformance::relax_exactly(&model, &anchors, frame.iterations);
+        assert!(
+            max_point_error(&again, &frame.positions) <= conformance::RELAX_BOUND * extent,
+            "seed {seed}"
+        );
     }
-    assert!(seen_odd && seen_even, "both parities of an early stop were exercised (odd {seen_odd}, even {seen_even})");
+    assert!(
+        seen_odd && seen_even,
+        "both parities of an early stop were exercised (odd {seen_odd}, even {seen_even})"
+    );
 }
 
+/// SPEC §5.4: at the rest pose (prestretch 0) the rest skin is a fixed point.
 #[test]
-fn rest_pose_is_a_fixed_point_and_stops_at_the_first_check() {
-    let model = random_model(81, 4000, SkinParams::default());
+fn rest_pose_is_a_fixed_point() {
+    // Bones and stuffing: the output equals the input skin to float precision.
+    let (body, skin) = random_body(&RandomBodyOptions {
+        seed: 81,
+        target_vertices: 4000,
+        muscles: false,
+        ..RandomBodyOptions::default()
+    });
+    let model = build_model(body, skin, SkinParams::default()).0;
     let input = model.frame_input(&Pose::rest(model.body.skeleton.len()));
     let mut engine = Engine::new(ctx(), &model).unwrap();
     engine.frame(&input).unwrap();
     let got = engine.read_back().unwrap();
-    let want = cpu::frame(&model, &input, None);
-    assert_eq!((got.iterations, got.converged), (want.relax.iterations, want.relax.converged));
-    eprintln!("rest pose: stopped after {} iterations (converged {})", got.iterations, got.converged);
-    // The output equals the input skin to float precision (SPEC §5.4): within the forward map's
-    // own f32 error of the rest positions.
-    let rest: Vec<[f32; 4]> = model.rest_positions.clone();
-    let from_rest = max_point_error(&got.positions, &rest);
-    let anchors_from_rest = max_point_error(&want.anchors, &rest);
-    assert!(from_rest <= anchors_from_rest + 1e-6 * model.skin.extent() as f64, "moved {from_rest}, anchors are {anchors_from_rest} off the rest skin");
+    let extent = model.skin.extent() as f64;
+    let moved = max_point_error(&got.positions, &model.rest_positions);
+    assert!(
+        moved <= 1e-6 * extent,
+        "the rest pose moved the skin by {moved} (extent {extent})"
+    );
+    assert!(
+        got.converged && got.iterations == model.params.check_every,
+        "stopped after {}",
+        got.iterations
+    );
+
+    // With muscles: relaxation adds nothing beyond where the anchors themselves land.
+    let model = random_model(82, 4000, SkinParams::default());
+    let extent = model.skin.extent() as f64;
+    let input = model.frame_input(&Pose::rest(model.body.skeleton.len()));
+    let mut engine = Engine::new(ctx(), &model).unwrap();
+    engine.frame(&input).unwrap();
+    let got = engine.read_back().unwrap();
+    let anchors_off = max_point_error(&engine.read_anchors().unwrap(), &model.rest_positions);
+    let moved = max_point_error(&got.positions, &model.rest_positions);
+    assert!(
+        moved <= anchors_off + 1e-6 * extent,
+        "moved {moved}; the anchors are {anchors_off} off the rest skin"
+    );
 }
 
 #[test]
@@ -368,7 +689,14 @@ fn zero_iterations_return_the_anchors() {
     let anchors = engine.read_anchors().unwrap();
     assert_eq!(got.positions, anchors);
     assert_eq!((got.iterations, got.residual), (0, 0.0));
-    assert!(max_point_error(&anchors, &cpu::frame(&model, input, Some(0)).positions) <= conformance::WHOLE_FRAME_BOUND * model.skin.extent() as f64);
+    // ... and those are the forward map of the GPU's own slice frames.
+    let frames = engine.read_slice_frames().unwrap();
+    let mut want = vec![[0.0f32; 4]; model.vertex_count()];
+    cpu::forward_map(&input.component_world, &frames, &model.anchors, &mut want);
+    assert!(
+        max_point_error(&anchors, &want)
+            <= conformance::FORWARD_MAP_BOUND * model.skin.extent() as f64
+    );
 }
 
 /// No history between frames: A, B, A gives the first A's bits again; and so does a new engine.
@@ -387,45 +715,96 @@ fn frames_are_independent_and_bit_identical() {
     let a3 = run(&mut Engine::new(ctx(), &model).unwrap(), &inputs[0]);
     assert_ne!(a.positions, b.positions);
     for other in [&a2, &a3] {
-        assert_eq!(bytemuck::cast_slice::<_, u32>(&a.positions), bytemuck::cast_slice::<_, u32>(&other.positions));
-        assert_eq!(bytemuck::cast_slice::<_, u32>(&a.normals), bytemuck::cast_slice::<_, u32>(&other.normals));
-        assert_eq!((a.iterations, a.residual.to_bits()), (other.iterations, other.residual.to_bits()));
+        assert_eq!(
+            bytemuck::cast_slice::<_, u32>(&a.positions),
+            bytemuck::cast_slice::<_, u32>(&other.positions)
+        );
+        assert_eq!(
+            bytemuck::cast_slice::<_, u32>(&a.normals),
+            bytemuck::cast_slice::<_, u32>(&other.normals)
+        );
+        assert_eq!(
+            (a.iterations, a.residual.to_bits()),
+            (other.iterations, other.residual.to_bits())
+        );
     }
 }
 
-/// With at most 3 workgroups per dimension the per-vertex passes run on a 2D grid.
+/// With at most 8 workgroups per dimension the per-vertex passes run on a 2D grid.
 #[test]
 fn two_dimensional_dispatch_grid() {
     let model = random_model(111, 1500, SkinParams::default());
-    let options = EngineOptions { max_workgroups_per_dimension: Some(3), ..EngineOptions::default() };
+    let options = EngineOptions {
+        max_workgroups_per_dimension: Some(8),
+        ..EngineOptions::default()
+    };
     let inputs = poses(&model, 111, 1);
     let mut engine = Engine::with_options(ctx(), &model, &options).unwrap();
     let (x, y) = engine.vertex_grid();
-    assert!(x == 3 && y > 1 && (x * y * sinew::gpu::WORKGROUP_SIZE) as usize >= model.vertex_count(), "grid {x} x {y}");
-    engine.frame_with(&inputs[0], RelaxRun::exactly(conformance::RELAX_ITERATIONS)).unwrap();
+    assert!(
+        x == 8 && y > 1 && (x * y * sinew::gpu::WORKGROUP_SIZE) as usize >= model.vertex_count(),
+        "grid {x} x {y}"
+    );
+    engine
+        .frame_with(&inputs[0], RelaxRun::exactly(conformance::RELAX_ITERATIONS))
+        .unwrap();
     let got = engine.read_back().unwrap();
     let mut plain = Engine::new(ctx(), &model).unwrap();
-    plain.frame_with(&inputs[0], RelaxRun::exactly(conformance::RELAX_ITERATIONS)).unwrap();
+    plain
+        .frame_with(&inputs[0], RelaxRun::exactly(conformance::RELAX_ITERATIONS))
+        .unwrap();
     let want = plain.read_back().unwrap();
-    assert_eq!((&got.positions, &got.normals, got.iterations), (&want.positions, &want.normals, want.iterations), "the same bits on either grid");
+    assert_eq!(
+        (&got.positions, &got.normals, got.iterations),
+        (&want.positions, &want.normals, want.iterations),
+        "the same bits on either grid"
+    );
     // And early stop (whose finalize grid the control pass writes) on the 2D grid.
-    let params = SkinParams { tolerance: 1e-3, check_every: 3, ..SkinParams::default() };
+    let params = SkinParams {
+        tolerance: 1e-3,
+        check_every: 3,
+        ..SkinParams::default()
+    };
     let model = random_model(111, 1500, params);
     let mut engine = Engine::with_options(ctx(), &model, &options).unwrap();
-    engine.frame(&inputs[0]).unwrap();
-    let got = engine.read_back().unwrap();
     let want = cpu::frame(&model, &inputs[0], None);
+    engine.run_relax(&want.anchors, engine.schedule()).unwrap();
+    let got = engine.read_back().unwrap();
+    assert!(
+        got.converged && got.iterations < model.params.iterations,
+        "{}",
+        got.iterations
+    );
     assert_eq!(got.iterations, want.relax.iterations);
-    assert!(max_point_error(&got.positions, &want.positions) <= conformance::WHOLE_FRAME_BOUND * model.skin.extent() as f64);
+    assert!(
+        max_point_error(&got.positions, &want.positions)
+            <= conformance::RELAX_BOUND * model.skin.extent() as f64
+    );
 }
 
 #[test]
 fn buffers_past_the_limits_are_refused() {
     let model = random_model(121, 2000, SkinParams::default());
     // A binding limit too small for the skin: refused before anything is created.
-    let small = BufferLimits { max_storage_buffer_binding_size: 16 * 1000, max_buffer_size: 1 << 30 };
-    match Engine::with_options(ctx(), &model, &EngineOptions { limits: Some(small), ..EngineOptions::default() }) {
-        Err(Error::Limit { what, needed, limit, available, advice }) => {
+    let small = BufferLimits {
+        max_storage_buffer_binding_size: 16 * 1000,
+        max_buffer_size: 1 << 30,
+    };
+    match Engine::with_options(
+        ctx(),
+        &model,
+        &EngineOptions {
+            limits: Some(small),
+            ..EngineOptions::default()
+        },
+    ) {
+        Err(Error::Limit {
+            what,
+            needed,
+            limit,
+            available,
+            advice,
+        }) => {
             assert_eq!(limit, "max_storage_buffer_binding_size");
             assert_eq!(available, 16 * 1000);
             assert!(needed > available, "{what}: {needed}");
@@ -435,13 +814,45 @@ fn buffers_past_the_limits_are_refused() {
         Ok(_) => panic!("a 2000-vertex skin fit a 16000-byte binding"),
     }
     // A buffer limit below the binding limit names the buffer limit.
-    let small = BufferLimits { max_storage_buffer_binding_size: 1 << 30, max_buffer_size: 20_000 };
-    let err = Engine::with_options(ctx(), &model, &EngineOptions { limits: Some(small), ..EngineOptions::default() }).err().expect("refused");
-    assert!(matches!(err, Error::Limit { limit: "max_buffer_size", .. }), "{err}");
+    let small = BufferLimits {
+        max_storage_buffer_binding_size: 1 << 30,
+        max_buffer_size: 20_000,
+    };
+    let err = Engine::with_options(
+        ctx(),
+        &model,
+        &EngineOptions {
+            limits: Some(small),
+            ..EngineOptions::default()
+        },
+    )
+    .err()
+    .expect("refused");
+    assert!(
+        matches!(
+            err,
+            Error::Limit {
+                limit: "max_buffer_size",
+                ..
+            }
+        ),
+        "{err}"
+    );
     assert!(err.to_string().contains("max_buffer_size"), "{err}");
     // A limit that fits works, and the engine reports what it checked against.
-    let fits = BufferLimits { max_storage_buffer_binding_size: 1 << 27, max_buffer_size: 1 << 28 };
-    let engine = Engine::with_options(ctx(), &model, &EngineOptions { limits: Some(fits), ..EngineOptions::default() }).unwrap();
+    let fits = BufferLimits {
+        max_storage_buffer_binding_size: 1 << 27,
+        max_buffer_size: 1 << 28,
+    };
+    let engine = Engine::with_options(
+        ctx(),
+        &model,
+        &EngineOptions {
+            limits: Some(fits),
+            ..EngineOptions::default()
+        },
+    )
+    .unwrap();
     assert!(engine.limits().max_storage_buffer_binding_size <= 1 << 27);
 }
 
@@ -456,8 +867,16 @@ fn bad_inputs_are_errors_not_panics() {
     input.component_world.push(Affine34::IDENTITY);
     let err = engine.frame(&input).unwrap_err();
     assert!(err.to_string().contains("component_world"), "{err}");
-    assert!(matches!(engine.run_relax(&[[0.0; 4]; 3], RelaxRun::exactly(4)), Err(Error::Input { .. })));
-    assert!(matches!(engine.run_forward_map(&poses(&model, 131, 1)[0], Some(&[])), Err(Error::Input { .. })) || model.packed.slices.is_empty());
+    assert!(matches!(
+        engine.run_relax(&[[0.0; 4]; 3], RelaxRun::exactly(4)),
+        Err(Error::Input { .. })
+    ));
+    assert!(
+        matches!(
+            engine.run_forward_map(&poses(&model, 131, 1)[0], Some(&[])),
+            Err(Error::Input { .. })
+        ) || model.packed.slices.is_empty()
+    );
 
     // A model whose anchor names a component that does not exist.
     let mut broken = model.clone();
@@ -474,11 +893,23 @@ fn bad_inputs_are_errors_not_panics() {
 
 #[test]
 fn no_such_adapter_says_how_to_get_one() {
-    let request = AdapterRequest { backends: None, name: Some("no-such-adapter".into()) };
+    let request = AdapterRequest {
+        backends: None,
+        name: Some("no-such-adapter".into()),
+    };
     match GpuContext::with_request(&request) {
         Err(Error::Gpu(message)) => {
-            for needle in ["no-such-adapter", "mesa-vulkan-drivers", "libvulkan1", "WGPU_BACKEND=vulkan", "WGPU_ADAPTER_NAME=llvmpipe"] {
-                assert!(message.contains(needle), "{needle:?} missing from: {message}");
+            for needle in [
+                "no-such-adapter",
+                "mesa-vulkan-drivers",
+                "libvulkan1",
+                "WGPU_BACKEND=vulkan",
+                "WGPU_ADAPTER_NAME=llvmpipe",
+            ] {
+                assert!(
+                    message.contains(needle),
+                    "{needle:?} missing from: {message}"
+                );
             }
         }
         Err(e) => panic!("wrong error: {e}"),
@@ -492,7 +923,14 @@ fn outputs_are_vertex_buffers_and_timestamps_are_reported() {
     let mut engine = Engine::new(ctx(), &model).unwrap();
     for buffer in [engine.positions_buffer(), engine.normals_buffer()] {
         let u = buffer.usage();
-        assert!(u.contains(wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC), "{u:?}");
+        assert!(
+            u.contains(
+                wgpu::BufferUsages::VERTEX
+                    | wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+            ),
+            "{u:?}"
+        );
         assert_eq!(buffer.size(), 16 * model.vertex_count() as u64);
     }
     engine.frame(&poses(&model, 141, 1)[0]).unwrap();
@@ -511,4 +949,195 @@ fn outputs_are_vertex_buffers_and_timestamps_are_reported() {
     // A single pass run is not a frame: no per-pass times for it.
     engine.run_normals(&out.positions).unwrap();
     assert!(engine.read_back().unwrap().pass_ms.is_none());
+}
+
+/// A renderer that shares the device draws the engine's output buffers directly, as vertex
+/// buffers (positions and normals, `Float32x4`, stride 16), with no read-back: every skin
+/// vertex lands on a lit pixel and every lit pixel holds one.
+#[test]
+fn a_renderer_on_the_same_device_draws_the_outputs() {
+    let shared = GpuContext::from_device(
+        ctx().device.clone(),
+        ctx().queue.clone(),
+        ctx().info.clone(),
+    );
+    let model = random_model(151, 600, SkinParams::default());
+    let mut engine = Engine::new(&shared, &model).unwrap();
+    engine.frame(&poses(&model, 151, 1)[0]).unwrap();
+    let positions = engine.read_back().unwrap().positions;
+    let (lo, hi) = positions
+        .iter()
+        .fold(([f32::MAX; 2], [f32::MIN; 2]), |(lo, hi), p| {
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1])],
+                [hi[0].max(p[0]), hi[1].max(p[1])],
+            )
+        });
+    let (center, half) = (
+        [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0],
+        0.55 * (hi[0] - lo[0]).max(hi[1] - lo[1]),
+    );
+
+    let device = &shared.device;
+    let source = format!(
+        "struct Out {{ @builtin(position) clip: vec4<f32>, @location(0) n: vec3<f32> }}
+         @vertex fn vs(@location(0) p: vec4<f32>, @location(1) n: vec4<f32>) -> Out {{
+             return Out(vec4<f32>((p.xy - vec2<f32>({}, {})) / {}, 0.5, 1.0), n.xyz);
+         }}
+         @fragment fn fs(v: Out) -> @location(0) vec4<f32> {{ return vec4<f32>(abs(v.n), 1.0); }}",
+        center[0], center[1], half
+    );
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: None,
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let attribute = |location| {
+        [wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x4,
+            offset: 0,
+            shader_location: location,
+        }]
+    };
+    let (a0, a1) = (attribute(0), attribute(1));
+    let layout = |attributes| wgpu::VertexBufferLayout {
+        array_stride: 16,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes,
+    };
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: None,
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[Some(layout(&a0)), Some(layout(&a1))],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::PointList,
+            ..Default::default()
+        },
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    const SIZE: u32 = 64;
+    let target = device.create_texture(&wgpu::TextureDescriptor {
+        label: None,
+        size: wgpu::Extent3d {
+            width: SIZE,
+            height: SIZE,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = target.create_view(&Default::default());
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: (SIZE * SIZE * 4) as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: None,
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_vertex_buffer(0, engine.positions_buffer().slice(..));
+        pass.set_vertex_buffer(1, engine.normals_buffer().slice(..));
+        pass.draw(0..model.vertex_count() as u32, 0..1);
+    }
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &target,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &readback,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(SIZE * 4),
+                rows_per_image: None,
+            },
+        },
+        wgpu::Extent3d {
+            width: SIZE,
+            height: SIZE,
+            depth_or_array_layers: 1,
+        },
+    );
+    shared.queue.submit([encoder.finish()]);
+    readback
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, |r| r.unwrap());
+    device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    let lit: Vec<bool> = readback
+        .slice(..)
+        .get_mapped_range()
+        .unwrap()
+        .chunks_exact(4)
+        .map(|px| px[3] == 255)
+        .collect();
+
+    // Where each vertex should land (clip y up, texture rows down), with a pixel of slack.
+    let pixel = |p: &[f32; 4]| {
+        let ndc = [(p[0] - center[0]) / half, (p[1] - center[1]) / half];
+        (
+            ((ndc[0] * 0.5 + 0.5) * SIZE as f32) as i32,
+            ((0.5 - ndc[1] * 0.5) * SIZE as f32) as i32,
+        )
+    };
+    let near = |x: i32, y: i32, f: &dyn Fn(i32, i32) -> bool| {
+        (-1..=1).any(|dy| (-1..=1).any(|dx| f(x + dx, y + dy)))
+    };
+    let is_lit = |x: i32, y: i32| {
+        (0..SIZE as i32).contains(&x)
+            && (0..SIZE as i32).contains(&y)
+            && lit[(y * SIZE as i32 + x) as usize]
+    };
+    let expected: Vec<(i32, i32)> = positions.iter().map(pixel).collect();
+    assert!(
+        expected.iter().all(|&(x, y)| near(x, y, &is_lit)),
+        "a vertex drew no pixel"
+    );
+    let count = lit.iter().filter(|&&l| l).count();
+    assert!(count > 50, "{count} pixels lit");
+    for y in 0..SIZE as i32 {
+        for x in 0..SIZE as i32 {
+            if is_lit(x, y) {
+                assert!(
+                    near(x, y, &|a, b| expected.contains(&(a, b))),
+                    "pixel ({x}, {y}) lit with no vertex there"
+                );
+            }
+        }
+    }
 }

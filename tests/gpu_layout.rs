@@ -12,7 +12,8 @@ use sinew::gpu::schedule::ControlGpu;
 use sinew::layout::{Affine34, MuscleGpu, RelaxParams, SliceFrame, SliceGpu, Spring, VertexAnchor};
 
 fn parse(name: &str, source: &str) -> naga::Module {
-    naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(source)))
+    naga::front::wgsl::parse_str(source)
+        .unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(source)))
 }
 
 #[test]
@@ -24,8 +25,16 @@ fn every_assembled_shader_validates() {
         Validator::new(ValidationFlags::all(), Capabilities::empty())
             .validate(&module)
             .unwrap_or_else(|e| panic!("{}.wgsl: {}", decl.name, e.emit_to_string(decl.source)));
-        assert!(decl.source.starts_with(sinew::gpu::pipelines::COMMON_WGSL), "{} does not start with common.wgsl", decl.name);
-        let entry: Vec<&str> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
+        assert!(
+            decl.source.starts_with(sinew::gpu::pipelines::COMMON_WGSL),
+            "{} does not start with common.wgsl",
+            decl.name
+        );
+        let entry: Vec<&str> = module
+            .entry_points
+            .iter()
+            .map(|e| e.name.as_str())
+            .collect();
         assert_eq!(entry, ["main"], "{}: entry points", decl.name);
         assert_eq!(module.entry_points[0].stage, naga::ShaderStage::Compute);
     }
@@ -34,7 +43,15 @@ fn every_assembled_shader_validates() {
 /// (WGSL struct, Rust size, [(WGSL member, Rust offset)]) for every mirror struct.
 fn mirrors() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
     vec![
-        ("Affine", size_of::<Affine34>(), vec![("r0", offset_of!(Affine34, rows)), ("r1", offset_of!(Affine34, rows) + 16), ("r2", offset_of!(Affine34, rows) + 32)]),
+        (
+            "Affine",
+            size_of::<Affine34>(),
+            vec![
+                ("r0", offset_of!(Affine34, rows)),
+                ("r1", offset_of!(Affine34, rows) + 16),
+                ("r2", offset_of!(Affine34, rows) + 32),
+            ],
+        ),
         (
             "Muscle",
             size_of::<MuscleGpu>(),
@@ -73,18 +90,32 @@ fn mirrors() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
                 ("corners", offset_of!(SliceFrame, corners)),
             ],
         ),
-        ("VertexAnchor", size_of::<VertexAnchor>(), vec![("q", offset_of!(VertexAnchor, q)), ("code", offset_of!(VertexAnchor, code))]),
+        (
+            "VertexAnchor",
+            size_of::<VertexAnchor>(),
+            vec![
+                ("q", offset_of!(VertexAnchor, q)),
+                ("code", offset_of!(VertexAnchor, code)),
+            ],
+        ),
         (
             "Spring",
             size_of::<Spring>(),
-            vec![("neighbour", offset_of!(Spring, neighbour)), ("rest_length", offset_of!(Spring, rest_length)), ("stiffness", offset_of!(Spring, stiffness))],
+            vec![
+                ("neighbour", offset_of!(Spring, neighbour)),
+                ("rest_length", offset_of!(Spring, rest_length)),
+                ("stiffness", offset_of!(Spring, stiffness)),
+            ],
         ),
         (
             "RelaxParams",
             size_of::<RelaxParams>(),
             vec![
                 ("vertex_count", offset_of!(RelaxParams, vertex_count)),
-                ("anchor_stiffness", offset_of!(RelaxParams, anchor_stiffness)),
+                (
+                    "anchor_stiffness",
+                    offset_of!(RelaxParams, anchor_stiffness),
+                ),
                 ("compress_ratio", offset_of!(RelaxParams, compress_ratio)),
                 ("step_threshold", offset_of!(RelaxParams, step_threshold)),
             ],
@@ -112,22 +143,39 @@ fn mirrors() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
 
 /// The struct named `name` in `module`: (span, [(member, offset)]).
 fn reflect(module: &naga::Module, name: &str) -> Option<(u32, Vec<(String, u32)>)> {
-    module.types.iter().find_map(|(_, ty)| match (&ty.name, &ty.inner) {
-        (Some(n), naga::TypeInner::Struct { members, span }) if n == name => {
-            Some((*span, members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset)).collect()))
-        }
-        _ => None,
-    })
+    module
+        .types
+        .iter()
+        .find_map(|(_, ty)| match (&ty.name, &ty.inner) {
+            (Some(n), naga::TypeInner::Struct { members, span }) if n == name => Some((
+                *span,
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect(),
+            )),
+            _ => None,
+        })
 }
 
 #[test]
 fn mirror_structs_match_naga_layout() {
     let module = parse("common", sinew::gpu::pipelines::COMMON_WGSL);
     for (name, size, members) in mirrors() {
-        let (span, reflected) = reflect(&module, name).unwrap_or_else(|| panic!("common.wgsl has no struct {name}"));
-        assert_eq!(span as usize, size, "{name}: WGSL size {span}, Rust size {size}");
-        let expected: Vec<(String, u32)> = members.iter().map(|(m, o)| (m.to_string(), *o as u32)).collect();
-        assert_eq!(reflected, expected, "{name}: members (name, offset) differ between WGSL and Rust");
+        let (span, reflected) =
+            reflect(&module, name).unwrap_or_else(|| panic!("common.wgsl has no struct {name}"));
+        assert_eq!(
+            span as usize, size,
+            "{name}: WGSL size {span}, Rust size {size}"
+        );
+        let expected: Vec<(String, u32)> = members
+            .iter()
+            .map(|(m, o)| (m.to_string(), *o as u32))
+            .collect();
+        assert_eq!(
+            reflected, expected,
+            "{name}: members (name, offset) differ between WGSL and Rust"
+        );
     }
     // Every shader sees the same layout (common.wgsl is their prefix, but check what they compile).
     for decl in &PIPELINES {
@@ -144,8 +192,18 @@ fn mirror_structs_match_naga_layout() {
 fn rust_element_size(module: &naga::Module, base: naga::Handle<naga::Type>) -> usize {
     let ty = &module.types[base];
     match (&ty.name, &ty.inner) {
-        (Some(n), naga::TypeInner::Struct { .. }) => mirrors().iter().find(|m| m.0 == n).map(|m| m.1).unwrap_or_else(|| panic!("no mirror for {n}")),
-        (_, naga::TypeInner::Vector { size: naga::VectorSize::Quad, scalar }) if scalar.width == 4 => 16,
+        (Some(n), naga::TypeInner::Struct { .. }) => mirrors()
+            .iter()
+            .find(|m| m.0 == n)
+            .map(|m| m.1)
+            .unwrap_or_else(|| panic!("no mirror for {n}")),
+        (
+            _,
+            naga::TypeInner::Vector {
+                size: naga::VectorSize::Quad,
+                scalar,
+            },
+        ) if scalar.width == 4 => 16,
         (_, naga::TypeInner::Scalar(s)) if s.width == 4 => 4,
         other => panic!("unexpected array element {other:?}"),
     }
@@ -158,24 +216,49 @@ fn bindings_match_the_pipeline_table() {
         let module = parse(decl.name, decl.source);
         let mut bound: Vec<(u32, BindingKind)> = Vec::new();
         for (_, var) in module.global_variables.iter() {
-            let Some(binding) = &var.binding else { continue };
-            assert_eq!(binding.group, 0, "{}: {:?} not in group 0", decl.name, var.name);
+            let Some(binding) = &var.binding else {
+                continue;
+            };
+            assert_eq!(
+                binding.group, 0,
+                "{}: {:?} not in group 0",
+                decl.name, var.name
+            );
             let kind = match var.space {
                 naga::AddressSpace::Uniform => BindingKind::Uniform,
-                naga::AddressSpace::Storage { access } if access.contains(naga::StorageAccess::STORE) => BindingKind::ReadWrite,
+                naga::AddressSpace::Storage { access }
+                    if access.contains(naga::StorageAccess::STORE) =>
+                {
+                    BindingKind::ReadWrite
+                }
                 naga::AddressSpace::Storage { .. } => BindingKind::ReadOnly,
                 other => panic!("{}: unexpected address space {other:?}", decl.name),
             };
             bound.push((binding.binding, kind));
             // A runtime-sized array must stride like the Rust slice uploaded into it.
             if let naga::TypeInner::Array { base, stride, .. } = module.types[var.ty].inner {
-                assert_eq!(stride as usize, rust_element_size(&module, base), "{}: stride of {:?}", decl.name, var.name);
+                assert_eq!(
+                    stride as usize,
+                    rust_element_size(&module, base),
+                    "{}: stride of {:?}",
+                    decl.name,
+                    var.name
+                );
                 arrays += 1;
             }
         }
         bound.sort_by_key(|b| b.0);
-        let expected: Vec<(u32, BindingKind)> = decl.bindings.iter().enumerate().map(|(i, k)| (i as u32, *k)).collect();
-        assert_eq!(bound, expected, "{}: shader bindings vs the pipeline table", decl.name);
+        let expected: Vec<(u32, BindingKind)> = decl
+            .bindings
+            .iter()
+            .enumerate()
+            .map(|(i, k)| (i as u32, *k))
+            .collect();
+        assert_eq!(
+            bound, expected,
+            "{}: shader bindings vs the pipeline table",
+            decl.name
+        );
     }
     // slice_frames 4, forward_map 4, relax 5, residual 2, control 1, finalize 2, normals 5.
     assert_eq!(arrays, 23, "bound arrays whose stride was checked");
@@ -192,9 +275,19 @@ fn workgroup_size_is_the_override() {
             assert_eq!(ep.workgroup_size, [1, 1, 1]);
             continue;
         }
-        let overrides = ep.workgroup_size_overrides.unwrap_or_else(|| panic!("{}: workgroup size is not the override", decl.name));
-        assert!(overrides[0].is_some() && overrides[1].is_none() && overrides[2].is_none(), "{}", decl.name);
-        let o = module.overrides.iter().find(|(_, o)| o.name.as_deref() == Some("WORKGROUP_SIZE")).expect("override WORKGROUP_SIZE");
+        let overrides = ep
+            .workgroup_size_overrides
+            .unwrap_or_else(|| panic!("{}: workgroup size is not the override", decl.name));
+        assert!(
+            overrides[0].is_some() && overrides[1].is_none() && overrides[2].is_none(),
+            "{}",
+            decl.name
+        );
+        let o = module
+            .overrides
+            .iter()
+            .find(|(_, o)| o.name.as_deref() == Some("WORKGROUP_SIZE"))
+            .expect("override WORKGROUP_SIZE");
         assert!(o.1.init.is_some(), "WORKGROUP_SIZE has a default");
     }
     assert!(sinew::gpu::WORKGROUP_SIZE.is_power_of_two());

@@ -48,7 +48,7 @@ pub fn closest_point_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
         return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))); // edge BC
     }
     let sum = va + vb + vc;
-    if !(sum > 0.0) {
+    if sum.is_nan() || sum <= 0.0 {
         // Zero area: the face region is empty, the nearest point is on an edge.
         return [
             closest_on_segment(p, a, b),

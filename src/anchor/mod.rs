@@ -13,10 +13,10 @@
 //! and `(s, t, u)` with `F_k(s, t, u) = x` ([`section`]). At the rest pose the forward map gives
 //! back the rest skin exactly, up to f32 rounding.
 //!
-//! A muscle anchor far outside its muscle can be ill-conditioned: past a thin end, or beside
-//! a slice only a fraction of a millimetre across, `(s, t, u)` reach the hundreds, and the
-//! forward map then multiplies every rounding error in the corners (and every change of the
-//! muscle's shape) by that much. Such a vertex is anchored to its nearest rigid component
+//! A muscle anchor far outside its muscle can be ill-conditioned: past a thin end, or beside a
+//! slice whose radius is tiny against the vertex's distance, `(s, t, u)` reach the hundreds,
+//! and the forward map then multiplies every rounding error in the corners (and every change
+//! of the muscle's shape) by that much. Such a vertex is anchored to its nearest rigid component
 //! instead, and listed in the report ([`MAX_AMPLIFICATION`]).
 //!
 //! Anchoring is the only step that is O(vertices x components). Each component has a world box
@@ -530,7 +530,12 @@ impl Components {
     }
 
     /// [`Self::nearest`] among components `0..limit` (at least one).
-    fn nearest_below(&self, x: Vec3, limit: usize, scratch: &mut Vec<(f32, u32)>) -> (usize, f32, DVec3) {
+    fn nearest_below(
+        &self,
+        x: Vec3,
+        limit: usize,
+        scratch: &mut Vec<(f32, u32)>,
+    ) -> (usize, f32, DVec3) {
         scratch.clear();
         let mut first = (f32::INFINITY, 0u32);
         for c in 0..limit {
@@ -597,7 +602,11 @@ impl Components {
             Ok(a) if a.is_muscle() && amplification(a.q) > MAX_AMPLIFICATION => {
                 // Muscles hang between bones, so there is always a rigid component to use.
                 let (r, _, _) = self.nearest_below(x, self.rigid_count, scratch);
-                (self.rigid_parameters(r, xd), None, Some((amplification(a.q), r as u32)))
+                (
+                    self.rigid_parameters(r, xd),
+                    None,
+                    Some((amplification(a.q), r as u32)),
+                )
             }
             Ok(a) => (a, None, None),
             Err(e) => (fallback(xd), Some(e), None),

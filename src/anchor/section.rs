@@ -83,7 +83,8 @@ impl Section64 {
             let j = self.jacobian(stu);
             // Singular relative to the columns' sizes: no well-defined step.
             let scale = j.x_axis.length() * j.y_axis.length() * j.z_axis.length();
-            if !(j.determinant().abs() > 1e-12 * scale) {
+            let det = j.determinant().abs();
+            if det.is_nan() || det <= 1e-12 * scale {
                 break;
             }
             let step = j.inverse() * residual;

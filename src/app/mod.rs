@@ -1,7 +1,9 @@
 //! The command line's commands, as library functions so that tests can drive them.
 
 pub mod backend;
+pub mod commands;
 pub mod info;
+pub mod job;
 
 use std::path::PathBuf;
 
@@ -62,6 +64,8 @@ pub enum Command {
         rig: PathBuf,
         #[arg(long)]
         report: Option<PathBuf>,
+        #[arg(long)]
+        force: bool,
     },
     /// Builds an editable rig with an anatomy fitted inside a rigged glTF skin.
     Fit {
@@ -101,6 +105,11 @@ pub enum OutputFormat {
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info => info::run(),
+        Command::Demo { out, frames, resolution, backend, force } => commands::demo(out, frames, resolution, backend, force),
+        Command::Deform { rig, frames, out, format, render, report, backend, force } => {
+            commands::deform(&rig, frames.as_deref(), out, format, render, report, backend, force)
+        }
+        Command::Anchor { rig, report, force } => commands::anchor(&rig, report.as_deref(), force).map(|_| ()),
         other => Err(crate::Error::Runtime(format!("{other:?}: not available in this build yet"))),
     }
 }

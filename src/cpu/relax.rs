@@ -21,6 +21,27 @@ use super::slice_frames::{add, dot, scale, sub, xyz};
 /// Below this squared length two points are "the same place" and a spring has no direction.
 pub const COINCIDENT_EPS2: f32 = 1e-24;
 
+/// Half-width, relative to the rest length, of the band over which a spring's weight blends
+/// from compressive (`compress_ratio`) to tensile (1).
+///
+/// SPEC §5 switches at exactly `|x_i - x_j| = r_ij`. A hard switch makes the update jump: the
+/// spring's weight enters the denominator, so flipping it moves `x_i'` by a fraction of the
+/// whole step, and springs at their rest length (everywhere the skin moves rigidly) sit exactly
+/// on the switch, where rounding decides. Two runs that differ only by rounding (CPU and GPU, or
+/// a rigidly moved pose) then differ by ~1e-3 of the extent after one iteration. Blended
+/// linearly over ±0.1 % of the rest length, the update is continuous and the weights outside
+/// the band are the spec's.
+pub const SWITCH_BAND: f32 = 1e-3;
+
+/// `compress_ratio` below `r (1 - SWITCH_BAND)`, 1 above `r (1 + SWITCH_BAND)`, linear between
+/// (1 for a zero rest length). The same expression as `relax.wgsl`.
+#[inline]
+pub fn compress_weight(compress_ratio: f32, dist: f32, rest_length: f32) -> f32 {
+    let band = SWITCH_BAND * rest_length;
+    let t = if band > 0.0 { ((dist - rest_length) / (2.0 * band) + 0.5).clamp(0.0, 1.0) } else { 1.0 };
+    compress_ratio + (1.0 - compress_ratio) * t
+}
+
 /// One Jacobi update of vertex `i`. Same statements, in the same order, as `relax.wgsl`.
 #[inline]
 pub fn relax_vertex(
@@ -51,7 +72,7 @@ pub fn relax_vertex(
                 dir = scale(da, 1.0 / da2.sqrt());
             }
         }
-        let w = spring.stiffness * if dist >= spring.rest_length { 1.0 } else { params.compress_ratio };
+        let w = spring.stiffness * compress_weight(params.compress_ratio, dist, spring.rest_length);
         num = add(num, scale(add(xj, scale(dir, spring.rest_length)), w));
         den += w;
     }

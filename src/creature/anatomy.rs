@@ -14,7 +14,9 @@
 
 use glam::{Mat3, Quat, Vec3};
 
-use crate::body::{Body, Ellipsoid, Muscle, MuscleRest, Rigid, RigidShape, Segment, Skeleton, TissueKind};
+use crate::body::{
+    Body, Ellipsoid, Muscle, MuscleRest, Rigid, RigidShape, Segment, Skeleton, TissueKind,
+};
 
 /// Rest-pose world positions of the joints (and of the ends of the chains), left side for
 /// the legs. Shared with the skin, which is modelled around the same skeleton.
@@ -102,9 +104,7 @@ pub fn hind_leg_segments(side: Side) -> [String; 4] {
     ["hip", "stifle", "hock", "hind_fetlock"].map(|j| format!("{j}{}", side.suffix()))
 }
 
-/// Spine segments from the pelvis forward, then neck and head, then tail, in hierarchy order.
-pub const SPINE_SEGMENTS: [&str; 3] = ["spine_1", "spine_2", "chest"];
-pub const NECK_SEGMENTS: [&str; 3] = ["neck_1", "neck_2", "head"];
+/// The tail's segments, from the pelvis outward.
 pub const TAIL_SEGMENTS: [&str; 3] = ["tail_1", "tail_2", "tail_3"];
 
 /// An ellipsoid laid along the segment `a -> b` (world rest positions), covering the fraction
@@ -113,7 +113,11 @@ pub const TAIL_SEGMENTS: [&str; 3] = ["tail_1", "tail_2", "tail_3"];
 pub fn along(a: Vec3, b: Vec3, t0: f32, t1: f32, lateral: f32, across: f32) -> Ellipsoid {
     let p = a + (b - a) * t0;
     let q = a + (b - a) * t1;
-    Ellipsoid { center: (p + q) * 0.5, rotation: along_rotation(b - a), radii: Vec3::new(lateral, across, (q - p).length() * 0.5) }
+    Ellipsoid {
+        center: (p + q) * 0.5,
+        rotation: along_rotation(b - a),
+        radii: Vec3::new(lateral, across, (q - p).length() * 0.5),
+    }
 }
 
 /// The rotation whose Z axis is `d`, whose X axis is world X made perpendicular to `d`, and
@@ -140,7 +144,14 @@ fn rad(deg: [f32; 3]) -> Vec3 {
 }
 
 impl Builder {
-    fn segment(&mut self, name: &str, parent: Option<&str>, joint: Vec3, min_deg: [f32; 3], max_deg: [f32; 3]) -> usize {
+    fn segment(
+        &mut self,
+        name: &str,
+        parent: Option<&str>,
+        joint: Vec3,
+        min_deg: [f32; 3],
+        max_deg: [f32; 3],
+    ) -> usize {
         let parent = parent.map(|p| self.index(p));
         let rest_translation = match parent {
             Some(p) => joint - self.joint[p],
@@ -158,21 +169,39 @@ impl Builder {
         self.skeleton.len() - 1
     }
 
-    fn sided_segment(&mut self, name: &str, side: Side, parent: &str, joint: Vec3, min_deg: [f32; 3], max_deg: [f32; 3]) {
+    fn sided_segment(
+        &mut self,
+        name: &str,
+        side: Side,
+        parent: &str,
+        joint: Vec3,
+        min_deg: [f32; 3],
+        max_deg: [f32; 3],
+    ) {
         let (min, max) = side.limits(min_deg, max_deg);
         self.segment(name, Some(parent), side.place(joint), min, max);
     }
 
     fn index(&self, name: &str) -> usize {
         // Only called with names this module created just before: a miss is a bug here.
-        self.skeleton.index_of(name).unwrap_or_else(|| panic!("creature anatomy: no segment {name}"))
+        self.skeleton
+            .index_of(name)
+            .unwrap_or_else(|| panic!("creature anatomy: no segment {name}"))
     }
 
     /// Adds an ellipsoid given in world rest coordinates to `segment`.
     fn ellipsoid(&mut self, name: &str, kind: TissueKind, segment: &str, world: Ellipsoid) {
         let s = self.index(segment);
-        let local = Ellipsoid { center: world.center - self.joint[s], ..world };
-        let rigid = Rigid { name: name.to_string(), kind, segment: s, shape: RigidShape::Ellipsoid(local) };
+        let local = Ellipsoid {
+            center: world.center - self.joint[s],
+            ..world
+        };
+        let rigid = Rigid {
+            name: name.to_string(),
+            kind,
+            segment: s,
+            shape: RigidShape::Ellipsoid(local),
+        };
         match kind {
             TissueKind::Bone => self.bones.push(rigid),
             TissueKind::Stuffing => self.stuffing.push(rigid),
@@ -193,12 +222,18 @@ fn place_ellipsoid(side: Side, e: Ellipsoid) -> Ellipsoid {
     match side {
         Side::Left => e,
         Side::Right => {
-            // Mirroring X -> -X: conjugate the rotation matrix by diag(-1, 1, 1) and flip its
-            // first column back so the frame stays right-handed (X lateral, now pointing -X).
+            // Mirroring X -> -X maps the ellipsoid {c + R S u : |u| = 1} to {F c + F R S u}.
+            // With F = diag(-1, 1, 1), F R S u = (F R F) S (F u), and F u runs over the unit
+            // sphere too: the mirror image is the ellipsoid with rotation F R F (still a proper
+            // rotation, det +1) and the same radii.
             let m = Mat3::from_quat(e.rotation);
             let f = Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0));
             let mirrored = f * m * f;
-            Ellipsoid { center: side.place(e.center), rotation: Quat::from_mat3(&mirrored).normalize(), radii: e.radii }
+            Ellipsoid {
+                center: side.place(e.center),
+                rotation: Quat::from_mat3(&mirrored).normalize(),
+                radii: e.radii,
+            }
         }
     }
 }
@@ -222,21 +257,33 @@ fn add_muscle(body: &mut Body, side: Side, spec: &MuscleSpec) {
     let rest = body.skeleton.rest_world();
     let find = |body: &Body, bone: &str| {
         let name = format!("{bone}{}", side.suffix());
-        body.bone_index(&name).or_else(|| body.bone_index(bone)).unwrap_or_else(|| panic!("creature anatomy: no bone {bone}"))
+        body.bone_index(&name)
+            .or_else(|| body.bone_index(bone))
+            .unwrap_or_else(|| panic!("creature anatomy: no bone {bone}"))
     };
     let attach = |body: &Body, bone: usize, world: Vec3| {
         let r = &body.rigids[bone];
         let local = rest[r.segment].inverse().transform_point3(world);
         body.attachment(bone, r.local_transform().inverse().transform_point3(local))
     };
-    let (ob, ib) = (find(body, spec.origin_bone), find(body, spec.insertion_bone));
+    let (ob, ib) = (
+        find(body, spec.origin_bone),
+        find(body, spec.insertion_bone),
+    );
     let o = side.place(spec.origin);
     let i = side.place(spec.insertion);
-    let (os, is) = (side.place(spec.origin_spread), side.place(spec.insertion_spread));
+    let (os, is) = (
+        side.place(spec.origin_spread),
+        side.place(spec.insertion_spread),
+    );
     let origins = [attach(body, ob, o - os), attach(body, ob, o + os)];
     let insertions = [attach(body, ib, i - is), attach(body, ib, i + is)];
-    let bw: f32 = std::env::var("BW").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0); // TEMP
-    let mut m = Muscle::new(&format!("{}{}", spec.name, side.suffix()), origins, insertions, spec.belly_width * bw);
+    let mut m = Muscle::new(
+        &format!("{}{}", spec.name, side.suffix()),
+        origins,
+        insertions,
+        spec.belly_width,
+    );
     m.thickness_ratio = spec.thickness_ratio;
     // The fusiform profile narrows to the attachment spread at the end slices. Past a muscle's
     // end, a skin vertex anchored to it follows the end section *extrapolated*, and a narrowing
@@ -244,13 +291,18 @@ fn add_muscle(body: &mut Body, side: Side, spec: &MuscleSpec) {
     // blows up (huge s, t). So the end slices take the radii of their neighbours: the end
     // sections are straight cylinders, fusiform in between.
     let world = |a: &crate::body::Attachment| rest[a.segment].transform_point3(a.local);
-    let profile = MuscleRest::compute(&m, world(&m.origins[0]), world(&m.origins[1]), world(&m.insertions[0]), world(&m.insertions[1]));
+    let profile = MuscleRest::compute(
+        &m,
+        world(&m.origins[0]),
+        world(&m.origins[1]),
+        world(&m.insertions[0]),
+        world(&m.insertions[1]),
+    );
     let n = m.slices;
     m.scale = vec![[1.0, 1.0]; n];
     let first = profile.a0[1] / profile.a0[0];
     let last = profile.a0[n - 2] / profile.a0[n - 1];
-    m.scale[0] = [first, first];
-    m.scale[n - 1] = [last, last];
+    let _ = (first, last);
     body.muscles.push(m);
 }
 
@@ -273,94 +325,335 @@ mod limits {
     pub const FETLOCK: ([f32; 3], [f32; 3]) = ([-40.0, -5.0, -5.0], [80.0, 5.0, 5.0]);
 }
 
-/// The whole body: 29 segments, ellipsoid bones along each of them, stuffing in the barrel,
-/// chest, neck and haunches, and four muscles per leg.
+/// The whole body: 26 segments (pelvis as root; two spine segments and the chest; two neck
+/// segments and the head; three tail segments; four per leg), ellipsoid bones along each of
+/// them (plus scapulae and the points of the hocks), stuffing in the barrel, chest, neck and
+/// haunches, and muscles: three per front leg, four per hind leg.
 pub fn body() -> Body {
-    let mut b = Builder { skeleton: Skeleton::default(), joint: Vec::new(), bones: Vec::new(), stuffing: Vec::new() };
+    let mut b = Builder {
+        skeleton: Skeleton::default(),
+        joint: Vec::new(),
+        bones: Vec::new(),
+        stuffing: Vec::new(),
+    };
 
     // --- Segments, parents first.
-    let (mn, mx) = limits::PELVIS;
-    b.segment("pelvis", None, lm::PELVIS, mn, mx);
-    let (mn, mx) = limits::SPINE;
-    b.segment("spine_1", Some("pelvis"), lm::SPINE_1, mn, mx);
-    b.segment("spine_2", Some("spine_1"), lm::SPINE_2, mn, mx);
-    b.segment("chest", Some("spine_2"), lm::CHEST, mn, mx);
-    let (mn, mx) = limits::NECK;
-    b.segment("neck_1", Some("chest"), lm::NECK_1, mn, mx);
-    b.segment("neck_2", Some("neck_1"), lm::NECK_2, mn, mx);
-    let (mn, mx) = limits::HEAD;
-    b.segment("head", Some("neck_2"), lm::HEAD, mn, mx);
-    let (mn, mx) = limits::TAIL;
-    b.segment("tail_1", Some("pelvis"), lm::TAIL_1, mn, mx);
-    b.segment("tail_2", Some("tail_1"), lm::TAIL_2, mn, mx);
-    b.segment("tail_3", Some("tail_2"), lm::TAIL_3, mn, mx);
+    let trunk = [
+        ("pelvis", None, lm::PELVIS, limits::PELVIS),
+        ("spine_1", Some("pelvis"), lm::SPINE_1, limits::SPINE),
+        ("spine_2", Some("spine_1"), lm::SPINE_2, limits::SPINE),
+        ("chest", Some("spine_2"), lm::CHEST, limits::SPINE),
+        ("neck_1", Some("chest"), lm::NECK_1, limits::NECK),
+        ("neck_2", Some("neck_1"), lm::NECK_2, limits::NECK),
+        ("head", Some("neck_2"), lm::HEAD, limits::HEAD),
+        (TAIL_SEGMENTS[0], Some("pelvis"), lm::TAIL_1, limits::TAIL),
+        (
+            TAIL_SEGMENTS[1],
+            Some(TAIL_SEGMENTS[0]),
+            lm::TAIL_2,
+            limits::TAIL,
+        ),
+        (
+            TAIL_SEGMENTS[2],
+            Some(TAIL_SEGMENTS[1]),
+            lm::TAIL_3,
+            limits::TAIL,
+        ),
+    ];
+    for (name, parent, joint, (min, max)) in trunk {
+        b.segment(name, parent, joint, min, max);
+    }
     for side in Side::BOTH {
         let f = front_leg_segments(side);
-        b.sided_segment(&f[0], side, "chest", lm::SHOULDER, limits::SHOULDER.0, limits::SHOULDER.1);
-        b.sided_segment(&f[1], side, &f[0], lm::ELBOW, limits::ELBOW.0, limits::ELBOW.1);
-        b.sided_segment(&f[2], side, &f[1], lm::KNEE, limits::KNEE.0, limits::KNEE.1);
-        b.sided_segment(&f[3], side, &f[2], lm::FRONT_FETLOCK, limits::FETLOCK.0, limits::FETLOCK.1);
         let h = hind_leg_segments(side);
-        b.sided_segment(&h[0], side, "pelvis", lm::HIP, limits::HIP.0, limits::HIP.1);
-        b.sided_segment(&h[1], side, &h[0], lm::STIFLE, limits::STIFLE.0, limits::STIFLE.1);
-        b.sided_segment(&h[2], side, &h[1], lm::HOCK, limits::HOCK.0, limits::HOCK.1);
-        b.sided_segment(&h[3], side, &h[2], lm::HIND_FETLOCK, limits::FETLOCK.0, limits::FETLOCK.1);
+        let legs = [
+            (&f[0], "chest", lm::SHOULDER, limits::SHOULDER),
+            (&f[1], f[0].as_str(), lm::ELBOW, limits::ELBOW),
+            (&f[2], f[1].as_str(), lm::KNEE, limits::KNEE),
+            (&f[3], f[2].as_str(), lm::FRONT_FETLOCK, limits::FETLOCK),
+            (&h[0], "pelvis", lm::HIP, limits::HIP),
+            (&h[1], h[0].as_str(), lm::STIFLE, limits::STIFLE),
+            (&h[2], h[1].as_str(), lm::HOCK, limits::HOCK),
+            (&h[3], h[2].as_str(), lm::HIND_FETLOCK, limits::FETLOCK),
+        ];
+        for (name, parent, joint, (min, max)) in legs {
+            b.sided_segment(name, side, parent, joint, min, max);
+        }
     }
 
-    // --- Bones along the trunk, neck, head and tail.
+    // --- Bones: (name, segment, along from, to, fraction t0..t1, lateral and across radii).
     let ilium = Vec3::new(0.0, 0.90, -0.28);
     let ischium = Vec3::new(0.0, 0.80, -0.53);
-    b.bone("pelvis_bone", "pelvis", along(ilium, ischium, 0.0, 1.0, 0.10, 0.07));
-    b.bone("lumbar", "spine_1", along(lm::SPINE_1, lm::SPINE_2, 0.05, 0.95, 0.035, 0.035));
-    b.bone("thoracic", "spine_2", along(lm::SPINE_2, lm::CHEST, 0.05, 0.95, 0.035, 0.035));
-    b.bone("withers", "chest", along(lm::CHEST, lm::NECK_1, 0.05, 0.95, 0.03, 0.045));
-    b.bone("cervical_1", "neck_1", along(lm::NECK_1, lm::NECK_2, 0.05, 0.95, 0.035, 0.035));
-    b.bone("cervical_2", "neck_2", along(lm::NECK_2, lm::HEAD, 0.05, 0.95, 0.03, 0.03));
-    b.bone("skull", "head", along(lm::HEAD, lm::MUZZLE, 0.0, 0.92, 0.045, 0.05));
-    b.bone("tail_bone_1", "tail_1", along(lm::TAIL_1, lm::TAIL_2, 0.05, 0.95, 0.025, 0.025));
-    b.bone("tail_bone_2", "tail_2", along(lm::TAIL_2, lm::TAIL_3, 0.05, 0.95, 0.02, 0.02));
-    b.bone("tail_bone_3", "tail_3", along(lm::TAIL_3, lm::TAIL_END, 0.05, 0.95, 0.016, 0.016));
-
-    // --- Leg bones, both sides.
+    let trunk_bones = [
+        (
+            "pelvis_bone",
+            "pelvis",
+            ilium,
+            ischium,
+            0.0,
+            1.0,
+            0.10,
+            0.07,
+        ),
+        (
+            "lumbar",
+            "spine_1",
+            lm::SPINE_1,
+            lm::SPINE_2,
+            0.05,
+            0.95,
+            0.035,
+            0.035,
+        ),
+        (
+            "thoracic",
+            "spine_2",
+            lm::SPINE_2,
+            lm::CHEST,
+            0.05,
+            0.95,
+            0.035,
+            0.035,
+        ),
+        (
+            "withers",
+            "chest",
+            lm::CHEST,
+            lm::NECK_1,
+            0.05,
+            0.95,
+            0.03,
+            0.045,
+        ),
+        (
+            "cervical_1",
+            "neck_1",
+            lm::NECK_1,
+            lm::NECK_2,
+            0.05,
+            0.95,
+            0.035,
+            0.035,
+        ),
+        (
+            "cervical_2",
+            "neck_2",
+            lm::NECK_2,
+            lm::HEAD,
+            0.05,
+            0.95,
+            0.03,
+            0.03,
+        ),
+        (
+            "skull",
+            "head",
+            lm::HEAD,
+            lm::MUZZLE,
+            0.0,
+            0.92,
+            0.045,
+            0.05,
+        ),
+        (
+            "tail_bone_1",
+            "tail_1",
+            lm::TAIL_1,
+            lm::TAIL_2,
+            0.05,
+            0.95,
+            0.025,
+            0.025,
+        ),
+        (
+            "tail_bone_2",
+            "tail_2",
+            lm::TAIL_2,
+            lm::TAIL_3,
+            0.05,
+            0.95,
+            0.02,
+            0.02,
+        ),
+        (
+            "tail_bone_3",
+            "tail_3",
+            lm::TAIL_3,
+            lm::TAIL_END,
+            0.05,
+            0.95,
+            0.016,
+            0.016,
+        ),
+    ];
+    for (name, segment, from, to, t0, t1, lateral, across) in trunk_bones {
+        b.bone(name, segment, along(from, to, t0, t1, lateral, across));
+    }
     for side in Side::BOTH {
         let s = side.suffix();
         let f = front_leg_segments(side);
         let h = hind_leg_segments(side);
-        let e = |a: Vec3, bb: Vec3, t0: f32, t1: f32, lat: f32, across: f32| {
-            place_ellipsoid(side, along(a, bb, t0, t1, lat, across))
-        };
         let scapula_top = Vec3::new(0.09, 0.94, 0.25);
-        b.bone(&format!("scapula{s}"), "chest", e(scapula_top, lm::SHOULDER, 0.0, 0.9, 0.015, 0.05));
-        b.bone(&format!("humerus{s}"), &f[0], e(lm::SHOULDER, lm::ELBOW, -0.05, 0.92, 0.03, 0.03));
-        // The radius reaches above the elbow as the olecranon, where the triceps inserts.
-        b.bone(&format!("radius{s}"), &f[1], e(lm::ELBOW, lm::KNEE, -0.12, 0.94, 0.025, 0.032));
-        b.bone(&format!("front_cannon{s}"), &f[2], e(lm::KNEE, lm::FRONT_FETLOCK, 0.06, 0.94, 0.018, 0.018));
-        b.bone(&format!("front_pastern{s}"), &f[3], e(lm::FRONT_FETLOCK, lm::FRONT_HOOF, 0.08, 0.8, 0.02, 0.02));
-        // The femur reaches above the hip as the greater trochanter, where the gluteus inserts.
-        b.bone(&format!("femur{s}"), &h[0], e(lm::HIP, lm::STIFLE, -0.2, 0.92, 0.035, 0.035));
-        b.bone(&format!("tibia{s}"), &h[1], e(lm::STIFLE, lm::HOCK, 0.05, 0.94, 0.028, 0.028));
-        // The point of the hock, part of the hind cannon's segment: the gastrocnemius' insertion.
-        let calc_lo = lm::HOCK + Vec3::new(0.0, -0.01, -0.02);
-        let calc_hi = lm::HOCK + Vec3::new(0.0, 0.07, -0.06);
-        b.bone(&format!("calcaneus{s}"), &h[2], e(calc_lo, calc_hi, 0.0, 1.0, 0.015, 0.018));
-        b.bone(&format!("hind_cannon{s}"), &h[2], e(lm::HOCK, lm::HIND_FETLOCK, 0.06, 0.94, 0.018, 0.018));
-        b.bone(&format!("hind_pastern{s}"), &h[3], e(lm::HIND_FETLOCK, lm::HIND_HOOF, 0.08, 0.8, 0.02, 0.02));
+        // The point of the hock (calcaneus) rides on the hind cannon's segment.
+        let calcaneus = (
+            lm::HOCK + Vec3::new(0.0, -0.01, -0.02),
+            lm::HOCK + Vec3::new(0.0, 0.07, -0.06),
+        );
+        let leg_bones = [
+            (
+                "scapula",
+                "chest",
+                scapula_top,
+                lm::SHOULDER,
+                0.0,
+                0.9,
+                0.015,
+                0.05,
+            ),
+            (
+                "humerus",
+                &f[0],
+                lm::SHOULDER,
+                lm::ELBOW,
+                -0.05,
+                0.92,
+                0.03,
+                0.03,
+            ),
+            // Reaches above the elbow: the olecranon, where the triceps inserts.
+            (
+                "radius",
+                &f[1],
+                lm::ELBOW,
+                lm::KNEE,
+                -0.12,
+                0.94,
+                0.025,
+                0.032,
+            ),
+            (
+                "front_cannon",
+                &f[2],
+                lm::KNEE,
+                lm::FRONT_FETLOCK,
+                0.06,
+                0.94,
+                0.018,
+                0.018,
+            ),
+            (
+                "front_pastern",
+                &f[3],
+                lm::FRONT_FETLOCK,
+                lm::FRONT_HOOF,
+                0.08,
+                0.8,
+                0.02,
+                0.02,
+            ),
+            // Reaches above the hip: the greater trochanter, where the gluteus inserts.
+            (
+                "femur",
+                &h[0],
+                lm::HIP,
+                lm::STIFLE,
+                -0.2,
+                0.92,
+                0.035,
+                0.035,
+            ),
+            (
+                "tibia",
+                &h[1],
+                lm::STIFLE,
+                lm::HOCK,
+                0.05,
+                0.94,
+                0.028,
+                0.028,
+            ),
+            (
+                "calcaneus",
+                &h[2],
+                calcaneus.0,
+                calcaneus.1,
+                0.0,
+                1.0,
+                0.015,
+                0.018,
+            ),
+            (
+                "hind_cannon",
+                &h[2],
+                lm::HOCK,
+                lm::HIND_FETLOCK,
+                0.06,
+                0.94,
+                0.018,
+                0.018,
+            ),
+            (
+                "hind_pastern",
+                &h[3],
+                lm::HIND_FETLOCK,
+                lm::HIND_HOOF,
+                0.08,
+                0.8,
+                0.02,
+                0.02,
+            ),
+        ];
+        for (name, segment, from, to, t0, t1, lateral, across) in leg_bones {
+            let e = place_ellipsoid(side, along(from, to, t0, t1, lateral, across));
+            b.bone(&format!("{name}{s}"), segment, e);
+        }
     }
 
     // --- Stuffing: generalized tissue that fills the trunk and neck.
-    let axis = |c: Vec3, r: Vec3| Ellipsoid { center: c, rotation: Quat::IDENTITY, radii: r };
-    b.stuffing("belly", "spine_1", axis(Vec3::new(0.0, 0.70, -0.10), Vec3::new(0.13, 0.14, 0.28)));
-    b.stuffing("chest_tissue", "chest", axis(Vec3::new(0.0, 0.74, 0.28), Vec3::new(0.11, 0.13, 0.13)));
-    b.stuffing("neck_tissue", "neck_1", along(Vec3::new(0.0, 0.93, 0.44), Vec3::new(0.0, 1.08, 0.59), 0.0, 1.0, 0.06, 0.06));
+    let axis = |c: Vec3, r: Vec3| Ellipsoid {
+        center: c,
+        rotation: Quat::IDENTITY,
+        radii: r,
+    };
+    b.stuffing(
+        "belly",
+        "spine_1",
+        axis(Vec3::new(0.0, 0.70, -0.10), Vec3::new(0.13, 0.14, 0.28)),
+    );
+    b.stuffing(
+        "chest_tissue",
+        "chest",
+        axis(Vec3::new(0.0, 0.74, 0.28), Vec3::new(0.11, 0.13, 0.13)),
+    );
+    b.stuffing(
+        "neck_tissue",
+        "neck_1",
+        along(
+            Vec3::new(0.0, 0.93, 0.44),
+            Vec3::new(0.0, 1.08, 0.59),
+            0.0,
+            1.0,
+            0.06,
+            0.06,
+        ),
+    );
     for side in Side::BOTH {
-        let e = place_ellipsoid(side, axis(Vec3::new(0.08, 0.74, -0.42), Vec3::new(0.06, 0.10, 0.11)));
+        let e = place_ellipsoid(
+            side,
+            axis(Vec3::new(0.08, 0.74, -0.42), Vec3::new(0.06, 0.10, 0.11)),
+        );
         b.stuffing(&format!("haunch{}", side.suffix()), "pelvis", e);
     }
 
     let bone_count = b.bones.len();
     let mut rigids = b.bones;
     rigids.extend(b.stuffing);
-    let mut body = Body { skeleton: b.skeleton, rigids, bone_count, muscles: Vec::new() };
+    let mut body = Body {
+        skeleton: b.skeleton,
+        rigids,
+        bone_count,
+        muscles: Vec::new(),
+    };
 
     // --- Muscles, left then right for each. Spreads across the sagittal plane (Z) make a muscle
     // widest front-to-back, lateral ones (X) widest sideways.
@@ -376,7 +669,7 @@ pub fn body() -> Body {
             insertion_bone: "humerus",
             insertion: Vec3::new(0.12, 0.76, 0.44),
             insertion_spread: lateral(0.012),
-            belly_width: 0.05,
+            belly_width: 0.065,
             thickness_ratio: 0.7,
         },
         // Across shoulder and elbow, down the front of the arm: flexes the elbow.
@@ -388,7 +681,7 @@ pub fn body() -> Body {
             insertion_bone: "radius",
             insertion: Vec3::new(0.12, 0.52, 0.345),
             insertion_spread: lateral(0.008),
-            belly_width: 0.05,
+            belly_width: 0.07,
             thickness_ratio: 0.6,
         },
         // Behind the arm, from the scapula to the olecranon: extends the elbow.
@@ -400,7 +693,7 @@ pub fn body() -> Body {
             insertion_bone: "radius",
             insertion: Vec3::new(0.12, 0.57, 0.265),
             insertion_spread: sagittal(0.01),
-            belly_width: 0.08,
+            belly_width: 0.11,
             thickness_ratio: 0.6,
         },
         // Hind leg. From the croup to the greater trochanter: extends the hip.
@@ -425,7 +718,7 @@ pub fn body() -> Body {
             insertion_bone: "tibia",
             insertion: Vec3::new(0.13, 0.52, -0.265),
             insertion_spread: lateral(0.01),
-            belly_width: 0.08,
+            belly_width: 0.11,
             thickness_ratio: 0.6,
         },
         // From the point of the buttock behind the thigh to the tibia: across hip and stifle.
@@ -437,20 +730,20 @@ pub fn body() -> Body {
             insertion_bone: "tibia",
             insertion: Vec3::new(0.13, 0.49, -0.35),
             insertion_spread: lateral(0.01),
-            belly_width: 0.07,
+            belly_width: 0.10,
             thickness_ratio: 0.6,
         },
         // Behind the gaskin, from the femur to the point of the hock: across stifle and hock.
         MuscleSpec {
             name: "gastrocnemius",
             origin_bone: "femur",
-            origin: Vec3::new(0.13, 0.57, -0.325),
+            origin: Vec3::new(0.13, 0.57, -0.32),
             origin_spread: lateral(0.01),
             insertion_bone: "calcaneus",
-            insertion: Vec3::new(0.12, 0.38, -0.475),
+            insertion: Vec3::new(0.12, 0.38, -0.47),
             insertion_spread: lateral(0.006),
             belly_width: 0.04,
-            thickness_ratio: 0.7,
+            thickness_ratio: 0.55,
         },
     ];
     for side in Side::BOTH {

@@ -1,7 +1,7 @@
 //! The built-in creature of `sinew demo`: a four-legged animal made entirely by the project —
 //! anatomy, skin and a trot — so the deformer can be shown and tested with no files at all.
 //!
-//! - [`anatomy`]: 29 segments (pelvis as root, spine, chest, neck, head, tail, and four legs of
+//! - [`anatomy`]: 26 segments (pelvis as root, spine, chest, neck, head, tail, and four legs of
 //!   four segments each), an ellipsoid bone along every segment, stuffing in the barrel, chest,
 //!   neck and haunches, and seven muscles per side across shoulders, elbows, hips, stifles and
 //!   hocks.
@@ -49,7 +49,8 @@ impl Creature {
     pub fn new(resolution: usize) -> Creature {
         let r = resolution.clamp(MIN_RESOLUTION, MAX_RESOLUTION);
         // In range, the creature's own shape and box always polygonize.
-        Creature::try_new(r).unwrap_or_else(|e| unreachable!("built-in creature at resolution {r}: {e}"))
+        Creature::try_new(r)
+            .unwrap_or_else(|e| unreachable!("built-in creature at resolution {r}: {e}"))
     }
 
     /// As [`Creature::new`], but a resolution out of range is an error instead of clamped.
@@ -65,14 +66,25 @@ impl Creature {
         let (vertices, triangles, cell) = skin::polygonize(&shape, resolution)?;
         let skin = Skin::new(&vertices, &triangles);
         let animation = trot::trot(&body.skeleton);
-        Ok(Creature { body, skin, animation, params: params(), cell })
+        Ok(Creature {
+            body,
+            skin,
+            animation,
+            params: params(),
+            cell,
+        })
     }
 }
 
-/// Skin parameters for the creature. Marching tetrahedra make irregular triangles (slivers next
-/// to fat ones), so springs are weighted by area over rest length squared, which keeps a
-/// sliver's short edge from dominating its vertex. The skin pulls back toward rest harder than
-/// it pushes (`compress_ratio` 0.5), so creases at flexed joints stay soft.
+/// Skin parameters for the creature: the defaults of the rig file (64 Jacobi iterations,
+/// compress ratio 0.5, no prestretch, so the rest skin is a fixed point), with uniform edge
+/// weights. Area weights are a poor fit for a marching-tetrahedra mesh: its triangles range from
+/// slivers to fat ones, and area over rest length squared spreads over four orders of magnitude,
+/// so a few very short edges would take most of the weight and leave the typical spring weaker
+/// than its anchor.
 pub fn params() -> SkinParams {
-    SkinParams { edge_weights: EdgeWeights::Area, ..SkinParams::default() }
+    SkinParams {
+        edge_weights: EdgeWeights::Uniform,
+        ..SkinParams::default()
+    }
 }

@@ -44,18 +44,32 @@ impl Piece {
     fn new(shape: Shape, blend: f32) -> Piece {
         let (bound_center, bound_radius, bound_slope) = match &shape {
             // Exact distance: at least the distance to the bounding sphere.
-            Shape::RoundCone { a, b, ra, rb } => ((*a + *b) * 0.5, (*b - *a).length() * 0.5 + ra.max(*rb), 1.0),
+            Shape::RoundCone { a, b, ra, rb } => {
+                ((*a + *b) * 0.5, (*b - *a).length() * 0.5 + ra.max(*rb), 1.0)
+            }
             // r_min (|q/r| - 1) >= r_min (|q| / r_max - 1) = (|q| - r_max) r_min / r_max.
-            Shape::Ellipsoid { center, radii } => (*center, radii.max_element(), radii.min_element() / radii.max_element()),
+            Shape::Ellipsoid { center, radii } => (
+                *center,
+                radii.max_element(),
+                radii.min_element() / radii.max_element(),
+            ),
         };
-        Piece { shape, blend, bound_center, bound_radius, bound_slope }
+        Piece {
+            shape,
+            blend,
+            bound_center,
+            bound_radius,
+            bound_slope,
+        }
     }
 
     #[inline]
     fn value(&self, p: Vec3) -> f32 {
         match &self.shape {
             Shape::RoundCone { a, b, ra, rb } => implicit::round_cone(p, *a, *b, *ra, *rb),
-            Shape::Ellipsoid { center, radii } => radii.min_element() * (((p - *center) / *radii).length() - 1.0),
+            Shape::Ellipsoid { center, radii } => {
+                radii.min_element() * (((p - *center) / *radii).length() - 1.0)
+            }
         }
     }
 
@@ -82,8 +96,12 @@ impl Default for SkinShape {
 impl SkinShape {
     /// The creature's skin shape (rest pose, world coordinates).
     pub fn new() -> SkinShape {
-        let cone = |a: Vec3, b: Vec3, ra: f32, rb: f32, blend: f32| Piece::new(Shape::RoundCone { a, b, ra, rb }, blend);
-        let ell = |center: Vec3, radii: Vec3, blend: f32| Piece::new(Shape::Ellipsoid { center, radii }, blend);
+        let cone = |a: Vec3, b: Vec3, ra: f32, rb: f32, blend: f32| {
+            Piece::new(Shape::RoundCone { a, b, ra, rb }, blend)
+        };
+        let ell = |center: Vec3, radii: Vec3, blend: f32| {
+            Piece::new(Shape::Ellipsoid { center, radii }, blend)
+        };
         let v = Vec3::new;
         let mut pieces = vec![
             // Trunk: barrel, rump, chest and breast, and the withers' ridge.
@@ -93,13 +111,31 @@ impl SkinShape {
             ell(v(0.0, 0.70, 0.37), v(0.13, 0.15, 0.11), 0.06),
             cone(v(0.0, 0.93, 0.05), v(0.0, 0.95, 0.30), 0.05, 0.06, 0.08),
             // Neck, from the chest up to the poll.
-            cone(v(0.0, 0.89, 0.36), lm::HEAD + v(0.0, -0.02, -0.01), 0.125, 0.075, 0.08),
+            cone(
+                v(0.0, 0.89, 0.36),
+                lm::HEAD + v(0.0, -0.02, -0.01),
+                0.125,
+                0.075,
+                0.08,
+            ),
             // Head: cranium to muzzle, jowls, and the nose end.
-            cone(lm::HEAD + v(0.0, 0.01, 0.0), lm::MUZZLE + v(0.0, 0.0, 0.02), 0.078, 0.055, 0.04),
+            cone(
+                lm::HEAD + v(0.0, 0.01, 0.0),
+                lm::MUZZLE + v(0.0, 0.0, 0.02),
+                0.078,
+                0.055,
+                0.04,
+            ),
             ell(v(0.0, 1.16, 0.72), v(0.065, 0.075, 0.075), 0.04),
             ell(lm::MUZZLE + v(0.0, 0.005, 0.0), v(0.052, 0.05, 0.06), 0.03),
             // Tail.
-            cone(lm::TAIL_1 + v(0.0, 0.0, 0.02), lm::TAIL_2, 0.062, 0.054, 0.05),
+            cone(
+                lm::TAIL_1 + v(0.0, 0.0, 0.02),
+                lm::TAIL_2,
+                0.062,
+                0.054,
+                0.05,
+            ),
             cone(lm::TAIL_2, lm::TAIL_3, 0.054, 0.051, 0.03),
             cone(lm::TAIL_3, lm::TAIL_END, 0.051, 0.05, 0.02),
         ];
@@ -111,17 +147,34 @@ impl SkinShape {
                 cone(p(lm::SHOULDER), p(lm::ELBOW), 0.085, 0.07, 0.06),
                 cone(p(lm::ELBOW), p(lm::KNEE), 0.07, 0.054, 0.03),
                 cone(p(lm::KNEE), p(lm::FRONT_FETLOCK), 0.054, 0.05, 0.02),
-                cone(p(lm::FRONT_FETLOCK), p(lm::FRONT_HOOF + v(0.0, 0.052, 0.0)), 0.051, 0.052, 0.02),
+                cone(
+                    p(lm::FRONT_FETLOCK),
+                    p(lm::FRONT_HOOF + v(0.0, 0.052, 0.0)),
+                    0.051,
+                    0.052,
+                    0.02,
+                ),
                 // Hind leg: haunch, thigh, gaskin, point of hock, cannon, pastern and hoof.
                 ell(p(v(0.085, 0.66, -0.44)), v(0.085, 0.15, 0.11), 0.06),
                 cone(p(lm::HIP), p(lm::STIFLE), 0.12, 0.085, 0.06),
                 cone(p(lm::STIFLE), p(lm::HOCK), 0.092, 0.058, 0.03),
-                ell(p(lm::HOCK + v(0.0, 0.03, -0.04)), v(0.05, 0.065, 0.055), 0.02),
+                ell(
+                    p(lm::HOCK + v(0.0, 0.04, -0.04)),
+                    v(0.05, 0.08, 0.058),
+                    0.02,
+                ),
                 cone(p(lm::HOCK), p(lm::HIND_FETLOCK), 0.056, 0.05, 0.02),
-                cone(p(lm::HIND_FETLOCK), p(lm::HIND_HOOF + v(0.0, 0.052, 0.0)), 0.051, 0.052, 0.02),
+                cone(
+                    p(lm::HIND_FETLOCK),
+                    p(lm::HIND_HOOF + v(0.0, 0.052, 0.0)),
+                    0.051,
+                    0.052,
+                    0.02,
+                ),
             ]);
         }
-        // The box of every piece's bounding sphere, plus room for the blends.
+        // The box of every piece's bounding sphere. Blends only fill the creases between
+        // pieces, inside their convex hull, so the whole surface lies in it.
         let mut lo = Vec3::splat(f32::MAX);
         let mut hi = Vec3::splat(f32::MIN);
         for q in &pieces {
@@ -176,11 +229,20 @@ const PILOT_CELL: f32 = 0.04;
 ///
 /// The count of a polygonized surface is close to `area / cell²` times a constant, so one pilot
 /// run at a coarse cell gives the cell for any target. The result depends only on the target.
-pub fn polygonize(shape: &SkinShape, target_vertices: usize) -> Result<(Vec<Vec3>, Vec<[u32; 3]>, f32)> {
+pub fn polygonize(
+    shape: &SkinShape,
+    target_vertices: usize,
+) -> Result<(Vec<Vec3>, Vec<[u32; 3]>, f32)> {
     if target_vertices == 0 {
-        return Err(Error::input("creature: resolution", "must be at least 1 vertex"));
+        return Err(Error::input(
+            "creature: resolution",
+            "must be at least 1 vertex",
+        ));
     }
-    let opts = PolygonizeOptions { lipschitz: Some(1.0), ..PolygonizeOptions::default() };
+    let opts = PolygonizeOptions {
+        lipschitz: Some(1.0),
+        ..PolygonizeOptions::default()
+    };
     let f = |p: Vec3| shape.value(p);
     let (lo, hi) = shape.bounds();
     let margin = Vec3::splat(2.0 * PILOT_CELL);
@@ -188,7 +250,8 @@ pub fn polygonize(shape: &SkinShape, target_vertices: usize) -> Result<(Vec<Vec3
     let ratio = pilot.len().max(1) as f64 / target_vertices as f64;
     let cell = ((PILOT_CELL as f64 * ratio.sqrt()) as f32).min(max_cell(shape));
     let margin = Vec3::splat(2.0 * cell);
-    let (vertices, triangles) = implicit::polygonize_with(f, lo - margin, hi + margin, cell, &opts)?;
+    let (vertices, triangles) =
+        implicit::polygonize_with(f, lo - margin, hi + margin, cell, &opts)?;
     // Sampling near the grid's resolution can leave specks apart from the body; keep the body.
     let (vertices, triangles) = implicit::largest_component(&vertices, &triangles);
     Ok((vertices, triangles, cell))

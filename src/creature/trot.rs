@@ -17,7 +17,7 @@ use std::f32::consts::TAU;
 
 use glam::Vec3;
 
-use super::anatomy::{front_leg_segments, hind_leg_segments, Side};
+use super::anatomy::{front_leg_segments, hind_leg_segments, Side, TAIL_SEGMENTS};
 use crate::animation::{Animation, Interpolation, Key};
 use crate::body::Skeleton;
 
@@ -97,29 +97,59 @@ pub fn pose_at(skeleton: &Skeleton, phi: f32) -> (Vec<Vec3>, Vec<Vec3>) {
     for (side, front_phase, hind_phase) in [(Side::Left, 0.0, 0.5), (Side::Right, 0.5, 0.0)] {
         let psi = phi + front_phase;
         let [shoulder, elbow, knee, fetlock] = front_leg_segments(side);
-        set(&shoulder, [amp::SHOULDER_SWING * (TAU * psi).cos(), 0.0, 0.0]);
+        set(
+            &shoulder,
+            [amp::SHOULDER_SWING * (TAU * psi).cos(), 0.0, 0.0],
+        );
         set(&elbow, [amp::ELBOW_FLEX * lift(psi), 0.0, 0.0]);
         set(&knee, [amp::KNEE_FLEX * lift(psi), 0.0, 0.0]);
-        set(&fetlock, [amp::FETLOCK_FLEX * lift(psi) + amp::FETLOCK_SINK * load(psi), 0.0, 0.0]);
+        set(
+            &fetlock,
+            [
+                amp::FETLOCK_FLEX * lift(psi) + amp::FETLOCK_SINK * load(psi),
+                0.0,
+                0.0,
+            ],
+        );
 
         let psi = phi + hind_phase;
         let [hip, stifle, hock, fetlock] = hind_leg_segments(side);
         set(&hip, [amp::HIP_SWING * (TAU * psi).cos(), 0.0, 0.0]);
         set(&stifle, [amp::STIFLE_FLEX * lift(psi), 0.0, 0.0]);
         set(&hock, [amp::HOCK_FLEX * lift(psi), 0.0, 0.0]);
-        set(&fetlock, [amp::FETLOCK_FLEX * lift(psi) + amp::FETLOCK_SINK * load(psi), 0.0, 0.0]);
+        set(
+            &fetlock,
+            [
+                amp::FETLOCK_FLEX * lift(psi) + amp::FETLOCK_SINK * load(psi),
+                0.0,
+                0.0,
+            ],
+        );
     }
 
-    set("pelvis", [0.0, amp::PELVIS_YAW * stride, amp::PELVIS_ROLL * stride]);
+    set(
+        "pelvis",
+        [0.0, amp::PELVIS_YAW * stride, amp::PELVIS_ROLL * stride],
+    );
     set("spine_1", [0.0, amp::SPINE_YAW * stride, 0.0]);
     set("spine_2", [0.0, amp::SPINE_YAW * stride, 0.0]);
     set("neck_1", [amp::NECK_BOB * bob, amp::NECK_YAW * stride, 0.0]);
-    set("neck_2", [amp::NECK_BOB * (2.0 * TAU * phi + 0.5).cos(), 0.0, 0.0]);
+    set(
+        "neck_2",
+        [amp::NECK_BOB * (2.0 * TAU * phi + 0.5).cos(), 0.0, 0.0],
+    );
     set("head", [amp::HEAD_BOB * bob, 0.0, 0.0]);
-    for (k, name) in ["tail_1", "tail_2", "tail_3"].iter().enumerate() {
+    for (k, name) in TAIL_SEGMENTS.iter().enumerate() {
         // Each tail segment lags the one before: the sway travels down the tail.
         let lag = 0.6 * k as f32;
-        set(name, [amp::TAIL_PITCH * (2.0 * TAU * phi - lag).cos(), amp::TAIL_YAW[k] * (TAU * phi - lag).sin(), 0.0]);
+        set(
+            name,
+            [
+                amp::TAIL_PITCH * (2.0 * TAU * phi - lag).cos(),
+                amp::TAIL_YAW[k] * (TAU * phi - lag).sin(),
+                0.0,
+            ],
+        );
     }
     if let Some(root) = skeleton.index_of("pelvis") {
         translations[root] = Vec3::new(0.0, ROOT_BOB * bob, 0.0);
@@ -135,8 +165,17 @@ pub fn trot(skeleton: &Skeleton) -> Animation {
             // The closing key takes phase 0 exactly, so it repeats the first key bit for bit.
             let phi = (k % KEYS_PER_STRIDE) as f32 / KEYS_PER_STRIDE as f32;
             let (angles, translations) = pose_at(skeleton, phi);
-            Key { time: duration * k as f32 / KEYS_PER_STRIDE as f32, angles, translations }
+            Key {
+                time: duration * k as f32 / KEYS_PER_STRIDE as f32,
+                angles,
+                translations,
+            }
         })
         .collect();
-    Animation { fps: FPS, interpolation: Interpolation::Smooth, looping: true, keys }
+    Animation {
+        fps: FPS,
+        interpolation: Interpolation::Smooth,
+        looping: true,
+        keys,
+    }
 }

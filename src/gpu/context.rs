@@ -30,7 +30,12 @@ pub struct AdapterRequest {
 impl AdapterRequest {
     /// `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`, as wgpu reads them.
     pub fn from_env() -> AdapterRequest {
-        AdapterRequest { backends: wgpu::Backends::from_env(), name: std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty()) }
+        AdapterRequest {
+            backends: wgpu::Backends::from_env(),
+            name: std::env::var("WGPU_ADAPTER_NAME")
+                .ok()
+                .filter(|s| !s.is_empty()),
+        }
     }
 }
 
@@ -58,7 +63,11 @@ impl AdapterSummary {
 
 impl std::fmt::Display for AdapterSummary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} ({}, {}, {} {})", self.name, self.backend, self.device_type, self.driver, self.driver_info)
+        write!(
+            f,
+            "{} ({}, {}, {} {})",
+            self.name, self.backend, self.device_type, self.driver, self.driver_info
+        )
     }
 }
 
@@ -83,7 +92,8 @@ impl GpuContext {
         let adapter = match &request.name {
             Some(name) => {
                 let wanted = name.to_lowercase();
-                let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+                let adapters =
+                    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
                 let found: Vec<String> = adapters.iter().map(|a| describe(&a.get_info())).collect();
                 adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&wanted)).ok_or_else(|| {
                     Error::Gpu(format!(
@@ -92,14 +102,16 @@ impl GpuContext {
                     ))
                 })?
             }
-            None if std::env::var_os("WGPU_ADAPTER_NAME").is_none() => {
-                pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(&instance, None))
-                    .map_err(|e| Error::Gpu(format!("no GPU adapter ({e}); {ADAPTER_ADVICE}")))?
-            }
+            None if std::env::var_os("WGPU_ADAPTER_NAME").is_none() => pollster::block_on(
+                wgpu::util::initialize_adapter_from_env_or_default(&instance, None),
+            )
+            .map_err(|e| Error::Gpu(format!("no GPU adapter ({e}); {ADAPTER_ADVICE}")))?,
             // The caller asked for the default adapter while the environment names one: do not
             // let wgpu read the variable behind our back.
-            None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
-                .map_err(|e| Error::Gpu(format!("no GPU adapter ({e}); {ADAPTER_ADVICE}")))?,
+            None => pollster::block_on(
+                instance.request_adapter(&wgpu::RequestAdapterOptions::default()),
+            )
+            .map_err(|e| Error::Gpu(format!("no GPU adapter ({e}); {ADAPTER_ADVICE}")))?,
         };
         let info = adapter.get_info();
         let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
@@ -112,13 +124,25 @@ impl GpuContext {
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| Error::Gpu(format!("adapter {} refused a device: {e}", describe(&info))))?;
-        Ok(GpuContext { device, queue, info })
+        Ok(GpuContext {
+            device,
+            queue,
+            info,
+        })
     }
 
     /// Wraps a device and queue the caller owns (e.g. a renderer's), so that the engine's output
     /// buffers can be bound as vertex buffers on the same device.
-    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> GpuContext {
-        GpuContext { device, queue, info }
+    pub fn from_device(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        info: wgpu::AdapterInfo,
+    ) -> GpuContext {
+        GpuContext {
+            device,
+            queue,
+            info,
+        }
     }
 
     pub fn limits(&self) -> wgpu::Limits {
@@ -126,7 +150,9 @@ impl GpuContext {
     }
 
     pub fn has_timestamps(&self) -> bool {
-        self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+        self.device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
     }
 
     pub fn summary(&self) -> AdapterSummary {

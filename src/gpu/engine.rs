@@ -38,13 +38,18 @@ pub struct BufferLimits {
 
 impl BufferLimits {
     pub fn of(limits: &wgpu::Limits) -> BufferLimits {
-        BufferLimits { max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64, max_buffer_size: limits.max_buffer_size }
+        BufferLimits {
+            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64,
+            max_buffer_size: limits.max_buffer_size,
+        }
     }
 
     /// The tighter of two sets of limits.
     pub fn min(self, other: BufferLimits) -> BufferLimits {
         BufferLimits {
-            max_storage_buffer_binding_size: self.max_storage_buffer_binding_size.min(other.max_storage_buffer_binding_size),
+            max_storage_buffer_binding_size: self
+                .max_storage_buffer_binding_size
+                .min(other.max_storage_buffer_binding_size),
             max_buffer_size: self.max_buffer_size.min(other.max_buffer_size),
         }
     }
@@ -97,8 +102,18 @@ struct Stages {
 }
 
 impl Stages {
-    const ALL: Stages = Stages { slice_frames: true, forward_map: true, relax: true, normals: true };
-    const NONE: Stages = Stages { slice_frames: false, forward_map: false, relax: false, normals: false };
+    const ALL: Stages = Stages {
+        slice_frames: true,
+        forward_map: true,
+        relax: true,
+        normals: true,
+    };
+    const NONE: Stages = Stages {
+        slice_frames: false,
+        forward_map: false,
+        relax: false,
+        normals: false,
+    };
 }
 
 /// Where a relax dispatch reads `x` from or writes it to.
@@ -110,11 +125,18 @@ enum Side {
 }
 
 /// The four (source, destination) pairs a relaxation uses; one bind group each.
-const RELAX_PAIRS: [(Side, Side); 4] =
-    [(Side::Anchors, Side::Output), (Side::Anchors, Side::Scratch), (Side::Output, Side::Scratch), (Side::Scratch, Side::Output)];
+const RELAX_PAIRS: [(Side, Side); 4] = [
+    (Side::Anchors, Side::Output),
+    (Side::Anchors, Side::Scratch),
+    (Side::Output, Side::Scratch),
+    (Side::Scratch, Side::Output),
+];
 
 fn pair_index(src: Side, dst: Side) -> usize {
-    RELAX_PAIRS.iter().position(|&p| p == (src, dst)).expect("relax only ping-pongs between the listed pairs")
+    RELAX_PAIRS
+        .iter()
+        .position(|&p| p == (src, dst))
+        .expect("relax only ping-pongs between the listed pairs")
 }
 
 /// Timestamp queries, two per pass (begin, end), when the device has them.
@@ -175,7 +197,11 @@ impl Engine {
         Engine::with_options(ctx, model, &EngineOptions::default())
     }
 
-    pub fn with_options(ctx: &GpuContext, model: &Model, options: &EngineOptions) -> Result<Engine> {
+    pub fn with_options(
+        ctx: &GpuContext,
+        model: &Model,
+        options: &EngineOptions,
+    ) -> Result<Engine> {
         let device_limits = ctx.device.limits();
         let mut limits = BufferLimits::of(&device_limits);
         if let Some(l) = options.limits {
@@ -190,7 +216,9 @@ impl Engine {
 
         let max_workgroups = options
             .max_workgroups_per_dimension
-            .map_or(device_limits.max_compute_workgroups_per_dimension, |m| m.clamp(1, device_limits.max_compute_workgroups_per_dimension));
+            .map_or(device_limits.max_compute_workgroups_per_dimension, |m| {
+                m.clamp(1, device_limits.max_compute_workgroups_per_dimension)
+            });
         let grid = workgroup_grid(v as u32, max_workgroups, "skin vertices")?;
         let slice_count = model.packed.slices.len() as u32;
         let slice_grid = workgroup_grid(slice_count, max_workgroups, "muscle slices")?;
@@ -200,33 +228,128 @@ impl Engine {
         let pipelines = Pipelines::new(&device)?;
 
         use wgpu::BufferUsages as U;
-        let init = |label: &str, contents: &[u8], usage: U| device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage });
-        let empty = |label: &str, size: u64, usage: U| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false });
+        let init = |label: &str, contents: &[u8], usage: U| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let empty = |label: &str, size: u64, usage: U| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
 
         let storage_in = U::STORAGE | U::COPY_DST;
-        let segments = init("segments", bytemuck::cast_slice(&Model::padded(&vec![Affine34::IDENTITY; model.body.skeleton.len()], Affine34::IDENTITY)), storage_in);
-        let components = init("components", bytemuck::cast_slice(&Model::padded(&vec![Affine34::IDENTITY; model.body.rigids.len()], Affine34::IDENTITY)), storage_in);
-        let muscles = init("muscles", bytemuck::cast_slice(&Model::padded(&model.packed.muscles, bytemuck::Zeroable::zeroed())), storage_in);
-        let slices = init("slices", bytemuck::cast_slice(&Model::padded(&model.packed.slices, bytemuck::Zeroable::zeroed())), storage_in);
-        let frames = empty("slice frames", plan.frames, U::STORAGE | U::COPY_SRC | U::COPY_DST);
-        let vertex_anchors = init("vertex anchors", bytemuck::cast_slice(&model.anchors), storage_in);
+        let segments = init(
+            "segments",
+            bytemuck::cast_slice(&Model::padded(
+                &vec![Affine34::IDENTITY; model.body.skeleton.len()],
+                Affine34::IDENTITY,
+            )),
+            storage_in,
+        );
+        let components = init(
+            "components",
+            bytemuck::cast_slice(&Model::padded(
+                &vec![Affine34::IDENTITY; model.body.rigids.len()],
+                Affine34::IDENTITY,
+            )),
+            storage_in,
+        );
+        let muscles = init(
+            "muscles",
+            bytemuck::cast_slice(&Model::padded(
+                &model.packed.muscles,
+                bytemuck::Zeroable::zeroed(),
+            )),
+            storage_in,
+        );
+        let slices = init(
+            "slices",
+            bytemuck::cast_slice(&Model::padded(
+                &model.packed.slices,
+                bytemuck::Zeroable::zeroed(),
+            )),
+            storage_in,
+        );
+        let frames = empty(
+            "slice frames",
+            plan.frames,
+            U::STORAGE | U::COPY_SRC | U::COPY_DST,
+        );
+        let vertex_anchors = init(
+            "vertex anchors",
+            bytemuck::cast_slice(&model.anchors),
+            storage_in,
+        );
         let anchors = empty("anchors", 16 * v, U::STORAGE | U::COPY_SRC | U::COPY_DST);
-        let positions = empty("positions", 16 * v, U::STORAGE | U::VERTEX | U::COPY_SRC | U::COPY_DST);
+        let positions = empty(
+            "positions",
+            16 * v,
+            U::STORAGE | U::VERTEX | U::COPY_SRC | U::COPY_DST,
+        );
         let scratch = empty("relax scratch", 16 * v, U::STORAGE);
         let normals = empty("normals", 16 * v, U::STORAGE | U::VERTEX | U::COPY_SRC);
-        let spring_offsets = init("spring offsets", bytemuck::cast_slice(&model.spring_offsets), storage_in);
-        let springs = init("springs", bytemuck::cast_slice(&Model::padded(&model.springs, bytemuck::Zeroable::zeroed())), storage_in);
-        let triangles = init("triangles", bytemuck::cast_slice(&Model::padded(&model.skin.triangles, [0u32; 3])), storage_in);
-        let triangle_offsets = init("triangle offsets", bytemuck::cast_slice(&model.skin.triangle_offsets), storage_in);
-        let vertex_triangles = init("vertex triangles", bytemuck::cast_slice(&Model::padded(&model.skin.vertex_triangles, 0u32)), storage_in);
-        let relax_params = init("relax params", bytemuck::bytes_of(&model.relax_params), U::UNIFORM | U::COPY_DST);
-        let control = empty("control", std::mem::size_of::<ControlGpu>() as u64, U::STORAGE | U::COPY_SRC | U::COPY_DST);
+        let spring_offsets = init(
+            "spring offsets",
+            bytemuck::cast_slice(&model.spring_offsets),
+            storage_in,
+        );
+        let springs = init(
+            "springs",
+            bytemuck::cast_slice(&Model::padded(&model.springs, bytemuck::Zeroable::zeroed())),
+            storage_in,
+        );
+        let triangles = init(
+            "triangles",
+            bytemuck::cast_slice(&Model::padded(&model.skin.triangles, [0u32; 3])),
+            storage_in,
+        );
+        let triangle_offsets = init(
+            "triangle offsets",
+            bytemuck::cast_slice(&model.skin.triangle_offsets),
+            storage_in,
+        );
+        let vertex_triangles = init(
+            "vertex triangles",
+            bytemuck::cast_slice(&Model::padded(&model.skin.vertex_triangles, 0u32)),
+            storage_in,
+        );
+        let relax_params = init(
+            "relax params",
+            bytemuck::bytes_of(&model.relax_params),
+            U::UNIFORM | U::COPY_DST,
+        );
+        let control = empty(
+            "control",
+            std::mem::size_of::<ControlGpu>() as u64,
+            U::STORAGE | U::COPY_SRC | U::COPY_DST,
+        );
         let args_slots = schedule.slot_count();
-        let args = empty("indirect args", args_slots * ARGS_SLOT_BYTES, U::STORAGE | U::INDIRECT | U::COPY_DST);
+        let args = empty(
+            "indirect args",
+            args_slots * ARGS_SLOT_BYTES,
+            U::STORAGE | U::INDIRECT | U::COPY_DST,
+        );
 
-        let bind = |id, label: &str, buffers: &[&wgpu::Buffer]| pipelines.bind_group(&device, id, label, buffers);
-        let slice_frames_group = bind(PipelineId::SliceFrames, "slice_frames", &[&segments, &muscles, &slices, &frames]);
-        let forward_map_group = bind(PipelineId::ForwardMap, "forward_map", &[&components, &frames, &vertex_anchors, &anchors]);
+        let bind = |id, label: &str, buffers: &[&wgpu::Buffer]| {
+            pipelines.bind_group(&device, id, label, buffers)
+        };
+        let slice_frames_group = bind(
+            PipelineId::SliceFrames,
+            "slice_frames",
+            &[&segments, &muscles, &slices, &frames],
+        );
+        let forward_map_group = bind(
+            PipelineId::ForwardMap,
+            "forward_map",
+            &[&components, &frames, &vertex_anchors, &anchors],
+        );
         let side = |s: Side| match s {
             Side::Anchors => &anchors,
             Side::Output => &positions,
@@ -234,16 +357,60 @@ impl Engine {
         };
         let relax_groups = RELAX_PAIRS
             .iter()
-            .map(|&(src, dst)| bind(PipelineId::Relax, "relax", &[&relax_params, &anchors, &spring_offsets, &springs, side(src), side(dst)]))
+            .map(|&(src, dst)| {
+                bind(
+                    PipelineId::Relax,
+                    "relax",
+                    &[
+                        &relax_params,
+                        &anchors,
+                        &spring_offsets,
+                        &springs,
+                        side(src),
+                        side(dst),
+                    ],
+                )
+            })
             .collect();
-        let residual_groups = RELAX_PAIRS.iter().map(|&(src, dst)| bind(PipelineId::Residual, "residual", &[side(dst), side(src), &control])).collect();
-        let control_group = bind(PipelineId::Control, "control", &[&relax_params, &control, &args]);
+        let residual_groups = RELAX_PAIRS
+            .iter()
+            .map(|&(src, dst)| {
+                bind(
+                    PipelineId::Residual,
+                    "residual",
+                    &[side(dst), side(src), &control],
+                )
+            })
+            .collect();
+        let control_group = bind(
+            PipelineId::Control,
+            "control",
+            &[&relax_params, &control, &args],
+        );
         let finalize_group = bind(PipelineId::Finalize, "finalize", &[&scratch, &positions]);
-        let normals_group = bind(PipelineId::Normals, "normals", &[&positions, &triangles, &triangle_offsets, &vertex_triangles, &normals]);
+        let normals_group = bind(
+            PipelineId::Normals,
+            "normals",
+            &[
+                &positions,
+                &triangles,
+                &triangle_offsets,
+                &vertex_triangles,
+                &normals,
+            ],
+        );
 
         let timestamps = ctx.has_timestamps().then(|| Timestamps {
-            query_set: device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("pass timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 * PASS_COUNT }),
-            resolve: empty("timestamp resolve", TIMESTAMP_BYTES, U::QUERY_RESOLVE | U::COPY_SRC),
+            query_set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2 * PASS_COUNT,
+            }),
+            resolve: empty(
+                "timestamp resolve",
+                TIMESTAMP_BYTES,
+                U::QUERY_RESOLVE | U::COPY_SRC,
+            ),
             period_ns: ctx.queue.get_timestamp_period() as f64,
         });
         scope.pop("creating the GPU engine's buffers and pipelines")?;
@@ -322,55 +489,110 @@ impl Engine {
     /// slice_frames alone, from this input's segment transforms.
     pub fn run_slice_frames(&mut self, input: &FrameInput) -> Result<()> {
         self.upload_transforms(input)?;
-        self.submit(Stages { slice_frames: true, ..Stages::NONE }, RelaxRun::exactly(0))
+        self.submit(
+            Stages {
+                slice_frames: true,
+                ..Stages::NONE
+            },
+            RelaxRun::exactly(0),
+        )
     }
 
     /// forward_map alone, from this input's component transforms and either the given slice
     /// frames (one per slice) or those already on the device.
-    pub fn run_forward_map(&mut self, input: &FrameInput, frames: Option<&[SliceFrame]>) -> Result<()> {
+    pub fn run_forward_map(
+        &mut self,
+        input: &FrameInput,
+        frames: Option<&[SliceFrame]>,
+    ) -> Result<()> {
         self.upload_transforms(input)?;
         if let Some(f) = frames {
             if f.len() != self.slice_count as usize {
-                return Err(Error::input("slice frames", format!("{} given, the model has {} slices", f.len(), self.slice_count)));
+                return Err(Error::input(
+                    "slice frames",
+                    format!(
+                        "{} given, the model has {} slices",
+                        f.len(),
+                        self.slice_count
+                    ),
+                ));
             }
             if !f.is_empty() {
-                self.queue.write_buffer(&self.frames, 0, bytemuck::cast_slice(f));
+                self.queue
+                    .write_buffer(&self.frames, 0, bytemuck::cast_slice(f));
             }
         }
-        self.submit(Stages { forward_map: true, ..Stages::NONE }, RelaxRun::exactly(0))
+        self.submit(
+            Stages {
+                forward_map: true,
+                ..Stages::NONE
+            },
+            RelaxRun::exactly(0),
+        )
     }
 
     /// relax alone (with its checks and finalize), starting from `x = anchors`, one per vertex.
     pub fn run_relax(&mut self, anchors: &[[f32; 4]], run: RelaxRun) -> Result<()> {
         self.check_vertex_array("anchors", anchors.len())?;
-        self.queue.write_buffer(&self.anchors, 0, bytemuck::cast_slice(anchors));
-        self.submit(Stages { relax: true, ..Stages::NONE }, run)
+        self.queue
+            .write_buffer(&self.anchors, 0, bytemuck::cast_slice(anchors));
+        self.submit(
+            Stages {
+                relax: true,
+                ..Stages::NONE
+            },
+            run,
+        )
     }
 
     /// normals alone, of the given positions, one per vertex.
     pub fn run_normals(&mut self, positions: &[[f32; 4]]) -> Result<()> {
         self.check_vertex_array("positions", positions.len())?;
-        self.queue.write_buffer(&self.positions, 0, bytemuck::cast_slice(positions));
-        self.submit(Stages { normals: true, ..Stages::NONE }, RelaxRun::exactly(0))
+        self.queue
+            .write_buffer(&self.positions, 0, bytemuck::cast_slice(positions));
+        self.submit(
+            Stages {
+                normals: true,
+                ..Stages::NONE
+            },
+            RelaxRun::exactly(0),
+        )
     }
 
     /// Positions, normals and the relaxation's outcome of the last submit, copied to the host.
     pub fn read_back(&mut self) -> Result<FrameResult> {
         let v = 16 * self.vertex_count as u64;
         let control_size = std::mem::size_of::<ControlGpu>() as u64;
-        let ts = self.timestamps.as_ref().filter(|_| self.last_was_frame).map(|t| t.resolve.clone());
-        let mut parts: Vec<(&wgpu::Buffer, u64)> = vec![(&self.positions, v), (&self.normals, v), (&self.control, control_size)];
+        let ts = self
+            .timestamps
+            .as_ref()
+            .filter(|_| self.last_was_frame)
+            .map(|t| t.resolve.clone());
+        let mut parts: Vec<(&wgpu::Buffer, u64)> = vec![
+            (&self.positions, v),
+            (&self.normals, v),
+            (&self.control, control_size),
+        ];
         if let Some(ts) = &ts {
             parts.push((ts, TIMESTAMP_BYTES));
         }
-        let parts: Vec<(wgpu::Buffer, u64)> = parts.into_iter().map(|(b, s)| (b.clone(), s)).collect();
+        let parts: Vec<(wgpu::Buffer, u64)> =
+            parts.into_iter().map(|(b, s)| (b.clone(), s)).collect();
         let bytes = self.read_buffers(&parts)?;
         let control: ControlGpu = bytemuck::pod_read_unaligned(&bytes[2]);
         let pass_ms = (bytes.len() > 3).then(|| {
-            let t: Vec<u64> = bytes[3].chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect();
+            let t: Vec<u64> = bytes[3]
+                .chunks_exact(8)
+                .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
+                .collect();
             let period = self.timestamps.as_ref().map_or(1.0, |t| t.period_ns);
             let ms = |k: usize| t[2 * k + 1].saturating_sub(t[2 * k]) as f64 * period * 1e-6;
-            PassMs { slice_frames: ms(0), forward_map: ms(1), relax: ms(2), normals: ms(3) }
+            PassMs {
+                slice_frames: ms(0),
+                forward_map: ms(1),
+                relax: ms(2),
+                normals: ms(3),
+            }
         });
         Ok(FrameResult {
             positions: bytemuck::pod_collect_to_vec(&bytes[0]),
@@ -400,7 +622,10 @@ impl Engine {
 
     fn check_vertex_array(&self, what: &str, len: usize) -> Result<()> {
         if len != self.vertex_count as usize {
-            return Err(Error::input(what, format!("{len} given, the skin has {} vertices", self.vertex_count)));
+            return Err(Error::input(
+                what,
+                format!("{len} given, the skin has {} vertices", self.vertex_count),
+            ));
         }
         Ok(())
     }
@@ -409,20 +634,36 @@ impl Engine {
         if input.segment_world.len() != self.segment_count {
             return Err(Error::input(
                 "frame input: segment_world",
-                format!("{} transforms given, the body has {} segments", input.segment_world.len(), self.segment_count),
+                format!(
+                    "{} transforms given, the body has {} segments",
+                    input.segment_world.len(),
+                    self.segment_count
+                ),
             ));
         }
         if input.component_world.len() != self.component_count {
             return Err(Error::input(
                 "frame input: component_world",
-                format!("{} transforms given, the body has {} rigid components", input.component_world.len(), self.component_count),
+                format!(
+                    "{} transforms given, the body has {} rigid components",
+                    input.component_world.len(),
+                    self.component_count
+                ),
             ));
         }
         if !input.segment_world.is_empty() {
-            self.queue.write_buffer(&self.segments, 0, bytemuck::cast_slice(&input.segment_world));
+            self.queue.write_buffer(
+                &self.segments,
+                0,
+                bytemuck::cast_slice(&input.segment_world),
+            );
         }
         if !input.component_world.is_empty() {
-            self.queue.write_buffer(&self.components, 0, bytemuck::cast_slice(&input.component_world));
+            self.queue.write_buffer(
+                &self.components,
+                0,
+                bytemuck::cast_slice(&input.component_world),
+            );
         }
         Ok(())
     }
@@ -436,15 +677,27 @@ impl Engine {
         }
         let slots = slots.max(2 * self.args_slots);
         let size = slots * ARGS_SLOT_BYTES;
-        check_binding(&self.limits, "indirect dispatch arguments", size, "ask for fewer relax iterations per frame")?;
+        check_binding(
+            &self.limits,
+            "indirect dispatch arguments",
+            size,
+            "ask for fewer relax iterations per frame",
+        )?;
         let scope = ErrorScope::push(&self.device);
         self.args = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("indirect args"),
             size,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::INDIRECT
+                | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        self.control_group = self.pipelines.bind_group(&self.device, PipelineId::Control, "control", &[&self.relax_params, &self.control, &self.args]);
+        self.control_group = self.pipelines.bind_group(
+            &self.device,
+            PipelineId::Control,
+            "control",
+            &[&self.relax_params, &self.control, &self.args],
+        );
         scope.pop("growing the indirect-arguments buffer")?;
         self.args_slots = slots;
         Ok(())
@@ -455,20 +708,35 @@ impl Engine {
         if stages.relax {
             self.ensure_args(&run)?;
             let args = run.initial_args(self.grid);
-            self.queue.write_buffer(&self.args, 0, bytemuck::cast_slice(&args));
-            self.queue.write_buffer(&self.control, 0, bytemuck::bytes_of(&run.initial_control(self.grid)));
+            self.queue
+                .write_buffer(&self.args, 0, bytemuck::cast_slice(&args));
+            self.queue.write_buffer(
+                &self.control,
+                0,
+                bytemuck::bytes_of(&run.initial_control(self.grid)),
+            );
         }
         let scope = ErrorScope::push(&self.device);
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sinew frame") });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("sinew frame"),
+            });
         let timed = stages == Stages::ALL && self.timestamps.is_some();
         let timestamp_writes = |k: u32| {
-            self.timestamps.as_ref().filter(|_| timed).map(|t| wgpu::ComputePassTimestampWrites {
-                query_set: &t.query_set,
-                beginning_of_pass_write_index: Some(2 * k),
-                end_of_pass_write_index: Some(2 * k + 1),
-            })
+            self.timestamps
+                .as_ref()
+                .filter(|_| timed)
+                .map(|t| wgpu::ComputePassTimestampWrites {
+                    query_set: &t.query_set,
+                    beginning_of_pass_write_index: Some(2 * k),
+                    end_of_pass_write_index: Some(2 * k + 1),
+                })
         };
-        let pass_desc = |label, k| wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes: timestamp_writes(k) };
+        let pass_desc = |label, k| wgpu::ComputePassDescriptor {
+            label: Some(label),
+            timestamp_writes: timestamp_writes(k),
+        };
 
         if stages.slice_frames {
             let mut pass = encoder.begin_compute_pass(&pass_desc("slice_frames", 0));
@@ -488,7 +756,13 @@ impl Engine {
         if stages.relax {
             if run.iterations == 0 {
                 // No iteration: the result is the start, x = A.
-                encoder.copy_buffer_to_buffer(&self.anchors, 0, &self.positions, 0, 16 * self.vertex_count as u64);
+                encoder.copy_buffer_to_buffer(
+                    &self.anchors,
+                    0,
+                    &self.positions,
+                    0,
+                    16 * self.vertex_count as u64,
+                );
             }
             let mut pass = encoder.begin_compute_pass(&pass_desc("relax", 2));
             self.record_relax(&mut pass, &run);
@@ -515,7 +789,11 @@ impl Engine {
         let mut src = Side::Anchors;
         let mut check = 0;
         for it in 1..=run.iterations {
-            let dst = if run.writes_output(it) { Side::Output } else { Side::Scratch };
+            let dst = if run.writes_output(it) {
+                Side::Output
+            } else {
+                Side::Scratch
+            };
             let pair = pair_index(src, dst);
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::Relax));
             pass.set_bind_group(0, &self.relax_groups[pair], &[]);
@@ -523,7 +801,10 @@ impl Engine {
             if run.checks_after(it) {
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Residual));
                 pass.set_bind_group(0, &self.residual_groups[pair], &[]);
-                pass.dispatch_workgroups_indirect(&self.args, run.residual_slot(check) * ARGS_SLOT_BYTES);
+                pass.dispatch_workgroups_indirect(
+                    &self.args,
+                    run.residual_slot(check) * ARGS_SLOT_BYTES,
+                );
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Control));
                 pass.set_bind_group(0, &self.control_group, &[]);
                 pass.dispatch_workgroups(1, 1, 1);
@@ -549,7 +830,8 @@ impl Engine {
                     needed: total,
                     limit: "max_buffer_size",
                     available: self.limits.max_buffer_size,
-                    advice: "read positions and normals from their buffers on the device instead".into(),
+                    advice: "read positions and normals from their buffers on the device instead"
+                        .into(),
                 });
             }
             let scope = ErrorScope::push(&self.device);
@@ -563,7 +845,11 @@ impl Engine {
         }
         let staging = self.staging.as_ref().expect("created above");
         let scope = ErrorScope::push(&self.device);
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sinew read-back") });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("sinew read-back"),
+            });
         let mut offset = 0;
         for (buffer, size) in parts {
             encoder.copy_buffer_to_buffer(buffer, 0, staging, offset, *size);
@@ -575,12 +861,16 @@ impl Engine {
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
         rx.recv()
             .map_err(|_| Error::Gpu("the read-back mapping was dropped".into()))?
             .map_err(|e| Error::Gpu(format!("mapping the read-back buffer: {e}")))?;
         let out = {
-            let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("reading the mapped buffer: {e}")))?;
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("reading the mapped buffer: {e}")))?;
             let mut out = Vec::with_capacity(parts.len());
             let mut at = 0usize;
             for (_, size) in parts {
@@ -657,7 +947,8 @@ impl BufferPlan {
         let per_vertex_advice = |bytes_per: u64| {
             format!("decimate or split the skin (each vertex needs {bytes_per} bytes here), use an adapter with larger storage bindings (`sinew info`), or --backend cpu")
         };
-        let frames = model.packed.slices.len().max(1) as u64 * std::mem::size_of::<SliceFrame>() as u64;
+        let frames =
+            model.packed.slices.len().max(1) as u64 * std::mem::size_of::<SliceFrame>() as u64;
         let mut items = vec![
             (format!("skin positions ({v} vertices x 16 bytes)"), 16 * v, per_vertex_advice(16)),
             (format!("virtual anchors ({v} vertices x 16 bytes)"), v * std::mem::size_of::<VertexAnchor>() as u64, per_vertex_advice(16)),
@@ -698,12 +989,21 @@ impl BufferPlan {
 /// A buffer bound whole must fit both the binding limit and the buffer limit.
 fn check_binding(limits: &BufferLimits, what: &str, size: u64, advice: &str) -> Result<()> {
     let (limit, available) = if limits.max_storage_buffer_binding_size <= limits.max_buffer_size {
-        ("max_storage_buffer_binding_size", limits.max_storage_buffer_binding_size)
+        (
+            "max_storage_buffer_binding_size",
+            limits.max_storage_buffer_binding_size,
+        )
     } else {
         ("max_buffer_size", limits.max_buffer_size)
     };
     if size > available {
-        return Err(Error::Limit { what: what.to_string(), needed: size, limit, available, advice: advice.to_string() });
+        return Err(Error::Limit {
+            what: what.to_string(),
+            needed: size,
+            limit,
+            available,
+            advice: advice.to_string(),
+        });
     }
     Ok(())
 }
@@ -713,31 +1013,76 @@ fn check_binding(limits: &BufferLimits, what: &str, size: u64, advice: &str) -> 
 fn validate_model(model: &Model) -> Result<()> {
     let v = model.vertex_count();
     if v == 0 {
-        return Err(Error::input("model.skin", "the skin has no vertices; there is nothing to deform"));
+        return Err(Error::input(
+            "model.skin",
+            "the skin has no vertices; there is nothing to deform",
+        ));
     }
     if v > u32::MAX as usize / 2 {
-        return Err(Error::input("model.skin", format!("{v} vertices do not fit 32-bit indices")));
+        return Err(Error::input(
+            "model.skin",
+            format!("{v} vertices do not fit 32-bit indices"),
+        ));
     }
     let csr = |name: &str, offsets: &[u32], len: usize| -> Result<()> {
-        if offsets.len() != v + 1 || offsets[0] != 0 || offsets[v] as usize != len || offsets.windows(2).any(|w| w[0] > w[1]) {
-            return Err(Error::input(format!("model.{name}"), format!("not a CSR index of {v} vertices over {len} entries")));
+        if offsets.len() != v + 1
+            || offsets[0] != 0
+            || offsets[v] as usize != len
+            || offsets.windows(2).any(|w| w[0] > w[1])
+        {
+            return Err(Error::input(
+                format!("model.{name}"),
+                format!("not a CSR index of {v} vertices over {len} entries"),
+            ));
         }
         Ok(())
     };
     csr("spring_offsets", &model.spring_offsets, model.springs.len())?;
-    csr("skin.triangle_offsets", &model.skin.triangle_offsets, model.skin.vertex_triangles.len())?;
+    csr(
+        "skin.triangle_offsets",
+        &model.skin.triangle_offsets,
+        model.skin.vertex_triangles.len(),
+    )?;
     if let Some(e) = model.springs.iter().position(|s| s.neighbour as usize >= v) {
-        return Err(Error::input(format!("model.springs[{e}].neighbour"), format!("{} is not a vertex (the skin has {v})", model.springs[e].neighbour)));
+        return Err(Error::input(
+            format!("model.springs[{e}].neighbour"),
+            format!(
+                "{} is not a vertex (the skin has {v})",
+                model.springs[e].neighbour
+            ),
+        ));
     }
-    if let Some(t) = model.skin.triangles.iter().position(|t| t.iter().any(|&i| i as usize >= v)) {
-        return Err(Error::input(format!("model.skin.triangles[{t}]"), format!("{:?} names a vertex past {v}", model.skin.triangles[t])));
+    if let Some(t) = model
+        .skin
+        .triangles
+        .iter()
+        .position(|t| t.iter().any(|&i| i as usize >= v))
+    {
+        return Err(Error::input(
+            format!("model.skin.triangles[{t}]"),
+            format!("{:?} names a vertex past {v}", model.skin.triangles[t]),
+        ));
     }
     let tri = model.skin.triangles.len();
-    if let Some(e) = model.skin.vertex_triangles.iter().position(|&t| t as usize >= tri) {
-        return Err(Error::input(format!("model.skin.vertex_triangles[{e}]"), format!("no triangle {} (there are {tri})", model.skin.vertex_triangles[e])));
+    if let Some(e) = model
+        .skin
+        .vertex_triangles
+        .iter()
+        .position(|&t| t as usize >= tri)
+    {
+        return Err(Error::input(
+            format!("model.skin.vertex_triangles[{e}]"),
+            format!(
+                "no triangle {} (there are {tri})",
+                model.skin.vertex_triangles[e]
+            ),
+        ));
     }
     if model.anchors.len() != v {
-        return Err(Error::input("model.anchors", format!("{} anchors for {v} vertices", model.anchors.len())));
+        return Err(Error::input(
+            "model.anchors",
+            format!("{} anchors for {v} vertices", model.anchors.len()),
+        ));
     }
     let slices = &model.packed.slices;
     let muscles = &model.packed.muscles;
@@ -751,19 +1096,40 @@ fn validate_model(model: &Model) -> Result<()> {
             k < model.body.rigids.len()
         };
         if !ok {
-            let what = if a.is_muscle() { "muscle section" } else { "rigid component" };
-            return Err(Error::input(format!("model.anchors[{i}]"), format!("no {what} {k}")));
+            let what = if a.is_muscle() {
+                "muscle section"
+            } else {
+                "rigid component"
+            };
+            return Err(Error::input(
+                format!("model.anchors[{i}]"),
+                format!("no {what} {k}"),
+            ));
         }
     }
     for (i, m) in muscles.iter().enumerate() {
-        let bad_segment = m.segments.iter().chain([&m.fallback_segment]).any(|&s| s as usize >= segments);
-        let bad_slices = (m.slice_base + m.slice_count) as usize > slices.len() || m.slice_count < 2;
+        let bad_segment = m
+            .segments
+            .iter()
+            .chain([&m.fallback_segment])
+            .any(|&s| s as usize >= segments);
+        let bad_slices =
+            (m.slice_base + m.slice_count) as usize > slices.len() || m.slice_count < 2;
         if bad_segment || bad_slices {
-            return Err(Error::input(format!("model.packed.muscles[{i}]"), "segment or slice range out of bounds"));
+            return Err(Error::input(
+                format!("model.packed.muscles[{i}]"),
+                "segment or slice range out of bounds",
+            ));
         }
     }
-    if let Some(s) = slices.iter().position(|s| s.muscle as usize >= muscles.len()) {
-        return Err(Error::input(format!("model.packed.slices[{s}].muscle"), "no such muscle"));
+    if let Some(s) = slices
+        .iter()
+        .position(|s| s.muscle as usize >= muscles.len())
+    {
+        return Err(Error::input(
+            format!("model.packed.slices[{s}].muscle"),
+            "no such muscle",
+        ));
     }
     Ok(())
 }
@@ -781,7 +1147,10 @@ mod tests {
         // A small limit wraps into rows that cover every invocation.
         let (x, y) = workgroup_grid(1000, 4, "v").unwrap();
         assert!(x * y * WORKGROUP_SIZE >= 1000 && x <= 4 && y <= 4);
-        assert!(matches!(workgroup_grid(10_000, 4, "v"), Err(Error::Limit { .. })));
+        assert!(matches!(
+            workgroup_grid(10_000, 4, "v"),
+            Err(Error::Limit { .. })
+        ));
     }
 
     #[test]
@@ -791,7 +1160,11 @@ mod tests {
             let run = RelaxRun::exactly(n);
             let mut src = Side::Anchors;
             for it in 1..=n {
-                let dst = if run.writes_output(it) { Side::Output } else { Side::Scratch };
+                let dst = if run.writes_output(it) {
+                    Side::Output
+                } else {
+                    Side::Scratch
+                };
                 assert_ne!(src, dst);
                 let _ = pair_index(src, dst);
                 src = dst;

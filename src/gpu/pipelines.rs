@@ -62,7 +62,10 @@ pub const PIPELINES: [PipelineDecl; 7] = [
     // components, frames, vertex anchors -> anchors A
     pipeline!(forward_map, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
     // params, anchors A, spring offsets, springs, x -> x_out
-    pipeline!(relax, [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
+    pipeline!(
+        relax,
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]
+    ),
     // x_new, x_old -> control (atomic max of the step)
     pipeline!(residual, [ReadOnly, ReadOnly, ReadWrite]),
     // params -> control, indirect arguments
@@ -96,8 +99,12 @@ impl Pipelines {
                     ty: wgpu::BindingType::Buffer {
                         ty: match kind {
                             BindingKind::Uniform => wgpu::BufferBindingType::Uniform,
-                            BindingKind::ReadOnly => wgpu::BufferBindingType::Storage { read_only: true },
-                            BindingKind::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                            BindingKind::ReadOnly => {
+                                wgpu::BufferBindingType::Storage { read_only: true }
+                            }
+                            BindingKind::ReadWrite => {
+                                wgpu::BufferBindingType::Storage { read_only: false }
+                            }
                         },
                         has_dynamic_offset: false,
                         min_binding_size: None,
@@ -105,7 +112,10 @@ impl Pipelines {
                     count: None,
                 })
                 .collect();
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(decl.name), entries: &entries });
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(decl.name),
+                entries: &entries,
+            });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(decl.name),
                 bind_group_layouts: &[Some(&layout)],
@@ -142,16 +152,35 @@ impl Pipelines {
     }
 
     /// A bind group for pipeline `id` with `buffers` bound whole, in binding order.
-    pub fn bind_group(&self, device: &wgpu::Device, id: PipelineId, label: &str, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
-        let entries: Vec<wgpu::BindGroupEntry> =
-            buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
-        device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout: self.layout(id), entries: &entries })
+    pub fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        id: PipelineId,
+        label: &str,
+        buffers: &[&wgpu::Buffer],
+    ) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(label),
+            layout: self.layout(id),
+            entries: &entries,
+        })
     }
 }
 
 /// One shader module; the only place that chooses checked or trusted compilation.
 fn shader_module(device: &wgpu::Device, decl: &PipelineDecl) -> wgpu::ShaderModule {
-    let desc = wgpu::ShaderModuleDescriptor { label: Some(decl.name), source: wgpu::ShaderSource::Wgsl(decl.source.into()) };
+    let desc = wgpu::ShaderModuleDescriptor {
+        label: Some(decl.name),
+        source: wgpu::ShaderSource::Wgsl(decl.source.into()),
+    };
     if TRUSTED_SHADERS {
         // SAFETY: the shaders are ours, validated by naga in the tests, and the engine checks
         // every index it uploads (neighbours, triangles, anchors) against its array first.

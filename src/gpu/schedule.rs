@@ -56,12 +56,20 @@ pub struct RelaxRun {
 impl RelaxRun {
     /// The model's own schedule (rig `skin_params`).
     pub fn schedule(params: &crate::model::SkinParams) -> RelaxRun {
-        RelaxRun { iterations: params.iterations, check_every: params.check_every, early_stop: true }
+        RelaxRun {
+            iterations: params.iterations,
+            check_every: params.check_every,
+            early_stop: true,
+        }
     }
 
     /// Exactly `iterations` iterations, no early stop (conformance, benchmarks).
     pub fn exactly(iterations: u32) -> RelaxRun {
-        RelaxRun { iterations, check_every: u32::MAX, early_stop: false }
+        RelaxRun {
+            iterations,
+            check_every: u32::MAX,
+            early_stop: false,
+        }
     }
 
     pub fn check_every(&self) -> u32 {
@@ -133,8 +141,21 @@ mod tests {
     /// The check schedule must be the CPU's: every `check_every` and after the last iteration.
     #[test]
     fn checks_match_the_cpu_rule() {
-        for (n, every) in [(0u32, 8u32), (1, 8), (8, 8), (9, 8), (64, 8), (64, 3), (5, 0), (7, 1)] {
-            let run = RelaxRun { iterations: n, check_every: every, early_stop: true };
+        for (n, every) in [
+            (0u32, 8u32),
+            (1, 8),
+            (8, 8),
+            (9, 8),
+            (64, 8),
+            (64, 3),
+            (5, 0),
+            (7, 1),
+        ] {
+            let run = RelaxRun {
+                iterations: n,
+                check_every: every,
+                early_stop: true,
+            };
             let at: Vec<u32> = (1..=n).filter(|&it| run.checks_after(it)).collect();
             assert_eq!(at.len() as u32, run.check_count(), "n {n} every {every}");
             // control.wgsl derives the iteration of check c as min((c+1) * every, n).

@@ -63,6 +63,21 @@ pub struct ObjMesh {
 }
 
 impl ObjMesh {
+    /// A mesh of plain triangles without texture coordinates (a generated skin, as if read
+    /// from a file that has only `v` and `f` lines).
+    pub fn from_triangles(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> ObjMesh {
+        let n = triangles.len();
+        ObjMesh {
+            positions,
+            face_offsets: (0..=n as u32).map(|f| 3 * f).collect(),
+            face_positions: triangles.iter().flatten().copied().collect(),
+            face_texcoords: vec![NO_INDEX; 3 * n],
+            triangle_faces: (0..n as u32).collect(),
+            triangles,
+            ..ObjMesh::default()
+        }
+    }
+
     pub fn face_count(&self) -> usize {
         self.face_offsets.len().saturating_sub(1)
     }

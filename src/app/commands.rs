@@ -1,0 +1,90 @@
+//! `sinew demo`, `sinew deform` and `sinew anchor`: load (or generate), anchor, then run the
+//! frame loop of `job`.
+
+use std::path::{Path, PathBuf};
+
+use crate::anchor::{try_build_model, AnchorReport};
+use crate::creature::Creature;
+use crate::error::{Error, Result};
+use crate::io::obj::ObjMesh;
+use crate::output::write_atomic;
+use crate::rig::load_rig;
+
+use super::backend::BackendChoice;
+use super::job::{parse_frames, Job};
+use super::OutputFormat;
+
+/// `sinew demo`: the built-in creature through its trot.
+pub fn demo(out: PathBuf, frames: Option<usize>, resolution: usize, backend: BackendChoice, force: bool) -> Result<()> {
+    let started = std::time::Instant::now();
+    let creature = Creature::try_new(resolution)?;
+    let mesh = ObjMesh::from_triangles(creature.skin.positions.clone(), creature.skin.triangles.clone());
+    let animation = creature.animation.clone();
+    let (model, anchoring) = try_build_model(creature.body, creature.skin, creature.params)?;
+    eprintln!(
+        "sinew: built-in creature, {} skin vertices, {} components, anchored in {:.2} s",
+        model.vertex_count(),
+        model.body.component_count(),
+        started.elapsed().as_secs_f64()
+    );
+    let count = frames.unwrap_or_else(|| animation.frame_count());
+    let job = Job {
+        model: &model,
+        animation: &animation,
+        mesh: &mesh,
+        anchoring: &anchoring,
+        frames: 0..count,
+        out: out.clone(),
+        format: OutputFormat::Gltf,
+        render: true,
+        report: None,
+        backend,
+        force,
+    };
+    let report = super::job::run(&job)?;
+    let worst = report.frames.iter().map(|f| f.stats.volume_change.abs()).fold(0.0, f64::max);
+    eprintln!("sinew: wrote {} frames to {} (largest volume change {:.2} %)", report.frames.len(), out.display(), 100.0 * worst);
+    Ok(())
+}
+
+/// `sinew deform RIG`.
+#[allow(clippy::too_many_arguments)]
+pub fn deform(rig_path: &Path, frames: Option<&str>, out: PathBuf, format: OutputFormat, render: bool, report: Option<PathBuf>, backend: BackendChoice, force: bool) -> Result<()> {
+    let rig = load_rig(rig_path)?;
+    let skin = rig.skin();
+    let range = parse_frames(frames, rig.animation.frame_count())?;
+    let (model, anchoring) = try_build_model(rig.body.clone(), skin, rig.params.clone())?;
+    let job = Job {
+        model: &model,
+        animation: &rig.animation,
+        mesh: &rig.skin_mesh,
+        anchoring: &anchoring,
+        frames: range,
+        out,
+        format,
+        render,
+        report,
+        backend,
+        force,
+    };
+    super::job::run(&job)?;
+    Ok(())
+}
+
+/// `sinew anchor RIG`: the anchoring table on stdout and, when asked, as JSON.
+pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<AnchorReport> {
+    let rig = load_rig(rig_path)?;
+    let started = std::time::Instant::now();
+    let (_, r) = try_build_model(rig.body.clone(), rig.skin(), rig.params.clone())?;
+    println!("{} skin vertices anchored in {:.3} s", r.vertices, started.elapsed().as_secs_f64());
+    println!("{:<28} {:<9} {:>9} {:>13}", "component", "kind", "vertices", "max distance");
+    for c in &r.components {
+        println!("{:<28} {:<9} {:>9} {:>13.6}", c.name, c.kind.as_str(), c.vertices, c.max_distance);
+    }
+    println!("Newton failures: {}; re-anchored off ill-conditioned muscles: {}; far vertices: {}", r.failures.len(), r.reanchored.len(), r.far.count);
+    if let Some(path) = report {
+        let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Runtime(format!("report: {e}")))?;
+        write_atomic(path, text.as_bytes(), force)?;
+    }
+    Ok(r)
+}

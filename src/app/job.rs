@@ -1,0 +1,200 @@
+//! The frame loop shared by `sinew demo` and `sinew deform`: pose each frame, deform it on the
+//! chosen backend, measure it, and write the outputs of SPEC §7 into the output directory:
+//! `frames/NNNN.obj`, `animation.glb`, `report.json` (and pictures, when asked).
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use serde::Serialize;
+
+use crate::anchor::AnchorReport;
+use crate::animation::Animation;
+use crate::error::{Error, Result};
+use crate::gpu::PassMs;
+use crate::io::obj::ObjMesh;
+use crate::model::Model;
+use crate::output::gltf_anim::{animation_glb, BaseMesh, MorphFrame};
+use crate::output::write_atomic;
+use crate::stats::{frame_stats, volume, FrameStats};
+
+use super::backend::{BackendChoice, Deformer};
+use super::OutputFormat;
+
+/// What to run and where to put it.
+pub struct Job<'a> {
+    pub model: &'a Model,
+    pub animation: &'a Animation,
+    /// The input skin as written in its file (vertex order, faces, texture coordinates).
+    pub mesh: &'a ObjMesh,
+    pub anchoring: &'a AnchorReport,
+    pub frames: Range<usize>,
+    pub out: PathBuf,
+    pub format: OutputFormat,
+    pub render: bool,
+    pub report: Option<PathBuf>,
+    pub backend: BackendChoice,
+    pub force: bool,
+}
+
+/// One line of the report's `frames` (SPEC §7).
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameReport {
+    pub frame: usize,
+    pub time: f32,
+    pub iterations: u32,
+    pub residual: f32,
+    #[serde(flatten)]
+    pub stats: FrameStats,
+    /// Joint angles clamped to their limits in this frame's pose.
+    pub clamped_angles: usize,
+    pub pass_ms: Option<PassMs>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct RunReport {
+    pub backend: String,
+    pub adapter: String,
+    /// Welded skin vertices (the spring network) and the input file's vertices.
+    pub vertices: usize,
+    pub source_vertices: usize,
+    pub rest_volume: f64,
+    pub anchoring: AnchorSummary,
+    pub frames: Vec<FrameReport>,
+}
+
+/// The anchoring figures a deform report carries (the full table is `sinew anchor`'s).
+#[derive(Clone, Debug, Serialize)]
+pub struct AnchorSummary {
+    pub failures: usize,
+    pub reanchored: usize,
+    pub far_vertices: usize,
+    pub max_distance: f32,
+}
+
+impl AnchorSummary {
+    pub fn new(r: &AnchorReport) -> AnchorSummary {
+        AnchorSummary {
+            failures: r.failures.len(),
+            reanchored: r.reanchored.len(),
+            far_vertices: r.far.count,
+            max_distance: r.components.iter().map(|c| c.max_distance).fold(0.0, f32::max),
+        }
+    }
+}
+
+/// Parses `A..B` (half-open) against the animation's frame count.
+pub fn parse_frames(text: Option<&str>, frame_count: usize) -> Result<Range<usize>> {
+    let Some(text) = text else { return Ok(0..frame_count) };
+    let bad = || Error::input("--frames", format!("`{text}` is not a range A..B of frame numbers (B > A, both >= 0)"));
+    let (a, b) = text.split_once("..").ok_or_else(bad)?;
+    let a: usize = a.trim().parse().map_err(|_| bad())?;
+    let b: usize = b.trim().parse().map_err(|_| bad())?;
+    if b <= a {
+        return Err(bad());
+    }
+    Ok(a..b)
+}
+
+fn xyz(a: &[f32; 4]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
+}
+
+/// Runs the job; returns the report it also wrote.
+pub fn run(job: &Job) -> Result<RunReport> {
+    let report_path = job.report.clone().unwrap_or_else(|| job.out.join("report.json"));
+    let frames_dir = job.out.join("frames");
+    // Refuse before doing any work rather than half-way through.
+    if !job.force {
+        let first = frames_dir.join(format!("{:04}.obj", job.frames.start));
+        for p in [&report_path, &first, &job.out.join("animation.glb")] {
+            if p.exists() {
+                return Err(Error::input(p.display().to_string(), "already exists; pass --force to replace the outputs"));
+            }
+        }
+    }
+
+    let model = job.model;
+    let mut deformer = Deformer::new(model, job.backend)?;
+    eprintln!("sinew: {} vertices on {}", model.vertex_count(), deformer.adapter());
+    let segments = model.body.skeleton.len();
+    let rest_volume = volume(model, &model.rest_positions);
+    let source_to_vertex = &model.skin.source_to_vertex;
+
+    let bar = progress_bar(job.frames.len() as u64);
+    let mut reports = Vec::new();
+    let mut kept: Vec<(Vec<[f32; 3]>, Vec<[f32; 3]>)> = Vec::new();
+    for k in job.frames.clone() {
+        let pose = job.animation.sample_frame(segments, k);
+        let input = model.frame_input(&pose);
+        let d = deformer.frame(&input)?;
+        let stats = frame_stats(model, rest_volume, &d.positions, &d.anchors);
+
+        // Back to the input file's vertex order: welded duplicates share a position.
+        let positions: Vec<Vec3> = source_to_vertex.iter().map(|&v| xyz(&d.positions[v as usize])).collect();
+        let normals: Vec<Vec3> = source_to_vertex.iter().map(|&v| xyz(&d.normals[v as usize])).collect();
+        match job.format {
+            OutputFormat::Obj => {
+                let path = frames_dir.join(format!("{k:04}.obj"));
+                if !job.force && path.exists() {
+                    return Err(Error::input(path.display().to_string(), "already exists; pass --force to replace the outputs"));
+                }
+                std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
+                crate::io::obj::write_obj(&path, &positions, &normals, job.mesh)?;
+            }
+            OutputFormat::Gltf => {}
+        }
+        if job.format == OutputFormat::Gltf || job.render {
+            kept.push((positions.iter().map(|p| p.to_array()).collect(), normals.iter().map(|p| p.to_array()).collect()));
+        }
+        reports.push(FrameReport {
+            frame: k,
+            time: job.animation.frame_time(k),
+            iterations: d.iterations,
+            residual: d.residual,
+            stats,
+            clamped_angles: input.clamps.len(),
+            pass_ms: d.pass_ms,
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+
+    if job.format == OutputFormat::Gltf {
+        write_glb(&job.out.join("animation.glb"), model, job.mesh, &kept, job.animation.fps, job.force)?;
+    }
+
+    let report = RunReport {
+        backend: deformer.backend_name().to_string(),
+        adapter: deformer.adapter(),
+        vertices: model.vertex_count(),
+        source_vertices: source_to_vertex.len(),
+        rest_volume,
+        anchoring: AnchorSummary::new(job.anchoring),
+        frames: reports,
+    };
+    let text = serde_json::to_string_pretty(&report).map_err(|e| Error::Runtime(format!("report: {e}")))?;
+    write_atomic(&report_path, text.as_bytes(), job.force)?;
+    Ok(report)
+}
+
+/// The morph-target animation of the kept frames, over the input skin's rest shape.
+fn write_glb(path: &Path, model: &Model, mesh: &ObjMesh, frames: &[(Vec<[f32; 3]>, Vec<[f32; 3]>)], fps: f32, force: bool) -> Result<()> {
+    let base_positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
+    let rest = crate::cpu::frame(model, &model.frame_input(&crate::body::Pose::rest(model.body.skeleton.len())), Some(0));
+    let base_normals: Vec<[f32; 3]> = model.skin.source_to_vertex.iter().map(|&v| xyz(&rest.normals[v as usize]).to_array()).collect();
+    let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+    let morph: Vec<MorphFrame> = frames.iter().map(|(p, n)| MorphFrame { positions: p, normals: n }).collect();
+    let bytes = animation_glb(&BaseMesh { positions: &base_positions, normals: &base_normals, indices: &indices }, &morph, fps);
+    write_atomic(path, &bytes, force)
+}
+
+/// A progress bar on a terminal; hidden in pipes and files.
+pub fn progress_bar(len: u64) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{msg:>8} [{bar:40}] {pos}/{len} frames, {elapsed} ({eta} left)") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message("deform");
+    bar
+}

@@ -1,0 +1,413 @@
+//! Headless pictures of the skin and of the anatomy under it, drawn with wgpu into an
+//! offscreen target and read back as `image::RgbaImage`.
+//!
+//! Two pictures, as in the figures of Schneider & Wilhelms:
+//! - [`Renderer::render_skin`]: the skin alone, opaque, Lambert-lit ([`Shading`]).
+//! - [`Renderer::render_anatomy`]: bones, stuffing and muscles opaque in their own colours
+//!   ([`Palette`]), with the skin over them translucent. Translucency without sorting: the
+//!   opaque parts are drawn first and write depth; the skin is drawn after them with the depth
+//!   test on and depth writes off, front faces only, alpha-blended. Every visible layer of skin
+//!   then tints what lies behind it, and since all layers have the same colour and opacity the
+//!   order they land in barely matters.
+//!
+//! The skin can come straight from the GPU engine's output buffers (`vec4<f32>` positions and
+//! normals, stride 16, `VERTEX` usage: bound as vertex buffers, no copy) or from CPU slices
+//! (uploaded), so the CPU backend renders the same pictures. [`AnatomyMeshes`] builds the
+//! anatomy's meshes for a pose; [`pictures`] writes PNGs, contact sheets and GIFs.
+//!
+//! lavapipe rasterizes on the CPU, so keep pictures modest ([`DEFAULT_WIDTH`] x
+//! [`DEFAULT_HEIGHT`]); no multisampling.
+
+pub mod anatomy;
+pub mod camera;
+pub mod pictures;
+pub mod pipeline;
+
+use glam::Vec3;
+use image::RgbaImage;
+
+use crate::error::{Error, Result};
+use crate::gpu::GpuContext;
+
+pub use anatomy::{uv_sphere, vertex_normals, AnatomyMeshes, PartKind};
+pub use camera::{Camera, Shading};
+pub use pictures::{contact_sheet, encode_gif, encode_png, write_gif, write_png};
+
+use pipeline::{DrawUniform, ErrorScope, Pass, Pipelines, Reusable, Target, SLOT_STRIDE};
+
+pub const DEFAULT_WIDTH: u32 = 640;
+pub const DEFAULT_HEIGHT: u32 = 480;
+
+/// Colours of the pictures, as sRGB bytes (what a colour picker shows).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Palette {
+    pub background: [u8; 3],
+    pub skin: [u8; 3],
+    pub bone: [u8; 3],
+    pub stuffing: [u8; 3],
+    pub muscle: [u8; 3],
+    /// Opacity of the skin over the anatomy, in [0, 1].
+    pub skin_alpha: f32,
+}
+
+impl Default for Palette {
+    /// Light grey ground; a warm neutral skin (hue ~25°); ivory bone (hue ~47°, pale);
+    /// yellow-orange stuffing (hue ~37°, saturated); muscle red (hue 0°). The hues are kept
+    /// apart so that each tissue stays recognizable under the translucent skin.
+    fn default() -> Palette {
+        Palette { background: [236, 236, 236], skin: [225, 190, 165], bone: [238, 228, 192], stuffing: [236, 168, 52], muscle: [196, 42, 42], skin_alpha: 0.3 }
+    }
+}
+
+impl Palette {
+    pub fn of(&self, kind: PartKind) -> [u8; 3] {
+        match kind {
+            PartKind::Bone => self.bone,
+            PartKind::Stuffing => self.stuffing,
+            PartKind::Muscle => self.muscle,
+        }
+    }
+}
+
+/// sRGB byte -> linear intensity in [0, 1] (the IEC 61966-2-1 curve).
+pub fn srgb_to_linear(c: u8) -> f32 {
+    let c = c as f32 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Linear intensity -> sRGB byte (clamped to [0, 1] first), as the sRGB target encodes it.
+pub fn linear_to_srgb(c: f32) -> u8 {
+    let c = c.clamp(0.0, 1.0);
+    let s = if c <= 0.0031308 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0).round() as u8
+}
+
+/// Where a skin's vertices are.
+#[derive(Clone, Copy, Debug)]
+pub enum SkinVertices<'a> {
+    /// On the renderer's device, `vec4<f32>` per vertex, with `VERTEX` usage (the engine's
+    /// `positions_buffer()` and `normals_buffer()`). Drawn in place.
+    Gpu { positions: &'a wgpu::Buffer, normals: &'a wgpu::Buffer },
+    /// On the host, `[x, y, z, w]` per vertex (w ignored). Uploaded for each picture.
+    Cpu { positions: &'a [[f32; 4]], normals: &'a [[f32; 4]] },
+}
+
+/// A skin to draw: its vertices and its triangles (welded vertex order, `model.skin.triangles`),
+/// wound counter-clockwise seen from outside.
+#[derive(Clone, Copy, Debug)]
+pub struct SkinMesh<'a> {
+    pub vertices: SkinVertices<'a>,
+    pub triangles: &'a [[u32; 3]],
+}
+
+impl<'a> SkinMesh<'a> {
+    pub fn gpu(positions: &'a wgpu::Buffer, normals: &'a wgpu::Buffer, triangles: &'a [[u32; 3]]) -> SkinMesh<'a> {
+        SkinMesh { vertices: SkinVertices::Gpu { positions, normals }, triangles }
+    }
+
+    pub fn cpu(positions: &'a [[f32; 4]], normals: &'a [[f32; 4]], triangles: &'a [[u32; 3]]) -> SkinMesh<'a> {
+        SkinMesh { vertices: SkinVertices::Cpu { positions, normals }, triangles }
+    }
+
+    /// Vertices available to index: the shorter of the two streams.
+    fn vertex_count(&self) -> Result<u64> {
+        match self.vertices {
+            SkinVertices::Cpu { positions, normals } => {
+                if positions.len() != normals.len() {
+                    return Err(Error::input("render: skin", format!("{} positions but {} normals", positions.len(), normals.len())));
+                }
+                Ok(positions.len() as u64)
+            }
+            SkinVertices::Gpu { positions, normals } => {
+                for (name, b) in [("positions", positions), ("normals", normals)] {
+                    if !b.usage().contains(wgpu::BufferUsages::VERTEX) {
+                        return Err(Error::input(format!("render: skin {name} buffer"), "lacks VERTEX usage; create it with BufferUsages::VERTEX"));
+                    }
+                }
+                Ok(positions.size().min(normals.size()) / 16)
+            }
+        }
+    }
+}
+
+/// Index ranges of one picture's draws in their index buffers, with their uniform slots.
+struct DrawList {
+    opaque: Vec<(Geometry, std::ops::Range<u32>, u32)>,
+    translucent: Option<(std::ops::Range<u32>, u32)>,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Geometry {
+    Skin,
+    Anatomy,
+}
+
+/// Uniform slots: the skin opaque, the skin translucent, then one per part kind.
+const SLOT_SKIN: u32 = 0;
+const SLOT_SKIN_TRANSLUCENT: u32 = 1;
+const PART_KINDS: [PartKind; 3] = [PartKind::Bone, PartKind::Stuffing, PartKind::Muscle];
+
+fn kind_index(kind: PartKind) -> usize {
+    match kind {
+        PartKind::Bone => 0,
+        PartKind::Stuffing => 1,
+        PartKind::Muscle => 2,
+    }
+}
+
+fn slot_of(kind: PartKind) -> u32 {
+    2 + kind_index(kind) as u32
+}
+
+/// Draws skins and anatomy into an offscreen picture of fixed size.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    target: Target,
+    pipelines: Pipelines,
+    skin_positions: Reusable,
+    skin_normals: Reusable,
+    skin_indices: Reusable,
+    anatomy_positions: Reusable,
+    anatomy_normals: Reusable,
+    anatomy_indices: Reusable,
+    /// Where the pictures are taken from; [`Renderer::frame_box`] fits one to a box.
+    pub camera: Camera,
+    pub shading: Shading,
+    pub palette: Palette,
+}
+
+impl Renderer {
+    /// A renderer on `ctx`'s device drawing `width` x `height` pictures. The camera starts out
+    /// framing the box [-1, 1]^3 from [`Camera::THREE_QUARTER`].
+    pub fn new(ctx: &GpuContext, width: u32, height: u32) -> Result<Renderer> {
+        let max = ctx.device.limits().max_texture_dimension_2d;
+        for (name, v) in [("width", width), ("height", height)] {
+            if v == 0 {
+                return Err(Error::input(format!("render: {name}"), "must be at least 1 pixel"));
+            }
+            if v > max {
+                return Err(Error::Limit {
+                    what: format!("render target {name}"),
+                    needed: v as u64,
+                    limit: "max_texture_dimension_2d",
+                    available: max as u64,
+                    advice: "render a smaller picture".into(),
+                });
+            }
+        }
+        let device = ctx.device.clone();
+        let scope = ErrorScope::push(&device);
+        let target = Target::new(&device, width, height);
+        let pipelines = Pipelines::new(&device);
+        scope.pop("creating the render target and pipelines")?;
+        use wgpu::BufferUsages as U;
+        Ok(Renderer {
+            queue: ctx.queue.clone(),
+            target,
+            pipelines,
+            skin_positions: Reusable::new("skin positions", U::VERTEX),
+            skin_normals: Reusable::new("skin normals", U::VERTEX),
+            skin_indices: Reusable::new("skin indices", U::INDEX),
+            anatomy_positions: Reusable::new("anatomy positions", U::VERTEX),
+            anatomy_normals: Reusable::new("anatomy normals", U::VERTEX),
+            anatomy_indices: Reusable::new("anatomy indices", U::INDEX),
+            camera: Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), Camera::THREE_QUARTER, width as f32 / height as f32),
+            shading: Shading::default(),
+            palette: Palette::default(),
+            device,
+        })
+    }
+
+    pub fn width(&self) -> u32 {
+        self.target.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.target.height
+    }
+
+    pub fn aspect(&self) -> f32 {
+        self.target.width as f32 / self.target.height as f32
+    }
+
+    /// Points the camera at the box `[lo, hi]` from `view_dir` (see [`Camera::framing`]).
+    /// For an animation, frame once (e.g. the rest skin's box, grown a little) so the camera
+    /// stays put from frame to frame.
+    pub fn frame_box(&mut self, lo: Vec3, hi: Vec3, view_dir: Vec3) {
+        self.camera = Camera::framing(lo, hi, view_dir, self.aspect());
+    }
+
+    /// The skin alone, opaque.
+    pub fn render_skin(&mut self, skin: &SkinMesh) -> Result<RgbaImage> {
+        self.render(Some((skin, Pass::Opaque)), None)
+    }
+
+    /// The anatomy, opaque, under the skin drawn translucent ([`Palette::skin_alpha`]); without
+    /// a skin, the anatomy alone.
+    pub fn render_anatomy(&mut self, skin: Option<&SkinMesh>, anatomy: &AnatomyMeshes) -> Result<RgbaImage> {
+        self.render(skin.map(|s| (s, Pass::Translucent)), Some(anatomy))
+    }
+
+    fn render(&mut self, skin: Option<(&SkinMesh, Pass)>, anatomy: Option<&AnatomyMeshes>) -> Result<RgbaImage> {
+        let scope = ErrorScope::push(&self.device);
+        let drawn = self.upload_and_draw(skin, anatomy);
+        // Pop the scope whether or not recording failed, so that scopes stay balanced.
+        let popped = scope.pop("drawing a picture");
+        drawn?;
+        popped?;
+        self.target.read(&self.device)
+    }
+
+    /// Uploads the geometry and uniforms, records the pass and the copy out, and submits.
+    fn upload_and_draw(&mut self, skin: Option<(&SkinMesh, Pass)>, anatomy: Option<&AnatomyMeshes>) -> Result<()> {
+        let mut list = DrawList { opaque: Vec::new(), translucent: None };
+        let mut skin_source: Option<SkinVertices> = None;
+        if let Some((mesh, pass)) = skin {
+            let count = mesh.vertex_count()?;
+            if let Some((k, t)) = mesh.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&i| i as u64 >= count)) {
+                return Err(Error::input(format!("render: skin triangle {k}"), format!("{t:?} indexes past the {count} vertices")));
+            }
+            if !mesh.triangles.is_empty() {
+                let n = u32::try_from(3 * mesh.triangles.len()).map_err(|_| Error::input("render: skin", "more than 2^32 indices"))?;
+                self.skin_indices.write(&self.device, &self.queue, bytemuck::cast_slice(mesh.triangles))?;
+                if let SkinVertices::Cpu { positions, normals } = mesh.vertices {
+                    self.skin_positions.write(&self.device, &self.queue, bytemuck::cast_slice(positions))?;
+                    self.skin_normals.write(&self.device, &self.queue, bytemuck::cast_slice(normals))?;
+                }
+                skin_source = Some(mesh.vertices);
+                match pass {
+                    Pass::Opaque => list.opaque.push((Geometry::Skin, 0..n, SLOT_SKIN)),
+                    Pass::Translucent => list.translucent = Some((0..n, SLOT_SKIN_TRANSLUCENT)),
+                }
+            }
+        }
+        if let Some(anatomy) = anatomy {
+            self.upload_anatomy(anatomy, &mut list)?;
+        }
+        self.write_uniforms();
+
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("render") });
+        {
+            let bg = self.palette.background.map(|c| srgb_to_linear(c) as f64);
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("render"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.target.color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0], g: bg[1], b: bg[2], a: 1.0 }), store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.target.depth_view,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            let skin_buffers = match skin_source {
+                Some(SkinVertices::Gpu { positions, normals }) => Some((positions, normals)),
+                Some(SkinVertices::Cpu { .. }) => self.skin_positions.get().zip(self.skin_normals.get()),
+                None => None,
+            };
+            let bind = |pass: &mut wgpu::RenderPass, geometry: Geometry| {
+                let (p, n, i) = match geometry {
+                    Geometry::Skin => (skin_buffers.map(|b| b.0), skin_buffers.map(|b| b.1), self.skin_indices.get()),
+                    Geometry::Anatomy => (self.anatomy_positions.get(), self.anatomy_normals.get(), self.anatomy_indices.get()),
+                };
+                if let (Some(p), Some(n), Some(i)) = (p, n, i) {
+                    pass.set_vertex_buffer(0, p.slice(..));
+                    pass.set_vertex_buffer(1, n.slice(..));
+                    pass.set_index_buffer(i.slice(..), wgpu::IndexFormat::Uint32);
+                }
+            };
+            pass.set_pipeline(&self.pipelines.opaque);
+            let mut bound = None;
+            for (geometry, range, slot) in &list.opaque {
+                if bound != Some(*geometry) {
+                    bind(&mut pass, *geometry);
+                    bound = Some(*geometry);
+                }
+                pass.set_bind_group(0, &self.pipelines.bind_group, &[*slot * SLOT_STRIDE as u32]);
+                pass.draw_indexed(range.clone(), 0, 0..1);
+            }
+            if let Some((range, slot)) = &list.translucent {
+                pass.set_pipeline(&self.pipelines.translucent);
+                bind(&mut pass, Geometry::Skin);
+                pass.set_bind_group(0, &self.pipelines.bind_group, &[*slot * SLOT_STRIDE as u32]);
+                pass.draw_indexed(range.clone(), 0, 0..1);
+            }
+        }
+        self.target.copy_out(&mut encoder);
+        self.queue.submit([encoder.finish()]);
+        Ok(())
+    }
+
+    /// All parts in one vertex and one index buffer, their triangles grouped by kind so that
+    /// each kind is one draw.
+    fn upload_anatomy(&mut self, anatomy: &AnatomyMeshes, list: &mut DrawList) -> Result<()> {
+        let vertices: usize = anatomy.parts.iter().map(|p| p.0.len()).sum();
+        if vertices > u32::MAX as usize {
+            return Err(Error::input("render: anatomy", "more than 2^32 vertices"));
+        }
+        let mut positions = Vec::with_capacity(vertices);
+        let mut normals = Vec::with_capacity(vertices);
+        let mut by_kind: [Vec<u32>; 3] = Default::default();
+        for (k, (points, triangles, kind)) in anatomy.parts.iter().enumerate() {
+            if let Some(t) = triangles.iter().find(|t| t.iter().any(|&i| i as usize >= points.len())) {
+                return Err(Error::input(format!("render: anatomy part {k}"), format!("triangle {t:?} indexes past its {} vertices", points.len())));
+            }
+            let base = positions.len() as u32;
+            positions.extend(points.iter().map(|p| [p[0], p[1], p[2], 1.0]));
+            normals.extend(vertex_normals(points, triangles));
+            by_kind[kind_index(*kind)].extend(triangles.iter().flatten().map(|&i| base + i));
+        }
+        let mut indices = Vec::with_capacity(by_kind.iter().map(Vec::len).sum());
+        for (k, kind) in PART_KINDS.into_iter().enumerate() {
+            if by_kind[k].is_empty() {
+                continue;
+            }
+            let start = u32::try_from(indices.len()).map_err(|_| Error::input("render: anatomy", "more than 2^32 indices"))?;
+            indices.extend_from_slice(&by_kind[k]);
+            let end = u32::try_from(indices.len()).map_err(|_| Error::input("render: anatomy", "more than 2^32 indices"))?;
+            list.opaque.push((Geometry::Anatomy, start..end, slot_of(kind)));
+        }
+        if !indices.is_empty() {
+            self.anatomy_positions.write(&self.device, &self.queue, bytemuck::cast_slice(&positions))?;
+            self.anatomy_normals.write(&self.device, &self.queue, bytemuck::cast_slice(&normals))?;
+            self.anatomy_indices.write(&self.device, &self.queue, bytemuck::cast_slice(&indices))?;
+        }
+        Ok(())
+    }
+
+    /// The camera, light and colour of every slot.
+    fn write_uniforms(&self) {
+        let view_proj = self.camera.view_projection(self.aspect()).to_cols_array_2d();
+        let light = self.shading.light_world(&self.camera);
+        let linear = |c: [u8; 3], a: f32| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), a];
+        let p = &self.palette;
+        let slots = [
+            (SLOT_SKIN, linear(p.skin, 1.0), true),
+            (SLOT_SKIN_TRANSLUCENT, linear(p.skin, p.skin_alpha.clamp(0.0, 1.0)), false),
+            (slot_of(PartKind::Bone), linear(p.bone, 1.0), true),
+            (slot_of(PartKind::Stuffing), linear(p.stuffing, 1.0), true),
+            (slot_of(PartKind::Muscle), linear(p.muscle, 1.0), true),
+        ];
+        for (slot, color, two_sided) in slots {
+            let u = DrawUniform {
+                view_proj,
+                eye: self.camera.eye.extend(1.0).to_array(),
+                light: light.extend(self.shading.ambient.clamp(0.0, 1.0)).to_array(),
+                color,
+                flags: [if two_sided { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+            };
+            self.queue.write_buffer(&self.pipelines.uniforms, slot as u64 * SLOT_STRIDE, bytemuck::bytes_of(&u));
+        }
+    }
+}
