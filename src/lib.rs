@@ -21,6 +21,7 @@ pub mod conformance;
 pub mod cpu;
 pub mod creature;
 pub mod error;
+pub mod fit;
 pub mod gpu;
 pub mod import;
 pub mod io;

@@ -524,6 +524,23 @@ fn bent_frames(body: &Body, packed: &PackedMuscles) -> Vec<SliceFrame> {
     frames
 }
 
+/// `F_k(s, t, u)` in f64 straight from the slice corners (the trilinear corner weights).
+fn trilinear64(f0: &SliceFrame, f1: &SliceFrame, stu: Vec3) -> DVec3 {
+    let (s, t, u) = (stu.x as f64, stu.y as f64, stu.z as f64);
+    let w = [
+        (1.0 - s) * (1.0 - t),
+        (1.0 + s) * (1.0 - t),
+        (1.0 - s) * (1.0 + t),
+        (1.0 + s) * (1.0 + t),
+    ];
+    let wide = |c: [f32; 4]| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+    let mut p = DVec3::ZERO;
+    for ((c0, c1), w) in f0.corners.iter().zip(&f1.corners).zip(w) {
+        p += (wide(*c0) * (1.0 - u) + wide(*c1) * u) * (w / 4.0);
+    }
+    p
+}
+
 #[test]
 fn tri_affine_inverse_round_trips_inside_and_outside() {
     let body = arm();
@@ -536,8 +553,8 @@ fn tri_affine_inverse_round_trips_inside_and_outside() {
         for m in 0..body.muscles.len() {
             let g = packed.muscles[m];
             let mf = packed.frames_of(m, &frames);
-            let length = packed.rest[m].rest_length as f64;
-            let sections = MuscleSections::new(mf, packed.rest[m].rest_length);
+            let length = packed.rest[m].rest_length;
+            let sections = MuscleSections::new(mf, length);
             for k in 0..mf.len() - 1 {
                 for trial in 0..200 {
                     let reach = if trial < 100 { 1.0 } else { 3.0 };
@@ -551,37 +568,39 @@ fn tri_affine_inverse_round_trips_inside_and_outside() {
                         &frames,
                         &VertexAnchor::muscle(g.slice_base + k as u32, stu),
                     ));
-                    let r = sections.solve_in(k, x.as_dvec3());
-                    assert!(r.converged, "muscle {m} section {k} stu {stu:?}: {r:?}");
-                    assert!(r.error <= 1e-7 * length);
-                    let back = sections.sections[k].eval(r.stu);
+                    let r = sections.solve_in(k, x);
                     assert!(
-                        (back - x.as_dvec3()).length() <= 1e-7 * length,
-                        "{back} vs {x}"
+                        r.converged && r.error <= 1e-7 * length,
+                        "muscle {m} section {k} stu {stu:?}: {r:?}"
+                    );
+                    // The residual, recomputed in f64 from the corners: the tolerance, plus the
+                    // rounding of (s, t, u) to f32.
+                    let back = trilinear64(&mf[k], &mf[k + 1], r.stu);
+                    let residual = (back - x.as_dvec3()).length();
+                    assert!(
+                        residual <= 2e-7 * length as f64,
+                        "muscle {m} section {k}: residual {residual:e}"
                     );
                     // Inside the muscle the map is one-to-one: the same parameters come back.
                     if reach == 1.0 {
-                        let d = r.stu - DVec3::new(stu[0] as f64, stu[1] as f64, stu[2] as f64);
+                        let d = r.stu - Vec3::from(stu);
                         assert!(
                             d.abs().max_element() < 1e-4,
                             "muscle {m} section {k}: {stu:?} -> {}",
                             r.stu
                         );
                     }
-                    // Through f32 and the forward map, x comes back to f32 precision.
-                    let a = VertexAnchor::muscle(g.slice_base + k as u32, r.stu.as_vec3().into());
+                    // Through the f32 forward map, x comes back to f32 precision.
+                    let a = VertexAnchor::muscle(g.slice_base + k as u32, r.stu.into());
                     let y = v3(forward_map_vertex(&[], &frames, &a));
-                    assert!(
-                        (y - x).length() <= 1e-6 * length as f32 * 4.0 + 1e-6,
-                        "{y} vs {x}"
-                    );
+                    assert!((y - x).length() <= 4e-6 * length + 1e-6, "{y} vs {x}");
                     // Locating over all sections keeps u in [0, 1], no farther off the axis.
-                    let p = sections.locate(x.as_dvec3()).unwrap();
-                    assert!((-1e-9..=1.0 + 1e-9).contains(&p.stu.z), "{p:?}");
-                    if (-1e-9..=1.0 + 1e-9).contains(&r.stu.z) {
-                        let radial = |v: DVec3| v.x * v.x + v.y * v.y;
+                    let p = sections.locate(x).unwrap();
+                    assert!((-1e-6..=1.0 + 1e-6).contains(&p.stu.z), "{p:?}");
+                    if (-1e-6..=1.0 + 1e-6).contains(&r.stu.z) {
+                        let radial = |v: Vec3| v.x * v.x + v.y * v.y;
                         assert!(
-                            radial(p.stu) <= radial(r.stu) + 1e-9,
+                            radial(p.stu) <= radial(r.stu) * (1.0 + 1e-6) + 1e-9,
                             "{p:?} vs {:?}",
                             r.stu
                         );
@@ -733,7 +752,7 @@ fn the_section_nearest_the_axis_wins_and_ends_extrapolate() {
         0.1,
     );
     let sections = MuscleSections::new(&frames, 1.0);
-    let x = (dir(1.5 * step) * 0.5 + Vec3::Z * 0.02).as_dvec3();
+    let x = dir(1.5 * step) * 0.5 + Vec3::Z * 0.02;
     let far_side = sections.solve_in(6, x);
     assert!(
         far_side.converged && (0.0..=1.0).contains(&far_side.stu.z),
@@ -744,9 +763,9 @@ fn the_section_nearest_the_axis_wins_and_ends_extrapolate() {
     assert_eq!(p.section, 1, "{p:?}");
     // On the bisector: u = 1/2, where the chord between the slices' directions has length
     // cos(0.3), so (1 + 0.2 s) cos(0.3) = 0.5.
-    let s_expect = (0.5 / (0.5 * step as f64).cos() - 1.0) / 0.2;
+    let s_expect = (0.5 / (0.5 * step).cos() - 1.0) / 0.2;
     assert!(
-        (p.stu - DVec3::new(s_expect, 0.2, 0.5)).length() < 1e-5,
+        (p.stu - Vec3::new(s_expect, 0.2, 0.5)).length() < 1e-5,
         "{p:?}"
     );
 
@@ -760,16 +779,16 @@ fn the_section_nearest_the_axis_wins_and_ends_extrapolate() {
         0.05,
     );
     let sections = MuscleSections::new(&frames, 1.0);
-    let past = sections.locate(DVec3::new(0.02, 1.3, 0.01)).unwrap();
+    let past = sections.locate(Vec3::new(0.02, 1.3, 0.01)).unwrap();
     assert_eq!(past.section, 3);
     assert!(
-        (past.stu - DVec3::new(0.2, 0.2, 2.2)).length() < 1e-6,
+        (past.stu - Vec3::new(0.2, 0.2, 2.2)).length() < 1e-5,
         "{past:?}"
     );
-    let before = sections.locate(DVec3::new(-0.05, -0.1, 0.0)).unwrap();
+    let before = sections.locate(Vec3::new(-0.05, -0.1, 0.0)).unwrap();
     assert_eq!(before.section, 0);
     assert!(
-        (before.stu - DVec3::new(-0.5, 0.0, -0.4)).length() < 1e-6,
+        (before.stu - Vec3::new(-0.5, 0.0, -0.4)).length() < 1e-5,
         "{before:?}"
     );
 }

@@ -473,7 +473,7 @@ fn muscles_change_length_and_bulge_over_the_trot() {
 
 #[test]
 fn anchoring_the_creature_is_clean() {
-    let c = small().clone();
+    let c = Creature::new(20_000);
     let extent = c.skin.extent();
     let (model, report) = sinew::anchor::build_model(c.body, c.skin, c.params);
     assert_eq!(report.vertices, model.vertex_count());
@@ -507,6 +507,28 @@ fn anchoring_the_creature_is_clean() {
             "no vertex on any {kind:?}"
         );
     }
+    // Muscle anchors are well conditioned. In a straight section a point at distance d from
+    // the muscle has |s| <= 1 + d / a and |t| <= 1 + d / b; fusiform sections bend that a
+    // little, hence the factor 2. Extrapolating a section that narrows to zero width gives
+    // s, t in the hundreds.
+    let packed = &model.packed;
+    let thinnest = packed
+        .rest
+        .iter()
+        .flat_map(|r| r.a0.iter().chain(&r.b0))
+        .fold(f32::MAX, |m, &x| m.min(x));
+    let bound = 2.0 * (1.0 + worst / thinnest);
+    let largest = model
+        .anchors
+        .iter()
+        .filter(|a| a.is_muscle())
+        .map(|a| a.q[0].abs().max(a.q[1].abs()))
+        .fold(0.0f32, f32::max);
+    println!("largest muscle |s|, |t| {largest:.2} (bound {bound:.1})");
+    assert!(
+        largest <= bound,
+        "a muscle anchor at |s| or |t| = {largest}, beyond {bound}"
+    );
     // At the rest pose the forward map gives back the rest skin (the anchors are consistent).
     let out = sinew::cpu::frame(
         &model,
@@ -578,10 +600,11 @@ fn skin_function_is_one_lipschitz() {
 
 /// Over the whole trot the deformed skin keeps its volume and stays near its anchors: no
 /// vertex's virtual anchor jumps away from its neighbours (which a badly conditioned muscle
-/// anchor would do, far past a tapered muscle's end).
+/// anchor would do, far past a tapered muscle's end). At 20k vertices, where such vertices
+/// were first seen.
 #[test]
 fn trot_keeps_the_skin_near_its_anchors_and_volume() {
-    let c = small().clone();
+    let c = Creature::new(20_000);
     let extent = c.skin.extent();
     let animation = c.animation.clone();
     let (model, _) = sinew::anchor::build_model(c.body, c.skin, c.params);

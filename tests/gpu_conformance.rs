@@ -658,10 +658,18 @@ fn rest_pose_is_a_fixed_point() {
         moved <= 1e-6 * extent,
         "the rest pose moved the skin by {moved} (extent {extent})"
     );
-    assert!(
-        got.converged && got.iterations == model.params.check_every,
-        "stopped after {}",
-        got.iterations
+    let want = cpu::frame(&model, &input, None);
+    eprintln!(
+        "rest pose: GPU {} iterations (residual {:e}), CPU {} ({:e}), threshold {:e}",
+        got.iterations,
+        got.residual,
+        want.relax.iterations,
+        want.relax.residual,
+        model.relax_params.step_threshold
+    );
+    assert_eq!(
+        (got.iterations, got.converged),
+        (want.relax.iterations, want.relax.converged)
     );
 
     // With muscles: relaxation adds nothing beyond where the anchors themselves land.

@@ -11,12 +11,16 @@ use std::sync::OnceLock;
 use glam::{Affine3A, Quat, Vec3};
 use image::{AnimationDecoder, Rgba, RgbaImage};
 use sinew::body::muscle::{drawn_mesh, enclosed_volume};
-use sinew::body::{Body, Ellipsoid, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind};
+use sinew::body::{
+    Body, Ellipsoid, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind,
+};
 use sinew::gpu::GpuContext;
 use sinew::layout::SliceFrame;
 use sinew::model::{FrameInput, PackedMuscles};
 use sinew::render::pipeline::{DrawUniform, SHADED_WGSL};
-use sinew::render::{self, linear_to_srgb, srgb_to_linear, AnatomyMeshes, Camera, PartKind, Renderer, SkinMesh};
+use sinew::render::{
+    self, linear_to_srgb, srgb_to_linear, AnatomyMeshes, Camera, PartKind, Renderer, SkinMesh,
+};
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -25,7 +29,8 @@ const H: u32 = 240;
 fn ctx() -> &'static GpuContext {
     static CTX: OnceLock<GpuContext> = OnceLock::new();
     CTX.get_or_init(|| {
-        let ctx = GpuContext::new().unwrap_or_else(|e| panic!("render tests need a GPU adapter: {e}"));
+        let ctx =
+            GpuContext::new().unwrap_or_else(|e| panic!("render tests need a GPU adapter: {e}"));
         eprintln!("adapter: {} ({:?})", ctx.summary(), ctx.info);
         ctx
     })
@@ -35,13 +40,44 @@ fn ctx() -> &'static GpuContext {
 /// the unit sphere. Counter-clockwise from outside.
 fn icosphere(level: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut v: Vec<Vec3> = [[-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0], [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t], [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0]]
-        .iter()
-        .map(|p| Vec3::from(*p).normalize())
-        .collect();
+    let mut v: Vec<Vec3> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|p| Vec3::from(*p).normalize())
+    .collect();
     let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..level {
         let mut mid = std::collections::HashMap::new();
@@ -64,7 +100,13 @@ fn icosphere(level: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
 /// A sphere of radius `r` at `c` with its exact normals, as vec4 streams.
 fn sphere(c: Vec3, r: f32) -> (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[u32; 3]>) {
     let (v, f) = icosphere(4);
-    (v.iter().map(|&p| (c + r * p).extend(1.0).to_array()).collect(), v.iter().map(|p| p.extend(0.0).to_array()).collect(), f)
+    (
+        v.iter()
+            .map(|&p| (c + r * p).extend(1.0).to_array())
+            .collect(),
+        v.iter().map(|p| p.extend(0.0).to_array()).collect(),
+        f,
+    )
 }
 
 /// With `SINEW_TEST_PICTURES=DIR` set, the pictures a test draws are written there to look at.
@@ -108,25 +150,50 @@ fn ellipse(camera: &Camera, c: Vec3, r: f32) -> (f64, f64, f64) {
     let area = std::f64::consts::PI * f * f * sa * sa * ca / a.powf(1.5);
     let offset = f * sin_t * cos_t / a;
     let radial = glam::DVec2::new(to.dot(right.as_dvec3()), to.dot(up.as_dvec3()));
-    let dir = if radial.length() > 0.0 { radial / radial.length() } else { glam::DVec2::ZERO };
-    (area, W as f64 / 2.0 + offset * dir.x, H as f64 / 2.0 - offset * dir.y)
+    let dir = if radial.length() > 0.0 {
+        radial / radial.length()
+    } else {
+        glam::DVec2::ZERO
+    };
+    (
+        area,
+        W as f64 / 2.0 + offset * dir.x,
+        H as f64 / 2.0 - offset * dir.y,
+    )
 }
 
 fn camera_looking_down_z() -> Camera {
-    Camera::look_at(Vec3::new(0.0, 0.0, 6.0), Vec3::ZERO, Vec3::Y, 35f32.to_radians(), 0.5, 20.0)
+    Camera::look_at(
+        Vec3::new(0.0, 0.0, 6.0),
+        Vec3::ZERO,
+        Vec3::Y,
+        35f32.to_radians(),
+        0.5,
+        20.0,
+    )
 }
 
 #[test]
 fn shader_validates_and_its_uniform_matches_the_rust_twin() {
-    let module = naga::front::wgsl::parse_str(SHADED_WGSL).unwrap_or_else(|e| panic!("shaded.wgsl: {}", e.emit_to_string(SHADED_WGSL)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
-        .validate(&module)
+    let module = naga::front::wgsl::parse_str(SHADED_WGSL)
         .unwrap_or_else(|e| panic!("shaded.wgsl: {}", e.emit_to_string(SHADED_WGSL)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("shaded.wgsl: {}", e.emit_to_string(SHADED_WGSL)));
     let (span, members) = module
         .types
         .iter()
         .find_map(|(_, ty)| match (&ty.name, &ty.inner) {
-            (Some(n), naga::TypeInner::Struct { members, span }) if n == "Draw" => Some((*span, members.iter().map(|m| (m.name.clone().unwrap(), m.offset)).collect::<Vec<_>>())),
+            (Some(n), naga::TypeInner::Struct { members, span }) if n == "Draw" => Some((
+                *span,
+                members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap(), m.offset))
+                    .collect::<Vec<_>>(),
+            )),
             _ => None,
         })
         .expect("struct Draw");
@@ -139,7 +206,12 @@ fn shader_validates_and_its_uniform_matches_the_rust_twin() {
         ("color", offset_of!(DrawUniform, color)),
         ("flags", offset_of!(DrawUniform, flags)),
     ];
-    assert_eq!(members, rust.iter().map(|(n, o)| (n.to_string(), *o as u32)).collect::<Vec<_>>());
+    assert_eq!(
+        members,
+        rust.iter()
+            .map(|(n, o)| (n.to_string(), *o as u32))
+            .collect::<Vec<_>>()
+    );
 }
 
 #[test]
@@ -149,7 +221,13 @@ fn framing_fits_every_corner_with_the_margin_and_no_more() {
         (Vec3::new(10.0, 10.0, 10.0), Vec3::new(10.2, 10.1, 13.0)),
         (Vec3::new(-0.01, -0.01, -0.01), Vec3::new(0.01, 0.01, 0.01)),
     ];
-    let dirs = [Camera::THREE_QUARTER, Vec3::X, Vec3::Y, Vec3::new(0.0, 0.0, -1.0), Vec3::new(-1.0, 2.0, 0.3)];
+    let dirs = [
+        Camera::THREE_QUARTER,
+        Vec3::X,
+        Vec3::Y,
+        Vec3::new(0.0, 0.0, -1.0),
+        Vec3::new(-1.0, 2.0, 0.3),
+    ];
     for (lo, hi) in boxes {
         for dir in dirs {
             for aspect in [4.0 / 3.0, 1.0, 0.5, 2.5] {
@@ -157,14 +235,24 @@ fn framing_fits_every_corner_with_the_margin_and_no_more() {
                 let vp = cam.view_projection(aspect);
                 let mut widest: f32 = 0.0;
                 for i in 0..8 {
-                    let p = Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z });
+                    let p = Vec3::new(
+                        if i & 1 == 0 { lo.x } else { hi.x },
+                        if i & 2 == 0 { lo.y } else { hi.y },
+                        if i & 4 == 0 { lo.z } else { hi.z },
+                    );
                     let clip = vp * p.extend(1.0);
                     let ndc = clip.truncate() / clip.w;
-                    assert!(clip.w > 0.0 && ndc.z > 0.0 && ndc.z < 1.0, "{lo} {hi} {dir} {aspect}: corner {p} outside the depth range ({ndc})");
+                    assert!(
+                        clip.w > 0.0 && ndc.z > 0.0 && ndc.z < 1.0,
+                        "{lo} {hi} {dir} {aspect}: corner {p} outside the depth range ({ndc})"
+                    );
                     widest = widest.max(ndc.x.abs()).max(ndc.y.abs());
                 }
                 // The binding corner sits exactly at the margin; none is outside it.
-                assert!((widest - Camera::FILL).abs() < 2e-4, "{lo} {hi} {dir} {aspect}: widest corner at {widest}");
+                assert!(
+                    (widest - Camera::FILL).abs() < 2e-4,
+                    "{lo} {hi} {dir} {aspect}: widest corner at {widest}"
+                );
             }
         }
     }
@@ -180,14 +268,24 @@ fn sphere_silhouettes_have_the_analytic_area_and_center() {
     let bg = r.palette.background;
     let mut pictures = Vec::new();
     // On the axis, then moved off it in x and y (the ellipse stretches and shifts outward).
-    for (c, radius) in [(Vec3::ZERO, 1.0), (Vec3::new(1.1, 0.6, 0.0), 0.7), (Vec3::new(-0.9, -0.7, 0.5), 0.5)] {
+    for (c, radius) in [
+        (Vec3::ZERO, 1.0),
+        (Vec3::new(1.1, 0.6, 0.0), 0.7),
+        (Vec3::new(-0.9, -0.7, 0.5), 0.5),
+    ] {
         let (p, n, t) = sphere(c, radius);
         let img = r.render_skin(&SkinMesh::cpu(&p, &n, &t)).unwrap();
         let (count, cx, cy) = coverage(&img, bg);
         let (area, ex, ey) = ellipse(&r.camera, c, radius);
         eprintln!("sphere at {c} r {radius}: {count} px vs {area:.1} analytic; centroid ({cx:.2}, {cy:.2}) vs ({ex:.2}, {ey:.2})");
-        assert!((count - area).abs() < 0.005 * area, "coverage {count} vs analytic {area}");
-        assert!((cx - ex).abs() < 0.1 && (cy - ey).abs() < 0.1, "centroid ({cx}, {cy}) vs ({ex}, {ey})");
+        assert!(
+            (count - area).abs() < 0.005 * area,
+            "coverage {count} vs analytic {area}"
+        );
+        assert!(
+            (cx - ex).abs() < 0.1 && (cy - ey).abs() < 0.1,
+            "centroid ({cx}, {cy}) vs ({ex}, {ey})"
+        );
         keep(&format!("sphere_{}", pictures.len()), &img);
         pictures.push(img);
     }
@@ -212,8 +310,12 @@ fn shading_is_lambert_at_the_true_normal() {
     let (mut lit, mut dark) = ((0.0, 0), (0.0, 0));
     for (x, y, px) in img.enumerate_pixels() {
         // The sight line through the pixel center, and where it meets the true sphere.
-        let ndc = ((x as f32 + 0.5) / W as f32 * 2.0 - 1.0, 1.0 - (y as f32 + 0.5) / H as f32 * 2.0);
-        let ray = (forward + right * ndc.0 * tan * (W as f32 / H as f32) + up * ndc.1 * tan).normalize();
+        let ndc = (
+            (x as f32 + 0.5) / W as f32 * 2.0 - 1.0,
+            1.0 - (y as f32 + 0.5) / H as f32 * 2.0,
+        );
+        let ray =
+            (forward + right * ndc.0 * tan * (W as f32 / H as f32) + up * ndc.1 * tan).normalize();
         let oc = r.camera.eye - c;
         let b = oc.dot(ray);
         let disc = b * b - (oc.length_squared() - radius * radius);
@@ -227,7 +329,10 @@ fn shading_is_lambert_at_the_true_normal() {
             continue;
         }
         let k = r.shading.intensity(&r.camera, normal);
-        let err = (0..3).map(|i| (px[i] as i32 - linear_to_srgb(base[i] * k) as i32).abs()).max().unwrap();
+        let err = (0..3)
+            .map(|i| (px[i] as i32 - linear_to_srgb(base[i] * k) as i32).abs())
+            .max()
+            .unwrap();
         worst = worst.max(err);
         off += (err > 2) as usize;
         checked += 1;
@@ -241,10 +346,16 @@ fn shading_is_lambert_at_the_true_normal() {
     let (lit_mean, dark_mean) = (lit.0 / lit.1 as f64 / 3.0, dark.0 / dark.1 as f64 / 3.0);
     eprintln!("shading: {checked} pixels, worst error {worst}/255, {off} off by more than 2; lit mean {lit_mean:.1}, far side mean {dark_mean:.1}");
     assert!(checked > 10_000, "{checked}");
-    assert!(worst <= 2 && off == 0, "worst {worst}, {off} of {checked} off by > 2");
+    assert!(
+        worst <= 2 && off == 0,
+        "worst {worst}, {off} of {checked} off by > 2"
+    );
     assert!(lit.1 > 1000 && dark.1 > 1000);
     // The far side gets the ambient term alone: (ambient)^(1/2.4)-ish of the base in sRGB.
-    assert!(lit_mean > dark_mean + 60.0, "lit {lit_mean} vs far side {dark_mean}");
+    assert!(
+        lit_mean > dark_mean + 60.0,
+        "lit {lit_mean} vs far side {dark_mean}"
+    );
 }
 
 #[test]
@@ -255,20 +366,39 @@ fn gpu_buffers_draw_what_cpu_slices_draw() {
     let (p, n, t) = sphere(Vec3::new(0.2, -0.1, 0.3), 1.0);
     use wgpu::util::DeviceExt;
     let usage = wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE;
-    let make = |label, data: &[[f32; 4]], usage| g.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytemuck::cast_slice(data), usage });
+    let make = |label, data: &[[f32; 4]], usage| {
+        g.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(data),
+                usage,
+            })
+    };
     let (pb, nb) = (make("positions", &p, usage), make("normals", &n, usage));
     let from_gpu = r.render_skin(&SkinMesh::gpu(&pb, &nb, &t)).unwrap();
     let from_cpu = r.render_skin(&SkinMesh::cpu(&p, &n, &t)).unwrap();
     assert!(coverage(&from_gpu, r.palette.background).0 > 10_000.0);
-    assert!(from_gpu == from_cpu, "the GPU-buffer and CPU-slice paths drew different pictures");
+    assert!(
+        from_gpu == from_cpu,
+        "the GPU-buffer and CPU-slice paths drew different pictures"
+    );
 
     // Bad input is an error that names the problem, and the renderer keeps working after it.
     let storage_only = make("storage only", &p, wgpu::BufferUsages::STORAGE);
-    let e = r.render_skin(&SkinMesh::gpu(&storage_only, &nb, &t)).unwrap_err().to_string();
+    let e = r
+        .render_skin(&SkinMesh::gpu(&storage_only, &nb, &t))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("VERTEX"), "{e}");
-    let e = r.render_skin(&SkinMesh::cpu(&p[..10], &n, &t)).unwrap_err().to_string();
+    let e = r
+        .render_skin(&SkinMesh::cpu(&p[..10], &n, &t))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("positions"), "{e}");
-    let e = r.render_skin(&SkinMesh::cpu(&p[..10], &n[..10], &t)).unwrap_err().to_string();
+    let e = r
+        .render_skin(&SkinMesh::cpu(&p[..10], &n[..10], &t))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("triangle"), "{e}");
     assert!(r.render_skin(&SkinMesh::cpu(&p, &n, &t)).unwrap() == from_cpu);
     // Nothing to draw: the background alone.
@@ -285,17 +415,32 @@ fn a_rotated_mesh_turns_its_silhouette() {
     // An ellipsoid twice as long in x as in y, then turned 90° about the view axis.
     let (v, t) = icosphere(3);
     let bbox = |img: &RgbaImage| {
-        let covered: Vec<(u32, u32)> = img.enumerate_pixels().filter(|(_, _, p)| !is_background(p, bg)).map(|(x, y, _)| (x, y)).collect();
-        let w = covered.iter().map(|c| c.0).max().unwrap() - covered.iter().map(|c| c.0).min().unwrap() + 1;
-        let h = covered.iter().map(|c| c.1).max().unwrap() - covered.iter().map(|c| c.1).min().unwrap() + 1;
+        let covered: Vec<(u32, u32)> = img
+            .enumerate_pixels()
+            .filter(|(_, _, p)| !is_background(p, bg))
+            .map(|(x, y, _)| (x, y))
+            .collect();
+        let w = covered.iter().map(|c| c.0).max().unwrap()
+            - covered.iter().map(|c| c.0).min().unwrap()
+            + 1;
+        let h = covered.iter().map(|c| c.1).max().unwrap()
+            - covered.iter().map(|c| c.1).min().unwrap()
+            + 1;
         (w as i32, h as i32)
     };
     let mut sizes = Vec::new();
     let mut pictures = Vec::new();
     for angle in [0.0f32, 90.0] {
-        let m = Affine3A::from_rotation_z(angle.to_radians()) * Affine3A::from_scale(Vec3::new(1.6, 0.8, 0.8));
-        let p: Vec<[f32; 4]> = v.iter().map(|&q| m.transform_point3(q).extend(1.0).to_array()).collect();
-        let normals = render::vertex_normals(&p.iter().map(|q| [q[0], q[1], q[2]]).collect::<Vec<_>>(), &t);
+        let m = Affine3A::from_rotation_z(angle.to_radians())
+            * Affine3A::from_scale(Vec3::new(1.6, 0.8, 0.8));
+        let p: Vec<[f32; 4]> = v
+            .iter()
+            .map(|&q| m.transform_point3(q).extend(1.0).to_array())
+            .collect();
+        let normals = render::vertex_normals(
+            &p.iter().map(|q| [q[0], q[1], q[2]]).collect::<Vec<_>>(),
+            &t,
+        );
         let img = r.render_skin(&SkinMesh::cpu(&p, &normals, &t)).unwrap();
         sizes.push(bbox(&img));
         pictures.push(img);
@@ -311,21 +456,66 @@ fn a_rotated_mesh_turns_its_silhouette() {
 /// ellipsoid bone in each, a muscle from the femur to the tibia in front of the knee (+X), and
 /// a pad of stuffing on the shank toward +Z.
 fn leg() -> Body {
-    let seg = |name: &str, parent, t: Vec3| Segment { name: name.into(), parent, rest_translation: t, rest_rotation: Quat::IDENTITY, limits_min: Vec3::splat(-2.0), limits_max: Vec3::splat(2.0) };
-    let skeleton = Skeleton { segments: vec![seg("thigh", None, Vec3::ZERO), seg("shank", Some(0), Vec3::new(0.0, -1.0, 0.0))] };
-    let ellipsoid = |name: &str, kind, segment, center: Vec3, radii: Vec3| Rigid { name: name.into(), kind, segment, shape: RigidShape::Ellipsoid(Ellipsoid { center, rotation: Quat::IDENTITY, radii }) };
+    let seg = |name: &str, parent, t: Vec3| Segment {
+        name: name.into(),
+        parent,
+        rest_translation: t,
+        rest_rotation: Quat::IDENTITY,
+        limits_min: Vec3::splat(-2.0),
+        limits_max: Vec3::splat(2.0),
+    };
+    let skeleton = Skeleton {
+        segments: vec![
+            seg("thigh", None, Vec3::ZERO),
+            seg("shank", Some(0), Vec3::new(0.0, -1.0, 0.0)),
+        ],
+    };
+    let ellipsoid = |name: &str, kind, segment, center: Vec3, radii: Vec3| Rigid {
+        name: name.into(),
+        kind,
+        segment,
+        shape: RigidShape::Ellipsoid(Ellipsoid {
+            center,
+            rotation: Quat::IDENTITY,
+            radii,
+        }),
+    };
     let mut body = Body {
         skeleton,
         rigids: vec![
-            ellipsoid("femur", TissueKind::Bone, 0, Vec3::new(0.0, -0.5, 0.0), Vec3::new(0.08, 0.5, 0.08)),
-            ellipsoid("tibia", TissueKind::Bone, 1, Vec3::new(0.0, -0.5, 0.0), Vec3::new(0.08, 0.5, 0.08)),
-            ellipsoid("calf pad", TissueKind::Stuffing, 1, Vec3::new(0.0, -0.55, 0.13), Vec3::new(0.1, 0.3, 0.1)),
+            ellipsoid(
+                "femur",
+                TissueKind::Bone,
+                0,
+                Vec3::new(0.0, -0.5, 0.0),
+                Vec3::new(0.08, 0.5, 0.08),
+            ),
+            ellipsoid(
+                "tibia",
+                TissueKind::Bone,
+                1,
+                Vec3::new(0.0, -0.5, 0.0),
+                Vec3::new(0.08, 0.5, 0.08),
+            ),
+            ellipsoid(
+                "calf pad",
+                TissueKind::Stuffing,
+                1,
+                Vec3::new(0.0, -0.55, 0.13),
+                Vec3::new(0.1, 0.3, 0.1),
+            ),
         ],
         bone_count: 2,
         muscles: vec![],
     };
-    let o = [body.attachment(0, Vec3::new(0.5, 0.6, 0.5)), body.attachment(0, Vec3::new(0.5, 0.6, -0.5))];
-    let i = [body.attachment(1, Vec3::new(0.6, 0.5, 0.4)), body.attachment(1, Vec3::new(0.6, 0.5, -0.4))];
+    let o = [
+        body.attachment(0, Vec3::new(0.5, 0.6, 0.5)),
+        body.attachment(0, Vec3::new(0.5, 0.6, -0.5)),
+    ];
+    let i = [
+        body.attachment(1, Vec3::new(0.6, 0.5, 0.4)),
+        body.attachment(1, Vec3::new(0.6, 0.5, -0.4)),
+    ];
     body.muscles.push(Muscle::new("quad", o, i, 0.22));
     body
 }
@@ -338,7 +528,12 @@ fn leg_anatomy(knee: f32) -> (Body, AnatomyMeshes, Vec<SliceFrame>) {
     let (world, _) = body.skeleton.forward_kinematics(&pose);
     let input = FrameInput::from_segment_world(&body, &world, Vec::new());
     let mut frames = vec![SliceFrame::default(); packed.slices.len()];
-    sinew::cpu::slice_frames(&input.segment_world, &packed.muscles, &packed.slices, &mut frames);
+    sinew::cpu::slice_frames(
+        &input.segment_world,
+        &packed.muscles,
+        &packed.slices,
+        &mut frames,
+    );
     let anatomy = AnatomyMeshes::from_body(&body, &world, &frames, &packed).unwrap();
     (body, anatomy, frames)
 }
@@ -360,22 +555,23 @@ fn hsv(p: &Rgba<u8>) -> (f32, f32, f32) {
     (h, if max > 0.0 { d / max } else { 0.0 }, max)
 }
 
-/// Muscle red: hue within 12° of red, clearly saturated.
+/// Muscle red, also under the translucent skin: a red hue, saturated (the skin's hue is ~25°,
+/// its saturation under 0.2).
 fn is_muscle(p: &Rgba<u8>) -> bool {
     let (h, s, _) = hsv(p);
-    (h <= 12.0 || h >= 348.0) && s > 0.35
+    (h <= 18.0 || h >= 345.0) && s > 0.25
 }
 
-/// Bone ivory: a yellowish hue, pale, bright.
+/// Bone ivory: a yellowish hue, pale, bright (also under the skin).
 fn is_bone(p: &Rgba<u8>) -> bool {
     let (h, s, v) = hsv(p);
-    (38.0..=62.0).contains(&h) && (0.06..=0.35).contains(&s) && v > 0.35
+    (34.0..=62.0).contains(&h) && (0.06..=0.3).contains(&s) && v > 0.35
 }
 
-/// Stuffing: yellow-orange, strongly saturated.
+/// Stuffing: yellow-orange, saturated (also under the skin), unlike pale bone.
 fn is_stuffing(p: &Rgba<u8>) -> bool {
     let (h, s, _) = hsv(p);
-    (28.0..=48.0).contains(&h) && s > 0.5
+    (28.0..=48.0).contains(&h) && s > 0.35
 }
 
 fn count(img: &RgbaImage, class: fn(&Rgba<u8>) -> bool) -> usize {
@@ -385,7 +581,15 @@ fn count(img: &RgbaImage, class: fn(&Rgba<u8>) -> bool) -> usize {
 #[test]
 fn anatomy_view_shows_muscle_and_bone_and_the_skin_view_hides_them() {
     let (_, anatomy, _) = leg_anatomy(0.5);
-    assert_eq!(anatomy.parts.iter().map(|p| p.2).collect::<Vec<_>>(), [PartKind::Bone, PartKind::Bone, PartKind::Stuffing, PartKind::Muscle]);
+    assert_eq!(
+        anatomy.parts.iter().map(|p| p.2).collect::<Vec<_>>(),
+        [
+            PartKind::Bone,
+            PartKind::Bone,
+            PartKind::Stuffing,
+            PartKind::Muscle
+        ]
+    );
     // A skin sphere around all of it.
     let (lo, hi) = anatomy.bounds().unwrap();
     let center = (lo + hi) * 0.5;
@@ -403,20 +607,46 @@ fn anatomy_view_shows_muscle_and_bone_and_the_skin_view_hides_them() {
     keep("anatomy_under_skin", &under_skin);
     keep("anatomy_bare", &bare);
     keep("anatomy_skin_only", &skin_only);
-    let fractions = |img: &RgbaImage| [count(img, is_muscle), count(img, is_bone), count(img, is_stuffing)].map(|c| c as f64 / total);
-    let (a, b, s) = (fractions(&under_skin), fractions(&bare), fractions(&skin_only));
-    eprintln!("muscle, bone, stuffing fractions: under the skin {a:.4?}, bare {b:.4?}, skin only {s:.4?}");
-    for f in [a, b] {
-        assert!(f[0] > 0.01, "muscle pixels {f:?}");
-        assert!(f[1] > 0.004, "bone pixels {f:?}");
-        assert!(f[2] > 0.002, "stuffing pixels {f:?}");
+    let fractions = |img: &RgbaImage| {
+        [
+            count(img, is_muscle),
+            count(img, is_bone),
+            count(img, is_stuffing),
+        ]
+        .map(|c| c as f64 / total)
+    };
+    let (a, b, s) = (
+        fractions(&under_skin),
+        fractions(&bare),
+        fractions(&skin_only),
+    );
+    eprintln!(
+        "muscle, bone, stuffing fractions: under the skin {a:.4?}, bare {b:.4?}, skin only {s:.4?}"
+    );
+    // Bare, each tissue covers a fair share of the picture; under the skin nearly all of it is
+    // still recognizable by its colour; the skin alone shows none of their colours.
+    assert!(
+        b[0] > 0.01 && b[1] > 0.01 && b[2] > 0.005,
+        "bare anatomy {b:?}"
+    );
+    for k in 0..3 {
+        assert!(
+            a[k] > 0.8 * b[k],
+            "tissue {k}: {} under the skin vs {} bare",
+            a[k],
+            b[k]
+        );
     }
     assert_eq!(s, [0.0; 3], "the skin alone must show no tissue colours");
     // Under the skin, every pixel is tinted: no background inside the skin's silhouette, and
     // the translucent skin covers about the same area as the opaque one.
     let bg = r.palette.background;
-    let (covered_translucent, covered_opaque) = (coverage(&under_skin, bg).0, coverage(&skin_only, bg).0);
-    assert!((covered_translucent - covered_opaque).abs() < 0.002 * covered_opaque, "{covered_translucent} vs {covered_opaque}");
+    let (covered_translucent, covered_opaque) =
+        (coverage(&under_skin, bg).0, coverage(&skin_only, bg).0);
+    assert!(
+        (covered_translucent - covered_opaque).abs() < 0.002 * covered_opaque,
+        "{covered_translucent} vs {covered_opaque}"
+    );
     assert!(under_skin != bare);
 }
 
@@ -437,13 +667,22 @@ fn anatomy_meshes_follow_the_pose() {
         // Closed, outward: the polyhedron's volume is positive and a little under the ellipsoid's.
         let verts: Vec<Vec3> = anatomy.parts[k].0.iter().map(|&q| Vec3::from(q)).collect();
         let volume = enclosed_volume(&verts, &anatomy.parts[k].1);
-        let RigidShape::Ellipsoid(e) = &rigid.shape else { unreachable!() };
+        let RigidShape::Ellipsoid(e) = &rigid.shape else {
+            unreachable!()
+        };
         let exact = 4.0 / 3.0 * std::f64::consts::PI * (e.radii.x * e.radii.y * e.radii.z) as f64;
-        assert!(volume < exact && volume > 0.97 * exact, "{}: volume {volume} vs {exact}", rigid.name);
+        assert!(
+            volume < exact && volume > 0.97 * exact,
+            "{}: volume {volume} vs {exact}",
+            rigid.name
+        );
     }
     // The muscle is its drawn mesh for this frame's slices.
     let (mv, mt) = drawn_mesh(&frames, body.muscles[0].ring);
-    assert_eq!(anatomy.parts[3].0, mv.iter().map(|v| v.to_array()).collect::<Vec<_>>());
+    assert_eq!(
+        anatomy.parts[3].0,
+        mv.iter().map(|v| v.to_array()).collect::<Vec<_>>()
+    );
     assert_eq!(anatomy.parts[3].1, mt);
     // Mismatched inputs are errors, not panics.
     let packed = PackedMuscles::new(&body);
@@ -469,51 +708,103 @@ fn gif_decodes_to_its_frames_and_loops_forever() {
     let path = dir.join("a.gif");
     render::write_gif(&path, &frames, 10.0).unwrap();
     let bytes = std::fs::read(&path).unwrap();
-    let decoded = image::codecs::gif::GifDecoder::new(std::io::Cursor::new(&bytes)).unwrap().into_frames().collect_frames().unwrap();
+    let decoded = image::codecs::gif::GifDecoder::new(std::io::Cursor::new(&bytes))
+        .unwrap()
+        .into_frames()
+        .collect_frames()
+        .unwrap();
     assert_eq!(decoded.len(), 4);
     for (f, c) in decoded.iter().zip(colors) {
         assert_eq!(f.buffer().dimensions(), (64, 48));
         assert_eq!(f.delay().numer_denom_ms(), (100, 1));
         let p = f.buffer().get_pixel(10, 10);
-        assert!((0..3).all(|k| (p[k] as i32 - c[k] as i32).abs() <= 8), "{p:?} vs {c:?}");
+        assert!(
+            (0..3).all(|k| (p[k] as i32 - c[k] as i32).abs() <= 8),
+            "{p:?} vs {c:?}"
+        );
     }
     // The NETSCAPE2.0 application extension with loop count 0 = forever.
-    let at = bytes.windows(11).position(|w| w == b"NETSCAPE2.0").expect("no loop extension");
+    let at = bytes
+        .windows(11)
+        .position(|w| w == b"NETSCAPE2.0")
+        .expect("no loop extension");
     assert_eq!(&bytes[at + 11..at + 16], &[3, 1, 0, 0, 0]);
 
     // Large frames are scaled down to GIF_MAX_SIDE on their longer side.
     let big: Vec<RgbaImage> = (0..2).map(|k| solid(960, 720, colors[k])).collect();
     render::write_gif(&path, &big, 24.0).unwrap();
-    let decoded = image::codecs::gif::GifDecoder::new(std::io::Cursor::new(std::fs::read(&path).unwrap())).unwrap().into_frames().collect_frames().unwrap();
+    let decoded =
+        image::codecs::gif::GifDecoder::new(std::io::Cursor::new(std::fs::read(&path).unwrap()))
+            .unwrap()
+            .into_frames()
+            .collect_frames()
+            .unwrap();
     assert_eq!(decoded.len(), 2);
-    assert_eq!(decoded[0].buffer().dimensions(), (render::pictures::GIF_MAX_SIDE, 360));
+    assert_eq!(
+        decoded[0].buffer().dimensions(),
+        (render::pictures::GIF_MAX_SIDE, 360)
+    );
     assert_eq!(decoded[0].delay().numer_denom_ms(), (40, 1));
     // Bad input: an error naming the file, and no file left behind.
     let bad = dir.join("bad.gif");
-    assert!(render::write_gif(&bad, &[], 10.0).unwrap_err().to_string().contains("bad.gif"));
-    assert!(render::write_gif(&bad, &[solid(4, 4, colors[0]), solid(5, 4, colors[0])], 10.0).unwrap_err().to_string().contains("frame 1"));
-    assert!(render::write_gif(&bad, &frames, 0.0).is_err() && render::write_gif(&bad, &frames, f32::NAN).is_err());
+    assert!(render::write_gif(&bad, &[], 10.0)
+        .unwrap_err()
+        .to_string()
+        .contains("bad.gif"));
+    assert!(render::write_gif(
+        &bad,
+        &[solid(4, 4, colors[0]), solid(5, 4, colors[0])],
+        10.0
+    )
+    .unwrap_err()
+    .to_string()
+    .contains("frame 1"));
+    assert!(
+        render::write_gif(&bad, &frames, 0.0).is_err()
+            && render::write_gif(&bad, &frames, f32::NAN).is_err()
+    );
     assert!(!bad.exists());
-    let leftovers = std::fs::read_dir(&dir).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains(".tmp-")).count();
+    let leftovers = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .contains(".tmp-")
+        })
+        .count();
     assert_eq!(leftovers, 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn contact_sheet_places_each_frame_in_its_cell_and_png_round_trips() {
-    let images: Vec<RgbaImage> = (0..5).map(|k| solid(30, 20, [40 * k as u8, 100, 200 - 30 * k as u8])).collect();
+    let images: Vec<RgbaImage> = (0..5)
+        .map(|k| solid(30, 20, [40 * k as u8, 100, 200 - 30 * k as u8]))
+        .collect();
     let gap = render::pictures::SHEET_GAP;
     let sheet = render::contact_sheet(&images, 3);
     assert_eq!(sheet.dimensions(), (3 * 30 + 2 * gap, 2 * 20 + gap));
     for (k, img) in images.iter().enumerate() {
         let (x, y) = ((k as u32 % 3) * (30 + gap), (k as u32 / 3) * (20 + gap));
         assert_eq!(sheet.get_pixel(x, y), img.get_pixel(0, 0), "cell {k}");
-        assert_eq!(sheet.get_pixel(x + 29, y + 19), img.get_pixel(29, 19), "cell {k}");
+        assert_eq!(
+            sheet.get_pixel(x + 29, y + 19),
+            img.get_pixel(29, 19),
+            "cell {k}"
+        );
     }
     assert_eq!(*sheet.get_pixel(30, 0), render::pictures::SHEET_GAP_COLOR);
     // Columns are clamped to [1, n]; nothing gives an empty sheet.
-    assert_eq!(render::contact_sheet(&images, 0).dimensions(), (30, 5 * 20 + 4 * gap));
-    assert_eq!(render::contact_sheet(&images, 99).dimensions(), (5 * 30 + 4 * gap, 20));
+    assert_eq!(
+        render::contact_sheet(&images, 0).dimensions(),
+        (30, 5 * 20 + 4 * gap)
+    );
+    assert_eq!(
+        render::contact_sheet(&images, 99).dimensions(),
+        (5 * 30 + 4 * gap, 20)
+    );
     assert_eq!(render::contact_sheet(&[], 3).dimensions(), (0, 0));
 
     let dir = temp_dir("png");
@@ -521,4 +812,85 @@ fn contact_sheet_places_each_frame_in_its_cell_and_png_round_trips() {
     render::write_png(&path, &sheet).unwrap();
     assert_eq!(image::open(&path).unwrap().to_rgba8(), sheet);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_creature_at_rest_hides_its_anatomy_and_shows_it_through_the_skin() {
+    let started = std::time::Instant::now();
+    let creature = sinew::creature::Creature::new(5_000);
+    let skin = &creature.skin;
+    let positions: Vec<[f32; 4]> = skin
+        .positions
+        .iter()
+        .map(|p| p.extend(1.0).to_array())
+        .collect();
+    let normals = render::vertex_normals(
+        &skin
+            .positions
+            .iter()
+            .map(|p| p.to_array())
+            .collect::<Vec<_>>(),
+        &skin.triangles,
+    );
+    let mesh = SkinMesh::cpu(&positions, &normals, &skin.triangles);
+    let (lo, hi) = sinew::skin::bounding_box(&skin.positions).unwrap();
+    let mut r = Renderer::new(ctx(), W, H).unwrap();
+    r.frame_box(lo, hi, Camera::THREE_QUARTER);
+
+    let body = &creature.body;
+    let packed = PackedMuscles::new(body);
+    let mut pictures = Vec::new();
+    let frames = creature.animation.frame_count().max(1);
+    for k in [0, frames / 4, frames / 2] {
+        let pose = creature.animation.sample_frame(body.skeleton.len(), k);
+        let (world, _) = body.skeleton.forward_kinematics(&pose);
+        let input = FrameInput::from_segment_world(body, &world, Vec::new());
+        let mut slices = vec![SliceFrame::default(); packed.slices.len()];
+        sinew::cpu::slice_frames(
+            &input.segment_world,
+            &packed.muscles,
+            &packed.slices,
+            &mut slices,
+        );
+        let anatomy = AnatomyMeshes::from_body(body, &world, &slices, &packed).unwrap();
+        assert_eq!(anatomy.parts.len(), body.component_count());
+        // The skin stays at rest here (no deformation), so only the anatomy moves.
+        pictures.push(r.render_anatomy(Some(&mesh), &anatomy).unwrap());
+    }
+    let skin_only = r.render_skin(&mesh).unwrap();
+    keep("creature_skin", &skin_only);
+    if let Some(dir) = std::env::var_os("SINEW_TEST_PICTURES") {
+        let dir = PathBuf::from(dir);
+        render::write_png(
+            &dir.join("creature_sheet.png"),
+            &render::contact_sheet(&pictures, 3),
+        )
+        .unwrap();
+        render::write_gif(&dir.join("creature.gif"), &pictures, 4.0).unwrap();
+    }
+    let total = (W * H) as f64;
+    let covered = coverage(&skin_only, r.palette.background).0 / total;
+    let tissue = |img: &RgbaImage| {
+        [
+            count(img, is_muscle),
+            count(img, is_bone),
+            count(img, is_stuffing),
+        ]
+        .map(|c| c as f64 / total)
+    };
+    let (at_rest, alone) = (tissue(&pictures[0]), tissue(&skin_only));
+    eprintln!("creature: skin covers {covered:.3} of the picture; tissue fractions under the skin {at_rest:.4?}, skin alone {alone:.4?}; {:.2} s", started.elapsed().as_secs_f64());
+    assert!(
+        covered > 0.15,
+        "the framed creature should fill the picture, covers {covered}"
+    );
+    assert!(
+        at_rest[0] > 0.01 && at_rest[1] > 0.003 && at_rest[2] > 0.003,
+        "{at_rest:?}"
+    );
+    assert_eq!(alone, [0.0; 3]);
+    assert!(
+        pictures[0] != pictures[1],
+        "the trot should move the anatomy"
+    );
 }

@@ -576,12 +576,12 @@ impl Components {
                 sections,
                 slice_base,
                 ..
-            } => match sections.locate(point) {
+            } => match sections.locate(point.as_vec3()) {
                 Ok(sp) => Ok(VertexAnchor::muscle(
                     slice_base + sp.section as u32,
-                    sp.stu.as_vec3().into(),
+                    sp.stu.into(),
                 )),
-                Err(e) => Err(e as f32),
+                Err(e) => Err(e),
             },
             _ => Ok(self.rigid_parameters(c, point)),
         }

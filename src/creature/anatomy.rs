@@ -302,7 +302,8 @@ fn add_muscle(body: &mut Body, side: Side, spec: &MuscleSpec) {
     m.scale = vec![[1.0, 1.0]; n];
     let first = profile.a0[1] / profile.a0[0];
     let last = profile.a0[n - 2] / profile.a0[n - 1];
-    let _ = (first, last);
+    m.scale[0] = [first, first];
+    m.scale[n - 1] = [last, last];
     body.muscles.push(m);
 }
 

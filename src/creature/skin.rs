@@ -253,6 +253,8 @@ pub fn polygonize(
     let (vertices, triangles) =
         implicit::polygonize_with(f, lo - margin, hi + margin, cell, &opts)?;
     // Sampling near the grid's resolution can leave specks apart from the body; keep the body.
-    let (vertices, triangles) = implicit::largest_component(&vertices, &triangles);
+    let (mut vertices, triangles) = implicit::largest_component(&vertices, &triangles);
+    // Even out the polygonizer's clusters of tiny triangles (see `smooth_onto_surface`).
+    implicit::smooth_onto_surface(&f, cell, 4, &mut vertices, &triangles);
     Ok((vertices, triangles, cell))
 }

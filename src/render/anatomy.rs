@@ -36,19 +36,45 @@ impl AnatomyMeshes {
     /// The body's components in the pose given by `segment_world` (FK's output) and
     /// `slice_frames` (this frame's `slice_frames` pass, all muscles, as in `PackedMuscles`).
     /// The arrays must belong to `body` and `packed`; a mismatch is an error, not a panic.
-    pub fn from_body(body: &Body, segment_world: &[Affine3A], slice_frames: &[SliceFrame], packed: &PackedMuscles) -> Result<AnatomyMeshes> {
+    pub fn from_body(
+        body: &Body,
+        segment_world: &[Affine3A],
+        slice_frames: &[SliceFrame],
+        packed: &PackedMuscles,
+    ) -> Result<AnatomyMeshes> {
         let here = "render: anatomy";
         if packed.muscles.len() != body.muscles.len() {
-            return Err(Error::input(here, format!("{} packed muscles for a body of {}", packed.muscles.len(), body.muscles.len())));
+            return Err(Error::input(
+                here,
+                format!(
+                    "{} packed muscles for a body of {}",
+                    packed.muscles.len(),
+                    body.muscles.len()
+                ),
+            ));
         }
         if slice_frames.len() < packed.slices.len() {
-            return Err(Error::input(here, format!("{} slice frames for {} muscle slices", slice_frames.len(), packed.slices.len())));
+            return Err(Error::input(
+                here,
+                format!(
+                    "{} slice frames for {} muscle slices",
+                    slice_frames.len(),
+                    packed.slices.len()
+                ),
+            ));
         }
         let (sphere, sphere_triangles) = uv_sphere(ELLIPSOID_STACKS, ELLIPSOID_SLICES);
         let mut out = AnatomyMeshes::default();
         for r in &body.rigids {
             let world = *segment_world.get(r.segment).ok_or_else(|| {
-                Error::input(format!("{here}: {}", r.name), format!("segment {} but only {} segment transforms", r.segment, segment_world.len()))
+                Error::input(
+                    format!("{here}: {}", r.name),
+                    format!(
+                        "segment {} but only {} segment transforms",
+                        r.segment,
+                        segment_world.len()
+                    ),
+                )
             })?;
             let kind = match r.kind {
                 TissueKind::Bone => PartKind::Bone,
@@ -60,8 +86,19 @@ impl AnatomyMeshes {
                     out.push_mapped(&sphere, &sphere_triangles, map, kind);
                 }
                 RigidShape::Mesh(m) => {
-                    if let Some(t) = m.triangles.iter().flatten().find(|&&i| i as usize >= m.vertices.len()) {
-                        return Err(Error::input(format!("{here}: {}", r.name), format!("triangle index {t} out of range ({} vertices)", m.vertices.len())));
+                    if let Some(t) = m
+                        .triangles
+                        .iter()
+                        .flatten()
+                        .find(|&&i| i as usize >= m.vertices.len())
+                    {
+                        return Err(Error::input(
+                            format!("{here}: {}", r.name),
+                            format!(
+                                "triangle index {t} out of range ({} vertices)",
+                                m.vertices.len()
+                            ),
+                        ));
                     }
                     out.push_mapped(&m.vertices, &m.triangles, world, kind);
                 }
@@ -70,10 +107,18 @@ impl AnatomyMeshes {
         for (mi, m) in body.muscles.iter().enumerate() {
             let g = &packed.muscles[mi];
             if (g.slice_base + g.slice_count) as usize > slice_frames.len() {
-                return Err(Error::input(format!("{here}: {}", m.name), "its slices are past the end of the slice frames"));
+                return Err(Error::input(
+                    format!("{here}: {}", m.name),
+                    "its slices are past the end of the slice frames",
+                ));
             }
-            let (vertices, triangles) = drawn_mesh(packed.frames_of(mi, slice_frames), m.ring.max(3));
-            out.parts.push((vertices.iter().map(|v| v.to_array()).collect(), triangles, PartKind::Muscle));
+            let (vertices, triangles) =
+                drawn_mesh(packed.frames_of(mi, slice_frames), m.ring.max(3));
+            out.parts.push((
+                vertices.iter().map(|v| v.to_array()).collect(),
+                triangles,
+                PartKind::Muscle,
+            ));
         }
         Ok(out)
     }
@@ -85,10 +130,22 @@ impl AnatomyMeshes {
 
     /// Adds `vertices` mapped through `map`. A mirroring map (negative determinant) would turn
     /// the triangles inside out, so their winding is flipped back.
-    fn push_mapped(&mut self, vertices: &[Vec3], triangles: &[[u32; 3]], map: Affine3A, kind: PartKind) {
-        let positions = vertices.iter().map(|&v| map.transform_point3(v).to_array()).collect();
+    fn push_mapped(
+        &mut self,
+        vertices: &[Vec3],
+        triangles: &[[u32; 3]],
+        map: Affine3A,
+        kind: PartKind,
+    ) {
+        let positions = vertices
+            .iter()
+            .map(|&v| map.transform_point3(v).to_array())
+            .collect();
         let mirrored = map.matrix3.determinant() < 0.0;
-        let triangles = triangles.iter().map(|&[a, b, c]| if mirrored { [a, c, b] } else { [a, b, c] }).collect();
+        let triangles = triangles
+            .iter()
+            .map(|&[a, b, c]| if mirrored { [a, c, b] } else { [a, b, c] })
+            .collect();
         self.parts.push((positions, triangles, kind));
     }
 
@@ -98,7 +155,11 @@ impl AnatomyMeshes {
 
     /// The bounding box of every part's vertices; `None` when there are none.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
-        let points = self.parts.iter().flat_map(|p| p.0.iter()).map(|&p| Vec3::from(p));
+        let points = self
+            .parts
+            .iter()
+            .flat_map(|p| p.0.iter())
+            .map(|&p| Vec3::from(p));
         points.fold(None, |acc, p| match acc {
             None => Some((p, p)),
             Some((lo, hi)) => Some((lo.min(p), hi.max(p))),
@@ -115,7 +176,11 @@ pub fn uv_sphere(stacks: usize, slices: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let phi = std::f32::consts::PI * i as f32 / stacks as f32;
         for j in 0..slices {
             let theta = std::f32::consts::TAU * j as f32 / slices as f32;
-            vertices.push(Vec3::new(phi.sin() * theta.cos(), phi.cos(), -phi.sin() * theta.sin()));
+            vertices.push(Vec3::new(
+                phi.sin() * theta.cos(),
+                phi.cos(),
+                -phi.sin() * theta.sin(),
+            ));
         }
     }
     vertices.push(-Vec3::Y);
@@ -148,5 +213,12 @@ pub fn vertex_normals(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> Vec<[f3
             sum[i as usize] += n;
         }
     }
-    sum.into_iter().map(|n| n.try_normalize().unwrap_or(Vec3::ZERO).extend(0.0).to_array()).collect()
+    sum.into_iter()
+        .map(|n| {
+            n.try_normalize()
+                .unwrap_or(Vec3::ZERO)
+                .extend(0.0)
+                .to_array()
+        })
+        .collect()
 }

@@ -37,7 +37,14 @@ impl Camera {
     /// A camera at `eye` looking at `target`. `up` need not be orthogonal to the view direction;
     /// when it is (nearly) parallel to it, another up is chosen.
     pub fn look_at(eye: Vec3, target: Vec3, up: Vec3, fov_y: f32, near: f32, far: f32) -> Camera {
-        Camera { eye, target, up, fov_y, near, far }
+        Camera {
+            eye,
+            target,
+            up,
+            fov_y,
+            near,
+            far,
+        }
     }
 
     /// Fits the box `[lo, hi]` in a picture of `aspect = width / height`, seen from
@@ -45,11 +52,25 @@ impl Camera {
     /// A non-finite or empty box, or a zero direction, falls back to sane defaults rather than
     /// producing a camera full of NaNs.
     pub fn framing(lo: Vec3, hi: Vec3, view_dir: Vec3, aspect: f32) -> Camera {
-        let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() { (lo, hi) } else { (Vec3::splat(-1.0), Vec3::splat(1.0)) };
-        let dir = view_dir.try_normalize().filter(|d| d.is_finite()).unwrap_or(Camera::THREE_QUARTER.normalize());
-        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
+            (lo, hi)
+        } else {
+            (Vec3::splat(-1.0), Vec3::splat(1.0))
+        };
+        let dir = view_dir
+            .try_normalize()
+            .filter(|d| d.is_finite())
+            .unwrap_or(Camera::THREE_QUARTER.normalize());
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect
+        } else {
+            1.0
+        };
         let center = (lo + hi) * 0.5;
-        let radius = ((hi - lo) * 0.5).length().max(1e-6 * center.length()).max(f32::MIN_POSITIVE.sqrt());
+        let radius = ((hi - lo) * 0.5)
+            .length()
+            .max(1e-6 * center.length())
+            .max(f32::MIN_POSITIVE.sqrt());
         let fov_y = Camera::FOV_Y_DEG.to_radians();
         let (right, up, _) = basis(dir, Vec3::Y);
         let tan_y = (fov_y * 0.5).tan() * Camera::FILL;
@@ -61,7 +82,11 @@ impl Camera {
         let mut distance: f32 = 0.0;
         let (mut z_near, mut z_far) = (f32::MIN, f32::MAX);
         for i in 0..8 {
-            let corner = Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z });
+            let corner = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
             let rel = corner - center;
             let (x, y, z) = (rel.dot(right), rel.dot(up), rel.dot(dir));
             distance = distance.max(z + x.abs() / tan_x).max(z + y.abs() / tan_y);
@@ -72,7 +97,14 @@ impl Camera {
         distance = distance.max(z_near + 0.05 * radius);
         let near = ((distance - z_near) * 0.5).max(distance * 1e-3);
         let far = (distance - z_far) * 1.5 + radius;
-        Camera { eye: center + dir * distance, target: center, up: Vec3::Y, fov_y, near, far }
+        Camera {
+            eye: center + dir * distance,
+            target: center,
+            up: Vec3::Y,
+            fov_y,
+            near,
+            far,
+        }
     }
 
     /// Unit vectors of the camera: (right, true up, forward = from the eye toward the target).
@@ -124,7 +156,10 @@ impl Camera {
         let clip = self.view_projection(width as f32 / height as f32) * p.extend(1.0);
         (clip.w > 0.0).then(|| {
             let ndc = Vec2::new(clip.x, clip.y) / clip.w;
-            Vec2::new((ndc.x + 1.0) * 0.5 * width as f32, (1.0 - ndc.y) * 0.5 * height as f32)
+            Vec2::new(
+                (ndc.x + 1.0) * 0.5 * width as f32,
+                (1.0 - ndc.y) * 0.5 * height as f32,
+            )
         })
     }
 }
@@ -144,7 +179,10 @@ impl Default for Shading {
     /// A key light over the viewer's left shoulder, so the side facing the camera is lit and
     /// the far side falls into shade.
     fn default() -> Shading {
-        Shading { key_light: Vec3::new(-0.45, 0.6, 0.65), ambient: 0.18 }
+        Shading {
+            key_light: Vec3::new(-0.45, 0.6, 0.65),
+            ambient: 0.18,
+        }
     }
 }
 
@@ -152,7 +190,9 @@ impl Shading {
     /// The unit vector toward the light in world space, for `camera`.
     pub fn light_world(&self, camera: &Camera) -> Vec3 {
         let (right, up, forward) = camera.axes();
-        (right * self.key_light.x + up * self.key_light.y - forward * self.key_light.z).try_normalize().unwrap_or(-forward)
+        (right * self.key_light.x + up * self.key_light.y - forward * self.key_light.z)
+            .try_normalize()
+            .unwrap_or(-forward)
     }
 
     /// The linear intensity factor for a unit normal `n`: `ambient + (1 - ambient) max(0, n · l)`.
@@ -166,7 +206,10 @@ impl Shading {
 /// as close to `up_hint` as it can be; a hint parallel to `back` is replaced by +Z or +X.
 fn basis(back_dir: Vec3, up_hint: Vec3) -> (Vec3, Vec3, Vec3) {
     let back = back_dir.normalize();
-    let hint = [up_hint, Vec3::Z, Vec3::X].into_iter().find(|h| h.cross(back).length_squared() > 1e-6 * h.length_squared().max(1e-30)).unwrap_or(Vec3::Y);
+    let hint = [up_hint, Vec3::Z, Vec3::X]
+        .into_iter()
+        .find(|h| h.cross(back).length_squared() > 1e-6 * h.length_squared().max(1e-30))
+        .unwrap_or(Vec3::Y);
     let right = hint.cross(back).normalize();
     let up = back.cross(right);
     (right, up, back)

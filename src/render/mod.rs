@@ -51,11 +51,19 @@ pub struct Palette {
 }
 
 impl Default for Palette {
-    /// Light grey ground; a warm neutral skin (hue ~25°); ivory bone (hue ~47°, pale);
+    /// Light grey ground; a pale warm skin (hue ~25°, little saturation, so that it tints what it
+    /// covers only a little); ivory bone (hue ~48°, pale);
     /// yellow-orange stuffing (hue ~37°, saturated); muscle red (hue 0°). The hues are kept
     /// apart so that each tissue stays recognizable under the translucent skin.
     fn default() -> Palette {
-        Palette { background: [236, 236, 236], skin: [225, 190, 165], bone: [238, 228, 192], stuffing: [236, 168, 52], muscle: [196, 42, 42], skin_alpha: 0.3 }
+        Palette {
+            background: [236, 236, 236],
+            skin: [222, 200, 184],
+            bone: [240, 232, 200],
+            stuffing: [236, 168, 52],
+            muscle: [196, 42, 42],
+            skin_alpha: 0.3,
+        }
     }
 }
 
@@ -82,7 +90,11 @@ pub fn srgb_to_linear(c: u8) -> f32 {
 /// Linear intensity -> sRGB byte (clamped to [0, 1] first), as the sRGB target encodes it.
 pub fn linear_to_srgb(c: f32) -> u8 {
     let c = c.clamp(0.0, 1.0);
-    let s = if c <= 0.0031308 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    let s = if c <= 0.0031308 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    };
     (s * 255.0).round() as u8
 }
 
@@ -91,9 +103,15 @@ pub fn linear_to_srgb(c: f32) -> u8 {
 pub enum SkinVertices<'a> {
     /// On the renderer's device, `vec4<f32>` per vertex, with `VERTEX` usage (the engine's
     /// `positions_buffer()` and `normals_buffer()`). Drawn in place.
-    Gpu { positions: &'a wgpu::Buffer, normals: &'a wgpu::Buffer },
+    Gpu {
+        positions: &'a wgpu::Buffer,
+        normals: &'a wgpu::Buffer,
+    },
     /// On the host, `[x, y, z, w]` per vertex (w ignored). Uploaded for each picture.
-    Cpu { positions: &'a [[f32; 4]], normals: &'a [[f32; 4]] },
+    Cpu {
+        positions: &'a [[f32; 4]],
+        normals: &'a [[f32; 4]],
+    },
 }
 
 /// A skin to draw: its vertices and its triangles (welded vertex order, `model.skin.triangles`),
@@ -105,12 +123,26 @@ pub struct SkinMesh<'a> {
 }
 
 impl<'a> SkinMesh<'a> {
-    pub fn gpu(positions: &'a wgpu::Buffer, normals: &'a wgpu::Buffer, triangles: &'a [[u32; 3]]) -> SkinMesh<'a> {
-        SkinMesh { vertices: SkinVertices::Gpu { positions, normals }, triangles }
+    pub fn gpu(
+        positions: &'a wgpu::Buffer,
+        normals: &'a wgpu::Buffer,
+        triangles: &'a [[u32; 3]],
+    ) -> SkinMesh<'a> {
+        SkinMesh {
+            vertices: SkinVertices::Gpu { positions, normals },
+            triangles,
+        }
     }
 
-    pub fn cpu(positions: &'a [[f32; 4]], normals: &'a [[f32; 4]], triangles: &'a [[u32; 3]]) -> SkinMesh<'a> {
-        SkinMesh { vertices: SkinVertices::Cpu { positions, normals }, triangles }
+    pub fn cpu(
+        positions: &'a [[f32; 4]],
+        normals: &'a [[f32; 4]],
+        triangles: &'a [[u32; 3]],
+    ) -> SkinMesh<'a> {
+        SkinMesh {
+            vertices: SkinVertices::Cpu { positions, normals },
+            triangles,
+        }
     }
 
     /// Vertices available to index: the shorter of the two streams.
@@ -118,14 +150,24 @@ impl<'a> SkinMesh<'a> {
         match self.vertices {
             SkinVertices::Cpu { positions, normals } => {
                 if positions.len() != normals.len() {
-                    return Err(Error::input("render: skin", format!("{} positions but {} normals", positions.len(), normals.len())));
+                    return Err(Error::input(
+                        "render: skin",
+                        format!(
+                            "{} positions but {} normals",
+                            positions.len(),
+                            normals.len()
+                        ),
+                    ));
                 }
                 Ok(positions.len() as u64)
             }
             SkinVertices::Gpu { positions, normals } => {
                 for (name, b) in [("positions", positions), ("normals", normals)] {
                     if !b.usage().contains(wgpu::BufferUsages::VERTEX) {
-                        return Err(Error::input(format!("render: skin {name} buffer"), "lacks VERTEX usage; create it with BufferUsages::VERTEX"));
+                        return Err(Error::input(
+                            format!("render: skin {name} buffer"),
+                            "lacks VERTEX usage; create it with BufferUsages::VERTEX",
+                        ));
                     }
                 }
                 Ok(positions.size().min(normals.size()) / 16)
@@ -188,7 +230,10 @@ impl Renderer {
         let max = ctx.device.limits().max_texture_dimension_2d;
         for (name, v) in [("width", width), ("height", height)] {
             if v == 0 {
-                return Err(Error::input(format!("render: {name}"), "must be at least 1 pixel"));
+                return Err(Error::input(
+                    format!("render: {name}"),
+                    "must be at least 1 pixel",
+                ));
             }
             if v > max {
                 return Err(Error::Limit {
@@ -216,7 +261,12 @@ impl Renderer {
             anatomy_positions: Reusable::new("anatomy positions", U::VERTEX),
             anatomy_normals: Reusable::new("anatomy normals", U::VERTEX),
             anatomy_indices: Reusable::new("anatomy indices", U::INDEX),
-            camera: Camera::framing(Vec3::splat(-1.0), Vec3::splat(1.0), Camera::THREE_QUARTER, width as f32 / height as f32),
+            camera: Camera::framing(
+                Vec3::splat(-1.0),
+                Vec3::splat(1.0),
+                Camera::THREE_QUARTER,
+                width as f32 / height as f32,
+            ),
             shading: Shading::default(),
             palette: Palette::default(),
             device,
@@ -249,11 +299,19 @@ impl Renderer {
 
     /// The anatomy, opaque, under the skin drawn translucent ([`Palette::skin_alpha`]); without
     /// a skin, the anatomy alone.
-    pub fn render_anatomy(&mut self, skin: Option<&SkinMesh>, anatomy: &AnatomyMeshes) -> Result<RgbaImage> {
+    pub fn render_anatomy(
+        &mut self,
+        skin: Option<&SkinMesh>,
+        anatomy: &AnatomyMeshes,
+    ) -> Result<RgbaImage> {
         self.render(skin.map(|s| (s, Pass::Translucent)), Some(anatomy))
     }
 
-    fn render(&mut self, skin: Option<(&SkinMesh, Pass)>, anatomy: Option<&AnatomyMeshes>) -> Result<RgbaImage> {
+    fn render(
+        &mut self,
+        skin: Option<(&SkinMesh, Pass)>,
+        anatomy: Option<&AnatomyMeshes>,
+    ) -> Result<RgbaImage> {
         let scope = ErrorScope::push(&self.device);
         let drawn = self.upload_and_draw(skin, anatomy);
         // Pop the scope whether or not recording failed, so that scopes stay balanced.
@@ -264,20 +322,48 @@ impl Renderer {
     }
 
     /// Uploads the geometry and uniforms, records the pass and the copy out, and submits.
-    fn upload_and_draw(&mut self, skin: Option<(&SkinMesh, Pass)>, anatomy: Option<&AnatomyMeshes>) -> Result<()> {
-        let mut list = DrawList { opaque: Vec::new(), translucent: None };
+    fn upload_and_draw(
+        &mut self,
+        skin: Option<(&SkinMesh, Pass)>,
+        anatomy: Option<&AnatomyMeshes>,
+    ) -> Result<()> {
+        let mut list = DrawList {
+            opaque: Vec::new(),
+            translucent: None,
+        };
         let mut skin_source: Option<SkinVertices> = None;
         if let Some((mesh, pass)) = skin {
             let count = mesh.vertex_count()?;
-            if let Some((k, t)) = mesh.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&i| i as u64 >= count)) {
-                return Err(Error::input(format!("render: skin triangle {k}"), format!("{t:?} indexes past the {count} vertices")));
+            if let Some((k, t)) = mesh
+                .triangles
+                .iter()
+                .enumerate()
+                .find(|(_, t)| t.iter().any(|&i| i as u64 >= count))
+            {
+                return Err(Error::input(
+                    format!("render: skin triangle {k}"),
+                    format!("{t:?} indexes past the {count} vertices"),
+                ));
             }
             if !mesh.triangles.is_empty() {
-                let n = u32::try_from(3 * mesh.triangles.len()).map_err(|_| Error::input("render: skin", "more than 2^32 indices"))?;
-                self.skin_indices.write(&self.device, &self.queue, bytemuck::cast_slice(mesh.triangles))?;
+                let n = u32::try_from(3 * mesh.triangles.len())
+                    .map_err(|_| Error::input("render: skin", "more than 2^32 indices"))?;
+                self.skin_indices.write(
+                    &self.device,
+                    &self.queue,
+                    bytemuck::cast_slice(mesh.triangles),
+                )?;
                 if let SkinVertices::Cpu { positions, normals } = mesh.vertices {
-                    self.skin_positions.write(&self.device, &self.queue, bytemuck::cast_slice(positions))?;
-                    self.skin_normals.write(&self.device, &self.queue, bytemuck::cast_slice(normals))?;
+                    self.skin_positions.write(
+                        &self.device,
+                        &self.queue,
+                        bytemuck::cast_slice(positions),
+                    )?;
+                    self.skin_normals.write(
+                        &self.device,
+                        &self.queue,
+                        bytemuck::cast_slice(normals),
+                    )?;
                 }
                 skin_source = Some(mesh.vertices);
                 match pass {
@@ -291,7 +377,11 @@ impl Renderer {
         }
         self.write_uniforms();
 
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("render") });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("render"),
+            });
         {
             let bg = self.palette.background.map(|c| srgb_to_linear(c) as f64);
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -300,11 +390,22 @@ impl Renderer {
                     view: &self.target.color_view,
                     depth_slice: None,
                     resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color { r: bg[0], g: bg[1], b: bg[2], a: 1.0 }), store: wgpu::StoreOp::Store },
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: bg[0],
+                            g: bg[1],
+                            b: bg[2],
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &self.target.depth_view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
@@ -313,13 +414,23 @@ impl Renderer {
             });
             let skin_buffers = match skin_source {
                 Some(SkinVertices::Gpu { positions, normals }) => Some((positions, normals)),
-                Some(SkinVertices::Cpu { .. }) => self.skin_positions.get().zip(self.skin_normals.get()),
+                Some(SkinVertices::Cpu { .. }) => {
+                    self.skin_positions.get().zip(self.skin_normals.get())
+                }
                 None => None,
             };
             let bind = |pass: &mut wgpu::RenderPass, geometry: Geometry| {
                 let (p, n, i) = match geometry {
-                    Geometry::Skin => (skin_buffers.map(|b| b.0), skin_buffers.map(|b| b.1), self.skin_indices.get()),
-                    Geometry::Anatomy => (self.anatomy_positions.get(), self.anatomy_normals.get(), self.anatomy_indices.get()),
+                    Geometry::Skin => (
+                        skin_buffers.map(|b| b.0),
+                        skin_buffers.map(|b| b.1),
+                        self.skin_indices.get(),
+                    ),
+                    Geometry::Anatomy => (
+                        self.anatomy_positions.get(),
+                        self.anatomy_normals.get(),
+                        self.anatomy_indices.get(),
+                    ),
                 };
                 if let (Some(p), Some(n), Some(i)) = (p, n, i) {
                     pass.set_vertex_buffer(0, p.slice(..));
@@ -360,8 +471,14 @@ impl Renderer {
         let mut normals = Vec::with_capacity(vertices);
         let mut by_kind: [Vec<u32>; 3] = Default::default();
         for (k, (points, triangles, kind)) in anatomy.parts.iter().enumerate() {
-            if let Some(t) = triangles.iter().find(|t| t.iter().any(|&i| i as usize >= points.len())) {
-                return Err(Error::input(format!("render: anatomy part {k}"), format!("triangle {t:?} indexes past its {} vertices", points.len())));
+            if let Some(t) = triangles
+                .iter()
+                .find(|t| t.iter().any(|&i| i as usize >= points.len()))
+            {
+                return Err(Error::input(
+                    format!("render: anatomy part {k}"),
+                    format!("triangle {t:?} indexes past its {} vertices", points.len()),
+                ));
             }
             let base = positions.len() as u32;
             positions.extend(points.iter().map(|p| [p[0], p[1], p[2], 1.0]));
@@ -373,28 +490,57 @@ impl Renderer {
             if by_kind[k].is_empty() {
                 continue;
             }
-            let start = u32::try_from(indices.len()).map_err(|_| Error::input("render: anatomy", "more than 2^32 indices"))?;
+            let start = u32::try_from(indices.len())
+                .map_err(|_| Error::input("render: anatomy", "more than 2^32 indices"))?;
             indices.extend_from_slice(&by_kind[k]);
-            let end = u32::try_from(indices.len()).map_err(|_| Error::input("render: anatomy", "more than 2^32 indices"))?;
-            list.opaque.push((Geometry::Anatomy, start..end, slot_of(kind)));
+            let end = u32::try_from(indices.len())
+                .map_err(|_| Error::input("render: anatomy", "more than 2^32 indices"))?;
+            list.opaque
+                .push((Geometry::Anatomy, start..end, slot_of(kind)));
         }
         if !indices.is_empty() {
-            self.anatomy_positions.write(&self.device, &self.queue, bytemuck::cast_slice(&positions))?;
-            self.anatomy_normals.write(&self.device, &self.queue, bytemuck::cast_slice(&normals))?;
-            self.anatomy_indices.write(&self.device, &self.queue, bytemuck::cast_slice(&indices))?;
+            self.anatomy_positions.write(
+                &self.device,
+                &self.queue,
+                bytemuck::cast_slice(&positions),
+            )?;
+            self.anatomy_normals.write(
+                &self.device,
+                &self.queue,
+                bytemuck::cast_slice(&normals),
+            )?;
+            self.anatomy_indices.write(
+                &self.device,
+                &self.queue,
+                bytemuck::cast_slice(&indices),
+            )?;
         }
         Ok(())
     }
 
     /// The camera, light and colour of every slot.
     fn write_uniforms(&self) {
-        let view_proj = self.camera.view_projection(self.aspect()).to_cols_array_2d();
+        let view_proj = self
+            .camera
+            .view_projection(self.aspect())
+            .to_cols_array_2d();
         let light = self.shading.light_world(&self.camera);
-        let linear = |c: [u8; 3], a: f32| [srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]), a];
+        let linear = |c: [u8; 3], a: f32| {
+            [
+                srgb_to_linear(c[0]),
+                srgb_to_linear(c[1]),
+                srgb_to_linear(c[2]),
+                a,
+            ]
+        };
         let p = &self.palette;
         let slots = [
             (SLOT_SKIN, linear(p.skin, 1.0), true),
-            (SLOT_SKIN_TRANSLUCENT, linear(p.skin, p.skin_alpha.clamp(0.0, 1.0)), false),
+            (
+                SLOT_SKIN_TRANSLUCENT,
+                linear(p.skin, p.skin_alpha.clamp(0.0, 1.0)),
+                false,
+            ),
             (slot_of(PartKind::Bone), linear(p.bone, 1.0), true),
             (slot_of(PartKind::Stuffing), linear(p.stuffing, 1.0), true),
             (slot_of(PartKind::Muscle), linear(p.muscle, 1.0), true),
@@ -403,11 +549,17 @@ impl Renderer {
             let u = DrawUniform {
                 view_proj,
                 eye: self.camera.eye.extend(1.0).to_array(),
-                light: light.extend(self.shading.ambient.clamp(0.0, 1.0)).to_array(),
+                light: light
+                    .extend(self.shading.ambient.clamp(0.0, 1.0))
+                    .to_array(),
                 color,
                 flags: [if two_sided { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
             };
-            self.queue.write_buffer(&self.pipelines.uniforms, slot as u64 * SLOT_STRIDE, bytemuck::bytes_of(&u));
+            self.queue.write_buffer(
+                &self.pipelines.uniforms,
+                slot as u64 * SLOT_STRIDE,
+                bytemuck::bytes_of(&u),
+            );
         }
     }
 }

@@ -39,7 +39,8 @@ pub fn contact_sheet(images: &[RgbaImage], columns: usize) -> RgbaImage {
     let cell_w = images.iter().map(|i| i.width()).max().unwrap_or(0);
     let cell_h = images.iter().map(|i| i.height()).max().unwrap_or(0);
     let span = |cells: usize, cell: u32| cells as u32 * cell + (cells as u32 - 1) * SHEET_GAP;
-    let mut sheet = RgbaImage::from_pixel(span(columns, cell_w), span(rows, cell_h), SHEET_GAP_COLOR);
+    let mut sheet =
+        RgbaImage::from_pixel(span(columns, cell_w), span(rows, cell_h), SHEET_GAP_COLOR);
     for (k, img) in images.iter().enumerate() {
         let x = (k % columns) as u32 * (cell_w + SHEET_GAP);
         let y = (k / columns) as u32 * (cell_h + SHEET_GAP);
@@ -52,7 +53,12 @@ pub fn contact_sheet(images: &[RgbaImage], columns: usize) -> RgbaImage {
 pub fn encode_png(image: &RgbaImage) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
     PngEncoder::new(&mut bytes)
-        .write_image(image.as_raw(), image.width(), image.height(), ExtendedColorType::Rgba8)
+        .write_image(
+            image.as_raw(),
+            image.width(),
+            image.height(),
+            ExtendedColorType::Rgba8,
+        )
         .map_err(|e| Error::Runtime(format!("encoding a PNG: {e}")))?;
     Ok(bytes)
 }
@@ -64,26 +70,43 @@ pub fn write_png(path: &Path, image: &RgbaImage) -> Result<()> {
 
 /// The delay between GIF frames for `fps`, rounded to the centiseconds a GIF stores.
 pub fn gif_frame_delay_cs(fps: f32) -> u16 {
-    (100.0 / fps.min(GIF_MAX_FPS)).round().clamp(2.0, u16::MAX as f32) as u16
+    (100.0 / fps.min(GIF_MAX_FPS))
+        .round()
+        .clamp(2.0, u16::MAX as f32) as u16
 }
 
 /// An animated GIF of `images` at `fps` frames per second, looping forever. All images must
 /// have the same size; frames larger than [`GIF_MAX_SIDE`] are scaled down to fit it.
 pub fn encode_gif(images: &[RgbaImage], fps: f32) -> Result<Vec<u8>> {
     let here = "GIF";
-    let first = images.first().ok_or_else(|| Error::input(here, "no frames to write"))?;
+    let first = images
+        .first()
+        .ok_or_else(|| Error::input(here, "no frames to write"))?;
     if !(fps.is_finite() && fps > 0.0) {
-        return Err(Error::input(format!("{here}: fps"), format!("{fps} is not a positive frame rate")));
+        return Err(Error::input(
+            format!("{here}: fps"),
+            format!("{fps} is not a positive frame rate"),
+        ));
     }
     let (w, h) = first.dimensions();
     if w == 0 || h == 0 {
         return Err(Error::input(here, "frames of zero size"));
     }
-    if let Some((k, img)) = images.iter().enumerate().find(|(_, i)| i.dimensions() != (w, h)) {
-        return Err(Error::input(format!("{here}: frame {k}"), format!("is {}x{}, frame 0 is {w}x{h}", img.width(), img.height())));
+    if let Some((k, img)) = images
+        .iter()
+        .enumerate()
+        .find(|(_, i)| i.dimensions() != (w, h))
+    {
+        return Err(Error::input(
+            format!("{here}: frame {k}"),
+            format!("is {}x{}, frame 0 is {w}x{h}", img.width(), img.height()),
+        ));
     }
     let scale = (GIF_MAX_SIDE as f32 / w.max(h) as f32).min(1.0);
-    let size = ((w as f32 * scale).round().max(1.0) as u32, (h as f32 * scale).round().max(1.0) as u32);
+    let size = (
+        (w as f32 * scale).round().max(1.0) as u32,
+        (h as f32 * scale).round().max(1.0) as u32,
+    );
     let delay = Delay::from_numer_denom_ms(10 * gif_frame_delay_cs(fps) as u32, 1);
 
     let mut bytes = Vec::new();
@@ -93,8 +116,14 @@ pub fn encode_gif(images: &[RgbaImage], fps: f32) -> Result<Vec<u8>> {
         let fail = |e: image::ImageError| Error::Runtime(format!("encoding a GIF: {e}"));
         encoder.set_repeat(Repeat::Infinite).map_err(fail)?;
         for img in images {
-            let frame = if size == (w, h) { img.clone() } else { image::imageops::resize(img, size.0, size.1, image::imageops::FilterType::Triangle) };
-            encoder.encode_frame(Frame::from_parts(frame, 0, 0, delay)).map_err(fail)?;
+            let frame = if size == (w, h) {
+                img.clone()
+            } else {
+                image::imageops::resize(img, size.0, size.1, image::imageops::FilterType::Triangle)
+            };
+            encoder
+                .encode_frame(Frame::from_parts(frame, 0, 0, delay))
+                .map_err(fail)?;
         }
     }
     Ok(bytes)
@@ -104,7 +133,9 @@ pub fn encode_gif(images: &[RgbaImage], fps: f32) -> Result<Vec<u8>> {
 /// replacing any file there.
 pub fn write_gif(path: &Path, images: &[RgbaImage], fps: f32) -> Result<()> {
     let bytes = encode_gif(images, fps).map_err(|e| match e {
-        Error::Input { location, message } => Error::input(format!("{}: {location}", path.display()), message),
+        Error::Input { location, message } => {
+            Error::input(format!("{}: {location}", path.display()), message)
+        }
         other => other,
     })?;
     write_atomic(path, &bytes, true)

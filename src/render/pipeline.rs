@@ -37,8 +37,16 @@ pub const SLOT_STRIDE: u64 = 256;
 pub const SLOTS: usize = 5;
 
 /// Vertex layout shared with the engine's output: two `vec4<f32>` streams, stride 16.
-const POSITION_ATTR: [wgpu::VertexAttribute; 1] = [wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x4, offset: 0, shader_location: 0 }];
-const NORMAL_ATTR: [wgpu::VertexAttribute; 1] = [wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x4, offset: 0, shader_location: 1 }];
+const POSITION_ATTR: [wgpu::VertexAttribute; 1] = [wgpu::VertexAttribute {
+    format: wgpu::VertexFormat::Float32x4,
+    offset: 0,
+    shader_location: 0,
+}];
+const NORMAL_ATTR: [wgpu::VertexAttribute; 1] = [wgpu::VertexAttribute {
+    format: wgpu::VertexFormat::Float32x4,
+    offset: 0,
+    shader_location: 1,
+}];
 
 /// How a pipeline treats depth, faces and blending.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -58,7 +66,10 @@ pub struct Pipelines {
 
 impl Pipelines {
     pub fn new(device: &wgpu::Device) -> Pipelines {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("render shaded"), source: wgpu::ShaderSource::Wgsl(SHADED_WGSL.into()) });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("render shaded"),
+            source: wgpu::ShaderSource::Wgsl(SHADED_WGSL.into()),
+        });
         let layout_entry = wgpu::BindGroupLayoutEntry {
             binding: 0,
             visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
@@ -69,8 +80,15 @@ impl Pipelines {
             },
             count: None,
         };
-        let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("render draw"), entries: &[layout_entry] });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some("render"), bind_group_layouts: &[Some(&bind_layout)], immediate_size: 0 });
+        let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("render draw"),
+            entries: &[layout_entry],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("render"),
+            bind_group_layouts: &[Some(&bind_layout)],
+            immediate_size: 0,
+        });
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("render draw uniforms"),
             size: SLOT_STRIDE * SLOTS as u64,
@@ -82,13 +100,21 @@ impl Pipelines {
             layout: &bind_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding { buffer: &uniforms, offset: 0, size: wgpu::BufferSize::new(std::mem::size_of::<DrawUniform>() as u64) }),
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &uniforms,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<DrawUniform>() as u64),
+                }),
             }],
         });
         let build = |pass: Pass| {
             let (cull_mode, depth_write, blend) = match pass {
                 Pass::Opaque => (None, true, wgpu::BlendState::REPLACE),
-                Pass::Translucent => (Some(wgpu::Face::Back), false, wgpu::BlendState::ALPHA_BLENDING),
+                Pass::Translucent => (
+                    Some(wgpu::Face::Back),
+                    false,
+                    wgpu::BlendState::ALPHA_BLENDING,
+                ),
             };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(match pass {
@@ -101,11 +127,24 @@ impl Pipelines {
                     entry_point: Some("vs_main"),
                     compilation_options: Default::default(),
                     buffers: &[
-                        Some(wgpu::VertexBufferLayout { array_stride: 16, step_mode: wgpu::VertexStepMode::Vertex, attributes: &POSITION_ATTR }),
-                        Some(wgpu::VertexBufferLayout { array_stride: 16, step_mode: wgpu::VertexStepMode::Vertex, attributes: &NORMAL_ATTR }),
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: 16,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &POSITION_ATTR,
+                        }),
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: 16,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &NORMAL_ATTR,
+                        }),
                     ],
                 },
-                primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleList, front_face: wgpu::FrontFace::Ccw, cull_mode, ..Default::default() },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode,
+                    ..Default::default()
+                },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
                     depth_write_enabled: Some(depth_write),
@@ -119,13 +158,22 @@ impl Pipelines {
                     module: &module,
                     entry_point: Some("fs_main"),
                     compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState { format: COLOR_FORMAT, blend: Some(blend), write_mask: wgpu::ColorWrites::ALL })],
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOR_FORMAT,
+                        blend: Some(blend),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
                 }),
                 multiview_mask: None,
                 cache: None,
             })
         };
-        Pipelines { opaque: build(Pass::Opaque), translucent: build(Pass::Translucent), uniforms, bind_group }
+        Pipelines {
+            opaque: build(Pass::Opaque),
+            translucent: build(Pass::Translucent),
+            uniforms,
+            bind_group,
+        }
     }
 }
 
@@ -143,12 +191,33 @@ pub struct Target {
 
 impl Target {
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Target {
-        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
-        let texture = |label, format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor { label: Some(label), size, mip_level_count: 1, sample_count: 1, dimension: wgpu::TextureDimension::D2, format, usage, view_formats: &[] })
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
         };
-        let color = texture("render color", COLOR_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
-        let depth = texture("render depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let texture = |label, format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = texture(
+            "render color",
+            COLOR_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let depth = texture(
+            "render depth",
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
         let padded_row = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("render read-back"),
@@ -170,9 +239,25 @@ impl Target {
     /// Records the copy of the colour attachment into `readback`.
     pub fn copy_out(&self, encoder: &mut wgpu::CommandEncoder) {
         encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo { texture: &self.color, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
-            wgpu::TexelCopyBufferInfo { buffer: &self.readback, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(self.padded_row), rows_per_image: Some(self.height) } },
-            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
         );
     }
 
@@ -183,20 +268,28 @@ impl Target {
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Gpu(format!("render: waiting for the device: {e}")))?;
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(format!("render: waiting for the device: {e}")))?;
         rx.recv()
             .map_err(|_| Error::Gpu("render: the read-back mapping was dropped".into()))?
             .map_err(|e| Error::Gpu(format!("render: mapping the read-back buffer: {e}")))?;
         let row = 4 * self.width as usize;
         let mut pixels = Vec::with_capacity(row * self.height as usize);
         {
-            let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("render: reading the mapped buffer: {e}")))?;
-            for r in view.chunks(self.padded_row as usize).take(self.height as usize) {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("render: reading the mapped buffer: {e}")))?;
+            for r in view
+                .chunks(self.padded_row as usize)
+                .take(self.height as usize)
+            {
                 pixels.extend_from_slice(&r[..row]);
             }
         }
         self.readback.unmap();
-        image::RgbaImage::from_raw(self.width, self.height, pixels).ok_or_else(|| Error::Runtime("render: read-back size mismatch".into()))
+        image::RgbaImage::from_raw(self.width, self.height, pixels)
+            .ok_or_else(|| Error::Runtime("render: read-back size mismatch".into()))
     }
 }
 
@@ -209,11 +302,20 @@ pub struct Reusable {
 
 impl Reusable {
     pub fn new(label: &'static str, usage: wgpu::BufferUsages) -> Reusable {
-        Reusable { label, usage: usage | wgpu::BufferUsages::COPY_DST, buffer: None }
+        Reusable {
+            label,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            buffer: None,
+        }
     }
 
     /// Writes `bytes` (non-empty, a multiple of 4) at the start of the buffer.
-    pub fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) -> Result<()> {
+    pub fn write(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        bytes: &[u8],
+    ) -> Result<()> {
         let needed = bytes.len() as u64;
         let max = device.limits().max_buffer_size;
         if needed > max {
@@ -228,7 +330,12 @@ impl Reusable {
         if self.buffer.as_ref().is_none_or(|b| b.size() < needed) {
             // Grow geometrically so a slowly growing mesh does not reallocate every picture.
             let size = needed.next_power_of_two().min(max).max(needed);
-            self.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor { label: Some(self.label), size, usage: self.usage, mapped_at_creation: false }));
+            self.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(self.label),
+                size,
+                usage: self.usage,
+                mapped_at_creation: false,
+            }));
         }
         let buffer = self.buffer.as_ref().expect("allocated above");
         queue.write_buffer(buffer, 0, bytes);
