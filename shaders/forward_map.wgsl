@@ -9,6 +9,8 @@
 @group(0) @binding(1) var<storage, read> frames: array<SliceFrame>;
 @group(0) @binding(2) var<storage, read> vertex_anchors: array<VertexAnchor>;
 @group(0) @binding(3) var<storage, read_write> anchors: array<vec4<f32>>;
+// Per-vertex anchor stiffness multipliers (seams.rs); written into A.w for relax.
+@group(0) @binding(4) var<storage, read> anchor_weights: array<f32>;
 
 // Bilinear blend of slice k's four corners at (s, t), in the CPU twin's order of operations:
 // M + s dS + t dT + (s t) dST around the corners' mean M. The same map as the corner weights
@@ -49,5 +51,5 @@ fn main(
     } else {
         p = affine_point(components[index], q);
     }
-    anchors[i] = vec4<f32>(p, 1.0);
+    anchors[i] = vec4<f32>(p, anchor_weights[i]);
 }

@@ -28,8 +28,10 @@ fn main(
     }
     let xi = x[i].xyz;
     let ai = anchors[i].xyz;
-    var num = ai * params.anchor_stiffness;
-    var den = params.anchor_stiffness;
+    // A.w scales the anchor stiffness per vertex (1 except near seams, see seams.rs).
+    let ka = params.anchor_stiffness * anchors[i].w;
+    var num = ai * ka;
+    var den = ka;
     let end = spring_offsets[i + 1u];
     for (var e = spring_offsets[i]; e < end; e++) {
         let spring = springs[e];

@@ -166,6 +166,7 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
             &input.component_world,
             &frames_cpu,
             &model.anchors,
+            &model.anchor_weights,
             &mut anchors_cpu,
         );
         engine.run_forward_map(input, Some(&frames_cpu))?;

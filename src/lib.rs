@@ -31,6 +31,7 @@ pub mod model;
 pub mod output;
 pub mod render;
 pub mod rig;
+pub mod seams;
 pub mod skin;
 pub mod stats;
 pub mod testgen;

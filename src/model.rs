@@ -24,6 +24,10 @@ pub struct SkinParams {
     pub iterations: u32,
     pub tolerance: f32,
     pub check_every: u32,
+    /// Anchors within this distance (skin units) of a seam between two components are softened,
+    /// down to `seam_stiffness` x `anchor_stiffness` at the seam (`seams`); 0 turns it off.
+    pub seam_band: f32,
+    pub seam_stiffness: f32,
 }
 
 impl Default for SkinParams {
@@ -37,6 +41,8 @@ impl Default for SkinParams {
             iterations: 64,
             tolerance: 1e-5,
             check_every: 8,
+            seam_band: 0.0,
+            seam_stiffness: 0.1,
         }
     }
 }
@@ -135,6 +141,8 @@ pub struct Model {
     pub packed: PackedMuscles,
     /// One per welded skin vertex.
     pub anchors: Vec<VertexAnchor>,
+    /// Per welded vertex, its anchor-stiffness multiplier (1, or less near seams: `seams`).
+    pub anchor_weights: Vec<f32>,
     /// CSR springs: vertex i's are `springs[spring_offsets[i]..spring_offsets[i+1]]`.
     pub spring_offsets: Vec<u32>,
     pub springs: Vec<Spring>,
@@ -166,11 +174,13 @@ impl Model {
             step_threshold: params.tolerance * skin.mean_edge_length(),
         };
         let rest_positions = skin.positions.iter().map(|p| v4(*p, 1.0)).collect();
+        let anchor_weights = crate::seams::seam_weights(&skin, &anchors, &packed, body.rigids.len(), params.seam_band, params.seam_stiffness);
         Model {
             spring_offsets: skin.neighbour_offsets.clone(),
             springs,
             relax_params,
             rest_positions,
+            anchor_weights,
             body,
             skin,
             params,

@@ -98,7 +98,9 @@ fn icosphere(level: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
 }
 
 /// A sphere of radius `r` at `c` with its exact normals, as vec4 streams.
-fn sphere(c: Vec3, r: f32) -> (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[u32; 3]>) {
+type Streams = (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[u32; 3]>);
+
+fn sphere(c: Vec3, r: f32) -> Streams {
     let (v, f) = icosphere(4);
     (
         v.iter()
@@ -262,8 +264,75 @@ fn framing_fits_every_corner_with_the_margin_and_no_more() {
 }
 
 #[test]
-fn sphere_silhouettes_have_the_analytic_area_and_center() {
+fn framing_points_centers_the_subject_and_touches_the_margin() {
+    let mut rng = sinew::math::SplitMix64(7);
+    // An elongated, off-center cloud (a creature-like shape: long in z, low in y).
+    let points: Vec<Vec3> = (0..2000)
+        .map(|_| Vec3::new(3.0, 1.0, 0.5) + rng.in_unit_ball() * Vec3::new(0.4, 0.6, 1.5))
+        .collect();
+    for dir in [Camera::THREE_QUARTER, Vec3::X, Vec3::new(-0.3, 1.0, 0.2)] {
+        for aspect in [4.0 / 3.0, 0.6] {
+            let cam = Camera::framing_points(&points, dir, aspect);
+            let vp = cam.view_projection(aspect);
+            let (mut x, mut y) = ((f32::MAX, f32::MIN), (f32::MAX, f32::MIN));
+            for p in &points {
+                let c = vp * p.extend(1.0);
+                let n = c.truncate() / c.w;
+                assert!(c.w > 0.0 && n.z > 0.0 && n.z < 1.0);
+                x = (x.0.min(n.x), x.1.max(n.x));
+                y = (y.0.min(n.y), y.1.max(n.y));
+            }
+            let widest = [-x.0, x.1, -y.0, y.1].into_iter().fold(f32::MIN, f32::max);
+            eprintln!(
+                "framing {dir} {aspect}: x [{:.4}, {:.4}] y [{:.4}, {:.4}]",
+                x.0, x.1, y.0, y.1
+            );
+            assert!(
+                (widest - Camera::FILL).abs() < 2e-4,
+                "widest point at {widest}"
+            );
+            // Centered: the margins on opposite sides balance.
+            assert!(
+                (x.0 + x.1).abs() < 0.01 && (y.0 + y.1).abs() < 0.01,
+                "x {x:?} y {y:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn multisampled_edges_cover_fractional_pixels_summing_to_the_area() {
     let mut r = Renderer::new(ctx(), W, H).unwrap();
+    assert_eq!(r.samples(), 4);
+    r.camera = camera_looking_down_z();
+    // Flat colour (all ambient), dark on the light ground: a pixel's linear intensity is the
+    // covered fraction's blend of the two.
+    r.shading.ambient = 1.0;
+    r.palette.skin = [20, 20, 20];
+    let (c, radius) = (Vec3::new(0.3, -0.2, 0.0), 0.9);
+    let (p, n, t) = sphere(c, radius);
+    let img = r.render_skin(&SkinMesh::cpu(&p, &n, &t)).unwrap();
+    keep("msaa", &img);
+    let (bg, fg) = (srgb_to_linear(r.palette.background[0]), srgb_to_linear(20));
+    let alpha: Vec<f32> = img
+        .pixels()
+        .map(|q| ((bg - srgb_to_linear(q[0])) / (bg - fg)).clamp(0.0, 1.0))
+        .collect();
+    let area: f64 = alpha.iter().map(|&a| a as f64).sum();
+    let partial = alpha.iter().filter(|&&a| a > 0.1 && a < 0.9).count();
+    let (exact, _, _) = ellipse(&r.camera, c, radius);
+    let perimeter = 2.0 * std::f64::consts::PI * (exact / std::f64::consts::PI).sqrt();
+    eprintln!("msaa: fractional area {area:.1} vs {exact:.1}; {partial} partial pixels, perimeter {perimeter:.0}");
+    assert!((area - exact).abs() < 0.005 * exact, "{area} vs {exact}");
+    assert!(
+        partial as f64 > 0.4 * perimeter,
+        "only {partial} partially covered pixels: no antialiasing?"
+    );
+}
+
+#[test]
+fn sphere_silhouettes_have_the_analytic_area_and_center() {
+    let mut r = Renderer::with_samples(ctx(), W, H, 1).unwrap();
     r.camera = camera_looking_down_z();
     let bg = r.palette.background;
     let mut pictures = Vec::new();
@@ -296,7 +365,7 @@ fn sphere_silhouettes_have_the_analytic_area_and_center() {
 
 #[test]
 fn shading_is_lambert_at_the_true_normal() {
-    let mut r = Renderer::new(ctx(), W, H).unwrap();
+    let mut r = Renderer::with_samples(ctx(), W, H, 1).unwrap();
     r.camera = camera_looking_down_z();
     let (c, radius) = (Vec3::ZERO, 1.2);
     let (p, n, t) = sphere(c, radius);
@@ -362,6 +431,7 @@ fn shading_is_lambert_at_the_true_normal() {
 fn gpu_buffers_draw_what_cpu_slices_draw() {
     let g = ctx();
     let mut r = Renderer::new(g, W, H).unwrap();
+    assert_eq!(r.samples(), render::DEFAULT_SAMPLES);
     r.camera = camera_looking_down_z();
     let (p, n, t) = sphere(Vec3::new(0.2, -0.1, 0.3), 1.0);
     use wgpu::util::DeviceExt;
@@ -405,11 +475,15 @@ fn gpu_buffers_draw_what_cpu_slices_draw() {
     let empty = r.render_skin(&SkinMesh::cpu(&[], &[], &[])).unwrap();
     assert_eq!(coverage(&empty, r.palette.background).0, 0.0);
     assert!(Renderer::new(g, 0, 10).is_err() && Renderer::new(g, 10, 1 << 20).is_err());
+    assert!(Renderer::with_samples(g, 10, 10, 3)
+        .unwrap_err()
+        .to_string()
+        .contains("samples"));
 }
 
 #[test]
 fn a_rotated_mesh_turns_its_silhouette() {
-    let mut r = Renderer::new(ctx(), W, H).unwrap();
+    let mut r = Renderer::with_samples(ctx(), W, H, 1).unwrap();
     r.camera = camera_looking_down_z();
     let bg = r.palette.background;
     // An ellipsoid twice as long in x as in y, then turned 90° about the view axis.
@@ -597,7 +671,7 @@ fn anatomy_view_shows_muscle_and_bone_and_the_skin_view_hides_them() {
     let (p, n, t) = sphere(center, radius);
     let skin = SkinMesh::cpu(&p, &n, &t);
 
-    let mut r = Renderer::new(ctx(), W, H).unwrap();
+    let mut r = Renderer::with_samples(ctx(), W, H, 1).unwrap();
     // Framed on the anatomy: the skin sphere overflows the picture, the tissues fill it.
     r.frame_box(lo, hi, Camera::THREE_QUARTER);
     let total = (W * H) as f64;
@@ -833,9 +907,8 @@ fn the_creature_at_rest_hides_its_anatomy_and_shows_it_through_the_skin() {
         &skin.triangles,
     );
     let mesh = SkinMesh::cpu(&positions, &normals, &skin.triangles);
-    let (lo, hi) = sinew::skin::bounding_box(&skin.positions).unwrap();
     let mut r = Renderer::new(ctx(), W, H).unwrap();
-    r.frame_box(lo, hi, Camera::THREE_QUARTER);
+    r.frame_points(&skin.positions, Camera::THREE_QUARTER);
 
     let body = &creature.body;
     let packed = PackedMuscles::new(body);
@@ -893,4 +966,71 @@ fn the_creature_at_rest_hides_its_anatomy_and_shows_it_through_the_skin() {
         pictures[0] != pictures[1],
         "the trot should move the anatomy"
     );
+}
+
+#[test]
+fn engine_output_buffers_render_like_the_cpu_frame() {
+    use sinew::testgen::{random_body, random_pose, RandomBodyOptions};
+    let (body, skin) = random_body(&RandomBodyOptions {
+        seed: 11,
+        target_vertices: 3000,
+        ..RandomBodyOptions::default()
+    });
+    let (model, _) = sinew::anchor::build_model(body, skin, sinew::model::SkinParams::default());
+    let input = model.frame_input(&random_pose(&model.body, 5, 0.6));
+    let mut engine = sinew::gpu::Engine::new(ctx(), &model).unwrap();
+    engine.frame(&input).unwrap();
+    let cpu = sinew::cpu::frame(&model, &input, None);
+
+    let mut r = Renderer::with_samples(ctx(), W, H, 1).unwrap();
+    r.frame_points(&model.skin.positions, Camera::THREE_QUARTER);
+    let triangles = &model.skin.triangles;
+    // The engine's buffers drawn in place, against the CPU reference's slices uploaded.
+    let from_engine = r
+        .render_skin(&SkinMesh::engine(&engine, triangles))
+        .unwrap();
+    let from_cpu = r
+        .render_skin(&SkinMesh::cpu(&cpu.positions, &cpu.normals, triangles))
+        .unwrap();
+    let differing = from_engine
+        .pixels()
+        .zip(from_cpu.pixels())
+        .filter(|(a, b)| (0..3).any(|k| (a[k] as i32 - b[k] as i32).abs() > 2))
+        .count();
+    let covered = coverage(&from_engine, r.palette.background).0;
+    eprintln!(
+        "engine vs CPU frame: {differing} of {covered} covered pixels differ by more than 2/255"
+    );
+    assert!(covered > 0.05 * (W * H) as f64);
+    // The two frames agree to ~1e-5 of the extent: a rare silhouette pixel may flip, no more.
+    assert!(
+        (differing as f64) < 0.002 * covered,
+        "{differing} pixels differ"
+    );
+
+    // The anatomy of the same frame, from the engine's slice frames and from the CPU's.
+    let gpu_anatomy =
+        AnatomyMeshes::from_frame(&model, &input, &engine.read_slice_frames().unwrap()).unwrap();
+    let cpu_anatomy = AnatomyMeshes::from_frame(&model, &input, &cpu.slice_frames).unwrap();
+    assert_eq!(gpu_anatomy.parts.len(), model.body.component_count());
+    let a = r
+        .render_anatomy(Some(&SkinMesh::engine(&engine, triangles)), &gpu_anatomy)
+        .unwrap();
+    let b = r
+        .render_anatomy(
+            Some(&SkinMesh::cpu(&cpu.positions, &cpu.normals, triangles)),
+            &cpu_anatomy,
+        )
+        .unwrap();
+    keep("engine_anatomy", &a);
+    let differing = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..3).any(|k| (p[k] as i32 - q[k] as i32).abs() > 2))
+        .count();
+    assert!(
+        (differing as f64) < 0.002 * covered,
+        "{differing} anatomy pixels differ"
+    );
+    assert!(count(&a, is_bone) > 0, "no bone visible through the skin");
 }

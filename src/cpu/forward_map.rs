@@ -25,7 +25,8 @@ fn bilinear(c: &[[f32; 4]; 4], s: f32, t: f32) -> [f32; 3] {
     add(add(mean, scale(ds, s)), add(scale(dt, t), scale(dst, s * t)))
 }
 
-/// World position of one virtual anchor.
+/// World position of one virtual anchor (`.w` = 1; `forward_map` puts the vertex's
+/// anchor-stiffness multiplier there).
 #[inline]
 pub fn forward_map_vertex(components: &[Affine34], frames: &[SliceFrame], anchor: &VertexAnchor) -> [f32; 4] {
     let q = anchor.q;
@@ -41,9 +42,12 @@ pub fn forward_map_vertex(components: &[Affine34], frames: &[SliceFrame], anchor
 }
 
 /// All vertices; parallel, and each output depends only on its own inputs.
-pub fn forward_map(components: &[Affine34], frames: &[SliceFrame], anchors: &[VertexAnchor], out: &mut [[f32; 4]]) {
+pub fn forward_map(components: &[Affine34], frames: &[SliceFrame], anchors: &[VertexAnchor], anchor_weights: &[f32], out: &mut [[f32; 4]]) {
     out.par_iter_mut()
-        .zip(anchors.par_iter())
+        .zip(anchors.par_iter().zip(anchor_weights.par_iter()))
         .with_min_len(4096)
-        .for_each(|(o, a)| *o = forward_map_vertex(components, frames, a));
+        .for_each(|(o, (a, &w))| {
+            let p = forward_map_vertex(components, frames, a);
+            *o = [p[0], p[1], p[2], w];
+        });
 }

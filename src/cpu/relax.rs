@@ -54,8 +54,10 @@ pub fn relax_vertex(
 ) -> [f32; 4] {
     let xi = xyz(x[i]);
     let ai = xyz(anchors[i]);
-    let mut num = scale(ai, params.anchor_stiffness);
-    let mut den = params.anchor_stiffness;
+    // A.w scales the anchor stiffness per vertex (1 except near seams, see `seams`).
+    let ka = params.anchor_stiffness * anchors[i][3];
+    let mut num = scale(ai, ka);
+    let mut den = ka;
     for spring in &springs[offsets[i] as usize..offsets[i + 1] as usize] {
         let j = spring.neighbour as usize;
         let xj = xyz(x[j]);

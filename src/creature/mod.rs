@@ -85,6 +85,10 @@ impl Creature {
 pub fn params() -> SkinParams {
     SkinParams {
         edge_weights: EdgeWeights::Uniform,
+        // Soften the anchors along the seams where leg skin meets trunk skin, so that the
+        // springs spread the shear of a bending joint instead of creasing (see `seams`).
+        seam_band: 0.12,
+        seam_stiffness: 0.05,
         ..SkinParams::default()
     }
 }

@@ -287,6 +287,11 @@ impl Engine {
             bytemuck::cast_slice(&model.anchors),
             storage_in,
         );
+        let anchor_weights = init(
+            "anchor weights",
+            bytemuck::cast_slice(&Model::padded(&model.anchor_weights, 1.0f32)),
+            storage_in,
+        );
         let anchors = empty("anchors", 16 * v, U::STORAGE | U::COPY_SRC | U::COPY_DST);
         let positions = empty(
             "positions",
@@ -348,7 +353,7 @@ impl Engine {
         let forward_map_group = bind(
             PipelineId::ForwardMap,
             "forward_map",
-            &[&components, &frames, &vertex_anchors, &anchors],
+            &[&components, &frames, &vertex_anchors, &anchors, &anchor_weights],
         );
         let side = |s: Side| match s {
             Side::Anchors => &anchors,
@@ -953,6 +958,7 @@ impl BufferPlan {
             (format!("skin positions ({v} vertices x 16 bytes)"), 16 * v, per_vertex_advice(16)),
             (format!("virtual anchors ({v} vertices x 16 bytes)"), v * std::mem::size_of::<VertexAnchor>() as u64, per_vertex_advice(16)),
             (format!("spring offsets ({} entries)", v + 1), 4 * (v + 1), per_vertex_advice(4)),
+            (format!("anchor weights ({v} vertices x 4 bytes)"), 4 * v.max(1), per_vertex_advice(4)),
             (
                 format!("springs ({} directed edges x 12 bytes)", model.springs.len()),
                 12 * model.springs.len().max(1) as u64,

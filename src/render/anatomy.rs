@@ -11,7 +11,7 @@ use crate::body::muscle::drawn_mesh;
 use crate::body::{Body, RigidShape, TissueKind};
 use crate::error::{Error, Result};
 use crate::layout::SliceFrame;
-use crate::model::PackedMuscles;
+use crate::model::{FrameInput, Model, PackedMuscles};
 
 /// What a part is; it decides the part's colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -21,11 +21,14 @@ pub enum PartKind {
     Muscle,
 }
 
-/// Triangle meshes of the anatomy, world space. Each part is
-/// `(positions, triangles, kind)`, triangles indexing that part's own positions.
+/// One part: `(positions, triangles, kind)`, the triangles indexing the part's own positions.
+pub type Part = (Vec<[f32; 3]>, Vec<[u32; 3]>, PartKind);
+
+/// Triangle meshes of the anatomy, world space, one [`Part`] per component in the body's
+/// component order (bones, stuffing, muscles).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AnatomyMeshes {
-    pub parts: Vec<(Vec<[f32; 3]>, Vec<[u32; 3]>, PartKind)>,
+    pub parts: Vec<Part>,
 }
 
 /// Tessellation of an ellipsoid: rings of latitude between the poles, and points per ring.
@@ -121,6 +124,17 @@ impl AnatomyMeshes {
             ));
         }
         Ok(out)
+    }
+
+    /// The model's anatomy for one frame: FK's transforms from `input`, the muscles from this
+    /// frame's `slice_frames` (the CPU frame's, or the engine's `read_slice_frames()`).
+    pub fn from_frame(
+        model: &Model,
+        input: &FrameInput,
+        slice_frames: &[SliceFrame],
+    ) -> Result<AnatomyMeshes> {
+        let world: Vec<Affine3A> = input.segment_world.iter().map(|a| a.to_affine()).collect();
+        AnatomyMeshes::from_body(&model.body, &world, slice_frames, &model.packed)
     }
 
     /// Adds a part.

@@ -4,8 +4,9 @@
 //! The projection is wgpu's (right-handed view space looking down -Z, depth in [0, 1]); the
 //! aspect ratio is the render target's, applied when drawing, so one camera serves any size.
 //!
-//! [`Camera::framing`] fits a bounding box: it looks at the box's center from a given direction
-//! and backs off just far enough that all eight corners fall inside the picture, with a margin.
+//! [`Camera::framing_points`] fits a set of points (a skin's vertices; [`Camera::framing`] a
+//! box's corners): it looks at them from a given direction, centered in the picture, and
+//! backs off just far enough that every point falls inside the picture, with a margin.
 //! The light is fixed to the camera ([`Shading::key_light`] is in camera space), so a mesh is lit
 //! the same way from any viewpoint.
 
@@ -48,15 +49,33 @@ impl Camera {
     }
 
     /// Fits the box `[lo, hi]` in a picture of `aspect = width / height`, seen from
-    /// `view_dir` (the direction from the box toward the eye; e.g. [`Camera::THREE_QUARTER`]).
-    /// A non-finite or empty box, or a zero direction, falls back to sane defaults rather than
-    /// producing a camera full of NaNs.
+    /// `view_dir` (the direction from the box toward the eye; e.g. [`Camera::THREE_QUARTER`]):
+    /// [`Camera::framing_points`] of its eight corners. A non-finite or empty box falls back to
+    /// [-1, 1]^3 rather than producing a camera full of NaNs.
     pub fn framing(lo: Vec3, hi: Vec3, view_dir: Vec3, aspect: f32) -> Camera {
         let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
             (lo, hi)
         } else {
             (Vec3::splat(-1.0), Vec3::splat(1.0))
         };
+        let corners: Vec<Vec3> = (0..8)
+            .map(|i| {
+                Vec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                )
+            })
+            .collect();
+        Camera::framing_points(&corners, view_dir, aspect)
+    }
+
+    /// Fits `points` (e.g. a skin's vertices: a tighter fit than their box) in a picture of
+    /// `aspect = width / height`, seen from `view_dir` (from the subject toward the eye): the
+    /// nearest eye from which every point lies within [`Camera::FILL`] of the picture's
+    /// half-width and half-height, with the subject centered in the picture. Non-finite points
+    /// are ignored; none at all, a zero direction or a bad aspect fall back to sane defaults.
+    pub fn framing_points(points: &[Vec3], view_dir: Vec3, aspect: f32) -> Camera {
         let dir = view_dir
             .try_normalize()
             .filter(|d| d.is_finite())
@@ -66,40 +85,60 @@ impl Camera {
         } else {
             1.0
         };
-        let center = (lo + hi) * 0.5;
+        let finite = || points.iter().copied().filter(|p| p.is_finite());
+        let (lo, hi) = finite()
+            .fold(None, |acc: Option<(Vec3, Vec3)>, p| match acc {
+                None => Some((p, p)),
+                Some((lo, hi)) => Some((lo.min(p), hi.max(p))),
+            })
+            .unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
         let radius = ((hi - lo) * 0.5)
             .length()
-            .max(1e-6 * center.length())
+            .max(1e-6 * ((lo + hi) * 0.5).length())
             .max(f32::MIN_POSITIVE.sqrt());
         let fov_y = Camera::FOV_Y_DEG.to_radians();
         let (right, up, _) = basis(dir, Vec3::Y);
         let tan_y = (fov_y * 0.5).tan() * Camera::FILL;
         let tan_x = tan_y * aspect;
 
-        // With the eye at `center + d dir`, a corner at offset (x, y, z) in the camera basis
-        // (z toward the eye) lies at depth d - z: it is inside the picture when
-        // |x| <= tan_x (d - z) and |y| <= tan_y (d - z). The smallest d satisfying all corners:
-        let mut distance: f32 = 0.0;
-        let (mut z_near, mut z_far) = (f32::MIN, f32::MAX);
-        for i in 0..8 {
-            let corner = Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            );
-            let rel = corner - center;
-            let (x, y, z) = (rel.dot(right), rel.dot(up), rel.dot(dir));
-            distance = distance.max(z + x.abs() / tan_x).max(z + y.abs() / tan_y);
-            z_near = z_near.max(z);
-            z_far = z_far.min(z);
+        // With the eye at `target + d dir`, a point at offset (x, y, z) from the target in the
+        // camera basis (z toward the eye) lies at depth d - z; it is inside the picture when
+        // |x| <= tan_x (d - z) and |y| <= tan_y (d - z). `fit` is the smallest such d over all
+        // points, and the extent of z (nearest, farthest) for the clip planes.
+        let fit = |target: Vec3| {
+            let mut d: f32 = 0.0;
+            let (mut z_near, mut z_far) = (f32::MIN, f32::MAX);
+            for p in finite() {
+                let rel = p - target;
+                let (x, y, z) = (rel.dot(right), rel.dot(up), rel.dot(dir));
+                d = d.max(z + x.abs() / tan_x).max(z + y.abs() / tan_y);
+                z_near = z_near.max(z);
+                z_far = z_far.min(z);
+            }
+            // Keep the eye clear of the subject along the view direction too (seen end-on).
+            (d.max(z_near + 0.05 * radius), z_near, z_far)
+        };
+        // Start at the box center, then move the target sideways to the middle of what the
+        // picture shows, so the margins balance; the projection is not linear, so twice.
+        let mut target = (lo + hi) * 0.5;
+        for _ in 0..2 {
+            let (d, _, _) = fit(target);
+            let (mut u, mut v) = ((f32::MAX, f32::MIN), (f32::MAX, f32::MIN));
+            for p in finite() {
+                let rel = p - target;
+                let depth = (d - rel.dot(dir)).max(1e-6 * d);
+                let (x, y) = (rel.dot(right) / depth, rel.dot(up) / depth);
+                u = (u.0.min(x), u.1.max(x));
+                v = (v.0.min(y), v.1.max(y));
+            }
+            target += (right * (u.0 + u.1) * 0.5 + up * (v.0 + v.1) * 0.5) * d;
         }
-        // Keep the eye clear of the box along the view direction too (a box seen end-on).
-        distance = distance.max(z_near + 0.05 * radius);
+        let (distance, z_near, z_far) = fit(target);
         let near = ((distance - z_near) * 0.5).max(distance * 1e-3);
         let far = (distance - z_far) * 1.5 + radius;
         Camera {
-            eye: center + dir * distance,
-            target: center,
+            eye: target + dir * distance,
+            target,
             up: Vec3::Y,
             fov_y,
             near,

@@ -16,7 +16,8 @@
 //! anatomy's meshes for a pose; [`pictures`] writes PNGs, contact sheets and GIFs.
 //!
 //! lavapipe rasterizes on the CPU, so keep pictures modest ([`DEFAULT_WIDTH`] x
-//! [`DEFAULT_HEIGHT`]); no multisampling.
+//! [`DEFAULT_HEIGHT`], 4x multisampling by default; [`Renderer::with_samples`] with 1 sample
+//! when pixels are to be counted).
 
 pub mod anatomy;
 pub mod camera;
@@ -29,7 +30,7 @@ use image::RgbaImage;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 
-pub use anatomy::{uv_sphere, vertex_normals, AnatomyMeshes, PartKind};
+pub use anatomy::{uv_sphere, vertex_normals, AnatomyMeshes, Part, PartKind};
 pub use camera::{Camera, Shading};
 pub use pictures::{contact_sheet, encode_gif, encode_png, write_gif, write_png};
 
@@ -37,6 +38,8 @@ use pipeline::{DrawUniform, ErrorScope, Pass, Pipelines, Reusable, Target, SLOT_
 
 pub const DEFAULT_WIDTH: u32 = 640;
 pub const DEFAULT_HEIGHT: u32 = 480;
+/// Samples per pixel of [`Renderer::new`]: 4x multisampling for smooth silhouettes.
+pub const DEFAULT_SAMPLES: u32 = 4;
 
 /// Colours of the pictures, as sRGB bytes (what a colour picker shows).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -134,6 +137,15 @@ impl<'a> SkinMesh<'a> {
         }
     }
 
+    /// The GPU engine's output of its last frame, drawn in place.
+    pub fn engine(engine: &'a crate::gpu::Engine, triangles: &'a [[u32; 3]]) -> SkinMesh<'a> {
+        SkinMesh::gpu(
+            engine.positions_buffer(),
+            engine.normals_buffer(),
+            triangles,
+        )
+    }
+
     pub fn cpu(
         positions: &'a [[f32; 4]],
         normals: &'a [[f32; 4]],
@@ -223,10 +235,42 @@ pub struct Renderer {
     pub palette: Palette,
 }
 
+impl std::fmt::Debug for Renderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Renderer")
+            .field("width", &self.target.width)
+            .field("height", &self.target.height)
+            .field("samples", &self.target.samples)
+            .field("camera", &self.camera)
+            .field("shading", &self.shading)
+            .field("palette", &self.palette)
+            .finish_non_exhaustive()
+    }
+}
+
 impl Renderer {
-    /// A renderer on `ctx`'s device drawing `width` x `height` pictures. The camera starts out
-    /// framing the box [-1, 1]^3 from [`Camera::THREE_QUARTER`].
+    /// A renderer on `ctx`'s device drawing `width` x `height` pictures with
+    /// [`DEFAULT_SAMPLES`] samples per pixel. The camera starts out framing the box [-1, 1]^3
+    /// from [`Camera::THREE_QUARTER`].
     pub fn new(ctx: &GpuContext, width: u32, height: u32) -> Result<Renderer> {
+        Renderer::with_samples(ctx, width, height, DEFAULT_SAMPLES)
+    }
+
+    /// As [`Renderer::new`], with `samples` per pixel: 1 (no antialiasing: every pixel is
+    /// either covered or not, as measurements want) or 4 (smooth edges; the count every
+    /// adapter supports for these formats).
+    pub fn with_samples(
+        ctx: &GpuContext,
+        width: u32,
+        height: u32,
+        samples: u32,
+    ) -> Result<Renderer> {
+        if samples != 1 && samples != 4 {
+            return Err(Error::input(
+                "render: samples",
+                format!("{samples} samples per pixel; use 1 or 4"),
+            ));
+        }
         let max = ctx.device.limits().max_texture_dimension_2d;
         for (name, v) in [("width", width), ("height", height)] {
             if v == 0 {
@@ -247,8 +291,8 @@ impl Renderer {
         }
         let device = ctx.device.clone();
         let scope = ErrorScope::push(&device);
-        let target = Target::new(&device, width, height);
-        let pipelines = Pipelines::new(&device);
+        let target = Target::new(&device, width, height, samples);
+        let pipelines = Pipelines::new(&device, samples);
         scope.pop("creating the render target and pipelines")?;
         use wgpu::BufferUsages as U;
         Ok(Renderer {
@@ -286,10 +330,18 @@ impl Renderer {
     }
 
     /// Points the camera at the box `[lo, hi]` from `view_dir` (see [`Camera::framing`]).
-    /// For an animation, frame once (e.g. the rest skin's box, grown a little) so the camera
-    /// stays put from frame to frame.
     pub fn frame_box(&mut self, lo: Vec3, hi: Vec3, view_dir: Vec3) {
         self.camera = Camera::framing(lo, hi, view_dir, self.aspect());
+    }
+
+    /// Points the camera at `points` from `view_dir` (see [`Camera::framing_points`]). For an
+    /// animation, frame once (e.g. on the rest skin) so the camera stays put from frame to frame.
+    pub fn frame_points(&mut self, points: &[Vec3], view_dir: Vec3) {
+        self.camera = Camera::framing_points(points, view_dir, self.aspect());
+    }
+
+    pub fn samples(&self) -> u32 {
+        self.target.samples
     }
 
     /// The skin alone, opaque.
@@ -384,12 +436,18 @@ impl Renderer {
             });
         {
             let bg = self.palette.background.map(|c| srgb_to_linear(c) as f64);
+            let (color_view, resolve_target) = self.target.attachment();
+            // Multisampled, only the resolved picture is kept.
+            let store = match resolve_target {
+                Some(_) => wgpu::StoreOp::Discard,
+                None => wgpu::StoreOp::Store,
+            };
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("render"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.target.color_view,
+                    view: color_view,
                     depth_slice: None,
-                    resolve_target: None,
+                    resolve_target,
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color {
                             r: bg[0],
@@ -397,7 +455,7 @@ impl Renderer {
                             b: bg[2],
                             a: 1.0,
                         }),
-                        store: wgpu::StoreOp::Store,
+                        store,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {

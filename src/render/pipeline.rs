@@ -65,7 +65,7 @@ pub struct Pipelines {
 }
 
 impl Pipelines {
-    pub fn new(device: &wgpu::Device) -> Pipelines {
+    pub fn new(device: &wgpu::Device, samples: u32) -> Pipelines {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("render shaded"),
             source: wgpu::ShaderSource::Wgsl(SHADED_WGSL.into()),
@@ -153,7 +153,10 @@ impl Pipelines {
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
-                multisample: wgpu::MultisampleState::default(),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    ..Default::default()
+                },
                 fragment: Some(wgpu::FragmentState {
                     module: &module,
                     entry_point: Some("fs_main"),
@@ -177,12 +180,17 @@ impl Pipelines {
     }
 }
 
-/// The colour and depth attachments and the buffer they are read back through.
+/// The colour and depth attachments and the buffer they are read back through. With
+/// multisampling, the pass draws into `samples`-per-pixel colour and depth and resolves into
+/// `color`, the single-sample texture that is read back.
 pub struct Target {
     pub width: u32,
     pub height: u32,
+    pub samples: u32,
     pub color: wgpu::Texture,
     pub color_view: wgpu::TextureView,
+    /// The multisampled colour attachment (`None` with one sample: draw into `color`).
+    pub msaa_view: Option<wgpu::TextureView>,
     pub depth_view: wgpu::TextureView,
     pub readback: wgpu::Buffer,
     /// Bytes per row in `readback`: `4 * width` rounded up to 256, as copies require.
@@ -190,34 +198,40 @@ pub struct Target {
 }
 
 impl Target {
-    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Target {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Target {
         let size = wgpu::Extent3d {
             width,
             height,
             depth_or_array_layers: 1,
         };
-        let texture = |label, format, usage| {
+        let texture = |label, format, usage, sample_count| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size,
                 mip_level_count: 1,
-                sample_count: 1,
+                sample_count,
                 dimension: wgpu::TextureDimension::D2,
                 format,
                 usage,
                 view_formats: &[],
             })
         };
+        let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
         let color = texture(
             "render color",
             COLOR_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            attachment | wgpu::TextureUsages::COPY_SRC,
+            1,
         );
-        let depth = texture(
-            "render depth",
-            DEPTH_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
+        let msaa = (samples > 1).then(|| {
+            texture(
+                "render color (multisampled)",
+                COLOR_FORMAT,
+                attachment,
+                samples,
+            )
+        });
+        let depth = texture("render depth", DEPTH_FORMAT, attachment, samples);
         let padded_row = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("render read-back"),
@@ -228,11 +242,21 @@ impl Target {
         Target {
             width,
             height,
+            samples,
             color_view: color.create_view(&Default::default()),
+            msaa_view: msaa.map(|t| t.create_view(&Default::default())),
             depth_view: depth.create_view(&Default::default()),
             color,
             readback,
             padded_row,
+        }
+    }
+
+    /// The colour attachment of the pass: (view drawn into, resolve target).
+    pub fn attachment(&self) -> (&wgpu::TextureView, Option<&wgpu::TextureView>) {
+        match &self.msaa_view {
+            Some(msaa) => (msaa, Some(&self.color_view)),
+            None => (&self.color_view, None),
         }
     }
 

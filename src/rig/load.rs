@@ -14,7 +14,8 @@ use crate::body::{
     Body, Ellipsoid, MeshBone, Muscle, Rigid, RigidShape, Segment, Skeleton, TissueKind,
 };
 use crate::error::{Error, Result};
-use crate::io::obj::{load_obj, ObjMesh};
+use crate::import::{load_gltf, GltfAsset};
+use crate::io::obj::{load_obj, ObjMesh, ObjStatement};
 use crate::math::{quat_from_euler_deg, v3};
 use crate::model::SkinParams;
 
@@ -96,14 +97,15 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
     let names = validate(&source, &at)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
 
-    let skin_mesh = match (&source.skin.obj, &source.skin.gltf) {
+    // A glTF skin is read once, and reused when the animation names the same file.
+    let skin_gltf = match (&source.skin.obj, &source.skin.gltf) {
+        (None, Some(g)) => Some((g, load_referenced_gltf(&dir, g, "skin.gltf", &at)?)),
+        _ => None,
+    };
+    let skin_mesh = match (&source.skin.obj, &skin_gltf) {
         (Some(obj), _) => load_referenced_obj(&dir, obj, "skin.obj", &at)?,
-        _ => {
-            return Err(at.err(
-                "skin.gltf",
-                "glTF skins are not supported yet; export the skin as OBJ and use \"skin\": { \"obj\": ... }",
-            ))
-        }
+        (None, Some((_, asset))) => gltf_skin_mesh(asset),
+        (None, None) => return Err(at.err("skin", "give exactly one of \"obj\" and \"gltf\"")),
     };
     let extent =
         crate::skin::bounding_box(&skin_mesh.positions).map_or(0.0, |(lo, hi)| (hi - lo).length());
@@ -175,13 +177,18 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
 
     let animation = match &source.animation {
         None => Animation::default(),
-        Some(a) if a.gltf.is_some() => {
-            return Err(at.err(
-                "animation.gltf",
-                "glTF animation clips are not supported yet; give the animation as \"keys\" in the rig file",
-            ))
-        }
-        Some(a) => build_animation(a, &names),
+        Some(a) => match &a.gltf {
+            None => build_animation(a, &names),
+            Some(g) => match &skin_gltf {
+                Some((skin_file, asset)) if *skin_file == g => {
+                    gltf_animation(a, asset, &names, extent, &at)?
+                }
+                _ => {
+                    let asset = load_referenced_gltf(&dir, g, "animation.gltf", &at)?;
+                    gltf_animation(a, &asset, &names, extent, &at)?
+                }
+            },
+        },
     };
 
     Ok(Rig {
@@ -281,5 +288,126 @@ fn build_animation(a: &AnimationDef, names: &Resolved) -> Animation {
         },
         looping: a.looping,
         keys,
+    }
+}
+
+/// Loads a glTF named by the rig (relative to its directory); any failure is bad input located
+/// at the rig item that names it.
+fn load_referenced_gltf(dir: &Path, name: &str, item: &str, at: &Locator) -> Result<GltfAsset> {
+    load_gltf(&dir.join(name)).map_err(|e| at.err(item, e.to_string()))
+}
+
+/// A glTF skin as the engine's mesh: the welded vertices (`GltfAsset::positions`, the order
+/// frames are written in) and triangles; texture coordinates keep the file's seams, since an
+/// OBJ face indexes positions and texture coordinates separately.
+fn gltf_skin_mesh(asset: &GltfAsset) -> ObjMesh {
+    let mut mesh = ObjMesh::from_triangles(asset.positions.clone(), asset.triangles.clone());
+    if let Some(uv) = &asset.source_texcoords {
+        mesh.texcoords = uv.clone();
+        mesh.face_texcoords = asset.source_triangles.iter().flatten().copied().collect();
+        mesh.texcoord_indices = asset.source_triangles.clone();
+    }
+    let name: String = asset
+        .mesh_node
+        .chars()
+        .map(|c| if c.is_whitespace() || c.is_control() { '_' } else { c })
+        .collect();
+    if !name.is_empty() {
+        mesh.statements.push(ObjStatement { before_face: 0, text: format!("o {name}") });
+    }
+    mesh
+}
+
+/// A glTF clip as keys of the rig's segments: one key per frame of the rig's `fps` over the
+/// clip (and one at its end when that falls between frames), so every frame is a key and
+/// plays the clip exactly. Each key holds `GltfAsset::pose_at`: angles relative to the glTF
+/// bind pose (so the segments' rest must be that pose, as `sinew fit` writes it) and
+/// translation offsets. Segments are matched to joints by name; a joint the clip moves that is
+/// not a segment is an error.
+///
+/// XYZ Euler angles name every rotation twice, `(a, b, c)` and `(a + π, π - b, c + π)`; each
+/// key takes the one nearer the previous key, so that angles interpolate without a flip where
+/// the middle angle passes ±90°. Both stay within ±180°, where `sinew fit` puts the limits.
+fn gltf_animation(
+    a: &AnimationDef,
+    asset: &GltfAsset,
+    names: &Resolved,
+    extent: f32,
+    at: &Locator,
+) -> Result<Animation> {
+    let Some(clip_name) = &a.clip else {
+        return Err(at.err(
+            "animation.clip",
+            format!("missing: name the clip to play; {} has: {}", asset.source, asset.clip_names().join(", ")),
+        ));
+    };
+    let clip = asset.clip(clip_name).map_err(|e| at.err("animation.clip", e.to_string()))?;
+    let duration = clip.duration() as f64;
+    let frames = (duration * a.fps as f64 + 1e-4).floor() as usize;
+    // The same expression as `Animation::frame_time`, so keys land exactly on frames.
+    let mut times: Vec<f32> = (0..=frames).map(|k| (k as f64 / a.fps as f64) as f32).collect();
+    if (*times.last().expect("one key at least") as f64) < duration - 1e-6 {
+        times.push(duration as f32);
+    }
+    let n = names.order.len();
+    let segment_of: Vec<Option<usize>> =
+        asset.joints.iter().map(|j| names.segment.get(&j.name).copied()).collect();
+    let mut previous = vec![Vec3::ZERO; n];
+    let mut keys = Vec::with_capacity(times.len());
+    for &time in &times {
+        let pose = asset.pose_at(clip_name, time).map_err(|e| at.err("animation.clip", e.to_string()))?;
+        let mut key = Key { time, angles: vec![Vec3::ZERO; n], translations: vec![Vec3::ZERO; n] };
+        for (j, s) in segment_of.iter().enumerate() {
+            let (angles, offset) = (pose.angles[j], pose.translations[j]);
+            match s {
+                Some(s) => {
+                    key.angles[*s] = nearer_euler(angles, previous[*s]);
+                    key.translations[*s] = offset;
+                    previous[*s] = key.angles[*s];
+                }
+                None if angles.abs().max_element() > 1e-6
+                    || offset.abs().max_element() > 1e-6 * extent.max(1.0) =>
+                {
+                    return Err(at.err(
+                        "animation.clip",
+                        format!(
+                            "clip \"{clip_name}\" moves joint \"{}\" of {}, which is not a segment of this rig",
+                            asset.joints[j].name, asset.source
+                        ),
+                    ))
+                }
+                None => {}
+            }
+        }
+        keys.push(key);
+    }
+    Ok(Animation {
+        fps: a.fps,
+        interpolation: match a.interpolation {
+            InterpolationDef::Linear => Interpolation::Linear,
+            InterpolationDef::Smooth => Interpolation::Smooth,
+        },
+        looping: a.looping,
+        keys,
+    })
+}
+
+/// Of the two XYZ Euler triples of one rotation, `e` and `(a + π, π - b, c + π)` (each angle
+/// wrapped into (-π, π]), the one nearer to `previous`.
+fn nearer_euler(e: Vec3, previous: Vec3) -> Vec3 {
+    use std::f32::consts::PI;
+    let wrap = |x: f32| {
+        let y = (x + PI).rem_euclid(2.0 * PI) - PI;
+        if y <= -PI {
+            y + 2.0 * PI
+        } else {
+            y
+        }
+    };
+    let other = Vec3::new(wrap(e.x + PI), wrap(PI - e.y), wrap(e.z + PI));
+    if (other - previous).length_squared() < (e - previous).length_squared() {
+        other
+    } else {
+        e
     }
 }

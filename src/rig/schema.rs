@@ -201,6 +201,10 @@ pub struct SkinParamsDef {
     pub iterations: u32,
     pub tolerance: f32,
     pub check_every: u32,
+    /// Extension (off by default): soften the anchors within this distance of a seam between
+    /// components (`seams`), down to `seam_stiffness` times `anchor_stiffness` at the seam.
+    pub seam_band: f32,
+    pub seam_stiffness: f32,
 }
 
 impl Default for SkinParamsDef {
@@ -223,6 +227,8 @@ impl From<&SkinParams> for SkinParamsDef {
             iterations: p.iterations,
             tolerance: p.tolerance,
             check_every: p.check_every,
+            seam_band: p.seam_band,
+            seam_stiffness: p.seam_stiffness,
         }
     }
 }
@@ -241,6 +247,8 @@ impl From<&SkinParamsDef> for SkinParams {
             iterations: p.iterations,
             tolerance: p.tolerance,
             check_every: p.check_every,
+            seam_band: p.seam_band,
+            seam_stiffness: p.seam_stiffness,
         }
     }
 }

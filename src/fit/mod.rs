@@ -1,0 +1,616 @@
+//! `sinew fit`: an editable rig with an anatomy fitted inside a rigged glTF skin.
+//!
+//! Schneider & Wilhelms built their horse by hand (§5 of the paper: lay the hierarchy out over
+//! pictures of the skin, add bones, muscles and stuffing interactively, then fine-tune them to
+//! fit inside the skin), and name "inflating" muscles toward the overlying skin as future work.
+//! A rigged glTF already carries the first step, a hierarchy placed inside the skin; this
+//! module does the rest automatically and writes it all down as a rig file (SPEC §6) to edit:
+//!
+//! - **Segments** are the glTF joints, with their names and parents, at the *bind pose* (the
+//!   pose the skin is stored in, `GltfAsset::skeleton`): `rest` is the bind-pose local
+//!   transform, its rotation as XYZ Euler degrees (the report gives the round trip's error).
+//!   Limits are ±180° on every axis: a glTF rig has none, and the clip's angles, relative to
+//!   the bind pose, are XYZ Euler angles within ±180°, so nothing it does is clamped. Tighten
+//!   them in the file.
+//! - **The skin and the clip** stay in the glTF: `"skin": { "gltf": ... }` and
+//!   `"animation": { "gltf": ..., "clip": ... }`, relative to the rig file. The rig loader
+//!   samples the clip at the rig's `fps` (set to the clip's own key rate where it has one).
+//! - **Bones** ([`shapes`]): an ellipsoid along every joint that moves skin, from the joint to
+//!   the joint that continues its chain ([`joints`]), sized to the skin around it. Joints that
+//!   move no skin (no vertex has weight on them: the armature node, IK pole targets) are kept
+//!   as segments but get no component; the report lists them.
+//! - **Stuffing**: one ellipsoid per spine joint, fitted to the skin that joint dominates and
+//!   named for its place between the limbs: rump, barrel, chest, neck, head.
+//! - **Muscles**: on each limb (a left/right branch of the spine whose chain is long enough to
+//!   be a leg) a front and a back muscle across every joint between consecutive bones, from the
+//!   spine's bone to the first long bone of the limb and on down the leg. Sideways connector
+//!   bones (the horse's "shoulder" joints run across the body) are skipped as muscle ends.
+//!   Bellies are inflated toward the skin.
+//!
+//! Nothing sticks out at rest: every ellipsoid's sampled surface and every vertex of every
+//! drawn muscle is inside the skin by a margin (the winding-number test of [`surface`]); the
+//! rig is loaded back from what will be written and checked again before the file is written.
+
+pub mod joints;
+pub mod shapes;
+pub mod surface;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::Vec3;
+use serde::Serialize;
+
+pub use surface::SkinSurface;
+
+use crate::body::muscle::drawn_mesh;
+use crate::body::{Body, Muscle, Rigid, RigidShape, Segment, Skeleton, TissueKind};
+use crate::error::{Error, Result};
+use crate::import::{load_gltf, Clip, GltfAsset};
+use crate::math::{euler_deg_from_quat, quat_from_euler_deg, v3};
+use crate::model::PackedMuscles;
+use crate::rig::schema::*;
+use joints::{Axis, Joints};
+use shapes::{Fitter, WorldEllipsoid, ELLIPSOID_SAMPLES};
+
+/// Every tested point must be inside the skin by this fraction of the skin's extent.
+pub const MARGIN_FRACTION: f32 = 1e-3;
+/// A branch of the spine is a limb (and gets muscles) when its bones add up to this fraction
+/// of the skin's extent: legs do, ears and the horse's hoof controllers do not.
+pub const LIMB_FRACTION: f32 = 0.15;
+/// A bone more aligned than this with the left-right axis is a sideways connector.
+const SIDEWAYS: f32 = 0.7;
+/// Joint limits written for every segment, degrees.
+pub const LIMIT_DEG: f32 = 180.0;
+
+/// What `fit_gltf` built and what it left out.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FitReport {
+    pub gltf: String,
+    pub rig: String,
+    pub clip: Option<String>,
+    /// The rig's frame rate (keys are sampled at it), when there is a clip.
+    pub fps: Option<f32>,
+    pub skin_vertices: usize,
+    pub skin_triangles: usize,
+    pub extent: f32,
+    /// The least clearance any tested point must have (`MARGIN_FRACTION` x extent).
+    pub margin: f32,
+    pub segments: usize,
+    pub bones: usize,
+    pub stuffing: usize,
+    pub muscles: usize,
+    /// Largest angle between a joint's bind rotation and the rotation its XYZ degrees in the
+    /// rig file give back, degrees.
+    pub rest_rotation_round_trip_deg: f32,
+    /// Per component, in the rig's component order (bones, stuffing, muscles).
+    pub components: Vec<ComponentFit>,
+    pub skipped: Vec<Skipped>,
+    pub warnings: Vec<String>,
+    pub seconds: f64,
+}
+
+/// One fitted component.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ComponentFit {
+    pub name: String,
+    /// `bone`, `stuffing` or `muscle`.
+    pub kind: String,
+    /// The segment it moves with (a muscle: its insertion's).
+    pub segment: String,
+    /// Muscles: the origin and insertion bones.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bones: Option<[String; 2]>,
+    /// The smallest distance from its sampled surface (a muscle: its drawn vertices) to the
+    /// skin, at rest, positive inside; at least `margin`.
+    pub min_clearance: f32,
+}
+
+/// Something the fit did not build, and why.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Skipped {
+    pub item: String,
+    pub reason: String,
+}
+
+/// Fits an anatomy inside the skinned mesh of the glTF file at `path` and writes it as a rig
+/// file at `out_rig`, with the skin (and the clip `clip`, when given) referenced from the glTF
+/// relative to the rig file. The rig is loaded back and checked before it is written; the file
+/// is written whole or not at all.
+pub fn fit_gltf(path: &Path, clip: Option<&str>, out_rig: &Path) -> Result<FitReport> {
+    let started = Instant::now();
+    let asset = load_gltf(path)?;
+    let clip = match clip {
+        Some(name) => Some(asset.clip(name)?),
+        None => None,
+    };
+    let out_dir = match out_rig.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
+    let reference = relative_reference(out_dir, path)?;
+
+    let (mut rig, mut report) = fit_asset(&asset)?;
+    rig.skin = SkinDef { obj: None, gltf: Some(reference.clone()) };
+    if let Some(clip) = clip {
+        let fps = clip_fps(clip);
+        report.fps = Some(fps);
+        rig.animation = Some(AnimationDef {
+            fps,
+            interpolation: InterpolationDef::Linear,
+            looping: false,
+            keys: None,
+            gltf: Some(reference),
+            clip: Some(clip.name.clone()),
+        });
+    }
+    report.gltf = path.display().to_string();
+    report.rig = out_rig.display().to_string();
+    report.clip = clip.map(|c| c.name.clone());
+
+    // What will be written must load, and what it loads must sit inside the skin.
+    let loaded = crate::rig::build_rig(rig.clone(), out_rig)?;
+    let skin = loaded.skin();
+    let surface = SkinSurface::new(&skin.positions, &skin.triangles);
+    let clearances = component_clearances(&loaded.body, &surface, ELLIPSOID_SAMPLES);
+    if clearances.len() != report.components.len() {
+        return Err(Error::Runtime(format!(
+            "fit: the rig loaded back has {} components, {} were fitted",
+            clearances.len(),
+            report.components.len()
+        )));
+    }
+    for (c, fit) in clearances.iter().zip(&mut report.components) {
+        // The loaded body is the fitted one up to the file's rounding of Euler degrees.
+        if *c < 0.5 * report.margin {
+            return Err(Error::Runtime(format!(
+                "fit: {} \"{}\" loaded back reaches within {c} of the skin (fitted: {})",
+                fit.kind, fit.name, fit.min_clearance
+            )));
+        }
+        fit.min_clearance = *c;
+    }
+    crate::rig::save_rig(out_rig, &rig)?;
+    report.seconds = started.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// The fitted rig (without skin or animation references) and its report, from a loaded asset.
+pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
+    let skin = asset.skin();
+    if skin.triangles.is_empty() {
+        return Err(Error::input(&asset.source, "the skinned mesh has no triangles to fit inside"));
+    }
+    let extent = skin.extent();
+    let margin = MARGIN_FRACTION * extent;
+    let mut warnings = Vec::new();
+    if skin.warnings.boundary_edges > 0 || skin.warnings.non_manifold_edges > 0 {
+        warnings.push(format!(
+            "the skin is not closed ({} boundary and {} non-manifold edges): \"inside\" is only approximate near them",
+            skin.warnings.boundary_edges, skin.warnings.non_manifold_edges
+        ));
+    }
+    let surface = SkinSurface::new(&skin.positions, &skin.triangles);
+
+    // Segments: the joints at the bind pose, rotations written as XYZ degrees.
+    let bind = asset.skeleton();
+    let segments: Vec<SegmentDef> = bind
+        .segments
+        .iter()
+        .map(|s| SegmentDef {
+            name: s.name.clone(),
+            parent: s.parent.map(|p| bind.segments[p].name.clone()),
+            rest: RestDef {
+                translation: s.rest_translation.to_array(),
+                rotation_deg: euler_deg_from_quat(s.rest_rotation),
+            },
+            limits_deg: Some(LimitsDef { min: [-LIMIT_DEG; 3], max: [LIMIT_DEG; 3] }),
+        })
+        .collect();
+    // The skeleton exactly as the rig loader will build it from those numbers.
+    let skeleton = Skeleton {
+        segments: segments
+            .iter()
+            .zip(&bind.segments)
+            .map(|(d, s)| Segment {
+                name: d.name.clone(),
+                parent: s.parent,
+                rest_translation: v3(d.rest.translation),
+                rest_rotation: quat_from_euler_deg(d.rest.rotation_deg),
+                limits_min: v3([-LIMIT_DEG; 3]) * (std::f32::consts::PI / 180.0),
+                limits_max: v3([LIMIT_DEG; 3]) * (std::f32::consts::PI / 180.0),
+            })
+            .collect(),
+    };
+    let round_trip = bind
+        .segments
+        .iter()
+        .zip(&skeleton.segments)
+        .map(|(a, b)| rotation_angle(a.rest_rotation, b.rest_rotation).to_degrees() as f32)
+        .fold(0.0f32, f32::max);
+
+    let joints = Joints::new(asset, &skeleton, &skin.positions, extent);
+    let fitter = Fitter {
+        surface: &surface,
+        positions: &skin.positions,
+        joints: &joints,
+        margin,
+        unit_sphere: shapes::default_samples(),
+    };
+    let mut skipped = Vec::new();
+    let names = &joints.names;
+
+    // Bones.
+    let axes: Vec<Option<Axis>> = (0..joints.len()).map(|j| joints.axis(j, &skin.positions)).collect();
+    let mut bones: Vec<BoneFit> = Vec::new();
+    let mut bone_of = vec![None; joints.len()];
+    for j in 0..joints.len() {
+        if joints.weight[j] <= 0.0 {
+            skipped.push(Skipped {
+                item: format!("segment \"{}\"", names[j]),
+                reason: "moves no skin (no vertex has weight on it): kept as a segment, no bone".into(),
+            });
+            continue;
+        }
+        let Some(axis) = axes[j] else {
+            skipped.push(Skipped {
+                item: format!("bone of \"{}\"", names[j]),
+                reason: format!(
+                    "no child joint to aim it at, and it dominates fewer than {} skin vertices",
+                    joints::MIN_DOMINATED
+                ),
+            });
+            continue;
+        };
+        match fitter.bone(&axis) {
+            Ok((e, clearance)) => {
+                bone_of[j] = Some(bones.len());
+                bones.push(BoneFit { joint: j, name: format!("{}_bone", names[j]), axis, e, clearance });
+            }
+            Err(reason) => skipped.push(Skipped { item: format!("bone of \"{}\"", names[j]), reason }),
+        }
+    }
+
+    // Limbs: left/right branches of the spine with leg-sized chains.
+    let spine = joints.spine();
+    let mut limbs: Vec<Limb> = Vec::new();
+    for (si, &g) in spine.iter().enumerate() {
+        for &c in &joints.children[g] {
+            if !joints.is_branch(c) {
+                continue;
+            }
+            let chain = joints.chain_from(c);
+            let length: f32 = chain.iter().filter_map(|&j| axes[j].map(|a| a.length())).sum();
+            if length >= LIMB_FRACTION * extent {
+                limbs.push(Limb { girdle: g, spine_index: si, chain });
+            }
+        }
+    }
+
+    // Stuffing along the spine, named for where it sits between the limbs.
+    let hind = limbs.iter().map(|l| l.spine_index).min();
+    let front = limbs.iter().map(|l| l.spine_index).max();
+    let last = spine.len().saturating_sub(1);
+    let mut stuffs: Vec<(usize, &'static str, WorldEllipsoid, f32)> = Vec::new();
+    for (si, &j) in spine.iter().enumerate() {
+        if joints.dominated[j].is_empty() {
+            continue;
+        }
+        match fitter.stuffing(j) {
+            Ok((e, clearance)) => stuffs.push((j, spine_role(si, hind, front, last), e, clearance)),
+            Err(reason) => skipped.push(Skipped { item: format!("stuffing of \"{}\"", names[j]), reason }),
+        }
+    }
+    let stuffing_names = number_repeats(&stuffs.iter().map(|s| s.1).collect::<Vec<_>>());
+
+    // The body so far: bones then stuffing, in the segment frames, as the loader builds them.
+    let mut body = Body { skeleton, bone_count: bones.len(), ..Default::default() };
+    for b in &bones {
+        body.rigids.push(Rigid {
+            name: b.name.clone(),
+            kind: TissueKind::Bone,
+            segment: b.joint,
+            shape: RigidShape::Ellipsoid(b.e.to_local(&joints.world[b.joint])),
+        });
+    }
+    for ((j, _, e, _), name) in stuffs.iter().zip(&stuffing_names) {
+        body.rigids.push(Rigid {
+            name: name.clone(),
+            kind: TissueKind::Stuffing,
+            segment: *j,
+            shape: RigidShape::Ellipsoid(e.to_local(&joints.world[*j])),
+        });
+    }
+
+    // Muscles across the joints of every limb: from the parent's bone to the joint's own.
+    let mut muscles: Vec<(Muscle, f32)> = Vec::new();
+    for limb in &limbs {
+        let sideways = |b: usize| bones[b].axis.dir().dot(joints.lateral).abs() > SIDEWAYS;
+        let joints_and_parents = std::iter::once(limb.girdle).chain(limb.chain.iter().copied());
+        let ends: Vec<Option<usize>> = joints_and_parents.map(|j| bone_of[j]).collect();
+        for (k, pair) in ends.windows(2).enumerate() {
+            let (Some(p), Some(c)) = (pair[0], pair[1]) else {
+                let missing = if pair[0].is_none() { limb_joint(limb, k) } else { limb_joint(limb, k + 1) };
+                skipped.push(Skipped {
+                    item: format!("muscles across \"{}\"", names[limb_joint(limb, k + 1)]),
+                    reason: format!("\"{}\" has no bone to attach them to", names[missing]),
+                });
+                continue;
+            };
+            // A sideways connector (the horse's "shoulders" run across the body to the leg)
+            // holds the muscles that cross the next joint, but gets none across its own.
+            if sideways(c) {
+                continue;
+            }
+            // From the spine or a connector, muscles start where it is nearest the limb.
+            let from_trunk = k == 0 || sideways(p);
+            for (side, side_name) in [(1.0f32, "anterior"), (-1.0, "posterior")] {
+                let name = format!("{}_{side_name}", names[bones[c].joint]);
+                let (o, i) = muscle_ends(&bones[p], &bones[c], from_trunk, side, joints.lateral);
+                let attach = |bone: usize, at: Vec3| body.attachment(bone, at);
+                let to_at = |bone: usize, q: Vec3| {
+                    let r = &body.rigids[bone];
+                    (joints.world[r.segment] * r.local_transform()).inverse().transform_point3(q)
+                };
+                let muscle = Muscle::new(
+                    &name,
+                    [attach(p, to_at(p, o[0])), attach(p, to_at(p, o[1]))],
+                    [attach(c, to_at(c, i[0])), attach(c, to_at(c, i[1]))],
+                    1.0,
+                );
+                match fitter.inflate(&body, muscle) {
+                    Ok(m) => muscles.push(m),
+                    Err(reason) => skipped.push(Skipped { item: format!("muscle \"{name}\""), reason }),
+                }
+            }
+        }
+    }
+
+    // The rig file and the report, components in body order.
+    let mut components = Vec::new();
+    let mut rig = RigFile {
+        format: "sinew-rig".into(),
+        version: 1,
+        skin: SkinDef::default(),
+        segments,
+        bones: Vec::new(),
+        stuffing: Vec::new(),
+        muscles: Vec::new(),
+        skin_params: SkinParamsDef::default(),
+        animation: None,
+    };
+    for (r, clearance) in body.rigids.iter().zip(bones.iter().map(|b| b.clearance).chain(stuffs.iter().map(|s| s.3))) {
+        let RigidShape::Ellipsoid(e) = &r.shape else { unreachable!("the fit makes ellipsoids only") };
+        let def = EllipsoidDef {
+            center: e.center.to_array(),
+            radii: e.radii.to_array(),
+            rotation_deg: euler_deg_from_quat(e.rotation),
+        };
+        let segment = names[r.segment].clone();
+        match r.kind {
+            TissueKind::Bone => rig.bones.push(BoneDef {
+                name: r.name.clone(),
+                segment: segment.clone(),
+                ellipsoid: Some(def),
+                mesh: None,
+            }),
+            TissueKind::Stuffing => rig.stuffing.push(StuffingDef { name: r.name.clone(), segment: segment.clone(), ellipsoid: def }),
+        }
+        components.push(ComponentFit {
+            name: r.name.clone(),
+            kind: if r.kind == TissueKind::Bone { "bone" } else { "stuffing" }.into(),
+            segment,
+            bones: None,
+            min_clearance: clearance,
+        });
+    }
+    for (m, clearance) in &muscles {
+        let point = |a: &crate::body::Attachment| AttachDef { bone: body.rigids[a.bone].name.clone(), at: a.at.to_array() };
+        rig.muscles.push(MuscleDef {
+            name: m.name.clone(),
+            origins: [point(&m.origins[0]), point(&m.origins[1])],
+            insertions: [point(&m.insertions[0]), point(&m.insertions[1])],
+            slices: m.slices as u32,
+            ring: m.ring as u32,
+            belly_width: m.belly_width,
+            thickness_ratio: m.thickness_ratio,
+            scale: Some(m.scale.clone()),
+            offset: None,
+            twist_deg: None,
+            volume_exponent: m.volume_exponent,
+        });
+        components.push(ComponentFit {
+            name: m.name.clone(),
+            kind: "muscle".into(),
+            segment: names[m.insertions[0].segment].clone(),
+            bones: Some([body.rigids[m.origins[0].bone].name.clone(), body.rigids[m.insertions[0].bone].name.clone()]),
+            min_clearance: *clearance,
+        });
+    }
+    let report = FitReport {
+        gltf: asset.source.clone(),
+        rig: String::new(),
+        clip: None,
+        fps: None,
+        skin_vertices: skin.vertex_count(),
+        skin_triangles: skin.triangles.len(),
+        extent,
+        margin,
+        segments: rig.segments.len(),
+        bones: rig.bones.len(),
+        stuffing: rig.stuffing.len(),
+        muscles: rig.muscles.len(),
+        rest_rotation_round_trip_deg: round_trip,
+        components,
+        skipped,
+        warnings,
+        seconds: 0.0,
+    };
+    Ok((rig, report))
+}
+
+/// A fitted bone.
+struct BoneFit {
+    joint: usize,
+    name: String,
+    axis: Axis,
+    e: WorldEllipsoid,
+    clearance: f32,
+}
+
+/// A left or right branch of the spine that is long enough to be a leg.
+struct Limb {
+    /// The spine joint it hangs from, and its index along the spine.
+    girdle: usize,
+    spine_index: usize,
+    /// The limb's joints from the branch down.
+    chain: Vec<usize>,
+}
+
+/// Joint `k` of a limb counting its girdle as 0.
+fn limb_joint(limb: &Limb, k: usize) -> usize {
+    if k == 0 {
+        limb.girdle
+    } else {
+        limb.chain[k - 1]
+    }
+}
+
+/// Where a spine joint sits relative to the limbs: behind and at the hind girdle "rump",
+/// between the girdles "barrel", at the front girdle "chest", then "neck" up to the "head" at
+/// the end of the spine. With one girdle (or none) the trunk is "trunk".
+fn spine_role(i: usize, hind: Option<usize>, front: Option<usize>, last: usize) -> &'static str {
+    if i == last && last > 0 {
+        return "head";
+    }
+    match (hind, front) {
+        (Some(h), Some(f)) if h < f => {
+            if i <= h {
+                "rump"
+            } else if i < f {
+                "barrel"
+            } else if i == f {
+                "chest"
+            } else {
+                "neck"
+            }
+        }
+        (Some(g), _) if i > g => "neck",
+        _ => "trunk",
+    }
+}
+
+/// Names roles, numbering the ones that repeat (`neck_1`, `neck_2`, ...) in order.
+fn number_repeats(roles: &[&str]) -> Vec<String> {
+    let mut seen = std::collections::HashMap::new();
+    roles
+        .iter()
+        .map(|r| {
+            let total = roles.iter().filter(|x| *x == r).count();
+            let k = seen.entry(*r).or_insert(0);
+            *k += 1;
+            if total == 1 {
+                r.to_string()
+            } else {
+                format!("{r}_{k}")
+            }
+        })
+        .collect()
+}
+
+/// The world points of a muscle from bone `p` to bone `c` on side `side` (+1 front, -1 back):
+/// origin and insertion centers on the bones' surfaces, facing the side, the origin 35% of the
+/// parent bone back from the joint (or, `from_trunk`, where the spine or a sideways connector
+/// is nearest the limb, facing the child's way), the insertion halfway down the child bone; each
+/// pair spread across the limb by 70% of its bone's radius.
+fn muscle_ends(p: &BoneFit, c: &BoneFit, from_trunk: bool, side: f32, lateral: Vec3) -> ([Vec3; 2], [Vec3; 2]) {
+    let near = p.axis.param_of(c.axis.start).clamp(0.0, 1.0);
+    let u = if from_trunk { near.clamp(0.15, 0.85) } else { (near - 0.35).clamp(0.15, 0.85) };
+    let front_c = c.e.rotation * Vec3::Y;
+    let front_p = if from_trunk { front_c } else { p.e.rotation * Vec3::Y };
+    let (rp, rc) = (p.e.cross_radius(), c.e.cross_radius());
+    let o = p.axis.at(u) + front_p * (side * rp);
+    let i = c.axis.at(0.5) + front_c * (side * rc);
+    let along = (i - o).normalize_or_zero();
+    let mut across = lateral - along * lateral.dot(along);
+    if across.length() < 0.3 {
+        across = front_c.cross(along);
+    }
+    let across = across.normalize_or_zero();
+    (
+        [o - across * (0.7 * rp), o + across * (0.7 * rp)],
+        [i - across * (0.7 * rc), i + across * (0.7 * rc)],
+    )
+}
+
+/// Per component of `body` (bones, stuffing, muscles), the smallest clearance to the skin at
+/// rest of `samples` points on its surface (an ellipsoid) or of its drawn mesh's vertices (a
+/// muscle), positive inside.
+pub fn component_clearances(body: &Body, surface: &SkinSurface, samples: usize) -> Vec<f32> {
+    let rest_world = body.skeleton.rest_world();
+    let unit = surface::sphere_points(samples);
+    let mut out = Vec::with_capacity(body.component_count());
+    for r in &body.rigids {
+        let t = rest_world[r.segment] * r.local_transform();
+        let pts: Vec<Vec3> = match &r.shape {
+            RigidShape::Ellipsoid(_) => unit.iter().map(|&u| t.transform_point3(u)).collect(),
+            RigidShape::Mesh(m) => m.vertices.iter().map(|&v| rest_world[r.segment].transform_point3(v)).collect(),
+        };
+        out.push(surface.min_clearance(&pts, f32::NEG_INFINITY));
+    }
+    let packed = PackedMuscles::new(body);
+    let frames = crate::anchor::rest_slice_frames(body, &packed);
+    for (m, muscle) in body.muscles.iter().enumerate() {
+        let (vertices, _) = drawn_mesh(packed.frames_of(m, &frames), muscle.ring);
+        out.push(surface.min_clearance(&vertices, f32::NEG_INFINITY));
+    }
+    out
+}
+
+/// The angle of the rotation between `a` and `b`, radians, in f64 from chord lengths
+/// (`Quat::angle_between` takes an f32 `acos` of a dot product near 1, which cannot resolve
+/// angles below ~0.04°).
+fn rotation_angle(a: glam::Quat, b: glam::Quat) -> f64 {
+    let (a, b) = (a.as_dquat(), b.as_dquat());
+    let b = if a.dot(b) < 0.0 { -b } else { b };
+    2.0 * glam::DVec4::from(a - b).length().atan2(glam::DVec4::from(a + b).length())
+}
+
+/// The rig's frame rate for a clip: the common key rate of its channels when they sit on one
+/// (24, 25, 30, 48, 50 or 60 per second), so that every glTF key is a rig frame; else 30.
+pub fn clip_fps(clip: &Clip) -> f32 {
+    const RATES: [f32; 6] = [24.0, 25.0, 30.0, 48.0, 50.0, 60.0];
+    RATES
+        .into_iter()
+        .find(|&f| {
+            clip.channels.iter().flat_map(|c| &c.times).all(|&t| {
+                let k = t as f64 * f as f64;
+                (k - k.round()).abs() < 1e-3
+            })
+        })
+        .unwrap_or(30.0)
+}
+
+/// `target` as a path relative to the directory `from` (both must exist), as the rig file
+/// writes it.
+fn relative_reference(from: &Path, target: &Path) -> Result<String> {
+    let from = from.canonicalize().map_err(|e| Error::io(from, e))?;
+    let to = target.canonicalize().map_err(|e| Error::io(target, e))?;
+    let common = from.components().zip(to.components()).take_while(|(a, b)| a == b).count();
+    let rel: PathBuf = if common == 0 {
+        to.clone()
+    } else {
+        let mut rel = PathBuf::new();
+        for _ in from.components().skip(common) {
+            rel.push("..");
+        }
+        for c in to.components().skip(common) {
+            rel.push(c);
+        }
+        rel
+    };
+    rel.to_str().map(str::to_string).ok_or_else(|| {
+        Error::input(target.display().to_string(), "the path is not valid UTF-8, which a rig file cannot name")
+    })
+}
