@@ -14,6 +14,7 @@
 //!    on the CPU reference (`cpu`), which share names, formulas and data layout (`layout`).
 
 pub mod anchor;
+pub mod bench;
 pub mod app;
 pub mod animation;
 pub mod body;

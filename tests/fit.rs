@@ -1,131 +1,330 @@
-use std::path::{Path, PathBuf};
-use sinew::fit;
+//! `sinew fit` on the rigged Quaternius horse (`../shared/data/horse/Horse.gltf`): the rig it
+//! writes loads, its anatomy sits inside the skin, its skeleton and animation reproduce the
+//! glTF's, and it anchors the whole skin. Also the errors a user can run into.
+//!
+//! Independent truths: "inside" is checked twice, by the winding number of `fit::surface` and
+//! by ray parity written here (majority of three rays), on denser samples than the fitter used;
+//! the skeleton and the animation are compared with `GltfAsset::skeleton` / `pose_at` FK, which
+//! `tests/gltf_import.rs` checks against the glTF's own node transforms.
 
-fn horse() -> PathBuf {
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use glam::{Affine3A, DVec3, Vec3};
+use sinew::body::muscle::drawn_mesh;
+use sinew::body::Body;
+use sinew::fit::{self, FitReport, SkinSurface};
+use sinew::import::{self, GltfAsset};
+use sinew::rig::{self, Rig};
+use sinew::Error;
+
+fn horse_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf")
 }
 
-#[test]
-fn explore() {
-    let dir = std::env::temp_dir().join(format!("sinew-fit-explore-{}", std::process::id()));
-    let out = dir.join("horse_rig.json");
-    let t = std::time::Instant::now();
-    let r = fit::fit_gltf(&horse(), Some("Gallop"), &out).unwrap();
-    println!("fit took {:?}", t.elapsed());
-    println!("{}", serde_json::to_string_pretty(&r).unwrap());
-    let rig = sinew::rig::load_rig(&out).unwrap();
-    let (_m, rep) = sinew::anchor::build_model(rig.body.clone(), rig.skin(), rig.params);
-    for c in &rep.components { println!("{:28} {:9} {:5} {:.3}", c.name, c.kind.as_str(), c.vertices, c.max_distance); }
-    println!("failures {} reanchored {} far {:?}", rep.failures.len(), rep.reanchored.len(), rep.far);
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sinew-fit-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
 }
 
-#[test]
-fn explore_inside() {
-    let a = sinew::import::load_gltf(&horse()).unwrap();
-    let skin = a.skin();
-    let s = fit::SkinSurface::new(&skin.positions, &skin.triangles);
-    let sk = a.skeleton();
-    let w = sk.rest_world();
-    println!("skin warnings {:?}", skin.warnings);
-    for (i, seg) in sk.segments.iter().enumerate() {
-        let p = glam::Vec3::from(w[i].translation);
-        println!("{:20} {:.3} winding {:.4} dist {:.3}", seg.name, p, s.winding_number(p.as_dvec3()), s.distance(p));
-    }
-    for y in [2.9f32, 3.0, 3.05, 3.1, 3.2, 3.3] {
-        let p = glam::Vec3::new(0.0, y, 1.656);
-        println!("neck probe {p} winding {:.4} dist {:.3}", s.winding_number(p.as_dvec3()), s.distance(p));
-    }
+/// The horse fitted once with the Gallop, shared by the tests: (rig path, report).
+fn gallop_fit() -> &'static (PathBuf, FitReport) {
+    static FIT: OnceLock<(PathBuf, FitReport)> = OnceLock::new();
+    FIT.get_or_init(|| {
+        let out = temp_dir("gallop").join("rigs").join("horse.rig.json");
+        let report = fit::fit_gltf(&horse_path(), Some("Gallop"), &out).expect("the horse fits");
+        (out, report)
+    })
 }
 
-#[test]
-fn explore_euler() {
-    let a = sinew::import::load_gltf(&horse()).unwrap();
-    let sk = a.skeleton();
-    for s in &sk.segments {
-        let q = s.rest_rotation;
-        let d = sinew::math::euler_deg_from_quat(q);
-        let back = sinew::math::quat_from_euler_deg(d);
-        let (x, y, z) = q.as_dquat().to_euler(glam::EulerRot::XYZ);
-        let d64 = [x.to_degrees() as f32, y.to_degrees() as f32, z.to_degrees() as f32];
-        let back64 = sinew::math::quat_from_euler_deg(d64);
-        println!("{:20} {:?} err32 {:.2e} err64 {:.2e} |q| {}", s.name, d, q.angle_between(back).to_degrees(), q.angle_between(back64).to_degrees(), q.length());
-    }
+fn loaded() -> Rig {
+    rig::load_rig(&gallop_fit().0).expect("the fitted rig loads")
 }
 
-#[test]
-fn explore_picture() {
-    use glam::Vec3;
-    let dir = std::env::temp_dir().join(format!("sinew-fit-pic-{}", std::process::id()));
-    let out = dir.join("horse_rig.json");
-    fit::fit_gltf(&horse(), Some("Gallop"), &out).unwrap();
-    let rig = sinew::rig::load_rig(&out).unwrap();
-    let skin = rig.skin();
-    let body = &rig.body;
-    let w = body.skeleton.rest_world();
-    let unit = fit::surface::sphere_points(800);
+fn asset() -> GltfAsset {
+    import::load_gltf(&horse_path()).expect("Horse.gltf loads")
+}
+
+/// Largest absolute difference of two affine maps (matrix entries and translation).
+fn affine_diff(a: &Affine3A, b: &Affine3A) -> f32 {
+    let m = (a.matrix3 - b.matrix3).to_cols_array().iter().fold(0.0f32, |x, v| x.max(v.abs()));
+    m.max((a.translation - b.translation).abs().max_element())
+}
+
+/// Ray parity written independently of `fit::surface`: crossings of three fixed, unrelated
+/// rays with every triangle (f64), majority vote, so one ray grazing an edge cannot decide.
+fn inside_by_parity(positions: &[Vec3], triangles: &[[u32; 3]], p: Vec3) -> bool {
+    let dirs = [
+        DVec3::new(0.5377, 0.8226, -0.1845).normalize(),
+        DVec3::new(-0.3188, 0.1117, 0.9412).normalize(),
+        DVec3::new(0.7715, -0.5239, 0.3611).normalize(),
+    ];
+    let o = p.as_dvec3();
+    let votes = dirs
+        .iter()
+        .filter(|&&d| {
+            let mut crossings = 0;
+            for t in triangles {
+                let [a, b, c] = t.map(|i| positions[i as usize].as_dvec3());
+                let (e1, e2) = (b - a, c - a);
+                let h = d.cross(e2);
+                let det = e1.dot(h);
+                if det.abs() < 1e-14 {
+                    continue;
+                }
+                let s = o - a;
+                let u = s.dot(h) / det;
+                let q = s.cross(e1);
+                let v = d.dot(q) / det;
+                let t = e2.dot(q) / det;
+                if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 {
+                    crossings += 1;
+                }
+            }
+            crossings % 2 == 1
+        })
+        .count();
+    votes >= 2
+}
+
+/// Every component's test points at rest: `n` points spread over each ellipsoid's surface
+/// plus its six axis tips, and every vertex of every drawn muscle. (name, points)
+fn component_points(body: &Body, n: usize) -> Vec<(String, Vec<Vec3>)> {
+    let world = body.skeleton.rest_world();
+    let golden = std::f32::consts::PI * (3.0 - 5f32.sqrt());
+    let mut unit: Vec<Vec3> = (0..n)
+        .map(|i| {
+            let z = 1.0 - (2 * i + 1) as f32 / n as f32;
+            let r = (1.0 - z * z).sqrt();
+            let phi = golden * i as f32 + 0.5; // a lattice other than the fitter's
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        })
+        .collect();
+    unit.extend([Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z]);
+    let mut out = Vec::new();
+    for r in &body.rigids {
+        let t = world[r.segment] * r.local_transform();
+        out.push((r.name.clone(), unit.iter().map(|&u| t.transform_point3(u)).collect()));
+    }
     let packed = sinew::model::PackedMuscles::new(body);
     let frames = sinew::anchor::rest_slice_frames(body, &packed);
-    for (view, (ax, ay)) in [("side", (2usize, 1usize)), ("front", (0, 1)), ("top", (0, 2))] {
-        let (wd, ht) = (1200u32, 1000u32);
-        let mut img = image::RgbImage::from_pixel(wd, ht, image::Rgb([255, 255, 255]));
-        let proj = |p: Vec3| -> (i64, i64) {
-            let (x, y) = (p[ax], p[ay]);
-            (((x + 3.0) / 7.0 * wd as f32) as i64, (ht as f32 - (y + 0.5) / 6.0 * ht as f32) as i64)
-        };
-        let mut dot = |img: &mut image::RgbImage, p: Vec3, c: [u8; 3]| {
-            let (x, y) = proj(p);
-            if x >= 0 && y >= 0 && x < wd as i64 && y < ht as i64 { img.put_pixel(x as u32, y as u32, image::Rgb(c)); }
-        };
-        for t in &skin.triangles {
-            for e in 0..3 {
-                let (a, b) = (skin.positions[t[e] as usize], skin.positions[t[(e + 1) % 3] as usize]);
-                for k in 0..20 { dot(&mut img, a.lerp(b, k as f32 / 20.0), [190, 190, 190]); }
-            }
+    for (m, muscle) in body.muscles.iter().enumerate() {
+        let (v, _) = drawn_mesh(packed.frames_of(m, &frames), muscle.ring);
+        out.push((muscle.name.clone(), v));
+    }
+    out
+}
+
+#[test]
+fn the_fitted_rig_loads_and_nothing_sticks_out() {
+    let (path, report) = gallop_fit();
+    println!(
+        "fit: {} segments, {} bones, {} stuffing, {} muscles in {:.3} s; skipped {}",
+        report.segments,
+        report.bones,
+        report.stuffing,
+        report.muscles,
+        report.seconds,
+        report.skipped.len()
+    );
+    let rig = loaded();
+    let a = asset();
+
+    // Segments are the glTF joints, by name and parent, in the same order.
+    assert_eq!(report.segments, a.joints.len());
+    assert_eq!(rig.body.skeleton.len(), a.joints.len());
+    for (s, j) in rig.body.skeleton.segments.iter().zip(&a.joints) {
+        assert_eq!(s.name, j.name);
+        assert_eq!(s.parent, j.parent);
+    }
+    // Counts match the file, and the anatomy is a real one: a bone on nearly every joint that
+    // moves skin, stuffing along the spine, muscles on the four legs.
+    assert_eq!(rig.body.bones().len(), report.bones);
+    assert_eq!(rig.body.rigids.len() - rig.body.bone_count, report.stuffing);
+    assert_eq!(rig.body.muscles.len(), report.muscles);
+    assert!(report.bones >= 40, "{}", report.bones);
+    assert!(report.stuffing >= 6, "{}", report.stuffing);
+    assert!(report.muscles >= 16, "{}", report.muscles);
+    for role in ["rump", "barrel", "chest", "head"] {
+        assert!(rig.body.rigids.iter().any(|r| r.name == role), "no {role} stuffing");
+    }
+    assert!(rig.body.rigids.iter().any(|r| r.name.starts_with("neck")));
+    // The XYZ degrees in the file give back the bind rotations.
+    assert!(report.rest_rotation_round_trip_deg < 1e-3, "{}", report.rest_rotation_round_trip_deg);
+
+    // Joints that move no skin are segments without components, and are listed.
+    let weighted: Vec<bool> = (0..a.joints.len())
+        .map(|j| {
+            a.skin_joints.iter().position(|&s| s == j).is_some_and(|k| {
+                (0..a.positions.len()).any(|v| a.influences.of(v).any(|(jj, w)| jj as usize == k && w > 0.0))
+            })
+        })
+        .collect();
+    let unweighted: Vec<&str> =
+        a.joints.iter().zip(&weighted).filter(|(_, w)| !**w).map(|(j, _)| j.name.as_str()).collect();
+    assert_eq!(
+        unweighted,
+        ["AnimalArmature", "Body", "PoleTargetBack.L", "PoleTarget.L", "PoleTargetBack.R", "PoleTarget.R"]
+    );
+    for name in &unweighted {
+        let s = rig.body.skeleton.index_of(name).unwrap();
+        assert!(rig.body.rigids.iter().all(|r| r.segment != s), "{name} holds a component");
+        assert!(report.skipped.iter().any(|k| k.item.contains(name)), "{name} not reported");
+    }
+
+    // The skin is the glTF's welded mesh in its order, with its texture seams.
+    assert_eq!(rig.skin_mesh.positions, a.positions);
+    assert_eq!(rig.skin_mesh.triangles, a.triangles);
+    assert_eq!(rig.skin_mesh.texcoords.len(), a.source_to_vertex.len());
+    // ...referenced relative to the rig file.
+    let reference = rig.source.skin.gltf.as_deref().unwrap();
+    assert!(Path::new(reference).is_relative(), "{reference}");
+    assert_eq!(
+        path.parent().unwrap().join(reference).canonicalize().unwrap(),
+        horse_path().canonicalize().unwrap()
+    );
+    let anim = rig.source.animation.as_ref().unwrap();
+    assert_eq!((anim.gltf.as_deref(), anim.clip.as_deref()), (Some(reference), Some("Gallop")));
+
+    // Nothing sticks out: every point inside by the winding number, confirmed by ray parity,
+    // and no nearer to the skin than the report says (the report's clearances are of coarser
+    // samples, so a denser one may find a hair less).
+    let skin = rig.skin();
+    let surface = SkinSurface::new(&skin.positions, &skin.triangles);
+    let points = component_points(&rig.body, 600);
+    assert_eq!(points.len(), report.components.len());
+    let mut tested = 0;
+    for ((name, pts), c) in points.iter().zip(&report.components) {
+        assert_eq!(name, &c.name);
+        assert!(c.min_clearance >= report.margin, "{name}: {} < margin {}", c.min_clearance, report.margin);
+        for &p in pts {
+            assert!(surface.contains(p), "{name}: {p} is outside the skin");
+            assert!(inside_by_parity(&skin.positions, &skin.triangles, p), "{name}: {p} outside by ray parity");
+            let d = surface.distance(p);
+            assert!(d >= 0.9 * report.margin, "{name}: {p} is {d} from the skin");
+            tested += 1;
         }
-        for r in &body.rigids {
-            let t = w[r.segment] * r.local_transform();
-            let c = if r.kind == sinew::body::TissueKind::Bone { [200, 30, 30] } else { [120, 40, 200] };
-            for &u in &unit { dot(&mut img, t.transform_point3(u), c); }
-        }
-        for (m, muscle) in body.muscles.iter().enumerate() {
-            let (v, tris) = sinew::body::muscle::drawn_mesh(packed.frames_of(m, &frames), muscle.ring);
-            for t in &tris { for e in 0..3 { let (a, b) = (v[t[e] as usize], v[t[(e+1)%3] as usize]); for k in 0..10 { dot(&mut img, a.lerp(b, k as f32/10.0), [20, 140, 40]); } } }
-        }
-        img.save(format!("/tmp/fitx/view_{view}.png")).unwrap();
+    }
+    println!("{tested} points inside the skin");
+    // The ray-parity check is not vacuous: points outside are found outside.
+    let (lo, hi) = sinew::skin::bounding_box(&skin.positions).unwrap();
+    for p in [hi + Vec3::splat(0.1), Vec3::new(0.0, 0.5, 0.0), Vec3::new(0.0, 4.5, 0.0), (lo + hi) * 0.5 - Vec3::Y * 2.0] {
+        assert!(!surface.contains(p) && !inside_by_parity(&skin.positions, &skin.triangles, p), "{p}");
+    }
+
+    // Fast: well under a few seconds in release (about 0.2 s when measured).
+    if !cfg!(debug_assertions) {
+        assert!(report.seconds < 3.0, "fit took {} s", report.seconds);
     }
 }
 
 #[test]
-fn explore_gallop() {
-    use glam::Vec3;
-    let dir = std::env::temp_dir().join(format!("sinew-fit-gal-{}", std::process::id()));
-    let out = dir.join("horse_rig.json");
-    fit::fit_gltf(&horse(), Some("Gallop"), &out).unwrap();
-    let rig = sinew::rig::load_rig(&out).unwrap();
-    let asset = sinew::import::load_gltf(&horse()).unwrap();
-    let (model, _) = sinew::anchor::build_model(rig.body.clone(), rig.skin(), rig.params);
-    let ext = model.skin.extent();
-    let v0 = model.skin.volume(&model.skin.positions);
-    for k in 0..rig.animation.frame_count() {
-        let pose = rig.animation.sample_frame(rig.body.skeleton.len(), k);
-        let input = model.frame_input(&pose);
-        let o = sinew::cpu::frame(&model, &input, None);
-        let pos: Vec<Vec3> = o.positions.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
-        let lbs = sinew::import::lbs::skin_clip(&asset, "Gallop", rig.animation.frame_time(k)).unwrap();
-        let d: Vec<f32> = pos.iter().zip(&lbs).map(|(a, b)| (*a - *b).length()).collect();
-        let mean = d.iter().sum::<f32>() / d.len() as f32;
-        let max = d.iter().cloned().fold(0.0, f32::max);
-        let vol = model.skin.volume(&pos);
-        let vl = model.skin.volume(&lbs);
-        println!("frame {k:2}: vs LBS mean {:.4} max {:.4} (x extent); volume {:+.2}% (LBS {:+.2}%) clamps {} iters {}", mean / ext, max / ext, 100.0 * (vol / v0 - 1.0), 100.0 * (vl / v0 - 1.0), input.clamps.len(), o.relax.iterations);
-        if k == 6 {
-            let (wd, ht) = (1200u32, 1000u32);
-            let mut img = image::RgbImage::from_pixel(wd, ht, image::Rgb([255, 255, 255]));
-            let proj = |p: Vec3| -> (i64, i64) { (((p.z + 3.0) / 7.0 * wd as f32) as i64, (ht as f32 - (p.y + 0.5) / 6.0 * ht as f32) as i64) };
-            for (pts, c) in [(&lbs, [120u8, 120, 255]), (&pos, [200, 30, 30])] {
-                for t in &model.skin.triangles { for e in 0..3 { let (a, b) = (pts[t[e] as usize], pts[t[(e+1)%3] as usize]); for s in 0..20 { let (x, y) = proj(a.lerp(b, s as f32/20.0)); if x>=0&&y>=0&&x<wd as i64&&y<ht as i64 { img.put_pixel(x as u32, y as u32, image::Rgb(c)); } } } }
-            }
-            img.save("/tmp/fitx/gallop6.png").unwrap();
+fn the_rest_skeleton_is_the_gltf_bind_pose() {
+    let rig = loaded();
+    let want = asset().skeleton().rest_world();
+    let got = rig.body.skeleton.rest_world();
+    let worst = got.iter().zip(&want).map(|(g, w)| affine_diff(g, w)).fold(0.0f32, f32::max);
+    println!("rest FK vs GltfAsset::skeleton: {worst:.2e}");
+    assert!(worst <= 1e-5, "{worst}");
+    // Nonzero rest rotations were carried (the comparison is not of identities).
+    assert!(rig.body.skeleton.segments.iter().filter(|s| s.rest_rotation.w.abs() < 0.99).count() > 20);
+}
+
+#[test]
+fn the_animation_plays_the_gallop() {
+    let rig = loaded();
+    let a = asset();
+    let skeleton = a.skeleton();
+    let extent = rig.skin().extent();
+    let anim = &rig.animation;
+    let duration = a.clip_duration("Gallop").unwrap();
+    // The clip's keys are 1/30 s apart: so are the rig's frames, from 0 to the clip's end.
+    assert_eq!(anim.fps, 30.0);
+    assert_eq!(anim.frame_count(), 19);
+    assert!((anim.keys.last().unwrap().time - duration).abs() < 1e-6);
+    let n = rig.body.skeleton.len();
+    let mut worst = 0.0f32;
+    let mut moved = 0.0f32;
+    for k in [0, 3, 7, 10, 14, 18] {
+        let t = anim.frame_time(k);
+        let (got, clamps) = rig.body.skeleton.forward_kinematics(&anim.sample(n, t));
+        assert!(clamps.is_empty(), "frame {k}: {clamps:?}");
+        let (want, _) = skeleton.forward_kinematics(&a.pose_at("Gallop", t).unwrap());
+        for (g, w) in got.iter().zip(&want) {
+            worst = worst.max(affine_diff(g, w));
         }
+        let rest = skeleton.rest_world();
+        moved = moved.max(want.iter().zip(&rest).map(|(w, r)| (w.translation - r.translation).length()).fold(0.0, f32::max));
     }
+    println!("Gallop FK, rig vs pose_at: {:.2e} x extent (joints move up to {moved:.3})", worst / extent);
+    assert!(worst <= 1e-4 * extent, "{worst}");
+    assert!(moved > 0.2, "the clip hardly moves ({moved}): the comparison would be empty");
+}
+
+#[test]
+fn the_fitted_rig_anchors_the_whole_skin() {
+    let rig = loaded();
+    let skin = rig.skin();
+    let vertices = skin.vertex_count();
+    let extent = skin.extent();
+    let t = std::time::Instant::now();
+    let (model, report) = sinew::anchor::build_model(rig.body.clone(), skin, rig.params);
+    println!("anchoring: {:?}, {} reanchored off muscles", t.elapsed(), report.reanchored.len());
+    assert_eq!(report.vertices, vertices);
+    assert_eq!(model.anchors.len(), vertices);
+    assert_eq!(report.components.iter().map(|c| c.vertices).sum::<usize>(), vertices);
+    assert!(report.failures.is_empty(), "{:?}", report.failures);
+    let worst = report.components.iter().map(|c| c.max_distance).fold(0.0f32, f32::max);
+    println!("largest anchor distance {worst:.3} = {:.3} x extent", worst / extent);
+    assert!(worst < 0.2 * extent, "{worst}");
+    assert_eq!(report.far.count, 0);
+    let muscles: Vec<_> = report.components.iter().filter(|c| c.kind.as_str() == "muscle").collect();
+    let held: usize = muscles.iter().map(|c| c.vertices).sum();
+    println!("muscles hold {held} of {vertices} vertices");
+    assert!(held >= vertices / 20, "{held}");
+    assert!(muscles.iter().filter(|c| c.vertices > 0).count() >= muscles.len() / 2);
+}
+
+#[test]
+fn a_fit_without_a_clip_has_no_animation() {
+    let out = temp_dir("noclip").join("horse.json");
+    let report = fit::fit_gltf(&horse_path(), None, &out).unwrap();
+    assert_eq!((report.clip.as_deref(), report.fps), (None, None));
+    let rig = rig::load_rig(&out).unwrap();
+    assert!(rig.source.animation.is_none());
+    assert!(rig.animation.keys.is_empty());
+    assert_eq!(rig.body.component_count(), report.bones + report.stuffing + report.muscles);
+}
+
+#[test]
+fn errors_name_the_file_and_the_clips() {
+    // A missing glTF.
+    let out = temp_dir("errors").join("horse.json");
+    let e = fit::fit_gltf(Path::new("no/such/Horse.gltf"), Some("Gallop"), &out).unwrap_err();
+    assert!(matches!(e, Error::Io { .. }), "{e:?}");
+    assert!(e.to_string().contains("no/such/Horse.gltf"), "{e}");
+    assert_eq!(e.exit_code(), 1);
+    // A clip that does not exist: bad input, and the message lists the ones there are.
+    let e = fit::fit_gltf(&horse_path(), Some("Canter"), &out).unwrap_err();
+    assert!(matches!(e, Error::Input { .. }), "{e:?}");
+    let msg = e.to_string();
+    for want in ["Canter", "Gallop", "Walk", "Idle", "Attack_Kick"] {
+        assert!(msg.contains(want), "{msg}");
+    }
+    assert_eq!(e.exit_code(), 2);
+    assert!(!out.exists(), "no rig is written on error");
+
+    // The rig loader's glTF branch: a missing skin file and a missing clip name the item.
+    let (rig_path, _) = gallop_fit();
+    let mut file = rig::load_rig(rig_path).unwrap().source;
+    file.animation.as_mut().unwrap().clip = Some("Trot".into());
+    let e = rig::build_rig(file.clone(), rig_path).unwrap_err().to_string();
+    assert!(e.contains("animation.clip") && e.contains("Trot") && e.contains("Gallop"), "{e}");
+    file.animation.as_mut().unwrap().clip = None;
+    let e = rig::build_rig(file.clone(), rig_path).unwrap_err().to_string();
+    assert!(e.contains("animation.clip") && e.contains("Gallop"), "{e}");
+    file.skin.gltf = Some("missing.gltf".into());
+    let e = rig::build_rig(file, rig_path).unwrap_err().to_string();
+    assert!(e.contains("skin.gltf") && e.contains("missing.gltf"), "{e}");
 }

@@ -97,9 +97,10 @@ fn icosphere(level: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     (v, f)
 }
 
-/// A sphere of radius `r` at `c` with its exact normals, as vec4 streams.
+/// Positions, normals (vec4 streams) and triangles.
 type Streams = (Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<[u32; 3]>);
 
+/// A sphere of radius `r` at `c` with its exact normals.
 fn sphere(c: Vec3, r: f32) -> Streams {
     let (v, f) = icosphere(4);
     (

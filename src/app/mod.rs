@@ -2,6 +2,7 @@
 
 pub mod backend;
 pub mod commands;
+pub mod conformance;
 pub mod info;
 pub mod job;
 
@@ -82,6 +83,8 @@ pub enum Command {
         rig: Option<PathBuf>,
         #[arg(long)]
         report: Option<PathBuf>,
+        #[arg(long)]
+        force: bool,
     },
     /// The benchmarks of SPEC §9.
     Bench {
@@ -91,6 +94,8 @@ pub enum Command {
         iterations: u32,
         #[arg(long)]
         report: Option<PathBuf>,
+        #[arg(long)]
+        force: bool,
     },
     /// Adapters, backend, limits and features.
     Info,
@@ -109,6 +114,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Deform { rig, frames, out, format, render, report, backend, force } => {
             commands::deform(&rig, frames.as_deref(), out, format, render, report, backend, force)
         }
+        Command::Bench { sizes, iterations, report, force } => crate::bench::run(&sizes, iterations, report.as_deref(), force),
+        Command::Conformance { rig, report, force } => conformance::run(rig.as_deref(), report.as_deref(), force),
         Command::Anchor { rig, report, force } => commands::anchor(&rig, report.as_deref(), force).map(|_| ()),
         other => Err(crate::Error::Runtime(format!("{other:?}: not available in this build yet"))),
     }
