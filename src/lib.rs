@@ -31,6 +31,7 @@ pub mod math;
 pub mod model;
 pub mod output;
 pub mod render;
+pub mod quality;
 pub mod rig;
 pub mod seams;
 pub mod skin;

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use glam::{Affine3A, DVec3, Vec3};
+use rayon::prelude::*;
 use sinew::body::muscle::drawn_mesh;
 use sinew::body::Body;
 use sinew::fit::{self, FitReport, SkinSurface};
@@ -48,7 +49,10 @@ fn asset() -> GltfAsset {
 
 /// Largest absolute difference of two affine maps (matrix entries and translation).
 fn affine_diff(a: &Affine3A, b: &Affine3A) -> f32 {
-    let m = (a.matrix3 - b.matrix3).to_cols_array().iter().fold(0.0f32, |x, v| x.max(v.abs()));
+    let m = (a.matrix3 - b.matrix3)
+        .to_cols_array()
+        .iter()
+        .fold(0.0f32, |x, v| x.max(v.abs()));
     m.max((a.translation - b.translation).abs().max_element())
 }
 
@@ -105,7 +109,10 @@ fn component_points(body: &Body, n: usize) -> Vec<(String, Vec<Vec3>)> {
     let mut out = Vec::new();
     for r in &body.rigids {
         let t = world[r.segment] * r.local_transform();
-        out.push((r.name.clone(), unit.iter().map(|&u| t.transform_point3(u)).collect()));
+        out.push((
+            r.name.clone(),
+            unit.iter().map(|&u| t.transform_point3(u)).collect(),
+        ));
     }
     let packed = sinew::model::PackedMuscles::new(body);
     let frames = sinew::anchor::rest_slice_frames(body, &packed);
@@ -119,6 +126,7 @@ fn component_points(body: &Body, n: usize) -> Vec<(String, Vec<Vec3>)> {
 #[test]
 fn the_fitted_rig_loads_and_nothing_sticks_out() {
     let (path, report) = gallop_fit();
+    print!("{}", report.summary());
     println!(
         "fit: {} segments, {} bones, {} stuffing, {} muscles in {:.3} s; skipped {}",
         report.segments,
@@ -147,45 +155,84 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
     assert!(report.stuffing >= 6, "{}", report.stuffing);
     assert!(report.muscles >= 16, "{}", report.muscles);
     for role in ["rump", "barrel", "chest", "head"] {
-        assert!(rig.body.rigids.iter().any(|r| r.name == role), "no {role} stuffing");
+        assert!(
+            rig.body.rigids.iter().any(|r| r.name == role),
+            "no {role} stuffing"
+        );
     }
     assert!(rig.body.rigids.iter().any(|r| r.name.starts_with("neck")));
     // The XYZ degrees in the file give back the bind rotations.
-    assert!(report.rest_rotation_round_trip_deg < 1e-3, "{}", report.rest_rotation_round_trip_deg);
+    assert!(
+        report.rest_rotation_round_trip_deg < 1e-3,
+        "{}",
+        report.rest_rotation_round_trip_deg
+    );
 
     // Joints that move no skin are segments without components, and are listed.
     let weighted: Vec<bool> = (0..a.joints.len())
         .map(|j| {
             a.skin_joints.iter().position(|&s| s == j).is_some_and(|k| {
-                (0..a.positions.len()).any(|v| a.influences.of(v).any(|(jj, w)| jj as usize == k && w > 0.0))
+                (0..a.positions.len()).any(|v| {
+                    a.influences
+                        .of(v)
+                        .any(|(jj, w)| jj as usize == k && w > 0.0)
+                })
             })
         })
         .collect();
-    let unweighted: Vec<&str> =
-        a.joints.iter().zip(&weighted).filter(|(_, w)| !**w).map(|(j, _)| j.name.as_str()).collect();
+    let unweighted: Vec<&str> = a
+        .joints
+        .iter()
+        .zip(&weighted)
+        .filter(|(_, w)| !**w)
+        .map(|(j, _)| j.name.as_str())
+        .collect();
     assert_eq!(
         unweighted,
-        ["AnimalArmature", "Body", "PoleTargetBack.L", "PoleTarget.L", "PoleTargetBack.R", "PoleTarget.R"]
+        [
+            "AnimalArmature",
+            "Body",
+            "PoleTargetBack.L",
+            "PoleTarget.L",
+            "PoleTargetBack.R",
+            "PoleTarget.R"
+        ]
     );
     for name in &unweighted {
         let s = rig.body.skeleton.index_of(name).unwrap();
-        assert!(rig.body.rigids.iter().all(|r| r.segment != s), "{name} holds a component");
-        assert!(report.skipped.iter().any(|k| k.item.contains(name)), "{name} not reported");
+        assert!(
+            rig.body.rigids.iter().all(|r| r.segment != s),
+            "{name} holds a component"
+        );
+        assert!(
+            report.skipped.iter().any(|k| k.item.contains(name)),
+            "{name} not reported"
+        );
     }
 
     // The skin is the glTF's welded mesh in its order, with its texture seams.
     assert_eq!(rig.skin_mesh.positions, a.positions);
     assert_eq!(rig.skin_mesh.triangles, a.triangles);
-    assert_eq!(rig.skin_mesh.texcoords.len(), a.source_to_vertex.len());
+    assert!(
+        a.source_texcoords.is_none() && rig.skin_mesh.texcoords.is_empty(),
+        "the horse has no TEXCOORD_0"
+    );
     // ...referenced relative to the rig file.
     let reference = rig.source.skin.gltf.as_deref().unwrap();
     assert!(Path::new(reference).is_relative(), "{reference}");
     assert_eq!(
-        path.parent().unwrap().join(reference).canonicalize().unwrap(),
+        path.parent()
+            .unwrap()
+            .join(reference)
+            .canonicalize()
+            .unwrap(),
         horse_path().canonicalize().unwrap()
     );
     let anim = rig.source.animation.as_ref().unwrap();
-    assert_eq!((anim.gltf.as_deref(), anim.clip.as_deref()), (Some(reference), Some("Gallop")));
+    assert_eq!(
+        (anim.gltf.as_deref(), anim.clip.as_deref()),
+        (Some(reference), Some("Gallop"))
+    );
 
     // Nothing sticks out: every point inside by the winding number, confirmed by ray parity,
     // and no nearer to the skin than the report says (the report's clearances are of coarser
@@ -197,20 +244,44 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
     let mut tested = 0;
     for ((name, pts), c) in points.iter().zip(&report.components) {
         assert_eq!(name, &c.name);
-        assert!(c.min_clearance >= report.margin, "{name}: {} < margin {}", c.min_clearance, report.margin);
-        for &p in pts {
-            assert!(surface.contains(p), "{name}: {p} is outside the skin");
-            assert!(inside_by_parity(&skin.positions, &skin.triangles, p), "{name}: {p} outside by ray parity");
-            let d = surface.distance(p);
-            assert!(d >= 0.9 * report.margin, "{name}: {p} is {d} from the skin");
-            tested += 1;
-        }
+        assert!(
+            c.min_clearance >= report.margin,
+            "{name}: {} < margin {}",
+            c.min_clearance,
+            report.margin
+        );
+        // (Points in parallel: three rays over every triangle for every point add up.)
+        let outside: Vec<String> = pts
+            .par_iter()
+            .filter_map(|&p| {
+                let d = surface.distance(p);
+                if !surface.contains(p) {
+                    Some(format!("{p} is outside the skin"))
+                } else if !inside_by_parity(&skin.positions, &skin.triangles, p) {
+                    Some(format!("{p} is outside by ray parity"))
+                } else if d < 0.9 * report.margin {
+                    Some(format!("{p} is {d} from the skin"))
+                } else {
+                    None
+                }
+            })
+            .collect();
+        assert!(outside.is_empty(), "{name}: {outside:?}");
+        tested += pts.len();
     }
     println!("{tested} points inside the skin");
     // The ray-parity check is not vacuous: points outside are found outside.
     let (lo, hi) = sinew::skin::bounding_box(&skin.positions).unwrap();
-    for p in [hi + Vec3::splat(0.1), Vec3::new(0.0, 0.5, 0.0), Vec3::new(0.0, 4.5, 0.0), (lo + hi) * 0.5 - Vec3::Y * 2.0] {
-        assert!(!surface.contains(p) && !inside_by_parity(&skin.positions, &skin.triangles, p), "{p}");
+    for p in [
+        hi + Vec3::splat(0.1),
+        Vec3::new(0.0, 0.5, 0.0),
+        Vec3::new(0.0, 4.5, 0.0),
+        (lo + hi) * 0.5 - Vec3::Y * 2.0,
+    ] {
+        assert!(
+            !surface.contains(p) && !inside_by_parity(&skin.positions, &skin.triangles, p),
+            "{p}"
+        );
     }
 
     // Fast: well under a few seconds in release (about 0.2 s when measured).
@@ -224,11 +295,23 @@ fn the_rest_skeleton_is_the_gltf_bind_pose() {
     let rig = loaded();
     let want = asset().skeleton().rest_world();
     let got = rig.body.skeleton.rest_world();
-    let worst = got.iter().zip(&want).map(|(g, w)| affine_diff(g, w)).fold(0.0f32, f32::max);
+    let worst = got
+        .iter()
+        .zip(&want)
+        .map(|(g, w)| affine_diff(g, w))
+        .fold(0.0f32, f32::max);
     println!("rest FK vs GltfAsset::skeleton: {worst:.2e}");
     assert!(worst <= 1e-5, "{worst}");
     // Nonzero rest rotations were carried (the comparison is not of identities).
-    assert!(rig.body.skeleton.segments.iter().filter(|s| s.rest_rotation.w.abs() < 0.99).count() > 20);
+    assert!(
+        rig.body
+            .skeleton
+            .segments
+            .iter()
+            .filter(|s| s.rest_rotation.w.abs() < 0.99)
+            .count()
+            > 20
+    );
 }
 
 #[test]
@@ -255,11 +338,22 @@ fn the_animation_plays_the_gallop() {
             worst = worst.max(affine_diff(g, w));
         }
         let rest = skeleton.rest_world();
-        moved = moved.max(want.iter().zip(&rest).map(|(w, r)| (w.translation - r.translation).length()).fold(0.0, f32::max));
+        moved = moved.max(
+            want.iter()
+                .zip(&rest)
+                .map(|(w, r)| (w.translation - r.translation).length())
+                .fold(0.0, f32::max),
+        );
     }
-    println!("Gallop FK, rig vs pose_at: {:.2e} x extent (joints move up to {moved:.3})", worst / extent);
+    println!(
+        "Gallop FK, rig vs pose_at: {:.2e} x extent (joints move up to {moved:.3})",
+        worst / extent
+    );
     assert!(worst <= 1e-4 * extent, "{worst}");
-    assert!(moved > 0.2, "the clip hardly moves ({moved}): the comparison would be empty");
+    assert!(
+        moved > 0.2,
+        "the clip hardly moves ({moved}): the comparison would be empty"
+    );
 }
 
 #[test]
@@ -270,16 +364,34 @@ fn the_fitted_rig_anchors_the_whole_skin() {
     let extent = skin.extent();
     let t = std::time::Instant::now();
     let (model, report) = sinew::anchor::build_model(rig.body.clone(), skin, rig.params);
-    println!("anchoring: {:?}, {} reanchored off muscles", t.elapsed(), report.reanchored.len());
+    println!(
+        "anchoring: {:?}, {} reanchored off muscles",
+        t.elapsed(),
+        report.reanchored.len()
+    );
     assert_eq!(report.vertices, vertices);
     assert_eq!(model.anchors.len(), vertices);
-    assert_eq!(report.components.iter().map(|c| c.vertices).sum::<usize>(), vertices);
+    assert_eq!(
+        report.components.iter().map(|c| c.vertices).sum::<usize>(),
+        vertices
+    );
     assert!(report.failures.is_empty(), "{:?}", report.failures);
-    let worst = report.components.iter().map(|c| c.max_distance).fold(0.0f32, f32::max);
-    println!("largest anchor distance {worst:.3} = {:.3} x extent", worst / extent);
+    let worst = report
+        .components
+        .iter()
+        .map(|c| c.max_distance)
+        .fold(0.0f32, f32::max);
+    println!(
+        "largest anchor distance {worst:.3} = {:.3} x extent",
+        worst / extent
+    );
     assert!(worst < 0.2 * extent, "{worst}");
     assert_eq!(report.far.count, 0);
-    let muscles: Vec<_> = report.components.iter().filter(|c| c.kind.as_str() == "muscle").collect();
+    let muscles: Vec<_> = report
+        .components
+        .iter()
+        .filter(|c| c.kind.as_str() == "muscle")
+        .collect();
     let held: usize = muscles.iter().map(|c| c.vertices).sum();
     println!("muscles hold {held} of {vertices} vertices");
     assert!(held >= vertices / 20, "{held}");
@@ -294,7 +406,10 @@ fn a_fit_without_a_clip_has_no_animation() {
     let rig = rig::load_rig(&out).unwrap();
     assert!(rig.source.animation.is_none());
     assert!(rig.animation.keys.is_empty());
-    assert_eq!(rig.body.component_count(), report.bones + report.stuffing + report.muscles);
+    assert_eq!(
+        rig.body.component_count(),
+        report.bones + report.stuffing + report.muscles
+    );
 }
 
 #[test]
@@ -319,12 +434,74 @@ fn errors_name_the_file_and_the_clips() {
     let (rig_path, _) = gallop_fit();
     let mut file = rig::load_rig(rig_path).unwrap().source;
     file.animation.as_mut().unwrap().clip = Some("Trot".into());
-    let e = rig::build_rig(file.clone(), rig_path).unwrap_err().to_string();
-    assert!(e.contains("animation.clip") && e.contains("Trot") && e.contains("Gallop"), "{e}");
+    let e = rig::build_rig(file.clone(), rig_path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("animation.clip") && e.contains("Trot") && e.contains("Gallop"),
+        "{e}"
+    );
     file.animation.as_mut().unwrap().clip = None;
-    let e = rig::build_rig(file.clone(), rig_path).unwrap_err().to_string();
+    let e = rig::build_rig(file.clone(), rig_path)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("animation.clip") && e.contains("Gallop"), "{e}");
     file.skin.gltf = Some("missing.gltf".into());
     let e = rig::build_rig(file, rig_path).unwrap_err().to_string();
     assert!(e.contains("skin.gltf") && e.contains("missing.gltf"), "{e}");
+}
+
+#[test]
+fn a_textured_gltf_skin_keeps_its_seams() {
+    // The horse with a TEXCOORD_0 on every primitive (the x, y of its normals, read through a
+    // strided view), so that welded vertices on hard edges carry several coordinates.
+    let mut j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(horse_path()).unwrap()).unwrap();
+    let n_prims = j["meshes"][0]["primitives"].as_array().unwrap().len();
+    for p in 0..n_prims {
+        let normal = j["meshes"][0]["primitives"][p]["attributes"]["NORMAL"]
+            .as_u64()
+            .unwrap() as usize;
+        let acc = j["accessors"][normal].clone();
+        let mut view = j["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize].clone();
+        view["byteStride"] = 12.into();
+        view.as_object_mut().unwrap().remove("target");
+        let views = j["bufferViews"].as_array_mut().unwrap();
+        views.push(view);
+        let view_index = views.len() - 1;
+        let accessors = j["accessors"].as_array_mut().unwrap();
+        accessors.push(serde_json::json!({
+            "bufferView": view_index, "byteOffset": acc.get("byteOffset").cloned().unwrap_or(0.into()),
+            "componentType": 5126, "count": acc["count"], "type": "VEC2"
+        }));
+        j["meshes"][0]["primitives"][p]["attributes"]["TEXCOORD_0"] = (accessors.len() - 1).into();
+    }
+    let dir = temp_dir("uv");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("uv.gltf"), serde_json::to_vec(&j).unwrap()).unwrap();
+    let rig_text = r#"{ "format": "sinew-rig", "version": 1, "skin": { "gltf": "uv.gltf" },
+        "segments": [ { "name": "root" } ],
+        "bones": [ { "name": "b", "segment": "root", "ellipsoid": { "center": [0, 2.5, 0], "radii": [0.3, 0.3, 1] } } ] }"#;
+    std::fs::write(dir.join("rig.json"), rig_text).unwrap();
+    let rig = rig::load_rig(&dir.join("rig.json")).unwrap();
+    let a = import::load_gltf(&dir.join("uv.gltf")).unwrap();
+    let uv = a.source_texcoords.as_ref().unwrap();
+    let mesh = &rig.skin_mesh;
+    assert_eq!(mesh.positions, a.positions);
+    assert_eq!(mesh.triangles.len(), a.source_triangles.len());
+    // Every corner: the welded vertex of its source vertex, with that source vertex's own
+    // texture coordinates (not its welded vertex's first occurrence's).
+    let mut seam_corners = 0;
+    for (t, src) in a.source_triangles.iter().enumerate() {
+        for (c, &s) in src.iter().enumerate() {
+            let s = s as usize;
+            assert_eq!(mesh.triangles[t][c], a.source_to_vertex[s]);
+            assert_eq!(mesh.texcoords[mesh.texcoord_indices[t][c] as usize], uv[s]);
+            if a.texcoords.as_ref().unwrap()[a.source_to_vertex[s] as usize] != uv[s] {
+                seam_corners += 1;
+            }
+        }
+    }
+    assert!(seam_corners > 0, "the test skin has no seams");
+    let _ = std::fs::remove_dir_all(&dir);
 }

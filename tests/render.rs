@@ -807,7 +807,12 @@ fn gif_decodes_to_its_frames_and_loops_forever() {
 
     // Large frames are scaled down to GIF_MAX_SIDE on their longer side.
     let big: Vec<RgbaImage> = (0..2).map(|k| solid(960, 720, colors[k])).collect();
+    let t = std::time::Instant::now();
     render::write_gif(&path, &big, 24.0).unwrap();
+    eprintln!(
+        "GIF of 2 frames 960x720 (scaled to 480x360): {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
     let decoded =
         image::codecs::gif::GifDecoder::new(std::io::Cursor::new(std::fs::read(&path).unwrap()))
             .unwrap()
@@ -932,6 +937,33 @@ fn the_creature_at_rest_hides_its_anatomy_and_shows_it_through_the_skin() {
         pictures.push(r.render_anatomy(Some(&mesh), &anatomy).unwrap());
     }
     let skin_only = r.render_skin(&mesh).unwrap();
+    // For the record: what a default-size picture costs on this adapter.
+    let mut full = Renderer::new(ctx(), render::DEFAULT_WIDTH, render::DEFAULT_HEIGHT).unwrap();
+    full.frame_points(&skin.positions, Camera::THREE_QUARTER);
+    let t = std::time::Instant::now();
+    full.render_skin(&mesh).unwrap();
+    let skin_ms = t.elapsed().as_secs_f64() * 1e3;
+    let (rest_world, _) = body
+        .skeleton
+        .forward_kinematics(&Pose::rest(body.skeleton.len()));
+    let mut rest_slices = vec![SliceFrame::default(); packed.slices.len()];
+    sinew::cpu::slice_frames(
+        &FrameInput::from_segment_world(body, &rest_world, Vec::new()).segment_world,
+        &packed.muscles,
+        &packed.slices,
+        &mut rest_slices,
+    );
+    let anatomy = AnatomyMeshes::from_body(body, &rest_world, &rest_slices, &packed).unwrap();
+    let t = std::time::Instant::now();
+    full.render_anatomy(Some(&mesh), &anatomy).unwrap();
+    eprintln!(
+        "{}x{} at {} samples: skin {skin_ms:.1} ms, anatomy + skin {:.1} ms ({} skin triangles)",
+        full.width(),
+        full.height(),
+        full.samples(),
+        t.elapsed().as_secs_f64() * 1e3,
+        skin.triangles.len()
+    );
     keep("creature_skin", &skin_only);
     if let Some(dir) = std::env::var_os("SINEW_TEST_PICTURES") {
         let dir = PathBuf::from(dir);

@@ -770,15 +770,16 @@ rejects!(
     |v| v["bones"][2]["mesh"]["obj"] = json!(""),
     "rig.json: bones[2].mesh.obj: the file name is empty"
 );
+// glTF skins and clips load (tests/fit.rs); a missing file is bad input at the item naming it.
 rejects!(
-    gltf_skin_not_yet,
+    missing_gltf_skin_file,
     |v| v["skin"] = json!({"gltf": "Horse.gltf"}),
-    "rig.json: skin.gltf: glTF skins are not supported yet"
+    "rig.json: skin.gltf: "
 );
 rejects!(
-    gltf_animation_not_yet,
+    missing_gltf_animation_file,
     |v| v["animation"] = json!({"gltf": "Horse.gltf", "clip": "Gallop"}),
-    "rig.json: animation.gltf: glTF animation clips are not supported yet"
+    "rig.json: animation.gltf: "
 );
 
 #[test]

@@ -42,7 +42,7 @@ impl<'m> Deformer<'m> {
     pub fn new(model: &'m Model, choice: BackendChoice) -> Result<Deformer<'m>> {
         match choice {
             BackendChoice::Cpu => Ok(Deformer::Cpu { model }),
-            BackendChoice::Gpu => Self::gpu(model),
+            BackendChoice::Gpu => Self::open_gpu(model),
             BackendChoice::Auto => match GpuContext::new() {
                 Ok(ctx) => {
                     let engine = Engine::new(&ctx, model)?;
@@ -56,7 +56,7 @@ impl<'m> Deformer<'m> {
         }
     }
 
-    fn gpu(model: &'m Model) -> Result<Deformer<'m>> {
+    fn open_gpu(model: &'m Model) -> Result<Deformer<'m>> {
         let ctx = GpuContext::new()?;
         let engine = Engine::new(&ctx, model)?;
         Ok(Deformer::Gpu { model, engine: Box::new(engine), ctx })
@@ -74,6 +74,14 @@ impl<'m> Deformer<'m> {
         match self {
             Deformer::Cpu { .. } => format!("CPU reference ({} threads)", rayon::current_num_threads()),
             Deformer::Gpu { ctx, .. } => ctx.summary().to_string(),
+        }
+    }
+
+    /// The device and engine, when deforming on the GPU.
+    pub fn gpu(&self) -> Option<(&GpuContext, &Engine)> {
+        match self {
+            Deformer::Gpu { ctx, engine, .. } => Some((ctx, engine)),
+            Deformer::Cpu { .. } => None,
         }
     }
 

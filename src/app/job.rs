@@ -31,6 +31,8 @@ pub struct Job<'a> {
     pub frames: Range<usize>,
     pub out: PathBuf,
     pub format: OutputFormat,
+    /// Also write `frames/NNNN.obj` when the format is glTF (the demo writes both).
+    pub also_obj: bool,
     pub render: bool,
     pub report: Option<PathBuf>,
     pub backend: BackendChoice,
@@ -121,6 +123,27 @@ pub fn run(job: &Job) -> Result<RunReport> {
     let rest_volume = volume(model, &model.rest_positions);
     let source_to_vertex = &model.skin.source_to_vertex;
 
+    // Pictures on the engine's device (its output buffers drawn in place), or on any adapter
+    // for the CPU backend; without one, say so and go on without pictures.
+    let mut pictures = if job.render {
+        let ctx = match deformer.gpu() {
+            Some((ctx, _)) => Some(ctx.clone()),
+            None => match crate::gpu::GpuContext::new() {
+                Ok(c) => Some(c),
+                Err(e) => {
+                    eprintln!("sinew: no adapter to render pictures with ({e}); writing no pictures");
+                    None
+                }
+            },
+        };
+        match ctx {
+            Some(ctx) => Some(super::pictures::Pictures::new(&ctx, &job.out, &model.rest_positions)?),
+            None => None,
+        }
+    } else {
+        None
+    };
+
     let bar = progress_bar(job.frames.len() as u64);
     let mut reports = Vec::new();
     let mut kept: Vec<(Vec<[f32; 3]>, Vec<[f32; 3]>)> = Vec::new();
@@ -129,12 +152,22 @@ pub fn run(job: &Job) -> Result<RunReport> {
         let input = model.frame_input(&pose);
         let d = deformer.frame(&input)?;
         let stats = frame_stats(model, rest_volume, &d.positions, &d.anchors);
+        if let Some(pictures) = pictures.as_mut() {
+            let mut frames = vec![crate::layout::SliceFrame::default(); model.packed.slices.len()];
+            crate::cpu::slice_frames(&input.segment_world, &model.packed.muscles, &model.packed.slices, &mut frames);
+            let anatomy = crate::render::AnatomyMeshes::from_frame(model, &input, &frames)?;
+            let skin = match deformer.gpu() {
+                Some((_, engine)) => crate::render::SkinMesh::engine(engine, &model.skin.triangles),
+                None => crate::render::SkinMesh::cpu(&d.positions, &d.normals, &model.skin.triangles),
+            };
+            pictures.add(k, &skin, &anatomy)?;
+        }
 
         // Back to the input file's vertex order: welded duplicates share a position.
         let positions: Vec<Vec3> = source_to_vertex.iter().map(|&v| xyz(&d.positions[v as usize])).collect();
         let normals: Vec<Vec3> = source_to_vertex.iter().map(|&v| xyz(&d.normals[v as usize])).collect();
         match job.format {
-            OutputFormat::Obj => {
+            _ if job.format == OutputFormat::Obj || job.also_obj => {
                 let path = frames_dir.join(format!("{k:04}.obj"));
                 if !job.force && path.exists() {
                     return Err(Error::input(path.display().to_string(), "already exists; pass --force to replace the outputs"));
@@ -142,7 +175,7 @@ pub fn run(job: &Job) -> Result<RunReport> {
                 std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
                 crate::io::obj::write_obj(&path, &positions, &normals, job.mesh)?;
             }
-            OutputFormat::Gltf => {}
+            _ => {}
         }
         if job.format == OutputFormat::Gltf || job.render {
             kept.push((positions.iter().map(|p| p.to_array()).collect(), normals.iter().map(|p| p.to_array()).collect()));
@@ -160,6 +193,9 @@ pub fn run(job: &Job) -> Result<RunReport> {
     }
     bar.finish_and_clear();
 
+    if let Some(pictures) = pictures {
+        pictures.finish(&job.out, job.animation.fps)?;
+    }
     if job.format == OutputFormat::Gltf {
         write_glb(&job.out.join("animation.glb"), model, job.mesh, &kept, job.animation.fps, job.force)?;
     }

@@ -5,6 +5,7 @@ pub mod commands;
 pub mod conformance;
 pub mod info;
 pub mod job;
+pub mod pictures;
 
 use std::path::PathBuf;
 

@@ -1,9 +1,702 @@
-//! `sinew bench` (SPEC §9). (Being written.)
+//! `sinew bench` (SPEC §9): how fast the deformer runs on this machine, as ratios measured in
+//! one run.
+//!
+//! Absolute times on a shared machine drift (ENVIRONMENT.md: up to 2x between runs), so every
+//! figure that matters is a ratio of two things measured minutes apart in the same process:
+//!
+//! - B0: the adapter, and STREAM copy/triad bandwidth ([`stream`]), the denominator of
+//!   "how close to the machine's limit";
+//! - B1: relaxation throughput, vertex-iterations per second, on the CPU reference (all cores)
+//!   and on the GPU, at each size; effective GB/s = bytes per vertex-iteration x rate, with the
+//!   bytes counted from the actual layout ([`bytes_per_vertex_iteration`]);
+//! - B2: µs per dispatch and per submit, on a tiny mesh;
+//! - B3: a whole frame (slice frames, forward map, N iterations, normals), with and without
+//!   read-back, at the paper's size (~2k vertices) and at each creature size;
+//! - B4: anchoring time (`try_build_model`) at each creature size;
+//! - B5: scaling, the time per vertex-iteration from the smallest size to the largest.
+//!
+//! Each size runs on two skins ([`meshes`]): the horse subdivided (relaxation only: the horse
+//! has no anatomy here, so its anchors are a smooth displacement of its rest shape) and the
+//! built-in creature polygonized at that resolution (everything, from a trot pose). Every
+//! timing is the best of several repetitions after one warm-up.
+
+pub mod meshes;
+pub mod stream;
 
 use std::path::Path;
+use std::time::Instant;
 
+use serde::Serialize;
+
+use crate::anchor::try_build_model;
+use crate::creature::Creature;
 use crate::error::{Error, Result};
+use crate::gpu::{AdapterSummary, Engine, GpuContext, RelaxRun};
+use crate::layout::VertexAnchor;
+use crate::model::{FrameInput, Model, PackedMuscles, SkinParams};
+use crate::skin::Skin;
 
-pub fn run(_sizes: &str, _iterations: u32, _report: Option<&Path>, _force: bool) -> Result<()> {
-    Err(Error::Runtime("sinew bench: not built yet".into()))
+/// Vertex-iterations each CPU or GPU throughput measurement aims to cover (repetitions are
+/// chosen to reach it, between [`MIN_REPEATS`] and [`MAX_REPEATS`]).
+const WORK_PER_MEASUREMENT: f64 = 48e6;
+const MIN_REPEATS: u32 = 2;
+const MAX_REPEATS: u32 = 10;
+/// Repetitions of the small, fast measurements (B2, B3 at the paper's size).
+const SMALL_REPEATS: u32 = 30;
+/// The paper's skin size (Schneider & Wilhelms' horse had about this many vertices).
+const PAPER_VERTICES: usize = 2_000;
+
+/// `sinew bench --report FILE`. Field names follow SPEC §9.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    pub date_utc: String,
+    pub machine: Machine,
+    /// `null` when there is no adapter (then every `gpu_*` figure is `null` too).
+    pub adapter: Option<AdapterSummary>,
+    pub adapter_error: Option<String>,
+    pub stream_copy_gbs: f64,
+    pub stream_triad_gbs: f64,
+    pub stream_elements: usize,
+    /// How `bytes_per_vertex_iteration` is counted.
+    pub bytes_note: String,
+    pub workgroup_size: u32,
+    pub trusted_shaders: bool,
+    pub overhead: Option<Overhead>,
+    pub paper_frame: Option<FrameTimes>,
+    pub sizes: Vec<SizeReport>,
+    pub scaling: Vec<Scaling>,
+    pub targets: Vec<Target>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Machine {
+    pub cpu: String,
+    pub threads: usize,
+    /// `/proc/loadavg` before and after: a busy machine is said so.
+    pub load_before: String,
+    pub load_after: String,
+}
+
+/// B2.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Overhead {
+    pub vertices: usize,
+    /// Extra time per relax dispatch inside one pass (the kernel on `vertices` included).
+    pub dispatch_us: f64,
+    /// An empty submit and a wait for it.
+    pub submit_us: f64,
+}
+
+/// B3 at one size.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct FrameTimes {
+    pub vertices: usize,
+    pub iterations: u32,
+    pub frame_ms_gpu: Option<f64>,
+    pub frame_ms_gpu_readback: Option<f64>,
+    pub frame_ms_cpu: f64,
+}
+
+/// One size on one skin.
+#[derive(Clone, Debug, Serialize)]
+pub struct SizeReport {
+    /// The size asked for (`--sizes`).
+    pub size: String,
+    /// "horse, midpoint-subdivided N times" or "creature, resolution N".
+    pub source: String,
+    pub vertices: usize,
+    pub springs: usize,
+    pub iterations: u32,
+    pub bytes_per_vertex_iteration: f64,
+    pub cpu_vertex_iterations_per_s: f64,
+    pub gpu_vertex_iterations_per_s: Option<f64>,
+    pub cpu_effective_gbs: f64,
+    pub gpu_effective_gbs: Option<f64>,
+    pub cpu_over_stream: f64,
+    pub gpu_over_stream: Option<f64>,
+    pub gpu_over_cpu: Option<f64>,
+    pub cpu_ns_per_vertex_iteration: f64,
+    pub gpu_ns_per_vertex_iteration: Option<f64>,
+    /// Why the GPU figures are missing, when they are (no adapter, a binding too small).
+    pub gpu_note: Option<String>,
+    pub frame_ms_gpu: Option<f64>,
+    pub frame_ms_gpu_readback: Option<f64>,
+    pub frame_ms_cpu: Option<f64>,
+    /// `try_build_model` (anchoring and packing) on the creature; `null` for the horse.
+    pub anchoring_s: Option<f64>,
+    pub build_s: f64,
+}
+
+/// B5 for one skin and backend: ns per vertex-iteration from the smallest size to the largest.
+#[derive(Clone, Debug, Serialize)]
+pub struct Scaling {
+    pub source: String,
+    pub backend: String,
+    pub vertices: Vec<usize>,
+    pub ns_per_vertex_iteration: Vec<f64>,
+    /// Largest |t / t_smallest - 1|.
+    pub max_deviation: f64,
+}
+
+/// One target of issue 6 and what this run measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct Target {
+    pub name: String,
+    pub goal: String,
+    pub measured: Option<f64>,
+    pub met: Option<bool>,
+}
+
+/// Parses `64k,256k,1m,4m` (suffixes k = 1e3, m = 1e6, case-insensitive; plain numbers too).
+pub fn parse_sizes(text: &str) -> Result<Vec<(String, usize)>> {
+    let mut out = Vec::new();
+    for part in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let lower = part.to_ascii_lowercase();
+        let (digits, mul) = match lower.as_bytes().last() {
+            Some(b'k') => (&lower[..lower.len() - 1], 1_000.0),
+            Some(b'm') => (&lower[..lower.len() - 1], 1_000_000.0),
+            _ => (&lower[..], 1.0),
+        };
+        let n: f64 = digits
+            .parse()
+            .map_err(|_| Error::input("--sizes", format!("{part:?} is not a size like 64k or 1m")))?;
+        let v = (n * mul).round();
+        if !(v >= 1_000.0 && v <= crate::creature::MAX_RESOLUTION as f64) {
+            return Err(Error::input(
+                "--sizes",
+                format!("{part} is outside [1k, {}]", crate::creature::MAX_RESOLUTION),
+            ));
+        }
+        out.push((part.to_string(), v as usize));
+    }
+    if out.is_empty() {
+        return Err(Error::input("--sizes", "no size given"));
+    }
+    Ok(out)
+}
+
+/// Bytes one vertex-iteration of relax must move, counted from the layout: `x_i`, `A_i` and
+/// `x_i'` (16 each), one CSR offset (4; `offsets[i+1]` is the next vertex's `offsets[i]`), and
+/// the vertex's springs (12 each). A neighbour's `x_j` is counted once, as part of the `x`
+/// stream (it is reused from cache when the vertex order is local); the write-allocate read of
+/// `x_i'` is not counted, as STREAM does not count it.
+pub fn bytes_per_vertex_iteration(model: &Model) -> f64 {
+    let v = model.vertex_count().max(1) as f64;
+    let springs = model.springs.len() as f64 * std::mem::size_of::<crate::layout::Spring>() as f64;
+    16.0 + 16.0 + 4.0 + 16.0 + springs / v
+}
+
+const BYTES_NOTE: &str = "per vertex-iteration: x_i 16 + A_i 16 + x_i' 16 + CSR offset 4 + 12 per spring (neighbour u32, rest length f32, stiffness f32); neighbours' x_j counted once as part of the x stream (cache reuse), no write-allocate (as STREAM)";
+
+/// Runs the benchmarks and prints a table; writes the report when asked.
+pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> Result<()> {
+    let sizes = parse_sizes(sizes)?;
+    if iterations == 0 {
+        return Err(Error::input("--iterations", "must be at least 1"));
+    }
+    if let Some(path) = report {
+        if !force && path.exists() {
+            return Err(Error::input(path.display().to_string(), "already exists; pass --force to replace it"));
+        }
+    }
+    let load_before = loadavg();
+    let threads = rayon::current_num_threads();
+    eprintln!("sinew bench: {threads} threads, load {load_before}");
+
+    // B0.
+    let (ctx, adapter_error) = match GpuContext::new() {
+        Ok(c) => (Some(c), None),
+        Err(e) => {
+            eprintln!("sinew bench: no GPU adapter, CPU figures only ({e})");
+            (None, Some(e.to_string()))
+        }
+    };
+    if let Some(c) = &ctx {
+        eprintln!("adapter: {}", c.summary());
+    }
+    let s = stream::measure(stream::STREAM_ELEMENTS, 5);
+    eprintln!("STREAM copy {:.2} GB/s, triad {:.2} GB/s", s.copy_gbs, s.triad_gbs);
+
+    // B2 and B3 at the paper's size.
+    let small = Creature::new(PAPER_VERTICES);
+    let small_anim = small.animation.clone();
+    let (small_model, _) = try_build_model(small.body, small.skin, small.params)?;
+    let small_input = mid_stride_input(&small_model, &small_anim);
+    let overhead = match &ctx {
+        Some(c) => Some(overhead(c, &small_model)?),
+        None => None,
+    };
+    let paper = frame_times(ctx.as_ref(), &small_model, &small_input, 64, SMALL_REPEATS)?;
+    if let Some(o) = &overhead {
+        eprintln!("B2: {:.1} µs per dispatch ({} vertices), {:.1} µs per submit", o.dispatch_us, o.vertices, o.submit_us);
+    }
+    eprintln!(
+        "B3: paper-size frame ({} vertices, 64 iterations): GPU {} ms, with read-back {} ms, CPU {:.3} ms",
+        paper.vertices,
+        fmt_opt(paper.frame_ms_gpu),
+        fmt_opt(paper.frame_ms_gpu_readback),
+        paper.frame_ms_cpu
+    );
+
+    let mut rows = Vec::new();
+    let horse = meshes::horse_path();
+    let horse_mesh = match &horse {
+        Some(p) => Some(meshes::load_horse(p)?),
+        None => {
+            eprintln!("sinew bench: the horse (data/horse/horse.obj or $SINEW_HORSE) was not found; creature only");
+            None
+        }
+    };
+    for (label, n) in &sizes {
+        if let Some((p, t)) = &horse_mesh {
+            rows.push(horse_row(ctx.as_ref(), label, *n, p, t, iterations, s.triad_gbs)?);
+            print_row(rows.last().expect("pushed"));
+        }
+        rows.push(creature_row(ctx.as_ref(), label, *n, iterations, s.triad_gbs)?);
+        print_row(rows.last().expect("pushed"));
+    }
+
+    let scaling = scaling(&rows);
+    let targets = targets(&rows, s.triad_gbs, &paper);
+    let load_after = loadavg();
+    let report_data = BenchReport {
+        date_utc: utc_now(),
+        machine: Machine { cpu: cpu_name(), threads, load_before, load_after },
+        adapter: ctx.as_ref().map(|c| c.summary()),
+        adapter_error,
+        stream_copy_gbs: s.copy_gbs,
+        stream_triad_gbs: s.triad_gbs,
+        stream_elements: s.elements,
+        bytes_note: BYTES_NOTE.into(),
+        workgroup_size: crate::gpu::WORKGROUP_SIZE,
+        trusted_shaders: crate::gpu::TRUSTED_SHADERS,
+        overhead,
+        paper_frame: Some(paper),
+        sizes: rows,
+        scaling,
+        targets,
+    };
+    println!();
+    for sc in &report_data.scaling {
+        println!(
+            "B5 scaling {:<8} {:<4} ns/vertex-iteration {:?}  max deviation {:.1} %",
+            sc.source,
+            sc.backend,
+            sc.ns_per_vertex_iteration.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>(),
+            100.0 * sc.max_deviation
+        );
+    }
+    println!();
+    for t in &report_data.targets {
+        let met = match t.met {
+            Some(true) => "met",
+            Some(false) => "NOT met",
+            None => "not measured",
+        };
+        println!("{:<58} {:<16} measured {:>10}  {met}", t.name, t.goal, fmt_opt(t.measured));
+    }
+    println!("load average: before {}, after {}", report_data.machine.load_before, report_data.machine.load_after);
+    if let Some(path) = report {
+        let text = serde_json::to_string_pretty(&report_data).map_err(|e| Error::Runtime(format!("bench report: {e}")))?;
+        crate::output::write_atomic(path, text.as_bytes(), force)?;
+    }
+    Ok(())
+}
+
+/// The horse subdivided to about `n` vertices, relaxation only (see the module docs).
+fn horse_row(
+    ctx: Option<&GpuContext>,
+    label: &str,
+    n: usize,
+    positions: &[glam::Vec3],
+    triangles: &[[u32; 3]],
+    iterations: u32,
+    triad_gbs: f64,
+) -> Result<SizeReport> {
+    let started = Instant::now();
+    let levels = meshes::levels_for(positions.len(), n);
+    let (mut p, mut t) = (positions.to_vec(), triangles.to_vec());
+    for _ in 0..levels {
+        (p, t) = meshes::subdivide_midpoint(&p, &t);
+    }
+    let skin = Skin::new(&p, &t);
+    drop((p, t));
+    let model = relax_only_model(skin);
+    let anchors = meshes::displaced_anchors(&model.skin.positions);
+    let build_s = started.elapsed().as_secs_f64();
+    let source = format!("horse, midpoint-subdivided {levels}x");
+    let mut row = throughput_row(ctx, label, source, &model, &anchors, iterations, triad_gbs)?;
+    row.build_s = build_s;
+    Ok(row)
+}
+
+/// The creature at resolution `n`: anchoring, relaxation and whole frames from a trot pose.
+fn creature_row(ctx: Option<&GpuContext>, label: &str, n: usize, iterations: u32, triad_gbs: f64) -> Result<SizeReport> {
+    let started = Instant::now();
+    let c = Creature::try_new(n)?;
+    let animation = c.animation.clone();
+    let built = Instant::now();
+    let (model, _) = try_build_model(c.body, c.skin, c.params)?;
+    let anchoring_s = built.elapsed().as_secs_f64();
+    let build_s = started.elapsed().as_secs_f64();
+    let input = mid_stride_input(&model, &animation);
+    let anchors = cpu_anchors(&model, &input);
+    let mut row = throughput_row(ctx, label, format!("creature, resolution {n}"), &model, &anchors, iterations, triad_gbs)?;
+    row.anchoring_s = Some(anchoring_s);
+    row.build_s = build_s;
+    let repeats = repeats_for(model.vertex_count(), iterations).min(4);
+    let f = frame_times(ctx, &model, &input, iterations, repeats)?;
+    row.frame_ms_gpu = f.frame_ms_gpu;
+    row.frame_ms_gpu_readback = f.frame_ms_gpu_readback;
+    row.frame_ms_cpu = Some(f.frame_ms_cpu);
+    Ok(row)
+}
+
+/// A model for relaxation alone: the creature's anatomy with every vertex nominally anchored
+/// to its first component (the forward map is not measured; relax gets its anchors directly).
+fn relax_only_model(skin: Skin) -> Model {
+    let body = crate::creature::anatomy::body();
+    let packed = PackedMuscles::new(&body);
+    let anchors = vec![VertexAnchor::rigid(0, [0.0; 3]); skin.vertex_count()];
+    Model::new(body, skin, SkinParams::default(), packed, anchors)
+}
+
+/// B1 at one size: CPU and GPU relaxation throughput from the same anchors.
+fn throughput_row(
+    ctx: Option<&GpuContext>,
+    label: &str,
+    source: String,
+    model: &Model,
+    anchors: &[[f32; 4]],
+    iterations: u32,
+    triad_gbs: f64,
+) -> Result<SizeReport> {
+    let v = model.vertex_count();
+    let repeats = repeats_for(v, iterations);
+    let cpu_s = cpu_relax_seconds(model, anchors, iterations, repeats);
+    let work = v as f64 * iterations as f64;
+    let cpu_rate = work / cpu_s;
+    let (gpu_rate, gpu_note) = match ctx {
+        None => (None, Some("no GPU adapter".to_string())),
+        Some(c) => match Engine::new(c, model) {
+            Ok(mut engine) => (Some(work / gpu_relax_seconds(&mut engine, anchors, iterations, repeats)?), None),
+            Err(e @ Error::Limit { .. }) => (None, Some(format!("does not fit this adapter: {e}"))),
+            Err(e) => return Err(e),
+        },
+    };
+    let bytes = bytes_per_vertex_iteration(model);
+    let gbs = |rate: f64| bytes * rate / 1e9;
+    Ok(SizeReport {
+        size: label.to_string(),
+        source,
+        vertices: v,
+        springs: model.springs.len(),
+        iterations,
+        bytes_per_vertex_iteration: bytes,
+        cpu_vertex_iterations_per_s: cpu_rate,
+        gpu_vertex_iterations_per_s: gpu_rate,
+        cpu_effective_gbs: gbs(cpu_rate),
+        gpu_effective_gbs: gpu_rate.map(gbs),
+        cpu_over_stream: gbs(cpu_rate) / triad_gbs,
+        gpu_over_stream: gpu_rate.map(|r| gbs(r) / triad_gbs),
+        gpu_over_cpu: gpu_rate.map(|r| r / cpu_rate),
+        cpu_ns_per_vertex_iteration: 1e9 / cpu_rate,
+        gpu_ns_per_vertex_iteration: gpu_rate.map(|r| 1e9 / r),
+        gpu_note,
+        frame_ms_gpu: None,
+        frame_ms_gpu_readback: None,
+        frame_ms_cpu: None,
+        anchoring_s: None,
+        build_s: 0.0,
+    })
+}
+
+fn repeats_for(vertices: usize, iterations: u32) -> u32 {
+    let runs = (WORK_PER_MEASUREMENT / (vertices as f64 * iterations as f64)).ceil();
+    (runs as u32).clamp(MIN_REPEATS, MAX_REPEATS)
+}
+
+/// Best time of `repeats` CPU relaxations of exactly `iterations` iterations from `x = A`.
+fn cpu_relax_seconds(model: &Model, anchors: &[[f32; 4]], iterations: u32, repeats: u32) -> f64 {
+    let mut x = anchors.to_vec();
+    let mut scratch = Vec::new();
+    let mut best = f64::INFINITY;
+    // One warm-up (page faults of the scratch buffer, thread pool start), then the repeats.
+    for r in 0..=repeats {
+        x.copy_from_slice(anchors);
+        let t = Instant::now();
+        // check_every = MAX: the only check is after the last iteration, so none stops early.
+        let out = crate::cpu::relax(
+            &model.relax_params,
+            anchors,
+            &model.spring_offsets,
+            &model.springs,
+            &mut x,
+            &mut scratch,
+            iterations,
+            u32::MAX,
+        );
+        let s = t.elapsed().as_secs_f64();
+        debug_assert_eq!(out.iterations, iterations);
+        if r > 0 {
+            best = best.min(s);
+        }
+    }
+    std::hint::black_box(&x);
+    best
+}
+
+/// Best time of `repeats` GPU relaxations (one submit each, waited for; no read-back).
+fn gpu_relax_seconds(engine: &mut Engine, anchors: &[[f32; 4]], iterations: u32, repeats: u32) -> Result<f64> {
+    let mut best = f64::INFINITY;
+    for r in 0..=repeats {
+        let t = Instant::now();
+        engine.run_relax(anchors, RelaxRun::exactly(iterations))?;
+        engine.wait()?;
+        let s = t.elapsed().as_secs_f64();
+        if r > 0 {
+            best = best.min(s);
+        }
+    }
+    Ok(best)
+}
+
+/// B3: a whole frame, best of `repeats`, on the GPU (with and without read-back) and the CPU.
+fn frame_times(ctx: Option<&GpuContext>, model: &Model, input: &FrameInput, iterations: u32, repeats: u32) -> Result<FrameTimes> {
+    let run = RelaxRun::exactly(iterations);
+    let (mut gpu, mut gpu_rb) = (None, None);
+    if let Some(c) = ctx {
+        match Engine::new(c, model) {
+            Ok(mut engine) => {
+                gpu = Some(best_ms(repeats, || {
+                    engine.frame_with(input, run)?;
+                    engine.wait()
+                })?);
+                gpu_rb = Some(best_ms(repeats, || {
+                    engine.frame_with(input, run)?;
+                    engine.read_back().map(|_| ())
+                })?);
+            }
+            Err(Error::Limit { .. }) => {}
+            Err(e) => return Err(e),
+        }
+    }
+    let cpu = best_ms(repeats, || {
+        std::hint::black_box(crate::cpu::frame(model, input, Some(iterations)));
+        Ok(())
+    })?;
+    Ok(FrameTimes { vertices: model.vertex_count(), iterations, frame_ms_gpu: gpu, frame_ms_gpu_readback: gpu_rb, frame_ms_cpu: cpu })
+}
+
+/// Best of `repeats` runs of `f` after one warm-up, in milliseconds.
+fn best_ms(repeats: u32, mut f: impl FnMut() -> Result<()>) -> Result<f64> {
+    f()?;
+    let mut best = f64::INFINITY;
+    for _ in 0..repeats.max(1) {
+        let t = Instant::now();
+        f()?;
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    Ok(best * 1e3)
+}
+
+/// B2: on a tiny mesh, the slope of a relaxation's time in its dispatch count, and an empty
+/// submit.
+fn overhead(ctx: &GpuContext, model: &Model) -> Result<Overhead> {
+    let mut engine = Engine::new(ctx, model)?;
+    let anchors = model.rest_positions.clone();
+    let (few, many) = (1u32, 129u32);
+    let mut time = |n: u32| {
+        best_ms(SMALL_REPEATS, || {
+            engine.run_relax(&anchors, RelaxRun::exactly(n))?;
+            engine.wait()
+        })
+    };
+    let t_few = time(few)?;
+    let t_many = time(many)?;
+    let submit = best_ms(SMALL_REPEATS, || {
+        let encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("empty") });
+        ctx.queue.submit([encoder.finish()]);
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))
+    })?;
+    Ok(Overhead {
+        vertices: model.vertex_count(),
+        dispatch_us: 1e3 * (t_many - t_few) / (many - few) as f64,
+        submit_us: 1e3 * submit,
+    })
+}
+
+/// A pose from the middle of the trot: legs bent, so that springs and muscles do real work.
+fn mid_stride_input(model: &Model, animation: &crate::animation::Animation) -> FrameInput {
+    let k = animation.frame_count() / 3;
+    model.frame_input(&animation.sample_frame(model.body.skeleton.len(), k))
+}
+
+/// The CPU's anchors `A` of a frame (slice frames, then the forward map).
+fn cpu_anchors(model: &Model, input: &FrameInput) -> Vec<[f32; 4]> {
+    let p = &model.packed;
+    let mut frames = vec![crate::layout::SliceFrame::default(); p.slices.len()];
+    crate::cpu::slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames);
+    let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
+    crate::cpu::forward_map(&input.component_world, &frames, &model.anchors, &model.anchor_weights, &mut anchors);
+    anchors
+}
+
+/// B5 per skin and backend over the sizes run.
+fn scaling(rows: &[SizeReport]) -> Vec<Scaling> {
+    let mut out = Vec::new();
+    for source in ["horse", "creature"] {
+        let mine: Vec<&SizeReport> = rows.iter().filter(|r| r.source.starts_with(source)).collect();
+        if mine.len() < 2 {
+            continue;
+        }
+        let per_backend: [(&str, Vec<Option<f64>>); 2] = [
+            ("cpu", mine.iter().map(|r| Some(r.cpu_ns_per_vertex_iteration)).collect()),
+            ("gpu", mine.iter().map(|r| r.gpu_ns_per_vertex_iteration).collect()),
+        ];
+        for (backend, ns) in per_backend {
+            let pairs: Vec<(usize, f64)> = mine.iter().zip(&ns).filter_map(|(r, t)| t.map(|t| (r.vertices, t))).collect();
+            if pairs.len() < 2 {
+                continue;
+            }
+            let t0 = pairs.iter().min_by_key(|p| p.0).expect("two or more").1;
+            let max_deviation = pairs.iter().map(|p| (p.1 / t0 - 1.0).abs()).fold(0.0, f64::max);
+            out.push(Scaling {
+                source: source.into(),
+                backend: backend.into(),
+                vertices: pairs.iter().map(|p| p.0).collect(),
+                ns_per_vertex_iteration: pairs.iter().map(|p| p.1).collect(),
+                max_deviation,
+            });
+        }
+    }
+    out
+}
+
+/// The row of `source` nearest to a million vertices (in ratio), if any is within 2x of it.
+fn near_million<'a>(rows: &'a [SizeReport], source: &str) -> Option<&'a SizeReport> {
+    rows.iter()
+        .filter(|r| r.source.starts_with(source))
+        .map(|r| (r, (r.vertices as f64 / 1e6).ln().abs()))
+        .filter(|(_, d)| *d < 2f64.ln())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(r, _)| r)
+}
+
+fn targets(rows: &[SizeReport], triad: f64, paper: &FrameTimes) -> Vec<Target> {
+    let mut out = Vec::new();
+    let target = |name: String, goal: &str, measured: Option<f64>, ok: &dyn Fn(f64) -> bool| Target {
+        name,
+        goal: goal.into(),
+        measured,
+        met: measured.map(ok),
+    };
+    for source in ["horse", "creature"] {
+        let Some(r) = near_million(rows, source) else { continue };
+        out.push(target(
+            format!("CPU relax effective / STREAM triad ({source}, {} v)", r.vertices),
+            ">= 0.60",
+            Some(r.cpu_effective_gbs / triad),
+            &|x| x >= 0.6,
+        ));
+        out.push(target(format!("GPU / CPU relax throughput ({source}, {} v)", r.vertices), ">= 0.6", r.gpu_over_cpu, &|x| x >= 0.6));
+    }
+    for sc in scaling(rows) {
+        out.push(target(
+            format!("scaling {} {} ({}..{} v), max deviation", sc.source, sc.backend, sc.vertices[0], sc.vertices[sc.vertices.len() - 1]),
+            "<= 0.25",
+            Some(sc.max_deviation),
+            &|x| x <= 0.25,
+        ));
+    }
+    if let Some(r) = near_million(rows, "creature") {
+        out.push(target(format!("anchoring, creature {} v (s)", r.vertices), "< 10", r.anchoring_s, &|x| x < 10.0));
+    }
+    out.push(target(
+        format!("whole frame, {} v x {} iterations, GPU (ms)", paper.vertices, paper.iterations),
+        "< 5",
+        paper.frame_ms_gpu,
+        &|x| x < 5.0,
+    ));
+    out
+}
+
+fn print_row(r: &SizeReport) {
+    println!(
+        "{:>5} {:<34} {:>8} v  CPU {:>7.2} Mvi/s {:>6.2} GB/s ({:>4.0} % STREAM)  GPU {:>7} Mvi/s  GPU/CPU {:>5}  frame GPU {:>8} ms  anchoring {:>6} s",
+        r.size,
+        r.source,
+        r.vertices,
+        r.cpu_vertex_iterations_per_s / 1e6,
+        r.cpu_effective_gbs,
+        100.0 * r.cpu_over_stream,
+        fmt_opt(r.gpu_vertex_iterations_per_s.map(|x| x / 1e6)),
+        fmt_opt(r.gpu_over_cpu),
+        fmt_opt(r.frame_ms_gpu),
+        fmt_opt(r.anchoring_s),
+    );
+    if let Some(n) = &r.gpu_note {
+        println!("      GPU: {n}");
+    }
+}
+
+fn fmt_opt(x: Option<f64>) -> String {
+    x.map_or("-".to_string(), |x| format!("{x:.3}"))
+}
+
+fn loadavg() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
+}
+
+fn cpu_name() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()))
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The current UTC time as `YYYY-MM-DD HH:MM:SS` (days-to-civil, Howard Hinnant's algorithm).
+fn utc_now() -> String {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
+    format!("{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_with_suffixes_and_refuse_nonsense() {
+        let s = parse_sizes("64k, 256K,1m,4M,5000").unwrap();
+        let n: Vec<usize> = s.iter().map(|x| x.1).collect();
+        assert_eq!(n, vec![64_000, 256_000, 1_000_000, 4_000_000, 5_000]);
+        assert_eq!(s[1].0, "256K");
+        assert!(parse_sizes("").is_err());
+        assert!(parse_sizes("12q").is_err());
+        assert!(parse_sizes("10").is_err());
+        assert!(parse_sizes("1e9").is_err());
+    }
+
+    #[test]
+    fn utc_date_is_well_formed_and_recent() {
+        let d = utc_now();
+        assert_eq!(d.len(), 19);
+        let year: i32 = d[..4].parse().unwrap();
+        assert!((2024..2100).contains(&year), "{d}");
+    }
 }

@@ -92,7 +92,9 @@ impl Joints {
         for v in 0..positions.len() {
             let mut best: Option<(usize, f32)> = None;
             for (k, w) in asset.influences.of(v) {
-                let Some(&j) = asset.skin_joints.get(k as usize) else { continue };
+                let Some(&j) = asset.skin_joints.get(k as usize) else {
+                    continue;
+                };
                 if w > 0.0 {
                     weight[j] += w;
                     // Ties go to the lower joint index, so the split is deterministic.
@@ -130,7 +132,11 @@ impl Joints {
         };
         let (tx, tz) = (twins_across(Vec3::X), twins_across(Vec3::Z));
         let count = |t: &[Option<usize>]| t.iter().filter(|x| x.is_some()).count();
-        let (twin, lateral) = if count(&tz) > count(&tx) { (tz, Vec3::Z) } else { (tx, Vec3::X) };
+        let (twin, lateral) = if count(&tz) > count(&tx) {
+            (tz, Vec3::Z)
+        } else {
+            (tx, Vec3::X)
+        };
 
         Joints {
             names: skeleton.segments.iter().map(|s| s.name.clone()).collect(),
@@ -198,7 +204,10 @@ impl Joints {
     pub fn axis(&self, j: usize, positions: &[Vec3]) -> Option<Axis> {
         let start = self.head[j];
         if let Some(c) = self.continuation(j) {
-            return Some(Axis { start, end: self.head[c] });
+            return Some(Axis {
+                start,
+                end: self.head[c],
+            });
         }
         let d = &self.dominated[j];
         if d.len() < MIN_DOMINATED {
@@ -209,8 +218,14 @@ impl Joints {
         let toward = frame.center - start;
         if toward.length() > 0.25 * frame.rms_radius {
             let dir = toward.normalize();
-            let reach = pts.iter().map(|&p| (p - start).dot(dir)).fold(0.0f32, f32::max);
-            (reach > self.tolerance).then(|| Axis { start, end: start + dir * (CHAIN_END_REACH * reach) })
+            let reach = pts
+                .iter()
+                .map(|&p| (p - start).dot(dir))
+                .fold(0.0f32, f32::max);
+            (reach > self.tolerance).then(|| Axis {
+                start,
+                end: start + dir * (CHAIN_END_REACH * reach),
+            })
         } else {
             // The skin sits around the joint: lay the bone along its longest direction.
             let e = frame.axes[0];
@@ -220,7 +235,10 @@ impl Joints {
             });
             let h = 0.5 * (hi - lo) * CHAIN_END_REACH;
             let c = frame.center + e * (0.5 * (hi + lo));
-            (h > self.tolerance).then(|| Axis { start: c - e * h, end: c + e * h })
+            (h > self.tolerance).then(|| Axis {
+                start: c - e * h,
+                end: c + e * h,
+            })
         }
     }
 }
@@ -262,6 +280,10 @@ pub fn principal_frame(points: &[Vec3]) -> PrincipalFrame {
 /// rotations: each rotation zeroes one off-diagonal entry, and the off-diagonal mass falls
 /// quadratically once small. Robust for repeated eigenvalues (any orthonormal basis of the
 /// eigenspace comes out).
+#[expect(
+    clippy::needless_range_loop,
+    reason = "row and column rotations by index, as in the textbook algorithm"
+)]
 pub fn symmetric_eigen(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
     let mut a = m.to_cols_array_2d(); // a[col][row]; symmetric, so a[i][j] = a[j][i]
     let mut v = DMat3::IDENTITY.to_cols_array_2d();
@@ -303,7 +325,11 @@ pub fn symmetric_eigen(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
     pairs.sort_by(|x, y| y.0.total_cmp(&x.0));
     (
         [pairs[0].0, pairs[1].0, pairs[2].0],
-        [pairs[0].1.normalize(), pairs[1].1.normalize(), pairs[2].1.normalize()],
+        [
+            pairs[0].1.normalize(),
+            pairs[1].1.normalize(),
+            pairs[2].1.normalize(),
+        ],
     )
 }
 
@@ -335,7 +361,11 @@ mod tests {
         for i in 0..9 {
             for j in 0..5 {
                 for k in 0..3 {
-                    let p = Vec3::new(i as f32 * 0.5 - 2.0, j as f32 * 0.5 - 1.0, k as f32 * 0.5 - 0.5);
+                    let p = Vec3::new(
+                        i as f32 * 0.5 - 2.0,
+                        j as f32 * 0.5 - 1.0,
+                        k as f32 * 0.5 - 0.5,
+                    );
                     pts.push(q * p + Vec3::new(1.0, 2.0, 3.0));
                 }
             }

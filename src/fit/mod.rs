@@ -22,10 +22,11 @@
 //! - **Stuffing**: one ellipsoid per spine joint, fitted to the skin that joint dominates and
 //!   named for its place between the limbs: rump, barrel, chest, neck, head.
 //! - **Muscles**: on each limb (a left/right branch of the spine whose chain is long enough to
-//!   be a leg) a front and a back muscle across every joint between consecutive bones, from the
-//!   spine's bone to the first long bone of the limb and on down the leg. Sideways connector
-//!   bones (the horse's "shoulder" joints run across the body) are skipped as muscle ends.
-//!   Bellies are inflated toward the skin.
+//!   be a leg) a front and a back muscle across every joint of the leg, from the parent
+//!   segment's bone to the joint's own: hip, stifle and hock, shoulder and knee on the horse.
+//!   A sideways connector (the horse's "shoulder" segments run across the body from the spine
+//!   to the top of the leg) holds the muscles of the joint below it but gets none across its
+//!   own. Bellies are inflated toward the overlying skin.
 //!
 //! Nothing sticks out at rest: every ellipsoid's sampled surface and every vertex of every
 //! drawn muscle is inside the skin by a margin (the winding-number test of [`surface`]); the
@@ -90,6 +91,34 @@ pub struct FitReport {
     pub seconds: f64,
 }
 
+impl FitReport {
+    /// A few lines for a terminal: what was built, the tightest fit, and what was skipped.
+    pub fn summary(&self) -> String {
+        let tightest = self
+            .components
+            .iter()
+            .min_by(|a, b| a.min_clearance.total_cmp(&b.min_clearance))
+            .map(|c| {
+                format!(
+                    "; tightest: {} \"{}\", {:.4} inside the skin",
+                    c.kind, c.name, c.min_clearance
+                )
+            })
+            .unwrap_or_default();
+        let mut text = format!(
+            "fitted {} segments: {} bones, {} stuffing, {} muscles in {:.2} s{tightest}\n",
+            self.segments, self.bones, self.stuffing, self.muscles, self.seconds
+        );
+        for s in &self.skipped {
+            text.push_str(&format!("  skipped {}: {}\n", s.item, s.reason));
+        }
+        for w in &self.warnings {
+            text.push_str(&format!("  warning: {w}\n"));
+        }
+        text
+    }
+}
+
 /// One fitted component.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ComponentFit {
@@ -132,7 +161,10 @@ pub fn fit_gltf(path: &Path, clip: Option<&str>, out_rig: &Path) -> Result<FitRe
     let reference = relative_reference(out_dir, path)?;
 
     let (mut rig, mut report) = fit_asset(&asset)?;
-    rig.skin = SkinDef { obj: None, gltf: Some(reference.clone()) };
+    rig.skin = SkinDef {
+        obj: None,
+        gltf: Some(reference.clone()),
+    };
     if let Some(clip) = clip {
         let fps = clip_fps(clip);
         report.fps = Some(fps);
@@ -180,7 +212,10 @@ pub fn fit_gltf(path: &Path, clip: Option<&str>, out_rig: &Path) -> Result<FitRe
 pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
     let skin = asset.skin();
     if skin.triangles.is_empty() {
-        return Err(Error::input(&asset.source, "the skinned mesh has no triangles to fit inside"));
+        return Err(Error::input(
+            &asset.source,
+            "the skinned mesh has no triangles to fit inside",
+        ));
     }
     let extent = skin.extent();
     let margin = MARGIN_FRACTION * extent;
@@ -205,7 +240,10 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                 translation: s.rest_translation.to_array(),
                 rotation_deg: euler_deg_from_quat(s.rest_rotation),
             },
-            limits_deg: Some(LimitsDef { min: [-LIMIT_DEG; 3], max: [LIMIT_DEG; 3] }),
+            limits_deg: Some(LimitsDef {
+                min: [-LIMIT_DEG; 3],
+                max: [LIMIT_DEG; 3],
+            }),
         })
         .collect();
     // The skeleton exactly as the rig loader will build it from those numbers.
@@ -242,14 +280,17 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
     let names = &joints.names;
 
     // Bones.
-    let axes: Vec<Option<Axis>> = (0..joints.len()).map(|j| joints.axis(j, &skin.positions)).collect();
+    let axes: Vec<Option<Axis>> = (0..joints.len())
+        .map(|j| joints.axis(j, &skin.positions))
+        .collect();
     let mut bones: Vec<BoneFit> = Vec::new();
     let mut bone_of = vec![None; joints.len()];
     for j in 0..joints.len() {
         if joints.weight[j] <= 0.0 {
             skipped.push(Skipped {
                 item: format!("segment \"{}\"", names[j]),
-                reason: "moves no skin (no vertex has weight on it): kept as a segment, no bone".into(),
+                reason: "moves no skin (no vertex has weight on it): kept as a segment, no bone"
+                    .into(),
             });
             continue;
         }
@@ -266,9 +307,18 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         match fitter.bone(&axis) {
             Ok((e, clearance)) => {
                 bone_of[j] = Some(bones.len());
-                bones.push(BoneFit { joint: j, name: format!("{}_bone", names[j]), axis, e, clearance });
+                bones.push(BoneFit {
+                    joint: j,
+                    name: format!("{}_bone", names[j]),
+                    axis,
+                    e,
+                    clearance,
+                });
             }
-            Err(reason) => skipped.push(Skipped { item: format!("bone of \"{}\"", names[j]), reason }),
+            Err(reason) => skipped.push(Skipped {
+                item: format!("bone of \"{}\"", names[j]),
+                reason,
+            }),
         }
     }
 
@@ -281,11 +331,25 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                 continue;
             }
             let chain = joints.chain_from(c);
-            let length: f32 = chain.iter().filter_map(|&j| axes[j].map(|a| a.length())).sum();
+            let length: f32 = chain
+                .iter()
+                .filter_map(|&j| axes[j].map(|a| a.length()))
+                .sum();
             if length >= LIMB_FRACTION * extent {
-                limbs.push(Limb { girdle: g, spine_index: si, chain });
+                limbs.push(Limb {
+                    girdle: g,
+                    spine_index: si,
+                    chain,
+                });
             }
         }
+    }
+
+    if limbs.is_empty() {
+        warnings.push(format!(
+            "no limbs: no left/right branch of the spine (\"{}\") has bones adding up to {LIMB_FRACTION} of the skin's extent, so no muscles",
+            spine.iter().map(|&j| names[j].as_str()).collect::<Vec<_>>().join(" > ")
+        ));
     }
 
     // Stuffing along the spine, named for where it sits between the limbs.
@@ -299,13 +363,20 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         }
         match fitter.stuffing(j) {
             Ok((e, clearance)) => stuffs.push((j, spine_role(si, hind, front, last), e, clearance)),
-            Err(reason) => skipped.push(Skipped { item: format!("stuffing of \"{}\"", names[j]), reason }),
+            Err(reason) => skipped.push(Skipped {
+                item: format!("stuffing of \"{}\"", names[j]),
+                reason,
+            }),
         }
     }
     let stuffing_names = number_repeats(&stuffs.iter().map(|s| s.1).collect::<Vec<_>>());
 
     // The body so far: bones then stuffing, in the segment frames, as the loader builds them.
-    let mut body = Body { skeleton, bone_count: bones.len(), ..Default::default() };
+    let mut body = Body {
+        skeleton,
+        bone_count: bones.len(),
+        ..Default::default()
+    };
     for b in &bones {
         body.rigids.push(Rigid {
             name: b.name.clone(),
@@ -331,7 +402,11 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         let ends: Vec<Option<usize>> = joints_and_parents.map(|j| bone_of[j]).collect();
         for (k, pair) in ends.windows(2).enumerate() {
             let (Some(p), Some(c)) = (pair[0], pair[1]) else {
-                let missing = if pair[0].is_none() { limb_joint(limb, k) } else { limb_joint(limb, k + 1) };
+                let missing = if pair[0].is_none() {
+                    limb_joint(limb, k)
+                } else {
+                    limb_joint(limb, k + 1)
+                };
                 skipped.push(Skipped {
                     item: format!("muscles across \"{}\"", names[limb_joint(limb, k + 1)]),
                     reason: format!("\"{}\" has no bone to attach them to", names[missing]),
@@ -351,7 +426,9 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                 let attach = |bone: usize, at: Vec3| body.attachment(bone, at);
                 let to_at = |bone: usize, q: Vec3| {
                     let r = &body.rigids[bone];
-                    (joints.world[r.segment] * r.local_transform()).inverse().transform_point3(q)
+                    (joints.world[r.segment] * r.local_transform())
+                        .inverse()
+                        .transform_point3(q)
                 };
                 let muscle = Muscle::new(
                     &name,
@@ -361,7 +438,10 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                 );
                 match fitter.inflate(&body, muscle) {
                     Ok(m) => muscles.push(m),
-                    Err(reason) => skipped.push(Skipped { item: format!("muscle \"{name}\""), reason }),
+                    Err(reason) => skipped.push(Skipped {
+                        item: format!("muscle \"{name}\""),
+                        reason,
+                    }),
                 }
             }
         }
@@ -380,8 +460,15 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         skin_params: SkinParamsDef::default(),
         animation: None,
     };
-    for (r, clearance) in body.rigids.iter().zip(bones.iter().map(|b| b.clearance).chain(stuffs.iter().map(|s| s.3))) {
-        let RigidShape::Ellipsoid(e) = &r.shape else { unreachable!("the fit makes ellipsoids only") };
+    for (r, clearance) in body.rigids.iter().zip(
+        bones
+            .iter()
+            .map(|b| b.clearance)
+            .chain(stuffs.iter().map(|s| s.3)),
+    ) {
+        let RigidShape::Ellipsoid(e) = &r.shape else {
+            unreachable!("the fit makes ellipsoids only")
+        };
         let def = EllipsoidDef {
             center: e.center.to_array(),
             radii: e.radii.to_array(),
@@ -395,18 +482,30 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                 ellipsoid: Some(def),
                 mesh: None,
             }),
-            TissueKind::Stuffing => rig.stuffing.push(StuffingDef { name: r.name.clone(), segment: segment.clone(), ellipsoid: def }),
+            TissueKind::Stuffing => rig.stuffing.push(StuffingDef {
+                name: r.name.clone(),
+                segment: segment.clone(),
+                ellipsoid: def,
+            }),
         }
         components.push(ComponentFit {
             name: r.name.clone(),
-            kind: if r.kind == TissueKind::Bone { "bone" } else { "stuffing" }.into(),
+            kind: if r.kind == TissueKind::Bone {
+                "bone"
+            } else {
+                "stuffing"
+            }
+            .into(),
             segment,
             bones: None,
             min_clearance: clearance,
         });
     }
     for (m, clearance) in &muscles {
-        let point = |a: &crate::body::Attachment| AttachDef { bone: body.rigids[a.bone].name.clone(), at: a.at.to_array() };
+        let point = |a: &crate::body::Attachment| AttachDef {
+            bone: body.rigids[a.bone].name.clone(),
+            at: a.at.to_array(),
+        };
         rig.muscles.push(MuscleDef {
             name: m.name.clone(),
             origins: [point(&m.origins[0]), point(&m.origins[1])],
@@ -424,7 +523,10 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
             name: m.name.clone(),
             kind: "muscle".into(),
             segment: names[m.insertions[0].segment].clone(),
-            bones: Some([body.rigids[m.origins[0].bone].name.clone(), body.rigids[m.insertions[0].bone].name.clone()]),
+            bones: Some([
+                body.rigids[m.origins[0].bone].name.clone(),
+                body.rigids[m.insertions[0].bone].name.clone(),
+            ]),
             min_clearance: *clearance,
         });
     }
@@ -524,11 +626,25 @@ fn number_repeats(roles: &[&str]) -> Vec<String> {
 /// parent bone back from the joint (or, `from_trunk`, where the spine or a sideways connector
 /// is nearest the limb, facing the child's way), the insertion halfway down the child bone; each
 /// pair spread across the limb by 70% of its bone's radius.
-fn muscle_ends(p: &BoneFit, c: &BoneFit, from_trunk: bool, side: f32, lateral: Vec3) -> ([Vec3; 2], [Vec3; 2]) {
+fn muscle_ends(
+    p: &BoneFit,
+    c: &BoneFit,
+    from_trunk: bool,
+    side: f32,
+    lateral: Vec3,
+) -> ([Vec3; 2], [Vec3; 2]) {
     let near = p.axis.param_of(c.axis.start).clamp(0.0, 1.0);
-    let u = if from_trunk { near.clamp(0.15, 0.85) } else { (near - 0.35).clamp(0.15, 0.85) };
+    let u = if from_trunk {
+        near.clamp(0.15, 0.85)
+    } else {
+        (near - 0.35).clamp(0.15, 0.85)
+    };
     let front_c = c.e.rotation * Vec3::Y;
-    let front_p = if from_trunk { front_c } else { p.e.rotation * Vec3::Y };
+    let front_p = if from_trunk {
+        front_c
+    } else {
+        p.e.rotation * Vec3::Y
+    };
     let (rp, rc) = (p.e.cross_radius(), c.e.cross_radius());
     let o = p.axis.at(u) + front_p * (side * rp);
     let i = c.axis.at(0.5) + front_c * (side * rc);
@@ -555,7 +671,11 @@ pub fn component_clearances(body: &Body, surface: &SkinSurface, samples: usize) 
         let t = rest_world[r.segment] * r.local_transform();
         let pts: Vec<Vec3> = match &r.shape {
             RigidShape::Ellipsoid(_) => unit.iter().map(|&u| t.transform_point3(u)).collect(),
-            RigidShape::Mesh(m) => m.vertices.iter().map(|&v| rest_world[r.segment].transform_point3(v)).collect(),
+            RigidShape::Mesh(m) => m
+                .vertices
+                .iter()
+                .map(|&v| rest_world[r.segment].transform_point3(v))
+                .collect(),
         };
         out.push(surface.min_clearance(&pts, f32::NEG_INFINITY));
     }
@@ -570,11 +690,14 @@ pub fn component_clearances(body: &Body, surface: &SkinSurface, samples: usize) 
 
 /// The angle of the rotation between `a` and `b`, radians, in f64 from chord lengths
 /// (`Quat::angle_between` takes an f32 `acos` of a dot product near 1, which cannot resolve
-/// angles below ~0.04°).
+/// angles below ~0.04°). Unit quaternions a half-angle `φ` apart have chords
+/// `|a - b| = 2 sin(φ/2)` and `|a + b| = 2 cos(φ/2)`, and the rotation between them turns by `2φ`.
 fn rotation_angle(a: glam::Quat, b: glam::Quat) -> f64 {
     let (a, b) = (a.as_dquat(), b.as_dquat());
     let b = if a.dot(b) < 0.0 { -b } else { b };
-    2.0 * glam::DVec4::from(a - b).length().atan2(glam::DVec4::from(a + b).length())
+    4.0 * glam::DVec4::from(a - b)
+        .length()
+        .atan2(glam::DVec4::from(a + b).length())
 }
 
 /// The rig's frame rate for a clip: the common key rate of its channels when they sit on one
@@ -597,7 +720,11 @@ pub fn clip_fps(clip: &Clip) -> f32 {
 fn relative_reference(from: &Path, target: &Path) -> Result<String> {
     let from = from.canonicalize().map_err(|e| Error::io(from, e))?;
     let to = target.canonicalize().map_err(|e| Error::io(target, e))?;
-    let common = from.components().zip(to.components()).take_while(|(a, b)| a == b).count();
+    let common = from
+        .components()
+        .zip(to.components())
+        .take_while(|(a, b)| a == b)
+        .count();
     let rel: PathBuf = if common == 0 {
         to.clone()
     } else {
@@ -611,6 +738,91 @@ fn relative_reference(from: &Path, target: &Path) -> Result<String> {
         rel
     };
     rel.to_str().map(str::to_string).ok_or_else(|| {
-        Error::input(target.display().to_string(), "the path is not valid UTF-8, which a rig file cannot name")
+        Error::input(
+            target.display().to_string(),
+            "the path is not valid UTF-8, which a rig file cannot name",
+        )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spine_roles_between_the_girdles() {
+        // A horse-like spine: root, pelvis (hind legs), two trunk joints, chest (front legs),
+        // two neck joints, head.
+        let roles: Vec<&str> = (0..8).map(|i| spine_role(i, Some(1), Some(4), 7)).collect();
+        assert_eq!(
+            roles,
+            ["rump", "rump", "barrel", "barrel", "chest", "neck", "neck", "head"]
+        );
+        // One girdle (a biped's pelvis): trunk below, neck above.
+        let roles: Vec<&str> = (0..4).map(|i| spine_role(i, Some(1), Some(1), 3)).collect();
+        assert_eq!(roles, ["trunk", "trunk", "neck", "head"]);
+        assert_eq!(
+            number_repeats(&["rump", "neck", "neck", "head"]),
+            ["rump", "neck_1", "neck_2", "head"]
+        );
+    }
+
+    #[test]
+    fn references_are_relative_to_the_rig_directory() {
+        let base = std::env::temp_dir().join(format!("sinew-fit-rel-{}", std::process::id()));
+        let (a, b) = (base.join("x/rigs"), base.join("y/data"));
+        std::fs::create_dir_all(&a).unwrap();
+        std::fs::create_dir_all(&b).unwrap();
+        std::fs::write(b.join("h.gltf"), b"{}").unwrap();
+        assert_eq!(
+            relative_reference(&a, &b.join("h.gltf")).unwrap(),
+            "../../y/data/h.gltf"
+        );
+        assert_eq!(relative_reference(&b, &b.join("h.gltf")).unwrap(), "h.gltf");
+        assert!(matches!(
+            relative_reference(&a, &b.join("none.gltf")),
+            Err(Error::Io { .. })
+        ));
+        let _ = std::fs::remove_dir_all(&base);
+    }
+
+    #[test]
+    fn the_frame_rate_follows_the_keys() {
+        let clip = |times: Vec<f32>| Clip {
+            name: "c".into(),
+            channels: vec![crate::import::Channel {
+                joint: 0,
+                target: crate::import::ChannelTarget::Translation,
+                interpolation: crate::import::Interpolation::Linear,
+                values: vec![glam::Vec4::ZERO; times.len()],
+                times,
+            }],
+            start: 0.0,
+            end: 1.0,
+        };
+        assert_eq!(
+            clip_fps(&clip((0..19).map(|k| k as f32 / 30.0).collect())),
+            30.0
+        );
+        assert_eq!(clip_fps(&clip(vec![0.0, 0.125, 0.5])), 24.0);
+        assert_eq!(clip_fps(&clip(vec![0.0, 0.02, 0.04])), 50.0);
+        assert_eq!(clip_fps(&clip(vec![0.0, 0.013, 0.5])), 30.0);
+    }
+
+    #[test]
+    fn rotation_angle_resolves_small_angles() {
+        // 1e-4 rad: below what an f32 `acos` near 1 resolves (~3.5e-4), well above the f32
+        // rounding of the quaternions' components (~1e-7).
+        let a = glam::Quat::from_rotation_y(0.3);
+        let b = a * glam::Quat::from_rotation_x(1e-4);
+        assert!(
+            (rotation_angle(a, b) - 1e-4).abs() < 1e-6,
+            "{}",
+            rotation_angle(a, b)
+        );
+        assert!(
+            (rotation_angle(a, -b) - 1e-4).abs() < 1e-6,
+            "q and -q are one rotation"
+        );
+    }
 }

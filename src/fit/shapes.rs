@@ -111,13 +111,20 @@ impl Fitter<'_> {
     /// The smallest clearance of `e`'s sampled surface (stops early below the margin).
     fn ellipsoid_clearance(&self, e: &WorldEllipsoid, stop: f32) -> f32 {
         let t = e.transform();
-        let pts: Vec<Vec3> = self.unit_sphere.iter().map(|&u| t.transform_point3(u)).collect();
+        let pts: Vec<Vec3> = self
+            .unit_sphere
+            .iter()
+            .map(|&u| t.transform_point3(u))
+            .collect();
         self.surface.min_clearance(&pts, stop)
     }
 
     /// Shrinks `e` about its center until its whole surface clears the margin; returns it with
     /// its clearance and the number of shrinks.
-    pub fn shrink_inside(&self, mut e: WorldEllipsoid) -> Result<(WorldEllipsoid, f32, usize), String> {
+    pub fn shrink_inside(
+        &self,
+        mut e: WorldEllipsoid,
+    ) -> Result<(WorldEllipsoid, f32, usize), String> {
         if !self.surface.contains(e.center) {
             return Err(format!("its center {} is outside the skin", e.center));
         }
@@ -173,8 +180,14 @@ impl Fitter<'_> {
         let chords = |c: Vec3| -> Result<[(f32, f32, f32); 3], String> {
             let mut out = [(0.0, 0.0, 0.0); 3];
             for (i, &e) in frame.axes.iter().enumerate() {
-                let reach = pts.iter().map(|&p| (p - c).dot(e).abs()).fold(0.0f32, f32::max);
-                match (self.surface.ray_distance(c, e), self.surface.ray_distance(c, -e)) {
+                let reach = pts
+                    .iter()
+                    .map(|&p| (p - c).dot(e).abs())
+                    .fold(0.0f32, f32::max);
+                match (
+                    self.surface.ray_distance(c, e),
+                    self.surface.ray_distance(c, -e),
+                ) {
                     (Some(a), Some(b)) => out[i] = (a, b, reach),
                     _ => return Err(format!("a ray from {c} along {e} does not cross the skin")),
                 }
@@ -182,7 +195,10 @@ impl Fitter<'_> {
             Ok(out)
         };
         if !self.surface.contains(frame.center) {
-            return Err(format!("the middle of its skin, {}, is outside the skin", frame.center));
+            return Err(format!(
+                "the middle of its skin, {}, is outside the skin",
+                frame.center
+            ));
         }
         // Center it in the skin's chord along each principal axis, but not beyond its own
         // skin: along a neck the chord runs on into the head and the chest.
@@ -202,7 +218,12 @@ impl Fitter<'_> {
         }
         let e = WorldEllipsoid {
             center,
-            rotation: Quat::from_mat3(&Mat3::from_cols(frame.axes[0], frame.axes[1], frame.axes[2])).normalize(),
+            rotation: Quat::from_mat3(&Mat3::from_cols(
+                frame.axes[0],
+                frame.axes[1],
+                frame.axes[2],
+            ))
+            .normalize(),
             radii: Vec3::from(radii),
         };
         let (e, clearance, _) = self.shrink_inside(e)?;
@@ -213,6 +234,9 @@ impl Fitter<'_> {
     /// toward the skin inside `body` (its bones), and checks its drawn mesh clears the margin.
     pub fn inflate(&self, body: &Body, mut muscle: Muscle) -> Result<(Muscle, f32), String> {
         let n = muscle.slices;
+        if n < 3 {
+            return Err(format!("{n} slices leave no belly to inflate"));
+        }
         let frames = muscle_rest_frames(body, &muscle);
         let length = frames[0].y_axis[3];
         // Room per interior slice along its X and Y.
@@ -224,12 +248,19 @@ impl Fitter<'_> {
             if !self.surface.contains(c) {
                 return Err(format!("its axis leaves the skin (slice {k} at {c})"));
             }
-            let room = |d: Vec3| match (self.surface.ray_distance(c, d), self.surface.ray_distance(c, -d)) {
+            let room = |d: Vec3| match (
+                self.surface.ray_distance(c, d),
+                self.surface.ray_distance(c, -d),
+            ) {
                 (Some(a), Some(b)) => Ok(a.min(b)),
                 _ => Err(format!("slice {k} at {c} has no skin around it")),
             };
             let cap = MAX_BELLY_RADIUS * length;
-            reach[k] = ((MUSCLE_REACH * room(x)?).min(cap), (MUSCLE_REACH * room(y)?).min(cap));
+            let (rx, ry) = (room(x)?, room(y)?);
+            if !(rx > 0.0 && ry > 0.0) {
+                return Err(format!("slice {k} at {c} touches the skin"));
+            }
+            reach[k] = ((MUSCLE_REACH * rx).min(cap), (MUSCLE_REACH * ry).min(cap));
         }
         let interior = 1..n - 1;
         // Thickness follows the skin's cross-section around the belly.
@@ -238,7 +269,8 @@ impl Fitter<'_> {
         muscle.thickness_ratio = ratios[ratios.len() / 2].clamp(0.3, 1.0);
         // The widest belly for which every interior slice stays within reach (the fusiform
         // radius a_k is linear in the width w: a_k = base_k (1 - sin) + w/2 sin).
-        let world = |a: &crate::body::Attachment| self.joints.world[a.segment].transform_point3(a.local);
+        let world =
+            |a: &crate::body::Attachment| self.joints.world[a.segment].transform_point3(a.local);
         let e0 = (world(&muscle.origins[1]) - world(&muscle.origins[0])).length() * 0.5;
         let e1 = (world(&muscle.insertions[1]) - world(&muscle.insertions[0])).length() * 0.5;
         let mut width = f32::INFINITY;
@@ -247,9 +279,11 @@ impl Fitter<'_> {
             let s = (std::f32::consts::PI * u).sin();
             let base = (e0 + (e1 - e0) * u) * (1.0 - s);
             let (ax, ay) = reach[k];
-            width = width.min(2.0 * (ax - base) / s).min(2.0 * (ay / muscle.thickness_ratio - base) / s);
+            width = width
+                .min(2.0 * (ax - base) / s)
+                .min(2.0 * (ay / muscle.thickness_ratio - base) / s);
         }
-        if !(width > 0.0) {
+        if width.is_nan() || width <= 0.0 {
             return Err("no room: the skin is nearer than the muscle's ends are wide".into());
         }
         muscle.belly_width = width;
@@ -261,7 +295,10 @@ impl Fitter<'_> {
             .map(|k| {
                 if interior.contains(&k) {
                     let (ax, ay) = reach[k];
-                    [(ax / rest.a0[k]).clamp(1.0, MAX_SLICE_SCALE), (ay / rest.b0[k]).clamp(1.0, MAX_SLICE_SCALE)]
+                    [
+                        (ax / rest.a0[k]).clamp(1.0, MAX_SLICE_SCALE),
+                        (ay / rest.b0[k]).clamp(1.0, MAX_SLICE_SCALE),
+                    ]
                 } else {
                     [1.0, 1.0]
                 }
@@ -279,7 +316,10 @@ impl Fitter<'_> {
                 s[1] *= SHRINK;
             }
         }
-        Err(format!("its belly still reaches within {} of the skin after shrinking", self.margin))
+        Err(format!(
+            "its belly still reaches within {} of the skin after shrinking",
+            self.margin
+        ))
     }
 }
 

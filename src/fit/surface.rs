@@ -218,14 +218,23 @@ mod tests {
     #[test]
     fn winding_number_is_one_inside_zero_outside() {
         let s = cube();
-        for p in [Vec3::ZERO, Vec3::new(0.9, -0.9, 0.5), Vec3::new(-0.99, 0.2, 0.99)] {
+        for p in [
+            Vec3::ZERO,
+            Vec3::new(0.9, -0.9, 0.5),
+            Vec3::new(-0.99, 0.2, 0.99),
+        ] {
             let w = s.winding_number(p.as_dvec3());
             assert!((w.abs() - 1.0).abs() < 1e-12, "{p}: {w}");
             assert!(s.contains(p));
         }
         // Outside, including on the extension of a face's plane and of an edge, where ray
         // parity would have to break ties.
-        for p in [Vec3::new(1.5, 0.0, 0.0), Vec3::new(1.0, 1.0, 3.0), Vec3::new(-1.0, 5.0, -1.0), Vec3::new(9.0, 9.0, 9.0)] {
+        for p in [
+            Vec3::new(1.5, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 3.0),
+            Vec3::new(-1.0, 5.0, -1.0),
+            Vec3::new(9.0, 9.0, 9.0),
+        ] {
             let w = s.winding_number(p.as_dvec3());
             assert!(w.abs() < 1e-12, "{p}: {w}");
             assert!(!s.contains(p));

@@ -564,6 +564,15 @@ impl Engine {
         )
     }
 
+    /// Blocks until everything submitted so far has run on the device (for timing a frame
+    /// without reading it back; `read_back` waits by itself).
+    pub fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))
+    }
+
     /// Positions, normals and the relaxation's outcome of the last submit, copied to the host.
     pub fn read_back(&mut self) -> Result<FrameResult> {
         let v = 16 * self.vertex_count as u64;

@@ -107,6 +107,7 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         (None, Some((_, asset))) => gltf_skin_mesh(asset),
         (None, None) => return Err(at.err("skin", "give exactly one of \"obj\" and \"gltf\"")),
     };
+    within_range(&skin_mesh.positions, if skin_gltf.is_some() { "skin.gltf" } else { "skin.obj" }, &at)?;
     let extent =
         crate::skin::bounding_box(&skin_mesh.positions).map_or(0.0, |(lo, hi)| (hi - lo).length());
 
@@ -244,12 +245,30 @@ fn mesh_bone(dir: &Path, m: &MeshDef, item: &str, at: &Locator) -> Result<MeshBo
         quat_from_euler_deg(m.rotation_deg),
         v3(m.translation),
     );
-    let vertices = mesh
+    let vertices: Vec<Vec3> = mesh
         .positions
         .iter()
         .map(|&p| place.transform_point3(p))
         .collect();
+    within_range(&vertices, item, at)?;
     Ok(MeshBone::new(vertices, mesh.triangles))
+}
+
+/// Refuses a mesh (a skin, or a mesh bone as placed) with a coordinate past
+/// `validate::MAX_MAGNITUDE`: its box, edge lengths and distances would overflow f32.
+fn within_range(points: &[Vec3], item: &str, at: &Locator) -> Result<()> {
+    let limit = super::validate::MAX_MAGNITUDE;
+    match points.iter().position(|p| p.abs().max_element() > limit) {
+        None => Ok(()),
+        Some(i) => {
+            let p = points[i];
+            let c = (0..3).find(|&c| p[c].abs() > limit).unwrap_or(0);
+            Err(at.err(
+                item,
+                format!("vertex {} is at {p}: {}", i + 1, super::validate::out_of_range(c, p[c])),
+            ))
+        }
+    }
 }
 
 /// Loads an OBJ named by the rig (relative to its directory); any failure, a missing file
@@ -366,7 +385,7 @@ fn gltf_animation(
                     previous[*s] = key.angles[*s];
                 }
                 None if angles.abs().max_element() > 1e-6
-                    || offset.abs().max_element() > 1e-6 * extent.max(1.0) =>
+                    || offset.abs().max_element() > 1e-6 * extent =>
                 {
                     return Err(at.err(
                         "animation.clip",
@@ -409,5 +428,33 @@ fn nearer_euler(e: Vec3, previous: Vec3) -> Vec3 {
         other
     } else {
         e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::quat_from_euler_rad;
+
+    #[test]
+    fn the_nearer_euler_triple_is_the_same_rotation() {
+        for e in [
+            Vec3::new(0.3, -0.2, 1.1),
+            Vec3::new(-2.9, 1.55, 3.0),   // middle angle near +90°
+            Vec3::new(1.0, -1.56, -0.4),   // and near -90°
+            Vec3::new(3.0, 0.1, -3.0),
+        ] {
+            let q = quat_from_euler_rad(e);
+            let wrap = |x: f32| x.sin().atan2(x.cos());
+            let pi = std::f32::consts::PI;
+            let other = Vec3::new(wrap(e.x + pi), wrap(pi - e.y), wrap(e.z + pi));
+            // Near the other triple, the other one comes back.
+            let got = nearer_euler(e, other * 0.9);
+            assert_ne!(got, e);
+            assert!(got.abs().max_element() <= std::f32::consts::PI + 1e-6, "{got}");
+            assert!(quat_from_euler_rad(got).dot(q).abs() > 1.0 - 1e-6, "{e} -> {got}");
+            // Near itself, itself.
+            assert_eq!(nearer_euler(e, e), e);
+        }
     }
 }

@@ -85,6 +85,11 @@ fn non_empty_path(p: &str, item: impl Display, at: &Locator) -> Result<()> {
     Ok(())
 }
 
+/// The largest magnitude a coordinate, size or angle may have. The engine works in f32 and
+/// squares distances (edge lengths, anchoring), which overflow past ~1.8e19; this leaves room
+/// for sums along a hierarchy and for products with scales.
+pub const MAX_MAGNITUDE: f32 = 1e15;
+
 fn finite<const N: usize>(v: &[f32; N], item: impl Display, at: &Locator) -> Result<()> {
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
         return Err(at.err(
@@ -92,7 +97,17 @@ fn finite<const N: usize>(v: &[f32; N], item: impl Display, at: &Locator) -> Res
             format!("component {i} is not a finite number ({})", v[i]),
         ));
     }
+    if let Some(i) = v.iter().position(|x| x.abs() > MAX_MAGNITUDE) {
+        return Err(at.err(item, out_of_range(i, v[i])));
+    }
     Ok(())
+}
+
+/// The message for a finite number too large for f32 geometry.
+pub(crate) fn out_of_range(component: usize, x: f32) -> String {
+    format!(
+        "component {component} is {x:e}, beyond ±{MAX_MAGNITUDE:e}: distances would overflow f32; check the units"
+    )
 }
 
 fn name(n: &str, item: impl Display, at: &Locator) -> Result<()> {
