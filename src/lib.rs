@@ -18,6 +18,7 @@ pub mod bench;
 pub mod app;
 pub mod animation;
 pub mod body;
+pub mod compare;
 pub mod conformance;
 pub mod cpu;
 pub mod creature;

@@ -153,8 +153,20 @@ pub struct Model {
 
 impl Model {
     /// Packs a body and skin whose vertices are already anchored (`anchors[i]` for welded vertex i).
+    ///
+    /// Skins of [`REORDER_MIN_VERTICES`] or more are renumbered along a space-filling curve
+    /// first ([`locality_order`]): `model.skin` and `model.anchors` then use the new welded
+    /// numbering, and `skin.source_to_vertex` maps the input's vertices to it, so outputs in
+    /// input order are unchanged.
     pub fn new(body: Body, skin: Skin, params: SkinParams, packed: PackedMuscles, anchors: Vec<VertexAnchor>) -> Model {
         assert_eq!(anchors.len(), skin.vertex_count(), "one anchor per welded vertex");
+        let (skin, anchors) = if skin.vertex_count() >= REORDER_MIN_VERTICES {
+            let order = locality_order(&skin.positions);
+            let anchors = order.iter().map(|&o| anchors[o as usize]).collect();
+            (permute_skin(&skin, &order), anchors)
+        } else {
+            (skin, anchors)
+        };
         let weights = skin.edge_weights(params.edge_weights);
         let springs = skin
             .neighbours
@@ -205,5 +217,180 @@ impl Model {
         } else {
             items.to_vec()
         }
+    }
+}
+
+/// Skins with at least this many welded vertices are renumbered for locality by
+/// [`Model::new`]. Below it the relaxation's working set (about 124 bytes a vertex) stays in
+/// the caches whatever the order, and small skins keep the numbering `Skin::new` gave them.
+pub const REORDER_MIN_VERTICES: usize = 32_768;
+
+/// A vertex order with locality: the welded vertices sorted along a Morton (Z-order) curve of
+/// their rest positions, 10 bits per axis over the bounding box, ties by old index.
+///
+/// The relaxation reads every neighbour's `x_j` for every vertex. In the order a mesh arrives
+/// in (a subdivided mesh numbers its new vertices far from their neighbours; a polygonizer
+/// sweeps slabs), those reads jump across the whole array and miss every cache once the skin
+/// outgrows them; along a space-filling curve a vertex's neighbours are mostly a few entries
+/// away. Returns `order`: new vertex `k` is old vertex `order[k]`.
+pub fn locality_order(positions: &[Vec3]) -> Vec<u32> {
+    use rayon::prelude::*;
+    let Some((lo, hi)) = crate::skin::bounding_box(positions) else {
+        return Vec::new();
+    };
+    let scale = 1023.0 / (hi - lo).max_element().max(f32::MIN_POSITIVE);
+    // Spreads the low 10 bits of v so that two zero bits separate each.
+    fn spread(v: u32) -> u64 {
+        let mut x = (v & 0x3ff) as u64;
+        x = (x | (x << 16)) & 0x0300_00ff;
+        x = (x | (x << 8)) & 0x0300_f00f;
+        x = (x | (x << 4)) & 0x030c_30c3;
+        (x | (x << 2)) & 0x0924_9249
+    }
+    let mut keyed: Vec<(u64, u32)> = positions
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let q = ((*p - lo) * scale).round().clamp(Vec3::ZERO, Vec3::splat(1023.0));
+            let key = spread(q.x as u32) | (spread(q.y as u32) << 1) | (spread(q.z as u32) << 2);
+            (key, i as u32)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The same skin with its welded vertices renumbered: new vertex `k` is old vertex `order[k]`
+/// (a permutation). Rings stay in ascending (new) neighbour order, triangles are renumbered and
+/// sorted by their first new corner (so that `normals` reads nearby triangles too), and the
+/// per-vertex triangle lists stay ascending. Warnings describe the input and are kept.
+pub fn permute_skin(skin: &Skin, order: &[u32]) -> Skin {
+    let n = skin.vertex_count();
+    assert_eq!(order.len(), n, "a permutation of the welded vertices");
+    let mut new_of_old = vec![u32::MAX; n];
+    for (k, &o) in order.iter().enumerate() {
+        new_of_old[o as usize] = k as u32;
+    }
+    assert!(new_of_old.iter().all(|&k| k != u32::MAX), "order must name every vertex once");
+
+    let positions = order.iter().map(|&o| skin.positions[o as usize]).collect();
+    let source_to_vertex = skin.source_to_vertex.iter().map(|&v| new_of_old[v as usize]).collect();
+
+    let mut neighbour_offsets = Vec::with_capacity(n + 1);
+    let mut neighbours = Vec::with_capacity(skin.neighbours.len());
+    let mut rest_lengths = Vec::with_capacity(skin.rest_lengths.len());
+    neighbour_offsets.push(0u32);
+    let mut ring: Vec<(u32, f32)> = Vec::new();
+    for &o in order {
+        ring.clear();
+        ring.extend(skin.ring(o as usize).map(|e| (new_of_old[skin.neighbours[e] as usize], skin.rest_lengths[e])));
+        ring.sort_unstable_by_key(|r| r.0);
+        for &(j, r) in &ring {
+            neighbours.push(j);
+            rest_lengths.push(r);
+        }
+        neighbour_offsets.push(neighbours.len() as u32);
+    }
+
+    let mut triangles: Vec<[u32; 3]> = skin.triangles.iter().map(|t| t.map(|v| new_of_old[v as usize])).collect();
+    triangles.sort_by_key(|t| t[0].min(t[1]).min(t[2]));
+    let mut count = vec![0u32; n + 1];
+    for t in &triangles {
+        for &v in t {
+            count[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let triangle_offsets = count.clone();
+    let mut fill = count;
+    let mut vertex_triangles = vec![0u32; triangles.len() * 3];
+    for (ti, t) in triangles.iter().enumerate() {
+        for &v in t {
+            vertex_triangles[fill[v as usize] as usize] = ti as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    Skin {
+        positions,
+        triangles,
+        source_to_vertex,
+        neighbour_offsets,
+        neighbours,
+        rest_lengths,
+        triangle_offsets,
+        vertex_triangles,
+        warnings: skin.warnings.clone(),
+    }
+}
+
+#[cfg(test)]
+mod reorder_tests {
+    use super::*;
+
+    /// A grid skin renumbered is the same surface: every input vertex lands where it was,
+    /// every ring holds the same neighbours (by position) with the same rest lengths, and
+    /// `Skin::new` of the renumbered mesh rebuilds exactly the permuted skin.
+    #[test]
+    fn permuted_skin_is_the_same_network() {
+        let w = 23usize;
+        let mut p = Vec::new();
+        let mut t = Vec::new();
+        for y in 0..w {
+            for x in 0..w {
+                p.push(Vec3::new(x as f32, y as f32, ((x * y) % 5) as f32 * 0.1));
+            }
+        }
+        for y in 0..w - 1 {
+            for x in 0..w - 1 {
+                let i = (y * w + x) as u32;
+                t.push([i, i + 1, i + w as u32]);
+                t.push([i + 1, i + w as u32 + 1, i + w as u32]);
+            }
+        }
+        // Scramble the input order so that the curve has work to do.
+        let mut rng = crate::math::SplitMix64(7);
+        let mut scramble: Vec<usize> = (0..p.len()).collect();
+        for i in (1..scramble.len()).rev() {
+            scramble.swap(i, rng.below(i + 1));
+        }
+        let mut pos = vec![Vec3::ZERO; p.len()];
+        for (new, &old) in scramble.iter().enumerate() {
+            pos[new] = p[old];
+        }
+        let mut inv = vec![0u32; p.len()];
+        for (new, &old) in scramble.iter().enumerate() {
+            inv[old] = new as u32;
+        }
+        let tris: Vec<[u32; 3]> = t.iter().map(|t| t.map(|v| inv[v as usize])).collect();
+        let skin = Skin::new(&pos, &tris);
+
+        let order = locality_order(&skin.positions);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..skin.vertex_count() as u32).collect::<Vec<_>>());
+        let q = permute_skin(&skin, &order);
+        for (s, &v) in q.source_to_vertex.iter().enumerate() {
+            assert_eq!(q.positions[v as usize], pos[s]);
+        }
+        for k in 0..q.vertex_count() {
+            let o = order[k] as usize;
+            let mut a: Vec<([u32; 3], u32)> = q.ring(k).map(|e| (q.positions[q.neighbours[e] as usize].to_array().map(f32::to_bits), q.rest_lengths[e].to_bits())).collect();
+            let mut b: Vec<([u32; 3], u32)> = skin.ring(o).map(|e| (skin.positions[skin.neighbours[e] as usize].to_array().map(f32::to_bits), skin.rest_lengths[e].to_bits())).collect();
+            a.sort_unstable();
+            b.sort_unstable();
+            assert_eq!(a, b, "ring of old vertex {o}");
+            assert!(q.neighbours[q.ring(k)].windows(2).all(|w| w[0] < w[1]), "ascending ring");
+        }
+        let rebuilt = Skin::new(&q.positions, &q.triangles);
+        assert_eq!(rebuilt.neighbour_offsets, q.neighbour_offsets);
+        assert_eq!(rebuilt.neighbours, q.neighbours);
+        assert_eq!(rebuilt.rest_lengths, q.rest_lengths);
+        assert_eq!(rebuilt.triangle_offsets, q.triangle_offsets);
+        assert_eq!(rebuilt.vertex_triangles, q.vertex_triangles);
+        // Locality: the mean |i - j| over springs drops well below the scrambled order's.
+        let spread = |s: &Skin| (0..s.vertex_count()).flat_map(|i| s.ring(i).map(move |e| (i, e))).map(|(i, e)| (i as f64 - s.neighbours[e] as f64).abs()).sum::<f64>() / s.neighbours.len() as f64;
+        assert!(spread(&q) < 0.25 * spread(&skin), "{} vs {}", spread(&q), spread(&skin));
     }
 }

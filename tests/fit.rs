@@ -410,6 +410,7 @@ fn a_fit_without_a_clip_has_no_animation() {
         rig.body.component_count(),
         report.bones + report.stuffing + report.muscles
     );
+    let _ = std::fs::remove_dir_all(out.parent().unwrap());
 }
 
 #[test]
@@ -441,6 +442,16 @@ fn errors_name_the_file_and_the_clips() {
         e.contains("animation.clip") && e.contains("Trot") && e.contains("Gallop"),
         "{e}"
     );
+    file.animation.as_mut().unwrap().clip = Some("Gallop".into());
+    file.animation.as_mut().unwrap().fps = 1e9;
+    let e = rig::build_rig(file.clone(), rig_path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("animation.fps") && e.contains("0.6 s") && e.contains("at most 100000"),
+        "{e}"
+    );
+    file.animation.as_mut().unwrap().fps = 30.0;
     file.animation.as_mut().unwrap().clip = None;
     let e = rig::build_rig(file.clone(), rig_path)
         .unwrap_err()

@@ -235,6 +235,11 @@ fn check_deforms(rig: &sinew::rig::Rig) -> Result<(), TestCaseError> {
         }
     };
     let segments = model.body.skeleton.len();
+    {
+        static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if n % 200 == 0 { eprintln!("DEBUG deformed {n}"); }
+    }
     let last = rig.animation.frame_count().saturating_sub(1).min(1000);
     for k in [0, last] {
         let input = model.frame_input(&rig.animation.sample_frame(segments, k));
@@ -338,11 +343,16 @@ fn apply_json(v: &mut Value, e: &JsonEdit) {
 }
 
 fn config(cases: u32) -> ProptestConfig {
+    // A fixed seed keeps CI deterministic; PROPTEST_RNG_SEED=<n> explores other cases and
+    // PROPTEST_CASES=<n> sets their number.
+    let seeded = std::env::var_os("PROPTEST_RNG_SEED").is_some();
+    let base = ProptestConfig::default();
     ProptestConfig {
-        cases,
+        cases: if std::env::var_os("PROPTEST_CASES").is_some() { base.cases } else { cases },
+        rng_seed: if seeded { base.rng_seed } else { proptest::test_runner::RngSeed::Fixed(0x5EED_0007) },
         // Shrunk crashers are copied into the named tests below; no files are written.
         failure_persistence: None,
-        ..ProptestConfig::default()
+        ..base
     }
 }
 
@@ -454,4 +464,30 @@ fn crasher_mesh_bone_vertex_near_f32_max() {
     let e = example_error(&dir);
     assert!(e.contains("rig.json: bones[2].mesh.obj: vertex 2 is at"), "{e}");
     assert!(e.contains("beyond ±1e15"), "{e}");
+}
+
+/// Found by `structurally_mutated_rig`: an ellipsoid radius of 1e-40 (positive, but a subnormal)
+/// passed validation; its inverse overflowed f32 and the skin anchored to it came out NaN.
+#[test]
+fn crasher_subnormal_ellipsoid_radius() {
+    let dir = rig_dir("crash-radius");
+    let mut v: Value = serde_json::from_str(&read("example.json")).unwrap();
+    v["bones"][1]["ellipsoid"]["radii"][0] = serde_json::json!(1e-40);
+    let path = dir.join("rig.json");
+    std::fs::write(&path, v.to_string()).unwrap();
+    let e = sinew::rig::load_rig(&path).unwrap_err().to_string();
+    assert!(e.contains("rig.json: bones[1].ellipsoid.radii: radius 0 is 1e-40; radii must be at least 1e-15"), "{e}");
+}
+
+/// Found by `structurally_mutated_rig`: `edge_stiffness` 3e38 loaded; relaxation's weighted sums
+/// overflowed f32 and every vertex came out NaN.
+#[test]
+fn crasher_huge_edge_stiffness() {
+    let dir = rig_dir("crash-stiffness");
+    let mut v: Value = serde_json::from_str(&read("example.json")).unwrap();
+    v["skin_params"]["edge_stiffness"] = serde_json::json!(3e38);
+    let path = dir.join("rig.json");
+    std::fs::write(&path, v.to_string()).unwrap();
+    let e = sinew::rig::load_rig(&path).unwrap_err().to_string();
+    assert!(e.contains("rig.json: skin_params.edge_stiffness: 3e38; stiffnesses must be at most 1e15"), "{e}");
 }

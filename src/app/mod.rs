@@ -111,6 +111,14 @@ pub enum OutputFormat {
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info => info::run(),
+        Command::Fit { gltf, clip, out, force } => {
+            if out.exists() && !force {
+                return Err(crate::Error::input(out.display().to_string(), "already exists; pass --force to replace it"));
+            }
+            let r = crate::fit::fit_gltf(&gltf, clip.as_deref(), &out)?;
+            eprint!("{}", r.summary());
+            Ok(())
+        }
         Command::Demo { out, frames, resolution, backend, force } => commands::demo(out, frames, resolution, backend, force),
         Command::Deform { rig, frames, out, format, render, report, backend, force } => {
             commands::deform(&rig, frames.as_deref(), out, format, render, report, backend, force)
@@ -118,6 +126,5 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bench { sizes, iterations, report, force } => crate::bench::run(&sizes, iterations, report.as_deref(), force),
         Command::Conformance { rig, report, force } => conformance::run(rig.as_deref(), report.as_deref(), force),
         Command::Anchor { rig, report, force } => commands::anchor(&rig, report.as_deref(), force).map(|_| ()),
-        other => Err(crate::Error::Runtime(format!("{other:?}: not available in this build yet"))),
     }
 }

@@ -40,6 +40,18 @@ pub fn load_horse(path: &Path) -> Result<(Vec<Vec3>, Vec<[u32; 3]>)> {
     Ok((skin.positions, skin.triangles))
 }
 
+/// The horse subdivided to about `target` vertices (see [`levels_for`]), welded, with the
+/// number of levels; `None` when the horse file is not there.
+pub fn horse_skin(target: usize) -> Result<Option<(crate::skin::Skin, u32)>> {
+    let Some(path) = horse_path() else { return Ok(None) };
+    let (mut p, mut t) = load_horse(&path)?;
+    let levels = levels_for(p.len(), target);
+    for _ in 0..levels {
+        (p, t) = subdivide_midpoint(&p, &t);
+    }
+    Ok(Some((crate::skin::Skin::new(&p, &t), levels)))
+}
+
 /// One level of midpoint subdivision: every triangle becomes four, every edge gets one new
 /// vertex at its midpoint (shared by the two triangles of the edge). Orientation is kept.
 pub fn subdivide_midpoint(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<Vec3>, Vec<[u32; 3]>) {

@@ -62,6 +62,7 @@ pub struct BenchReport {
     pub workgroup_size: u32,
     pub trusted_shaders: bool,
     pub overhead: Option<Overhead>,
+    /// B3 at the paper's size: a seeded random body (`testgen::random_body`, seed 3).
     pub paper_frame: Option<FrameTimes>,
     pub sizes: Vec<SizeReport>,
     pub scaling: Vec<Scaling>,
@@ -218,10 +219,15 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
     eprintln!("STREAM copy {:.2} GB/s, triad {:.2} GB/s", s.copy_gbs, s.triad_gbs);
 
     // B2 and B3 at the paper's size.
-    let small = Creature::new(PAPER_VERTICES);
-    let small_anim = small.animation.clone();
-    let (small_model, _) = try_build_model(small.body, small.skin, small.params)?;
-    let small_input = mid_stride_input(&small_model, &small_anim);
+    // The creature's polygonizer cannot go below ~6k vertices (its thinnest parts), so the
+    // paper-size skin is a seeded random body with muscles and stuffing (as in conformance).
+    let (small_body, small_skin) = crate::testgen::random_body(&crate::testgen::RandomBodyOptions {
+        seed: 3,
+        target_vertices: PAPER_VERTICES,
+        ..crate::testgen::RandomBodyOptions::default()
+    });
+    let (small_model, _) = try_build_model(small_body, small_skin, SkinParams::default())?;
+    let small_input = small_model.frame_input(&crate::testgen::random_pose(&small_model.body, 21, 0.8));
     let overhead = match &ctx {
         Some(c) => Some(overhead(c, &small_model)?),
         None => None,
@@ -354,7 +360,7 @@ fn creature_row(ctx: Option<&GpuContext>, label: &str, n: usize, iterations: u32
 
 /// A model for relaxation alone: the creature's anatomy with every vertex nominally anchored
 /// to its first component (the forward map is not measured; relax gets its anchors directly).
-fn relax_only_model(skin: Skin) -> Model {
+pub fn relax_only_model(skin: Skin) -> Model {
     let body = crate::creature::anatomy::body();
     let packed = PackedMuscles::new(&body);
     let anchors = vec![VertexAnchor::rigid(0, [0.0; 3]); skin.vertex_count()];

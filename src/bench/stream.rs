@@ -41,19 +41,11 @@ pub fn measure(elements: usize, repetitions: u32) -> Stream {
     let mut best_triad = f64::INFINITY;
     for _ in 0..repetitions.max(1) {
         let t = Instant::now();
-        c.par_chunks_mut(CHUNK)
-            .zip(a.par_chunks(CHUNK))
-            .for_each(|(c, a)| c.copy_from_slice(a));
+        copy(&a, &mut c);
         best_copy = best_copy.min(t.elapsed().as_secs_f64());
 
         let t = Instant::now();
-        a.par_chunks_mut(CHUNK)
-            .zip(b.par_chunks(CHUNK).zip(c.par_chunks(CHUNK)))
-            .for_each(|(a, (b, c))| {
-                for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
-                    *a = b + scalar * c;
-                }
-            });
+        triad(&mut a, &b, &c, scalar);
         best_triad = best_triad.min(t.elapsed().as_secs_f64());
     }
     // Keep the arrays observable so that nothing above is optimized away.
@@ -65,4 +57,18 @@ pub fn measure(elements: usize, repetitions: u32) -> Stream {
         elements,
         repetitions: repetitions.max(1),
     }
+}
+
+/// STREAM copy, `c = a`, on all cores (16 bytes per element).
+pub fn copy(a: &[f64], c: &mut [f64]) {
+    c.par_chunks_mut(CHUNK).zip(a.par_chunks(CHUNK)).for_each(|(c, a)| c.copy_from_slice(a));
+}
+
+/// STREAM triad, `a = b + s c`, on all cores (24 bytes per element).
+pub fn triad(a: &mut [f64], b: &[f64], c: &[f64], scalar: f64) {
+    a.par_chunks_mut(CHUNK).zip(b.par_chunks(CHUNK).zip(c.par_chunks(CHUNK))).for_each(|(a, (b, c))| {
+        for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
+            *a = b + scalar * c;
+        }
+    });
 }

@@ -13,8 +13,9 @@
 //! ```
 //!
 //! evaluated in f64 with `atan2`, so it is exact to rounding at any distance. The cost is one
-//! pass over the triangles per point: the fitter asks it for a few tens of thousands of points
-//! on a skin of a few thousand triangles.
+//! pass over the triangles per point, so [`SkinSurface::min_clearance`], which tests whole
+//! sampled surfaces, decides most of its points from their neighbours' distance to the skin
+//! instead (a ball that holds no skin is all on one side of it).
 //!
 //! **Distance** to the skin (unsigned) comes from a triangle BVH (`anchor::bvh`); the
 //! *clearance* of a point is that distance, positive inside and negative outside.
@@ -255,6 +256,35 @@ mod tests {
         assert!((s.ray_distance(p, diag).unwrap() - 0.75 * 2f32.sqrt()).abs() < 1e-5);
         assert!(s.ray_distance(Vec3::new(3.0, 0.0, 0.0), Vec3::X).is_none());
         assert_eq!(s.min_clearance(&[p, Vec3::ZERO], f32::NEG_INFINITY), 0.5);
+    }
+
+    #[test]
+    fn min_clearance_agrees_with_each_point_tested_alone() {
+        let s = cube();
+        let mut rng = crate::math::SplitMix64(7);
+        // Dense clusters (most points decided by a neighbour's ball), inside, outside and
+        // straddling a face.
+        for center in [
+            Vec3::new(0.2, 0.1, -0.3),
+            Vec3::new(1.6, 0.0, 0.2),
+            Vec3::new(0.0, 0.95, 0.0),
+        ] {
+            let pts: Vec<Vec3> = (0..400)
+                .map(|_| center + rng.in_unit_ball() * 0.3)
+                .collect();
+            let brute = pts
+                .iter()
+                .map(|&p| s.clearance(p))
+                .fold(f32::INFINITY, f32::min);
+            assert_eq!(s.min_clearance(&pts, f32::NEG_INFINITY), brute, "{center}");
+        }
+        // With a stop, a point nearer than it ends the search with a value below it.
+        let pts = [Vec3::ZERO, Vec3::new(0.99, 0.0, 0.0)];
+        assert!(s.min_clearance(&pts, 0.05) < 0.05);
+        assert_eq!(
+            s.min_clearance(&pts, 0.005),
+            s.min_clearance(&pts, f32::NEG_INFINITY)
+        );
     }
 
     #[test]

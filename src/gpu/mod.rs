@@ -30,5 +30,7 @@ const _: () = assert!(WORKGROUP_SIZE.is_power_of_two() && WORKGROUP_SIZE <= 256)
 
 /// Build shader modules with wgpu's runtime bounds checks off (`create_shader_module_trusted`).
 /// A speed lever for these internal, validated shaders (ENVIRONMENT.md measured ~15% on relax
-/// through lavapipe); off until the benchmarks and the conformance suite have been run with it.
-pub const TRUSTED_SHADERS: bool = false;
+/// through lavapipe). Safe because `Engine` checks every index it uploads (neighbours,
+/// triangles, anchors' components and sections) before any dispatch; the conformance suite
+/// runs with it.
+pub const TRUSTED_SHADERS: bool = true;

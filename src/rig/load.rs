@@ -337,6 +337,10 @@ fn gltf_skin_mesh(asset: &GltfAsset) -> ObjMesh {
     mesh
 }
 
+/// Most frames a glTF clip is sampled into (an hour at 24 fps is 86,400): past any real clip,
+/// and it keeps a typo in `fps` from allocating gigabytes of keys.
+const MAX_CLIP_FRAMES: usize = 100_000;
+
 /// A glTF clip as keys of the rig's segments: one key per frame of the rig's `fps` over the
 /// clip (and one at its end when that falls between frames), so every frame is a key and
 /// plays the clip exactly. Each key holds `GltfAsset::pose_at`: angles relative to the glTF
@@ -362,7 +366,18 @@ fn gltf_animation(
     };
     let clip = asset.clip(clip_name).map_err(|e| at.err("animation.clip", e.to_string()))?;
     let duration = clip.duration() as f64;
-    let frames = (duration * a.fps as f64 + 1e-4).floor() as usize;
+    let frames = (duration * a.fps as f64 + 1e-4).floor();
+    if frames > MAX_CLIP_FRAMES as f64 {
+        return Err(at.err(
+            "animation.fps",
+            format!(
+                "{} frames per second over the {} s of clip \"{clip_name}\" make {frames} frames; at most {MAX_CLIP_FRAMES} are sampled",
+                a.fps,
+                clip.duration()
+            ),
+        ));
+    }
+    let frames = frames as usize;
     // The same expression as `Animation::frame_time`, so keys land exactly on frames.
     let mut times: Vec<f32> = (0..=frames).map(|k| (k as f64 / a.fps as f64) as f32).collect();
     if (*times.last().expect("one key at least") as f64) < duration - 1e-6 {

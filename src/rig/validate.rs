@@ -103,6 +103,9 @@ fn finite<const N: usize>(v: &[f32; N], item: impl Display, at: &Locator) -> Res
     Ok(())
 }
 
+/// The smallest radius an ellipsoid may have: its inverse must stay within `MAX_MAGNITUDE`.
+pub const MIN_SIZE: f32 = 1.0 / MAX_MAGNITUDE;
+
 /// The message for a finite number too large for f32 geometry.
 pub(crate) fn out_of_range(component: usize, x: f32) -> String {
     format!(
@@ -241,6 +244,14 @@ fn check_ellipsoid(e: &EllipsoidDef, item: &str, at: &Locator) -> Result<()> {
         return Err(at.err(
             format_args!("{item}.radii"),
             format!("radius {i} is {}; radii must be positive", e.radii[i]),
+        ));
+    }
+    // Anchors are the skin in the ellipsoid's unit-sphere parameters, `x / r`: that must stay
+    // finite and well away from overflow.
+    if let Some(i) = e.radii.iter().position(|&r| r < MIN_SIZE) {
+        return Err(at.err(
+            format_args!("{item}.radii"),
+            format!("radius {i} is {:e}; radii must be at least {MIN_SIZE:e} (check the units)", e.radii[i]),
         ));
     }
     Ok(())
@@ -455,6 +466,15 @@ fn check_skin_params(p: &SkinParamsDef, at: &Locator) -> Result<()> {
             field("edge_stiffness"),
             format!("{}; it must be 0 or positive", p.edge_stiffness),
         ));
+    }
+    // Relaxation sums stiffness x position over a vertex's springs in f32.
+    for (name, k) in [("anchor_stiffness", p.anchor_stiffness), ("edge_stiffness", p.edge_stiffness)] {
+        if k > MAX_MAGNITUDE {
+            return Err(at.err(
+                field(name),
+                format!("{k:e}; stiffnesses must be at most {MAX_MAGNITUDE:e} (only their ratio matters)"),
+            ));
+        }
     }
     if !(0.0..=1.0).contains(&p.compress_ratio) {
         return Err(at.err(
