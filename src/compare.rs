@@ -105,3 +105,19 @@ pub fn table(clip: &str, rows: &[CompareRow]) -> String {
     }
     s
 }
+
+/// Fits a rig to the glTF (into a temporary directory), deforms `clip` with it and compares
+/// each frame with the glTF's own LBS.
+pub fn fit_and_compare(gltf: &std::path::Path, clip: &str, frames: usize, backend: BackendChoice) -> Result<Vec<CompareRow>> {
+    let dir = std::env::temp_dir().join(format!("sinew-compare-{}-{clip}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let gltf = std::fs::canonicalize(gltf).map_err(|e| Error::io(gltf, e))?;
+    let rig_path = dir.join("rig.json");
+    crate::fit::fit_gltf(&gltf, Some(clip), &rig_path)?;
+    let rig = crate::rig::load_rig(&rig_path)?;
+    let (model, _) = crate::anchor::try_build_model(rig.body.clone(), rig.skin(), rig.params.clone())?;
+    let asset = crate::import::gltf::load_gltf(&gltf)?;
+    let rows = compare_clip(&asset, &model, clip, frames, backend);
+    let _ = std::fs::remove_dir_all(&dir);
+    rows
+}

@@ -155,13 +155,13 @@ impl Model {
     /// Packs a body and skin whose vertices are already anchored (`anchors[i]` for welded vertex i).
     ///
     /// Skins of [`REORDER_MIN_VERTICES`] or more are renumbered along a space-filling curve
-    /// first ([`locality_order`]): `model.skin` and `model.anchors` then use the new welded
+    /// first, breadth-first ([`locality_order`]): `model.skin` and `model.anchors` then use the new welded
     /// numbering, and `skin.source_to_vertex` maps the input's vertices to it, so outputs in
     /// input order are unchanged.
     pub fn new(body: Body, skin: Skin, params: SkinParams, packed: PackedMuscles, anchors: Vec<VertexAnchor>) -> Model {
         assert_eq!(anchors.len(), skin.vertex_count(), "one anchor per welded vertex");
         let (skin, anchors) = if skin.vertex_count() >= REORDER_MIN_VERTICES {
-            let order = locality_order(&skin.positions);
+            let order = locality_order(&skin);
             let anchors = order.iter().map(|&o| anchors[o as usize]).collect();
             (permute_skin(&skin, &order), anchors)
         } else {
@@ -221,43 +221,53 @@ impl Model {
 }
 
 /// Skins with at least this many welded vertices are renumbered for locality by
-/// [`Model::new`]. Below it the relaxation's working set (about 124 bytes a vertex) stays in
-/// the caches whatever the order, and small skins keep the numbering `Skin::new` gave them.
+/// [`Model::new`]. Below it the positions (16 bytes a vertex) fit a core's cache whatever the
+/// order, and small skins keep the numbering `Skin::new` gave them.
 pub const REORDER_MIN_VERTICES: usize = 32_768;
 
-/// A vertex order with locality: the welded vertices sorted along a Morton (Z-order) curve of
-/// their rest positions, 10 bits per axis over the bounding box, ties by old index.
+/// A vertex order with locality: breadth-first (Cuthill–McKee) over the spring network,
+/// from a far end of each connected piece, neighbours visited in ascending index.
 ///
 /// The relaxation reads every neighbour's `x_j` for every vertex. In the order a mesh arrives
 /// in (a subdivided mesh numbers its new vertices far from their neighbours; a polygonizer
-/// sweeps slabs), those reads jump across the whole array and miss every cache once the skin
-/// outgrows them; along a space-filling curve a vertex's neighbours are mostly a few entries
-/// away. Returns `order`: new vertex `k` is old vertex `order[k]`.
-pub fn locality_order(positions: &[Vec3]) -> Vec<u32> {
-    use rayon::prelude::*;
-    let Some((lo, hi)) = crate::skin::bounding_box(positions) else {
-        return Vec::new();
+/// sweeps slabs), those reads jump across the whole array and miss the caches once the skin
+/// outgrows them. In breadth-first order every neighbour of a vertex of level `L` lies in
+/// level `L - 1`, `L` or `L + 1`, so the `x_j` a thread reads stay within about three levels
+/// (cross-sections of the skin: a few thousand vertices at a million) of where it is, which
+/// fits the per-core cache. Starting from a far end (the last vertex a first search reaches)
+/// keeps the levels narrow. Returns `order`: new vertex `k` is old vertex `order[k]`.
+pub fn locality_order(skin: &Skin) -> Vec<u32> {
+    let n = skin.vertex_count();
+    let mut order: Vec<u32> = Vec::with_capacity(n);
+    let mut seen = vec![false; n];
+    // Scratch for the first (probing) search of each piece.
+    let mut probe_seen = vec![false; n];
+    let mut queue = std::collections::VecDeque::new();
+    let bfs = |start: usize, seen: &mut [bool], out: &mut Vec<u32>, queue: &mut std::collections::VecDeque<u32>| {
+        seen[start] = true;
+        queue.push_back(start as u32);
+        while let Some(v) = queue.pop_front() {
+            out.push(v);
+            for e in skin.ring(v as usize) {
+                let j = skin.neighbours[e] as usize;
+                if !seen[j] {
+                    seen[j] = true;
+                    queue.push_back(j as u32);
+                }
+            }
+        }
     };
-    let scale = 1023.0 / (hi - lo).max_element().max(f32::MIN_POSITIVE);
-    // Spreads the low 10 bits of v so that two zero bits separate each.
-    fn spread(v: u32) -> u64 {
-        let mut x = (v & 0x3ff) as u64;
-        x = (x | (x << 16)) & 0x0300_00ff;
-        x = (x | (x << 8)) & 0x0300_f00f;
-        x = (x | (x << 4)) & 0x030c_30c3;
-        (x | (x << 2)) & 0x0924_9249
+    let mut probe = Vec::new();
+    for root in 0..n {
+        if seen[root] {
+            continue;
+        }
+        probe.clear();
+        bfs(root, &mut probe_seen, &mut probe, &mut queue);
+        let far = *probe.last().expect("the root itself") as usize;
+        bfs(far, &mut seen, &mut order, &mut queue);
     }
-    let mut keyed: Vec<(u64, u32)> = positions
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let q = ((*p - lo) * scale).round().clamp(Vec3::ZERO, Vec3::splat(1023.0));
-            let key = spread(q.x as u32) | (spread(q.y as u32) << 1) | (spread(q.z as u32) << 2);
-            (key, i as u32)
-        })
-        .collect();
-    keyed.par_sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+    order
 }
 
 /// The same skin with its welded vertices renumbered: new vertex `k` is old vertex `order[k]`
@@ -366,7 +376,7 @@ mod reorder_tests {
         let tris: Vec<[u32; 3]> = t.iter().map(|t| t.map(|v| inv[v as usize])).collect();
         let skin = Skin::new(&pos, &tris);
 
-        let order = locality_order(&skin.positions);
+        let order = locality_order(&skin);
         let mut sorted = order.clone();
         sorted.sort_unstable();
         assert_eq!(sorted, (0..skin.vertex_count() as u32).collect::<Vec<_>>());

@@ -32,8 +32,13 @@ fn triangles_intersect(t: [DVec3; 3], u: [DVec3; 3]) -> bool {
 
 /// Number of pairs of triangles, sharing no vertex, that intersect.
 pub fn self_intersecting_pairs(positions: &[Vec3], triangles: &[[u32; 3]]) -> usize {
+    intersecting_pairs(positions, triangles).len()
+}
+
+/// The pairs of triangles (by index, lower first, ascending) that share no vertex and intersect.
+pub fn intersecting_pairs(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
     if triangles.is_empty() {
-        return 0;
+        return Vec::new();
     }
     let p: Vec<DVec3> = positions.iter().map(|v| v.as_dvec3()).collect();
     let tri = |i: usize| triangles[i].map(|k| p[k as usize]);
@@ -80,7 +85,9 @@ pub fn self_intersecting_pairs(positions: &[Vec3], triangles: &[[u32; 3]]) -> us
             }
         }
     }
-    pairs.len()
+    let mut pairs: Vec<(u32, u32)> = pairs.into_iter().collect();
+    pairs.sort_unstable();
+    pairs
 }
 
 #[cfg(test)]
