@@ -62,7 +62,11 @@ fn gpu() -> Option<GpuContext> {
 }
 
 fn b0_stream(c: &mut Criterion) {
-    let n = if smoke() { 1 << 20 } else { stream::STREAM_ELEMENTS };
+    let n = if smoke() {
+        1 << 20
+    } else {
+        stream::STREAM_ELEMENTS
+    };
     let a = vec![1.0f64; n];
     let b = vec![2.0f64; n];
     let mut cc = vec![0.0f64; n];
@@ -72,13 +76,19 @@ fn b0_stream(c: &mut Criterion) {
     g.throughput(Throughput::Bytes(16 * n as u64));
     g.bench_function("copy", |bench| bench.iter(|| stream::copy(&a, &mut cc)));
     g.throughput(Throughput::Bytes(24 * n as u64));
-    g.bench_function("triad", |bench| bench.iter(|| stream::triad(&mut aa, &b, &cc, 3.0)));
+    g.bench_function("triad", |bench| {
+        bench.iter(|| stream::triad(&mut aa, &b, &cc, 3.0))
+    });
     g.finish();
 }
 
 fn b1_relax(c: &mut Criterion) {
     let ctx = gpu();
-    let sizes: &[usize] = if smoke() { &[16_000] } else { &[64_000, 256_000, 1_000_000] };
+    let sizes: &[usize] = if smoke() {
+        &[16_000]
+    } else {
+        &[64_000, 256_000, 1_000_000]
+    };
     let mut g = c.benchmark_group("b1_relax");
     configure(&mut g);
     for &target in sizes {
@@ -91,25 +101,40 @@ fn b1_relax(c: &mut Criterion) {
         let anchors = meshes::displaced_anchors(&model.skin.positions);
         let bytes = bytes_per_vertex_iteration(&model);
         eprintln!("b1_relax: horse midpoint-subdivided {levels}x, {v} vertices, {bytes:.1} bytes per vertex-iteration");
-        g.throughput(Throughput::Bytes((bytes * v as f64 * ITERATIONS as f64) as u64));
+        g.throughput(Throughput::Bytes(
+            (bytes * v as f64 * ITERATIONS as f64) as u64,
+        ));
         let mut x = anchors.clone();
         let mut scratch = Vec::new();
         g.bench_function(format!("cpu/{v}"), |bench| {
             bench.iter(|| {
                 x.copy_from_slice(&anchors);
-                sinew::cpu::relax(&model.relax_params, &anchors, &model.spring_offsets, &model.springs, &mut x, &mut scratch, ITERATIONS, u32::MAX)
+                sinew::cpu::relax(
+                    &model.relax_params,
+                    &anchors,
+                    &model.spring_offsets,
+                    &model.springs,
+                    &mut x,
+                    &mut scratch,
+                    ITERATIONS,
+                    u32::MAX,
+                )
             })
         });
         if let Some(ctx) = &ctx {
             match Engine::new(ctx, &model) {
-                Ok(mut engine) => g.bench_function(format!("gpu/{v}"), |bench| {
-                    bench.iter(|| {
-                        engine.run_relax(&anchors, RelaxRun::exactly(ITERATIONS)).expect("relax");
-                        engine.wait().expect("wait")
-                    })
-                }),
+                Ok(mut engine) => {
+                    g.bench_function(format!("gpu/{v}"), |bench| {
+                        bench.iter(|| {
+                            engine
+                                .run_relax(&anchors, RelaxRun::exactly(ITERATIONS))
+                                .expect("relax");
+                            engine.wait().expect("wait")
+                        })
+                    });
+                }
                 Err(e) => eprintln!("b1_relax: gpu/{v} skipped: {e}"),
-            };
+            }
         }
     }
     g.finish();
@@ -117,7 +142,11 @@ fn b1_relax(c: &mut Criterion) {
 
 /// The ~2k-vertex body of B2 and B3 (the creature's polygonizer cannot go that small).
 fn paper_model() -> (sinew::model::Model, sinew::model::FrameInput) {
-    let (body, skin) = random_body(&RandomBodyOptions { seed: 3, target_vertices: 2_000, ..RandomBodyOptions::default() });
+    let (body, skin) = random_body(&RandomBodyOptions {
+        seed: 3,
+        target_vertices: 2_000,
+        ..RandomBodyOptions::default()
+    });
     let (model, _) = try_build_model(body, skin, SkinParams::default()).expect("anchoring");
     let input = model.frame_input(&random_pose(&model.body, 21, 0.8));
     (model, input)
@@ -131,18 +160,25 @@ fn b2_overhead(c: &mut Criterion) {
     let mut g = c.benchmark_group("b2_overhead");
     configure(&mut g);
     for n in [1u32, 65] {
-        g.bench_function(format!("relax_{n}_dispatches_{}_vertices", model.vertex_count()), |bench| {
-            bench.iter(|| {
-                engine.run_relax(&anchors, RelaxRun::exactly(n)).expect("relax");
-                engine.wait().expect("wait")
-            })
-        });
+        g.bench_function(
+            format!("relax_{n}_dispatches_{}_vertices", model.vertex_count()),
+            |bench| {
+                bench.iter(|| {
+                    engine
+                        .run_relax(&anchors, RelaxRun::exactly(n))
+                        .expect("relax");
+                    engine.wait().expect("wait")
+                })
+            },
+        );
     }
     g.bench_function("empty_submit", |bench| {
         bench.iter(|| {
             let encoder = ctx.device.create_command_encoder(&Default::default());
             ctx.queue.submit([encoder.finish()]);
-            ctx.device.poll(wgpu::PollType::wait_indefinitely()).expect("poll")
+            ctx.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .expect("poll")
         })
     });
     g.finish();
@@ -170,7 +206,9 @@ fn b3_frame(c: &mut Criterion) {
             })
         });
     }
-    g.bench_function(format!("cpu/{v}"), |bench| bench.iter(|| sinew::cpu::frame(&model, &input, Some(64))));
+    g.bench_function(format!("cpu/{v}"), |bench| {
+        bench.iter(|| sinew::cpu::frame(&model, &input, Some(64)))
+    });
     g.finish();
 }
 

@@ -48,7 +48,11 @@ fn generated_obj() -> String {
         for k in 0..sectors {
             let th = std::f32::consts::TAU * k as f32 / sectors as f32;
             let (x, y, z) = (phi.sin() * th.cos(), phi.cos(), phi.sin() * th.sin());
-            s += &format!("v {x} {y} {z}\nvt {} {}\nvn {x} {y} {z}\n", k as f32 / 8.0, r as f32 / 5.0);
+            s += &format!(
+                "v {x} {y} {z}\nvt {} {}\nvn {x} {y} {z}\n",
+                k as f32 / 8.0,
+                r as f32 / 5.0
+            );
         }
     }
     s += "g body\nusemtl skin\ns 1\n";
@@ -69,9 +73,30 @@ fn generated_obj() -> String {
 
 /// The values a number is replaced with: non-finite, huge, tiny, negative, zero, not a number.
 const NUMBERS: &[&str] = &[
-    "NaN", "nan", "inf", "-inf", "1e39", "-1e39", "3.4e38", "-3.4e38", "1e-45", "0", "-0", "-1",
-    "1e300", "99999999999999999999", "4294967296", "2147483648", "-9223372036854775808", "",
-    "1.5", "x", "0x10", "1e", ".", "-",
+    "NaN",
+    "nan",
+    "inf",
+    "-inf",
+    "1e39",
+    "-1e39",
+    "3.4e38",
+    "-3.4e38",
+    "1e-45",
+    "0",
+    "-0",
+    "-1",
+    "1e300",
+    "99999999999999999999",
+    "4294967296",
+    "2147483648",
+    "-9223372036854775808",
+    "",
+    "1.5",
+    "x",
+    "0x10",
+    "1e",
+    ".",
+    "-",
 ];
 
 /// One small edit of a file's text.
@@ -191,7 +216,10 @@ fn clean<T>(r: sinew::Result<T>, file: &str) -> Result<Option<T>, TestCaseError>
                 "not an input error: {e:?}"
             );
             prop_assert!(!text.trim().is_empty());
-            prop_assert!(text.contains(file), "the error does not name {file}: {text}");
+            prop_assert!(
+                text.contains(file),
+                "the error does not name {file}: {text}"
+            );
             Ok(None)
         }
     }
@@ -235,17 +263,15 @@ fn check_deforms(rig: &sinew::rig::Rig) -> Result<(), TestCaseError> {
         }
     };
     let segments = model.body.skeleton.len();
-    {
-        static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        if n % 200 == 0 { eprintln!("DEBUG deformed {n}"); }
-    }
     let last = rig.animation.frame_count().saturating_sub(1).min(1000);
     for k in [0, last] {
         let input = model.frame_input(&rig.animation.sample_frame(segments, k));
         // A few iterations are enough to show a NaN; a mutated count must not make this slow.
         let out = sinew::cpu::frame(&model, &input, Some(model.params.iterations.min(8)));
-        let bad = out.positions.iter().position(|p| !p.iter().all(|x| x.is_finite()));
+        let bad = out
+            .positions
+            .iter()
+            .position(|p| !p.iter().all(|x| x.is_finite()));
         prop_assert!(bad.is_none(), "frame {k}: vertex {bad:?} is not finite");
     }
     Ok(())
@@ -348,8 +374,16 @@ fn config(cases: u32) -> ProptestConfig {
     let seeded = std::env::var_os("PROPTEST_RNG_SEED").is_some();
     let base = ProptestConfig::default();
     ProptestConfig {
-        cases: if std::env::var_os("PROPTEST_CASES").is_some() { base.cases } else { cases },
-        rng_seed: if seeded { base.rng_seed } else { proptest::test_runner::RngSeed::Fixed(0x5EED_0007) },
+        cases: if std::env::var_os("PROPTEST_CASES").is_some() {
+            base.cases
+        } else {
+            cases
+        },
+        rng_seed: if seeded {
+            base.rng_seed
+        } else {
+            proptest::test_runner::RngSeed::Fixed(0x5EED_0007)
+        },
         // Shrunk crashers are copied into the named tests below; no files are written.
         failure_persistence: None,
         ..base
@@ -462,7 +496,10 @@ fn crasher_mesh_bone_vertex_near_f32_max() {
     let foot = read("foot.obj").replacen("v 1 -1 -1", "v 3.4e38 -1 -1", 1);
     std::fs::write(dir.join("foot.obj"), foot).unwrap();
     let e = example_error(&dir);
-    assert!(e.contains("rig.json: bones[2].mesh.obj: vertex 2 is at"), "{e}");
+    assert!(
+        e.contains("rig.json: bones[2].mesh.obj: vertex 2 is at"),
+        "{e}"
+    );
     assert!(e.contains("beyond ±1e15"), "{e}");
 }
 
@@ -476,7 +513,12 @@ fn crasher_subnormal_ellipsoid_radius() {
     let path = dir.join("rig.json");
     std::fs::write(&path, v.to_string()).unwrap();
     let e = sinew::rig::load_rig(&path).unwrap_err().to_string();
-    assert!(e.contains("rig.json: bones[1].ellipsoid.radii: radius 0 is 1e-40; radii must be at least 1e-15"), "{e}");
+    assert!(
+        e.contains(
+            "rig.json: bones[1].ellipsoid.radii: radius 0 is 1e-40; radii must be at least 1e-15"
+        ),
+        "{e}"
+    );
 }
 
 /// Found by `structurally_mutated_rig`: `edge_stiffness` 3e38 loaded; relaxation's weighted sums
@@ -489,5 +531,24 @@ fn crasher_huge_edge_stiffness() {
     let path = dir.join("rig.json");
     std::fs::write(&path, v.to_string()).unwrap();
     let e = sinew::rig::load_rig(&path).unwrap_err().to_string();
-    assert!(e.contains("rig.json: skin_params.edge_stiffness: 3e38; stiffnesses must be at most 1e15"), "{e}");
+    assert!(
+        e.contains("rig.json: skin_params.edge_stiffness: 3e38; stiffnesses must be at most 1e15"),
+        "{e}"
+    );
+}
+
+/// Found by `textually_mutated_rig`: `volume_exponent` 1e20 loaded; at the first bent pose
+/// `(L0/L)^(γ/2)` overflowed and the muscle's skin came out infinite.
+#[test]
+fn crasher_huge_volume_exponent() {
+    let dir = rig_dir("crash-gamma");
+    let mut v: Value = serde_json::from_str(&read("example.json")).unwrap();
+    v["muscles"][0]["volume_exponent"] = serde_json::json!(1e20);
+    let path = dir.join("rig.json");
+    std::fs::write(&path, v.to_string()).unwrap();
+    let e = sinew::rig::load_rig(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("rig.json: muscles[0].volume_exponent: 1e20; it must be at most 10"),
+        "{e}"
+    );
 }

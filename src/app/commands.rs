@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::io::obj::ObjMesh;
 use crate::output::write_atomic;
 use crate::rig::load_rig;
+use crate::skin::Skin;
 
 use super::backend::BackendChoice;
 use super::job::{parse_frames, Job};
@@ -53,6 +54,7 @@ pub fn demo(out: PathBuf, frames: Option<usize>, resolution: usize, backend: Bac
 pub fn deform(rig_path: &Path, frames: Option<&str>, out: PathBuf, format: OutputFormat, render: bool, report: Option<PathBuf>, backend: BackendChoice, force: bool) -> Result<()> {
     let rig = load_rig(rig_path)?;
     let skin = rig.skin();
+    warn_about_skin(rig_path, &skin);
     let range = parse_frames(frames, rig.animation.frame_count())?;
     let (model, anchoring) = try_build_model(rig.body.clone(), skin, rig.params.clone())?;
     let job = Job {
@@ -77,16 +79,79 @@ pub fn deform(rig_path: &Path, frames: Option<&str>, out: PathBuf, format: Outpu
 pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<AnchorReport> {
     let rig = load_rig(rig_path)?;
     let started = std::time::Instant::now();
-    let (_, r) = try_build_model(rig.body.clone(), rig.skin(), rig.params.clone())?;
+    let skin = rig.skin();
+    warn_about_skin(rig_path, &skin);
+    let (_, r) = try_build_model(rig.body.clone(), skin, rig.params.clone())?;
     println!("{} skin vertices anchored in {:.3} s", r.vertices, started.elapsed().as_secs_f64());
     println!("{:<28} {:<9} {:>9} {:>13}", "component", "kind", "vertices", "max distance");
     for c in &r.components {
         println!("{:<28} {:<9} {:>9} {:>13.6}", c.name, c.kind.as_str(), c.vertices, c.max_distance);
     }
     println!("Newton failures: {}; re-anchored off ill-conditioned muscles: {}; far vertices: {}", r.failures.len(), r.reanchored.len(), r.far.count);
+    if r.far.count > 0 {
+        println!(
+            "{} vertices lie farther than {:.6} (a tenth of the skin's extent) from every component; the worst, vertex {}, is {:.6} away: add anatomy under that part of the skin",
+            r.far.count,
+            r.far.threshold,
+            r.far.worst_vertex.map_or("?".to_string(), |v| v.to_string()),
+            r.far.worst_distance
+        );
+    }
+    for f in &r.failures {
+        println!("vertex {}: Newton did not converge in muscle {} (residual {:.3e}); anchored to {}", f.vertex, r.components[f.component].name, f.error, f.fallback);
+    }
     if let Some(path) = report {
         let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Runtime(format!("report: {e}")))?;
         write_atomic(path, text.as_bytes(), force)?;
     }
     Ok(r)
+}
+
+/// What `Skin::new` handled rather than refused, on stderr, so that a broken mesh is not
+/// deformed silently: dropped triangles, holes, non-manifold edges, loose vertices and parts.
+pub fn warn_about_skin(rig_path: &Path, skin: &Skin) {
+    let w = &skin.warnings;
+    let parts = skin_parts(skin);
+    let mut notes = Vec::new();
+    for (n, what) in [
+        (w.degenerate_triangles, "degenerate triangles dropped (two corners at one place, or zero area)"),
+        (w.duplicate_triangles, "duplicate triangles dropped"),
+        (w.non_manifold_edges, "non-manifold edges (shared by more than two triangles)"),
+        (w.boundary_edges, "boundary edges (the skin has holes; volumes are approximate)"),
+        (w.isolated_vertices, "isolated vertices (in no triangle: they follow their anchor only)"),
+    ] {
+        if n > 0 {
+            notes.push(format!("{n} {what}"));
+        }
+    }
+    if parts > 1 {
+        notes.push(format!("{parts} separate parts (no spring joins them)"));
+    }
+    if !notes.is_empty() {
+        eprintln!("sinew: warning: {}: skin: {}", rig_path.display(), notes.join("; "));
+    }
+}
+
+/// Connected parts of the skin's triangles (isolated vertices not counted), by union-find.
+fn skin_parts(skin: &Skin) -> usize {
+    let n = skin.vertex_count();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            parent[i as usize] = parent[parent[i as usize] as usize];
+            i = parent[i as usize];
+        }
+        i
+    }
+    for t in &skin.triangles {
+        for e in 1..3 {
+            let (a, b) = (root(&mut parent, t[0]), root(&mut parent, t[e]));
+            parent[a as usize] = b;
+        }
+    }
+    let mut used = vec![false; n];
+    for &v in skin.triangles.iter().flatten() {
+        used[v as usize] = true;
+    }
+    (0..n as u32).filter(|&i| used[i as usize] && root(&mut parent, i) == i).count()
 }

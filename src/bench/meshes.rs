@@ -35,7 +35,10 @@ pub fn load_horse(path: &Path) -> Result<(Vec<Vec3>, Vec<[u32; 3]>)> {
     let mesh = crate::io::obj::load_obj(path)?;
     let skin = crate::skin::Skin::new(&mesh.positions, &mesh.triangles);
     if skin.triangles.is_empty() {
-        return Err(Error::input(path.display().to_string(), "no triangles to subdivide"));
+        return Err(Error::input(
+            path.display().to_string(),
+            "no triangles to subdivide",
+        ));
     }
     Ok((skin.positions, skin.triangles))
 }
@@ -43,7 +46,9 @@ pub fn load_horse(path: &Path) -> Result<(Vec<Vec3>, Vec<[u32; 3]>)> {
 /// The horse subdivided to about `target` vertices (see [`levels_for`]), welded, with the
 /// number of levels; `None` when the horse file is not there.
 pub fn horse_skin(target: usize) -> Result<Option<(crate::skin::Skin, u32)>> {
-    let Some(path) = horse_path() else { return Ok(None) };
+    let Some(path) = horse_path() else {
+        return Ok(None);
+    };
     let (mut p, mut t) = load_horse(&path)?;
     let levels = levels_for(p.len(), target);
     for _ in 0..levels {
@@ -54,7 +59,10 @@ pub fn horse_skin(target: usize) -> Result<Option<(crate::skin::Skin, u32)>> {
 
 /// One level of midpoint subdivision: every triangle becomes four, every edge gets one new
 /// vertex at its midpoint (shared by the two triangles of the edge). Orientation is kept.
-pub fn subdivide_midpoint(positions: &[Vec3], triangles: &[[u32; 3]]) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+pub fn subdivide_midpoint(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let mut out = positions.to_vec();
     out.reserve(triangles.len() * 3 / 2);
     let mut midpoint: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 3 / 2);
@@ -105,7 +113,11 @@ pub fn displaced_anchors(positions: &[Vec3]) -> Vec<[f32; 4]> {
     positions
         .iter()
         .map(|p| {
-            let d = Vec3::new((k * p.y).sin(), (k * p.z + 1.0).sin(), (k * p.x + 2.0).sin());
+            let d = Vec3::new(
+                (k * p.y).sin(),
+                (k * p.z + 1.0).sin(),
+                (k * p.x + 2.0).sin(),
+            );
             let q = *p + amp * d;
             [q.x, q.y, q.z, 1.0]
         })
@@ -125,14 +137,23 @@ mod tests {
         let (p1, t1) = subdivide_midpoint(&p, &t);
         assert_eq!((p1.len(), t1.len()), (10, 16));
         let skin = crate::skin::Skin::new(&p1, &t1);
-        assert_eq!(skin.warnings.boundary_edges + skin.warnings.non_manifold_edges, 0);
+        assert_eq!(
+            skin.warnings.boundary_edges + skin.warnings.non_manifold_edges,
+            0
+        );
         let edges = skin.neighbours.len() / 2;
         assert_eq!(p1.len() as i64 - edges as i64 + t1.len() as i64, 2);
         // The first new vertex is the midpoint of triangle 0's first edge (0, 2).
         assert_eq!(p1[4], Vec3::new(0.0, 0.5, 0.0));
         // Area is preserved exactly for a planar split.
         let area = |p: &[Vec3], t: &[[u32; 3]]| -> f32 {
-            t.iter().map(|t| 0.5 * (p[t[1] as usize] - p[t[0] as usize]).cross(p[t[2] as usize] - p[t[0] as usize]).length()).sum()
+            t.iter()
+                .map(|t| {
+                    0.5 * (p[t[1] as usize] - p[t[0] as usize])
+                        .cross(p[t[2] as usize] - p[t[0] as usize])
+                        .length()
+                })
+                .sum()
         };
         assert!((area(&p, &t) - area(&p1, &t1)).abs() < 1e-5);
     }

@@ -158,14 +158,17 @@ pub fn parse_sizes(text: &str) -> Result<Vec<(String, usize)>> {
             Some(b'm') => (&lower[..lower.len() - 1], 1_000_000.0),
             _ => (&lower[..], 1.0),
         };
-        let n: f64 = digits
-            .parse()
-            .map_err(|_| Error::input("--sizes", format!("{part:?} is not a size like 64k or 1m")))?;
+        let n: f64 = digits.parse().map_err(|_| {
+            Error::input("--sizes", format!("{part:?} is not a size like 64k or 1m"))
+        })?;
         let v = (n * mul).round();
         if !(v >= 1_000.0 && v <= crate::creature::MAX_RESOLUTION as f64) {
             return Err(Error::input(
                 "--sizes",
-                format!("{part} is outside [1k, {}]", crate::creature::MAX_RESOLUTION),
+                format!(
+                    "{part} is outside [1k, {}]",
+                    crate::creature::MAX_RESOLUTION
+                ),
             ));
         }
         out.push((part.to_string(), v as usize));
@@ -197,7 +200,10 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
     }
     if let Some(path) = report {
         if !force && path.exists() {
-            return Err(Error::input(path.display().to_string(), "already exists; pass --force to replace it"));
+            return Err(Error::input(
+                path.display().to_string(),
+                "already exists; pass --force to replace it",
+            ));
         }
     }
     let load_before = loadavg();
@@ -216,25 +222,33 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
         eprintln!("adapter: {}", c.summary());
     }
     let s = stream::measure(stream::STREAM_ELEMENTS, 5);
-    eprintln!("STREAM copy {:.2} GB/s, triad {:.2} GB/s", s.copy_gbs, s.triad_gbs);
+    eprintln!(
+        "STREAM copy {:.2} GB/s, triad {:.2} GB/s",
+        s.copy_gbs, s.triad_gbs
+    );
 
     // B2 and B3 at the paper's size.
     // The creature's polygonizer cannot go below ~6k vertices (its thinnest parts), so the
     // paper-size skin is a seeded random body with muscles and stuffing (as in conformance).
-    let (small_body, small_skin) = crate::testgen::random_body(&crate::testgen::RandomBodyOptions {
-        seed: 3,
-        target_vertices: PAPER_VERTICES,
-        ..crate::testgen::RandomBodyOptions::default()
-    });
+    let (small_body, small_skin) =
+        crate::testgen::random_body(&crate::testgen::RandomBodyOptions {
+            seed: 3,
+            target_vertices: PAPER_VERTICES,
+            ..crate::testgen::RandomBodyOptions::default()
+        });
     let (small_model, _) = try_build_model(small_body, small_skin, SkinParams::default())?;
-    let small_input = small_model.frame_input(&crate::testgen::random_pose(&small_model.body, 21, 0.8));
+    let small_input =
+        small_model.frame_input(&crate::testgen::random_pose(&small_model.body, 21, 0.8));
     let overhead = match &ctx {
         Some(c) => Some(overhead(c, &small_model)?),
         None => None,
     };
     let paper = frame_times(ctx.as_ref(), &small_model, &small_input, 64, SMALL_REPEATS)?;
     if let Some(o) = &overhead {
-        eprintln!("B2: {:.1} µs per dispatch ({} vertices), {:.1} µs per submit", o.dispatch_us, o.vertices, o.submit_us);
+        eprintln!(
+            "B2: {:.1} µs per dispatch ({} vertices), {:.1} µs per submit",
+            o.dispatch_us, o.vertices, o.submit_us
+        );
     }
     eprintln!(
         "B3: paper-size frame ({} vertices, 64 iterations): GPU {} ms, with read-back {} ms, CPU {:.3} ms",
@@ -255,10 +269,24 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
     };
     for (label, n) in &sizes {
         if let Some((p, t)) = &horse_mesh {
-            rows.push(horse_row(ctx.as_ref(), label, *n, p, t, iterations, s.triad_gbs)?);
+            rows.push(horse_row(
+                ctx.as_ref(),
+                label,
+                *n,
+                p,
+                t,
+                iterations,
+                s.triad_gbs,
+            )?);
             print_row(rows.last().expect("pushed"));
         }
-        rows.push(creature_row(ctx.as_ref(), label, *n, iterations, s.triad_gbs)?);
+        rows.push(creature_row(
+            ctx.as_ref(),
+            label,
+            *n,
+            iterations,
+            s.triad_gbs,
+        )?);
         print_row(rows.last().expect("pushed"));
     }
 
@@ -267,7 +295,12 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
     let load_after = loadavg();
     let report_data = BenchReport {
         date_utc: utc_now(),
-        machine: Machine { cpu: cpu_name(), threads, load_before, load_after },
+        machine: Machine {
+            cpu: cpu_name(),
+            threads,
+            load_before,
+            load_after,
+        },
         adapter: ctx.as_ref().map(|c| c.summary()),
         adapter_error,
         stream_copy_gbs: s.copy_gbs,
@@ -288,7 +321,10 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
             "B5 scaling {:<8} {:<4} ns/vertex-iteration {:?}  max deviation {:.1} %",
             sc.source,
             sc.backend,
-            sc.ns_per_vertex_iteration.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>(),
+            sc.ns_per_vertex_iteration
+                .iter()
+                .map(|x| (x * 100.0).round() / 100.0)
+                .collect::<Vec<_>>(),
             100.0 * sc.max_deviation
         );
     }
@@ -299,11 +335,20 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
             Some(false) => "NOT met",
             None => "not measured",
         };
-        println!("{:<58} {:<16} measured {:>10}  {met}", t.name, t.goal, fmt_opt(t.measured));
+        println!(
+            "{:<58} {:<16} measured {:>10}  {met}",
+            t.name,
+            t.goal,
+            fmt_opt(t.measured)
+        );
     }
-    println!("load average: before {}, after {}", report_data.machine.load_before, report_data.machine.load_after);
+    println!(
+        "load average: before {}, after {}",
+        report_data.machine.load_before, report_data.machine.load_after
+    );
     if let Some(path) = report {
-        let text = serde_json::to_string_pretty(&report_data).map_err(|e| Error::Runtime(format!("bench report: {e}")))?;
+        let text = serde_json::to_string_pretty(&report_data)
+            .map_err(|e| Error::Runtime(format!("bench report: {e}")))?;
         crate::output::write_atomic(path, text.as_bytes(), force)?;
     }
     Ok(())
@@ -337,7 +382,13 @@ fn horse_row(
 }
 
 /// The creature at resolution `n`: anchoring, relaxation and whole frames from a trot pose.
-fn creature_row(ctx: Option<&GpuContext>, label: &str, n: usize, iterations: u32, triad_gbs: f64) -> Result<SizeReport> {
+fn creature_row(
+    ctx: Option<&GpuContext>,
+    label: &str,
+    n: usize,
+    iterations: u32,
+    triad_gbs: f64,
+) -> Result<SizeReport> {
     let started = Instant::now();
     let c = Creature::try_new(n)?;
     let animation = c.animation.clone();
@@ -347,7 +398,15 @@ fn creature_row(ctx: Option<&GpuContext>, label: &str, n: usize, iterations: u32
     let build_s = started.elapsed().as_secs_f64();
     let input = mid_stride_input(&model, &animation);
     let anchors = cpu_anchors(&model, &input);
-    let mut row = throughput_row(ctx, label, format!("creature, resolution {n}"), &model, &anchors, iterations, triad_gbs)?;
+    let mut row = throughput_row(
+        ctx,
+        label,
+        format!("creature, resolution {n}"),
+        &model,
+        &anchors,
+        iterations,
+        triad_gbs,
+    )?;
     row.anchoring_s = Some(anchoring_s);
     row.build_s = build_s;
     let repeats = repeats_for(model.vertex_count(), iterations).min(4);
@@ -385,7 +444,10 @@ fn throughput_row(
     let (gpu_rate, gpu_note) = match ctx {
         None => (None, Some("no GPU adapter".to_string())),
         Some(c) => match Engine::new(c, model) {
-            Ok(mut engine) => (Some(work / gpu_relax_seconds(&mut engine, anchors, iterations, repeats)?), None),
+            Ok(mut engine) => (
+                Some(work / gpu_relax_seconds(&mut engine, anchors, iterations, repeats)?),
+                None,
+            ),
             Err(e @ Error::Limit { .. }) => (None, Some(format!("does not fit this adapter: {e}"))),
             Err(e) => return Err(e),
         },
@@ -453,7 +515,12 @@ fn cpu_relax_seconds(model: &Model, anchors: &[[f32; 4]], iterations: u32, repea
 }
 
 /// Best time of `repeats` GPU relaxations (one submit each, waited for; no read-back).
-fn gpu_relax_seconds(engine: &mut Engine, anchors: &[[f32; 4]], iterations: u32, repeats: u32) -> Result<f64> {
+fn gpu_relax_seconds(
+    engine: &mut Engine,
+    anchors: &[[f32; 4]],
+    iterations: u32,
+    repeats: u32,
+) -> Result<f64> {
     let mut best = f64::INFINITY;
     for r in 0..=repeats {
         let t = Instant::now();
@@ -468,7 +535,13 @@ fn gpu_relax_seconds(engine: &mut Engine, anchors: &[[f32; 4]], iterations: u32,
 }
 
 /// B3: a whole frame, best of `repeats`, on the GPU (with and without read-back) and the CPU.
-fn frame_times(ctx: Option<&GpuContext>, model: &Model, input: &FrameInput, iterations: u32, repeats: u32) -> Result<FrameTimes> {
+fn frame_times(
+    ctx: Option<&GpuContext>,
+    model: &Model,
+    input: &FrameInput,
+    iterations: u32,
+    repeats: u32,
+) -> Result<FrameTimes> {
     let run = RelaxRun::exactly(iterations);
     let (mut gpu, mut gpu_rb) = (None, None);
     if let Some(c) = ctx {
@@ -491,7 +564,13 @@ fn frame_times(ctx: Option<&GpuContext>, model: &Model, input: &FrameInput, iter
         std::hint::black_box(crate::cpu::frame(model, input, Some(iterations)));
         Ok(())
     })?;
-    Ok(FrameTimes { vertices: model.vertex_count(), iterations, frame_ms_gpu: gpu, frame_ms_gpu_readback: gpu_rb, frame_ms_cpu: cpu })
+    Ok(FrameTimes {
+        vertices: model.vertex_count(),
+        iterations,
+        frame_ms_gpu: gpu,
+        frame_ms_gpu_readback: gpu_rb,
+        frame_ms_cpu: cpu,
+    })
 }
 
 /// Best of `repeats` runs of `f` after one warm-up, in milliseconds.
@@ -521,7 +600,11 @@ fn overhead(ctx: &GpuContext, model: &Model) -> Result<Overhead> {
     let t_few = time(few)?;
     let t_many = time(many)?;
     let submit = best_ms(SMALL_REPEATS, || {
-        let encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("empty") });
+        let encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("empty"),
+            });
         ctx.queue.submit([encoder.finish()]);
         ctx.device
             .poll(wgpu::PollType::wait_indefinitely())
@@ -547,7 +630,13 @@ fn cpu_anchors(model: &Model, input: &FrameInput) -> Vec<[f32; 4]> {
     let mut frames = vec![crate::layout::SliceFrame::default(); p.slices.len()];
     crate::cpu::slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames);
     let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
-    crate::cpu::forward_map(&input.component_world, &frames, &model.anchors, &model.anchor_weights, &mut anchors);
+    crate::cpu::forward_map(
+        &input.component_world,
+        &frames,
+        &model.anchors,
+        &model.anchor_weights,
+        &mut anchors,
+    );
     anchors
 }
 
@@ -555,21 +644,39 @@ fn cpu_anchors(model: &Model, input: &FrameInput) -> Vec<[f32; 4]> {
 fn scaling(rows: &[SizeReport]) -> Vec<Scaling> {
     let mut out = Vec::new();
     for source in ["horse", "creature"] {
-        let mine: Vec<&SizeReport> = rows.iter().filter(|r| r.source.starts_with(source)).collect();
+        let mine: Vec<&SizeReport> = rows
+            .iter()
+            .filter(|r| r.source.starts_with(source))
+            .collect();
         if mine.len() < 2 {
             continue;
         }
         let per_backend: [(&str, Vec<Option<f64>>); 2] = [
-            ("cpu", mine.iter().map(|r| Some(r.cpu_ns_per_vertex_iteration)).collect()),
-            ("gpu", mine.iter().map(|r| r.gpu_ns_per_vertex_iteration).collect()),
+            (
+                "cpu",
+                mine.iter()
+                    .map(|r| Some(r.cpu_ns_per_vertex_iteration))
+                    .collect(),
+            ),
+            (
+                "gpu",
+                mine.iter().map(|r| r.gpu_ns_per_vertex_iteration).collect(),
+            ),
         ];
         for (backend, ns) in per_backend {
-            let pairs: Vec<(usize, f64)> = mine.iter().zip(&ns).filter_map(|(r, t)| t.map(|t| (r.vertices, t))).collect();
+            let pairs: Vec<(usize, f64)> = mine
+                .iter()
+                .zip(&ns)
+                .filter_map(|(r, t)| t.map(|t| (r.vertices, t)))
+                .collect();
             if pairs.len() < 2 {
                 continue;
             }
             let t0 = pairs.iter().min_by_key(|p| p.0).expect("two or more").1;
-            let max_deviation = pairs.iter().map(|p| (p.1 / t0 - 1.0).abs()).fold(0.0, f64::max);
+            let max_deviation = pairs
+                .iter()
+                .map(|p| (p.1 / t0 - 1.0).abs())
+                .fold(0.0, f64::max);
             out.push(Scaling {
                 source: source.into(),
                 backend: backend.into(),
@@ -594,35 +701,60 @@ fn near_million<'a>(rows: &'a [SizeReport], source: &str) -> Option<&'a SizeRepo
 
 fn targets(rows: &[SizeReport], triad: f64, paper: &FrameTimes) -> Vec<Target> {
     let mut out = Vec::new();
-    let target = |name: String, goal: &str, measured: Option<f64>, ok: &dyn Fn(f64) -> bool| Target {
-        name,
-        goal: goal.into(),
-        measured,
-        met: measured.map(ok),
-    };
+    let target =
+        |name: String, goal: &str, measured: Option<f64>, ok: &dyn Fn(f64) -> bool| Target {
+            name,
+            goal: goal.into(),
+            measured,
+            met: measured.map(ok),
+        };
     for source in ["horse", "creature"] {
-        let Some(r) = near_million(rows, source) else { continue };
+        let Some(r) = near_million(rows, source) else {
+            continue;
+        };
         out.push(target(
-            format!("CPU relax effective / STREAM triad ({source}, {} v)", r.vertices),
+            format!(
+                "CPU relax effective / STREAM triad ({source}, {} v)",
+                r.vertices
+            ),
             ">= 0.60",
             Some(r.cpu_effective_gbs / triad),
             &|x| x >= 0.6,
         ));
-        out.push(target(format!("GPU / CPU relax throughput ({source}, {} v)", r.vertices), ">= 0.6", r.gpu_over_cpu, &|x| x >= 0.6));
+        out.push(target(
+            format!("GPU / CPU relax throughput ({source}, {} v)", r.vertices),
+            ">= 0.6",
+            r.gpu_over_cpu,
+            &|x| x >= 0.6,
+        ));
     }
     for sc in scaling(rows) {
         out.push(target(
-            format!("scaling {} {} ({}..{} v), max deviation", sc.source, sc.backend, sc.vertices[0], sc.vertices[sc.vertices.len() - 1]),
+            format!(
+                "scaling {} {} ({}..{} v), max deviation",
+                sc.source,
+                sc.backend,
+                sc.vertices[0],
+                sc.vertices[sc.vertices.len() - 1]
+            ),
             "<= 0.25",
             Some(sc.max_deviation),
             &|x| x <= 0.25,
         ));
     }
     if let Some(r) = near_million(rows, "creature") {
-        out.push(target(format!("anchoring, creature {} v (s)", r.vertices), "< 10", r.anchoring_s, &|x| x < 10.0));
+        out.push(target(
+            format!("anchoring, creature {} v (s)", r.vertices),
+            "< 10",
+            r.anchoring_s,
+            &|x| x < 10.0,
+        ));
     }
     out.push(target(
-        format!("whole frame, {} v x {} iterations, GPU (ms)", paper.vertices, paper.iterations),
+        format!(
+            "whole frame, {} v x {} iterations, GPU (ms)",
+            paper.vertices, paper.iterations
+        ),
         "< 5",
         paper.frame_ms_gpu,
         &|x| x < 5.0,
@@ -662,13 +794,20 @@ fn loadavg() -> String {
 fn cpu_name() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
         .unwrap_or_else(|| "unknown".into())
 }
 
 /// The current UTC time as `YYYY-MM-DD HH:MM:SS` (days-to-civil, Howard Hinnant's algorithm).
 fn utc_now() -> String {
-    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
     let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
     let z = days + 719_468;
     let era = z.div_euclid(146_097);
@@ -679,7 +818,12 @@ fn utc_now() -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
-    format!("{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 #[cfg(test)]

@@ -61,14 +61,18 @@ pub fn measure(elements: usize, repetitions: u32) -> Stream {
 
 /// STREAM copy, `c = a`, on all cores (16 bytes per element).
 pub fn copy(a: &[f64], c: &mut [f64]) {
-    c.par_chunks_mut(CHUNK).zip(a.par_chunks(CHUNK)).for_each(|(c, a)| c.copy_from_slice(a));
+    c.par_chunks_mut(CHUNK)
+        .zip(a.par_chunks(CHUNK))
+        .for_each(|(c, a)| c.copy_from_slice(a));
 }
 
 /// STREAM triad, `a = b + s c`, on all cores (24 bytes per element).
 pub fn triad(a: &mut [f64], b: &[f64], c: &[f64], scalar: f64) {
-    a.par_chunks_mut(CHUNK).zip(b.par_chunks(CHUNK).zip(c.par_chunks(CHUNK))).for_each(|(a, (b, c))| {
-        for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
-            *a = b + scalar * c;
-        }
-    });
+    a.par_chunks_mut(CHUNK)
+        .zip(b.par_chunks(CHUNK).zip(c.par_chunks(CHUNK)))
+        .for_each(|(a, (b, c))| {
+            for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
+                *a = b + scalar * c;
+            }
+        });
 }

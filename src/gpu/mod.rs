@@ -25,7 +25,7 @@ pub use schedule::RelaxRun;
 /// Invocations per workgroup of the per-vertex and per-slice passes. The shaders take it as the
 /// pipeline-overridable constant `WORKGROUP_SIZE`, so this is the one place to change it. It must
 /// be a power of two (the residual reduction halves it) and at most the adapter's 256.
-pub const WORKGROUP_SIZE: u32 = 32;
+pub const WORKGROUP_SIZE: u32 = 64;
 const _: () = assert!(WORKGROUP_SIZE.is_power_of_two() && WORKGROUP_SIZE <= 256);
 
 /// Build shader modules with wgpu's runtime bounds checks off (`create_shader_module_trusted`).

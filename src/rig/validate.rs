@@ -103,6 +103,9 @@ fn finite<const N: usize>(v: &[f32; N], item: impl Display, at: &Locator) -> Res
     Ok(())
 }
 
+/// The largest `volume_exponent` a muscle may have.
+pub const MAX_VOLUME_EXPONENT: f32 = 10.0;
+
 /// The smallest radius an ellipsoid may have: its inverse must stay within `MAX_MAGNITUDE`.
 pub const MIN_SIZE: f32 = 1.0 / MAX_MAGNITUDE;
 
@@ -251,7 +254,10 @@ fn check_ellipsoid(e: &EllipsoidDef, item: &str, at: &Locator) -> Result<()> {
     if let Some(i) = e.radii.iter().position(|&r| r < MIN_SIZE) {
         return Err(at.err(
             format_args!("{item}.radii"),
-            format!("radius {i} is {:e}; radii must be at least {MIN_SIZE:e} (check the units)", e.radii[i]),
+            format!(
+                "radius {i} is {:e}; radii must be at least {MIN_SIZE:e} (check the units)",
+                e.radii[i]
+            ),
         ));
     }
     Ok(())
@@ -414,6 +420,17 @@ fn check_muscles(rig: &RigFile, bone: &HashMap<String, usize>, at: &Locator) -> 
                 ),
             ));
         }
+        // Interior slices scale by (L0/L)^(γ/2): past a few units a modest stretch already
+        // makes the radii overflow (γ = 1 keeps the volume; the paper uses nothing larger).
+        if m.volume_exponent > MAX_VOLUME_EXPONENT {
+            return Err(at.err(
+                format_args!("{item}.volume_exponent"),
+                format!(
+                    "{:e}; it must be at most {MAX_VOLUME_EXPONENT} (1 keeps the volume)",
+                    m.volume_exponent
+                ),
+            ));
+        }
         let n = m.slices as usize;
         let per_slice = |field: &str, len: Option<usize>| -> Result<()> {
             match len {
@@ -468,7 +485,10 @@ fn check_skin_params(p: &SkinParamsDef, at: &Locator) -> Result<()> {
         ));
     }
     // Relaxation sums stiffness x position over a vertex's springs in f32.
-    for (name, k) in [("anchor_stiffness", p.anchor_stiffness), ("edge_stiffness", p.edge_stiffness)] {
+    for (name, k) in [
+        ("anchor_stiffness", p.anchor_stiffness),
+        ("edge_stiffness", p.edge_stiffness),
+    ] {
         if k > MAX_MAGNITUDE {
             return Err(at.err(
                 field(name),
