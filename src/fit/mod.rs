@@ -35,7 +35,6 @@
 pub mod joints;
 pub mod shapes;
 pub mod surface;
-pub mod weights;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -448,20 +447,6 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         }
     }
 
-    // Shrink what holds skin the weights give to other segments (see `weights`), then measure
-    // every component's clearance as it ends up.
-    body.muscles = muscles.into_iter().map(|(m, _)| m).collect();
-    let vertex_weights = weights::vertex_weights(asset, skin.positions.len());
-    weights::refine(&mut body, &skin.positions, &vertex_weights)?;
-    let clearances = component_clearances(&body, &surface, ELLIPSOID_SAMPLES);
-    let nr = body.rigids.len();
-    let muscles: Vec<(Muscle, f32)> = body
-        .muscles
-        .iter()
-        .cloned()
-        .zip(clearances[nr..].iter().copied())
-        .collect();
-
     // The rig file and the report, components in body order.
     let mut components = Vec::new();
     let mut rig = RigFile {
@@ -475,7 +460,12 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         skin_params: SkinParamsDef::default(),
         animation: None,
     };
-    for (r, &clearance) in body.rigids.iter().zip(&clearances) {
+    for (r, clearance) in body.rigids.iter().zip(
+        bones
+            .iter()
+            .map(|b| b.clearance)
+            .chain(stuffs.iter().map(|s| s.3)),
+    ) {
         let RigidShape::Ellipsoid(e) = &r.shape else {
             unreachable!("the fit makes ellipsoids only")
         };
