@@ -636,22 +636,23 @@ fn project_onto_surface(
         });
     // Undo moves that fold or flatten a triangle, until none does; with every vertex back where
     // the edge search put it no triangle is folded, so this ends.
+    undo_folds(vertices, &before, triangles);
+}
+
+/// Puts back (to `before`) the vertices of every triangle that the move from `before` to
+/// `vertices` folded or flattened, until no triangle is; triangles none of whose vertices moved
+/// are skipped. With every vertex back, nothing is folded, so this ends.
+fn undo_folds(vertices: &mut [Vec3], before: &[Vec3], triangles: &[[u32; 3]]) {
     loop {
         let mut undo = vec![false; vertices.len()];
         for t in triangles {
-            if !t
-                .iter()
-                .any(|&i| flagged[i as usize] && vertices[i as usize] != before[i as usize])
-            {
+            if t.iter().all(|&i| vertices[i as usize] == before[i as usize]) {
                 continue;
             }
-            let n_before = {
-                let [a, b, c] = t.map(|i| before[i as usize]);
-                (b - a).cross(c - a)
-            };
+            let [a0, b0, c0] = t.map(|i| before[i as usize]);
             let [a, b, c] = t.map(|i| vertices[i as usize]);
             // Not strictly the same side (NaN included) means folded or flat.
-            let side = (b - a).cross(c - a).dot(n_before);
+            let side = (b - a).cross(c - a).dot((b0 - a0).cross(c0 - a0));
             if side.is_nan() || side <= 0.0 {
                 for &i in t {
                     undo[i as usize] = true;
@@ -991,29 +992,7 @@ pub fn smooth_onto_surface(f: &(impl Fn(Vec3) -> f32 + Sync), cell: f32, passes:
             }
         });
         // Undo the moves around folded or flattened triangles until none is.
-        loop {
-            let mut undo = vec![false; n];
-            for t in triangles {
-                let [a0, b0, c0] = t.map(|i| before[i as usize]);
-                let [a, b, c] = t.map(|i| vertices[i as usize]);
-                let side = (b - a).cross(c - a).dot((b0 - a0).cross(c0 - a0));
-                if side.is_nan() || side <= 0.0 {
-                    for &i in t {
-                        undo[i as usize] = true;
-                    }
-                }
-            }
-            let mut changed = false;
-            for (i, u) in undo.into_iter().enumerate() {
-                if u && vertices[i] != before[i] {
-                    vertices[i] = before[i];
-                    changed = true;
-                }
-            }
-            if !changed {
-                break;
-            }
-        }
+        undo_folds(vertices, &before, triangles);
     }
 }
 
