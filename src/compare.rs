@@ -66,10 +66,26 @@ fn pose_for(asset: &GltfAsset, model: &Model, clip: &str, t: f32) -> Result<Pose
 
 /// Frames `k = 0..frames` at time `k / frames x T` (T = the clip's last key time), as the
 /// reference poses in `data/horse/poses/` are sampled.
-pub fn compare_clip(asset: &GltfAsset, model: &Model, clip: &str, frames: usize, backend: BackendChoice) -> Result<Vec<CompareRow>> {
+pub fn compare_clip(
+    asset: &GltfAsset,
+    model: &Model,
+    clip: &str,
+    frames: usize,
+    backend: BackendChoice,
+) -> Result<Vec<CompareRow>> {
     // The model's skin must be the asset's welded skin, vertex for vertex.
-    if model.skin.positions.len() != asset.positions.len() || model.skin.positions.iter().zip(&asset.positions).any(|(a, b)| a != b) {
-        return Err(Error::input("compare", "the rig's skin is not the glTF's welded skin in the same order"));
+    if model.skin.positions.len() != asset.positions.len()
+        || model
+            .skin
+            .positions
+            .iter()
+            .zip(&asset.positions)
+            .any(|(a, b)| a != b)
+    {
+        return Err(Error::input(
+            "compare",
+            "the rig's skin is not the glTF's welded skin in the same order",
+        ));
     }
     let duration = asset.clip_duration(clip)?;
     let rest_volume = model.skin.volume(&model.skin.positions);
@@ -79,9 +95,18 @@ pub fn compare_clip(asset: &GltfAsset, model: &Model, clip: &str, frames: usize,
         let t = k as f32 / frames as f32 * duration;
         let input = model.frame_input(&pose_for(asset, model, clip, t)?);
         let d = deformer.frame(&input)?;
-        let sinew: Vec<Vec3> = d.positions.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+        let sinew: Vec<Vec3> = d
+            .positions
+            .iter()
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .collect();
         let lbs = crate::import::lbs::skin_clip(asset, clip, t)?;
-        rows.push(CompareRow { frame: k, time: t, sinew: measures(model, rest_volume, &sinew), lbs: measures(model, rest_volume, &lbs) });
+        rows.push(CompareRow {
+            frame: k,
+            time: t,
+            sinew: measures(model, rest_volume, &sinew),
+            lbs: measures(model, rest_volume, &lbs),
+        });
     }
     Ok(rows)
 }
@@ -108,14 +133,20 @@ pub fn table(clip: &str, rows: &[CompareRow]) -> String {
 
 /// Fits a rig to the glTF (into a temporary directory), deforms `clip` with it and compares
 /// each frame with the glTF's own LBS.
-pub fn fit_and_compare(gltf: &std::path::Path, clip: &str, frames: usize, backend: BackendChoice) -> Result<Vec<CompareRow>> {
+pub fn fit_and_compare(
+    gltf: &std::path::Path,
+    clip: &str,
+    frames: usize,
+    backend: BackendChoice,
+) -> Result<Vec<CompareRow>> {
     let dir = std::env::temp_dir().join(format!("sinew-compare-{}-{clip}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let gltf = std::fs::canonicalize(gltf).map_err(|e| Error::io(gltf, e))?;
     let rig_path = dir.join("rig.json");
     crate::fit::fit_gltf(&gltf, Some(clip), &rig_path)?;
     let rig = crate::rig::load_rig(&rig_path)?;
-    let (model, _) = crate::anchor::try_build_model(rig.body.clone(), rig.skin(), rig.params.clone())?;
+    let (model, _) =
+        crate::anchor::try_build_model(rig.body.clone(), rig.skin(), rig.params.clone())?;
     let asset = crate::import::gltf::load_gltf(&gltf)?;
     let rows = compare_clip(&asset, &model, clip, frames, backend);
     let _ = std::fs::remove_dir_all(&dir);

@@ -12,7 +12,10 @@ pub enum Error {
 
     /// A file could not be read or written.
     #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
 
     /// No usable GPU adapter, or the adapter cannot do what is asked.
     #[error("GPU: {0}")]
@@ -20,7 +23,13 @@ pub enum Error {
 
     /// A buffer would exceed a device limit.
     #[error("GPU limit: {what} needs {needed} bytes but this adapter's {limit} is {available}; {advice}")]
-    Limit { what: String, needed: u64, limit: &'static str, available: u64, advice: String },
+    Limit {
+        what: String,
+        needed: u64,
+        limit: &'static str,
+        available: u64,
+        advice: String,
+    },
 
     /// Anything else that went wrong while running.
     #[error("{0}")]
@@ -31,11 +40,17 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
     pub fn input(location: impl Into<String>, message: impl Into<String>) -> Error {
-        Error::Input { location: location.into(), message: message.into() }
+        Error::Input {
+            location: location.into(),
+            message: message.into(),
+        }
     }
 
     pub fn io(path: &Path, source: std::io::Error) -> Error {
-        Error::Io { path: path.display().to_string(), source }
+        Error::Io {
+            path: path.display().to_string(),
+            source,
+        }
     }
 
     /// The process exit status for this error (SPEC §7).

@@ -82,7 +82,10 @@ impl VertexAnchor {
         VertexAnchor { q, code: component }
     }
     pub fn muscle(global_slice: u32, stu: [f32; 3]) -> Self {
-        VertexAnchor { q: stu, code: ANCHOR_MUSCLE_BIT | global_slice }
+        VertexAnchor {
+            q: stu,
+            code: ANCHOR_MUSCLE_BIT | global_slice,
+        }
     }
     pub fn is_muscle(&self) -> bool {
         self.code & ANCHOR_MUSCLE_BIT != 0

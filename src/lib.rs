@@ -14,9 +14,9 @@
 //!    on the CPU reference (`cpu`), which share names, formulas and data layout (`layout`).
 
 pub mod anchor;
-pub mod bench;
-pub mod app;
 pub mod animation;
+pub mod app;
+pub mod bench;
 pub mod body;
 pub mod compare;
 pub mod conformance;
@@ -31,8 +31,8 @@ pub mod layout;
 pub mod math;
 pub mod model;
 pub mod output;
-pub mod render;
 pub mod quality;
+pub mod render;
 pub mod rig;
 pub mod seams;
 pub mod skin;

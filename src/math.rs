@@ -17,7 +17,11 @@ const _: () = assert!(std::mem::size_of::<Affine34>() == 48);
 
 impl Affine34 {
     pub const IDENTITY: Affine34 = Affine34 {
-        rows: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+        rows: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ],
     };
 
     pub fn from_affine(a: &Affine3A) -> Self {
@@ -116,7 +120,11 @@ impl SplitMix64 {
     /// A point uniformly inside the unit ball.
     pub fn in_unit_ball(&mut self) -> Vec3 {
         loop {
-            let p = Vec3::new(self.range(-1.0, 1.0), self.range(-1.0, 1.0), self.range(-1.0, 1.0));
+            let p = Vec3::new(
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+            );
             if p.length_squared() <= 1.0 {
                 return p;
             }

@@ -63,7 +63,8 @@ impl PackedMuscles {
         let mut slices = Vec::new();
         let mut rests = Vec::with_capacity(body.muscles.len());
         for (mi, m) in body.muscles.iter().enumerate() {
-            let world = |a: &crate::body::Attachment| rest_world[a.segment].transform_point3(a.local);
+            let world =
+                |a: &crate::body::Attachment| rest_world[a.segment].transform_point3(a.local);
             let [o1, o2] = [world(&m.origins[0]), world(&m.origins[1])];
             let [i1, i2] = [world(&m.insertions[0]), world(&m.insertions[1])];
             let rest = MuscleRest::compute(m, o1, o2, i1, i2);
@@ -71,7 +72,11 @@ impl PackedMuscles {
             for k in 0..m.slices {
                 let off = m.offset.get(k).copied().unwrap_or(Vec3::ZERO);
                 let twist = m.twist.get(k).copied().unwrap_or(0.0);
-                let end = if k == 0 || k + 1 == m.slices { 1.0 } else { 0.0 };
+                let end = if k == 0 || k + 1 == m.slices {
+                    1.0
+                } else {
+                    0.0
+                };
                 slices.push(SliceGpu {
                     offset_u: v4(off, m.u(k)),
                     rest_twist_end: [rest.a0[k], rest.b0[k], twist, end],
@@ -84,8 +89,13 @@ impl PackedMuscles {
                 origin2: v4(m.origins[1].local, 1.0),
                 insertion1: v4(m.insertions[0].local, 1.0),
                 insertion2: v4(m.insertions[1].local, 1.0),
-                segments: [m.origins[0].segment, m.origins[1].segment, m.insertions[0].segment, m.insertions[1].segment]
-                    .map(|s| s as u32),
+                segments: [
+                    m.origins[0].segment,
+                    m.origins[1].segment,
+                    m.insertions[0].segment,
+                    m.insertions[1].segment,
+                ]
+                .map(|s| s as u32),
                 slice_base,
                 slice_count: m.slices as u32,
                 fallback_segment: m.origins[0].segment as u32,
@@ -96,7 +106,11 @@ impl PackedMuscles {
             });
             rests.push(rest);
         }
-        PackedMuscles { muscles, slices, rest: rests }
+        PackedMuscles {
+            muscles,
+            slices,
+            rest: rests,
+        }
     }
 
     /// The slice frames of muscle `m` out of the global array.
@@ -123,10 +137,18 @@ impl FrameInput {
         FrameInput::from_segment_world(body, &world, clamps)
     }
 
-    pub fn from_segment_world(body: &Body, world: &[Affine3A], clamps: Vec<crate::body::Clamp>) -> FrameInput {
+    pub fn from_segment_world(
+        body: &Body,
+        world: &[Affine3A],
+        clamps: Vec<crate::body::Clamp>,
+    ) -> FrameInput {
         FrameInput {
             segment_world: world.iter().map(Affine34::from_affine).collect(),
-            component_world: body.rigid_world(world).iter().map(Affine34::from_affine).collect(),
+            component_world: body
+                .rigid_world(world)
+                .iter()
+                .map(Affine34::from_affine)
+                .collect(),
             clamps,
         }
     }
@@ -158,8 +180,18 @@ impl Model {
     /// first, breadth-first ([`locality_order`]): `model.skin` and `model.anchors` then use the new welded
     /// numbering, and `skin.source_to_vertex` maps the input's vertices to it, so outputs in
     /// input order are unchanged.
-    pub fn new(body: Body, skin: Skin, params: SkinParams, packed: PackedMuscles, anchors: Vec<VertexAnchor>) -> Model {
-        assert_eq!(anchors.len(), skin.vertex_count(), "one anchor per welded vertex");
+    pub fn new(
+        body: Body,
+        skin: Skin,
+        params: SkinParams,
+        packed: PackedMuscles,
+        anchors: Vec<VertexAnchor>,
+    ) -> Model {
+        assert_eq!(
+            anchors.len(),
+            skin.vertex_count(),
+            "one anchor per welded vertex"
+        );
         let (skin, anchors) = if skin.vertex_count() >= REORDER_MIN_VERTICES {
             let order = locality_order(&skin);
             let anchors = order.iter().map(|&o| anchors[o as usize]).collect();
@@ -186,7 +218,14 @@ impl Model {
             step_threshold: params.tolerance * skin.mean_edge_length(),
         };
         let rest_positions = skin.positions.iter().map(|p| v4(*p, 1.0)).collect();
-        let anchor_weights = crate::seams::seam_weights(&skin, &anchors, &packed, body.rigids.len(), params.seam_band, params.seam_stiffness);
+        let anchor_weights = crate::seams::seam_weights(
+            &skin,
+            &anchors,
+            &packed,
+            body.rigids.len(),
+            params.seam_band,
+            params.seam_stiffness,
+        );
         Model {
             spring_offsets: skin.neighbour_offsets.clone(),
             springs,
@@ -243,7 +282,10 @@ pub fn locality_order(skin: &Skin) -> Vec<u32> {
     // Scratch for the first (probing) search of each piece.
     let mut probe_seen = vec![false; n];
     let mut queue = std::collections::VecDeque::new();
-    let bfs = |start: usize, seen: &mut [bool], out: &mut Vec<u32>, queue: &mut std::collections::VecDeque<u32>| {
+    let bfs = |start: usize,
+               seen: &mut [bool],
+               out: &mut Vec<u32>,
+               queue: &mut std::collections::VecDeque<u32>| {
         seen[start] = true;
         queue.push_back(start as u32);
         while let Some(v) = queue.pop_front() {
@@ -281,10 +323,17 @@ pub fn permute_skin(skin: &Skin, order: &[u32]) -> Skin {
     for (k, &o) in order.iter().enumerate() {
         new_of_old[o as usize] = k as u32;
     }
-    assert!(new_of_old.iter().all(|&k| k != u32::MAX), "order must name every vertex once");
+    assert!(
+        new_of_old.iter().all(|&k| k != u32::MAX),
+        "order must name every vertex once"
+    );
 
     let positions = order.iter().map(|&o| skin.positions[o as usize]).collect();
-    let source_to_vertex = skin.source_to_vertex.iter().map(|&v| new_of_old[v as usize]).collect();
+    let source_to_vertex = skin
+        .source_to_vertex
+        .iter()
+        .map(|&v| new_of_old[v as usize])
+        .collect();
 
     let mut neighbour_offsets = Vec::with_capacity(n + 1);
     let mut neighbours = Vec::with_capacity(skin.neighbours.len());
@@ -293,7 +342,12 @@ pub fn permute_skin(skin: &Skin, order: &[u32]) -> Skin {
     let mut ring: Vec<(u32, f32)> = Vec::new();
     for &o in order {
         ring.clear();
-        ring.extend(skin.ring(o as usize).map(|e| (new_of_old[skin.neighbours[e] as usize], skin.rest_lengths[e])));
+        ring.extend(skin.ring(o as usize).map(|e| {
+            (
+                new_of_old[skin.neighbours[e] as usize],
+                skin.rest_lengths[e],
+            )
+        }));
         ring.sort_unstable_by_key(|r| r.0);
         for &(j, r) in &ring {
             neighbours.push(j);
@@ -302,26 +356,13 @@ pub fn permute_skin(skin: &Skin, order: &[u32]) -> Skin {
         neighbour_offsets.push(neighbours.len() as u32);
     }
 
-    let mut triangles: Vec<[u32; 3]> = skin.triangles.iter().map(|t| t.map(|v| new_of_old[v as usize])).collect();
+    let mut triangles: Vec<[u32; 3]> = skin
+        .triangles
+        .iter()
+        .map(|t| t.map(|v| new_of_old[v as usize]))
+        .collect();
     triangles.sort_by_key(|t| t[0].min(t[1]).min(t[2]));
-    let mut count = vec![0u32; n + 1];
-    for t in &triangles {
-        for &v in t {
-            count[v as usize + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        count[i + 1] += count[i];
-    }
-    let triangle_offsets = count.clone();
-    let mut fill = count;
-    let mut vertex_triangles = vec![0u32; triangles.len() * 3];
-    for (ti, t) in triangles.iter().enumerate() {
-        for &v in t {
-            vertex_triangles[fill[v as usize] as usize] = ti as u32;
-            fill[v as usize] += 1;
-        }
-    }
+    let (triangle_offsets, vertex_triangles) = crate::skin::vertex_triangle_lists(n, &triangles);
     Skin {
         positions,
         triangles,
@@ -386,12 +427,35 @@ mod reorder_tests {
         }
         for k in 0..q.vertex_count() {
             let o = order[k] as usize;
-            let mut a: Vec<([u32; 3], u32)> = q.ring(k).map(|e| (q.positions[q.neighbours[e] as usize].to_array().map(f32::to_bits), q.rest_lengths[e].to_bits())).collect();
-            let mut b: Vec<([u32; 3], u32)> = skin.ring(o).map(|e| (skin.positions[skin.neighbours[e] as usize].to_array().map(f32::to_bits), skin.rest_lengths[e].to_bits())).collect();
+            let mut a: Vec<([u32; 3], u32)> = q
+                .ring(k)
+                .map(|e| {
+                    (
+                        q.positions[q.neighbours[e] as usize]
+                            .to_array()
+                            .map(f32::to_bits),
+                        q.rest_lengths[e].to_bits(),
+                    )
+                })
+                .collect();
+            let mut b: Vec<([u32; 3], u32)> = skin
+                .ring(o)
+                .map(|e| {
+                    (
+                        skin.positions[skin.neighbours[e] as usize]
+                            .to_array()
+                            .map(f32::to_bits),
+                        skin.rest_lengths[e].to_bits(),
+                    )
+                })
+                .collect();
             a.sort_unstable();
             b.sort_unstable();
             assert_eq!(a, b, "ring of old vertex {o}");
-            assert!(q.neighbours[q.ring(k)].windows(2).all(|w| w[0] < w[1]), "ascending ring");
+            assert!(
+                q.neighbours[q.ring(k)].windows(2).all(|w| w[0] < w[1]),
+                "ascending ring"
+            );
         }
         let rebuilt = Skin::new(&q.positions, &q.triangles);
         assert_eq!(rebuilt.neighbour_offsets, q.neighbour_offsets);
@@ -400,7 +464,18 @@ mod reorder_tests {
         assert_eq!(rebuilt.triangle_offsets, q.triangle_offsets);
         assert_eq!(rebuilt.vertex_triangles, q.vertex_triangles);
         // Locality: the mean |i - j| over springs drops well below the scrambled order's.
-        let spread = |s: &Skin| (0..s.vertex_count()).flat_map(|i| s.ring(i).map(move |e| (i, e))).map(|(i, e)| (i as f64 - s.neighbours[e] as f64).abs()).sum::<f64>() / s.neighbours.len() as f64;
-        assert!(spread(&q) < 0.25 * spread(&skin), "{} vs {}", spread(&q), spread(&skin));
+        let spread = |s: &Skin| {
+            (0..s.vertex_count())
+                .flat_map(|i| s.ring(i).map(move |e| (i, e)))
+                .map(|(i, e)| (i as f64 - s.neighbours[e] as f64).abs())
+                .sum::<f64>()
+                / s.neighbours.len() as f64
+        };
+        assert!(
+            spread(&q) < 0.25 * spread(&skin),
+            "{} vs {}",
+            spread(&q),
+            spread(&skin)
+        );
     }
 }

@@ -49,9 +49,19 @@ pub fn intersecting_pairs(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<(u3
         })
         .collect();
     // Cell size: about the mean triangle box diagonal.
-    let mean = boxes.iter().map(|(lo, hi)| (*hi - *lo).length()).sum::<f64>() / boxes.len() as f64;
+    let mean = boxes
+        .iter()
+        .map(|(lo, hi)| (*hi - *lo).length())
+        .sum::<f64>()
+        / boxes.len() as f64;
     let cell = mean.max(1e-12);
-    let key = |v: DVec3| ((v.x / cell).floor() as i64, (v.y / cell).floor() as i64, (v.z / cell).floor() as i64);
+    let key = |v: DVec3| {
+        (
+            (v.x / cell).floor() as i64,
+            (v.y / cell).floor() as i64,
+            (v.z / cell).floor() as i64,
+        )
+    };
     let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
     for (i, (lo, hi)) in boxes.iter().enumerate() {
         let (a, b) = (key(*lo), key(*hi));
@@ -109,7 +119,17 @@ mod tests {
         let t = [[0, 1, 2], [3, 4, 5], [0, 4, 6]];
         assert_eq!(self_intersecting_pairs(&p, &t), 1);
         // Moved apart: none.
-        let q: Vec<Vec3> = p.iter().enumerate().map(|(i, v)| if (3..6).contains(&i) { *v + Vec3::new(5.0, 0.0, 0.0) } else { *v }).collect();
+        let q: Vec<Vec3> = p
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                if (3..6).contains(&i) {
+                    *v + Vec3::new(5.0, 0.0, 0.0)
+                } else {
+                    *v
+                }
+            })
+            .collect();
         assert_eq!(self_intersecting_pairs(&q, &t), 0);
     }
 }

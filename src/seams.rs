@@ -43,7 +43,14 @@ impl PartialOrd for Item {
 }
 
 /// Per welded vertex, its anchor-stiffness multiplier. `band <= 0` gives all ones.
-pub fn seam_weights(skin: &Skin, anchors: &[VertexAnchor], packed: &PackedMuscles, rigid_count: usize, band: f32, floor: f32) -> Vec<f32> {
+pub fn seam_weights(
+    skin: &Skin,
+    anchors: &[VertexAnchor],
+    packed: &PackedMuscles,
+    rigid_count: usize,
+    band: f32,
+    floor: f32,
+) -> Vec<f32> {
     let n = skin.vertex_count();
     if band <= 0.0 || n == 0 {
         return vec![1.0; n];
@@ -114,17 +121,34 @@ mod tests {
             }
         }
         let skin = Skin::new(&p, &t);
-        let anchors: Vec<VertexAnchor> = (0..p.len()).map(|i| VertexAnchor::rigid(if i % nx <= 10 { 0 } else { 1 }, [0.0; 3])).collect();
-        let packed = PackedMuscles { muscles: vec![], slices: vec![], rest: vec![] };
+        let anchors: Vec<VertexAnchor> = (0..p.len())
+            .map(|i| VertexAnchor::rigid(if i % nx <= 10 { 0 } else { 1 }, [0.0; 3]))
+            .collect();
+        let packed = PackedMuscles {
+            muscles: vec![],
+            slices: vec![],
+            rest: vec![],
+        };
         let w = seam_weights(&skin, &anchors, &packed, 2, 4.0, 0.1);
         for y in 0..ny {
             for x in 0..nx {
-                let d = if x <= 10 { 10.5 - x as f32 } else { x as f32 - 10.5 };
+                let d = if x <= 10 {
+                    10.5 - x as f32
+                } else {
+                    x as f32 - 10.5
+                };
                 let t = (d / 4.0).clamp(0.0, 1.0);
                 let expect = 0.1 + 0.9 * t * t * (3.0 - 2.0 * t);
-                assert!((w[y * nx + x] - expect).abs() < 1e-5, "x={x} y={y}: {} vs {expect}", w[y * nx + x]);
+                assert!(
+                    (w[y * nx + x] - expect).abs() < 1e-5,
+                    "x={x} y={y}: {} vs {expect}",
+                    w[y * nx + x]
+                );
             }
         }
-        assert_eq!(seam_weights(&skin, &anchors, &packed, 2, 0.0, 0.1), vec![1.0; p.len()]);
+        assert_eq!(
+            seam_weights(&skin, &anchors, &packed, 2, 0.0, 0.1),
+            vec![1.0; p.len()]
+        );
     }
 }

@@ -36,7 +36,12 @@ pub fn volume(model: &Model, positions: &[[f32; 4]]) -> f64 {
         .sum()
 }
 
-pub fn frame_stats(model: &Model, rest_volume: f64, positions: &[[f32; 4]], anchors: &[[f32; 4]]) -> FrameStats {
+pub fn frame_stats(
+    model: &Model,
+    rest_volume: f64,
+    positions: &[[f32; 4]],
+    anchors: &[[f32; 4]],
+) -> FrameStats {
     let vol = volume(model, positions);
     let (mut sum, mut max, mut count) = (0.0f64, 0.0f64, 0usize);
     for i in 0..model.vertex_count() {
@@ -51,10 +56,18 @@ pub fn frame_stats(model: &Model, rest_volume: f64, positions: &[[f32; 4]], anch
             }
         }
     }
-    let max_anchor_distance = positions.iter().zip(anchors).map(|(p, a)| (xyz(p) - xyz(a)).length()).fold(0.0, f64::max);
+    let max_anchor_distance = positions
+        .iter()
+        .zip(anchors)
+        .map(|(p, a)| (xyz(p) - xyz(a)).length())
+        .fold(0.0, f64::max);
     FrameStats {
         volume: vol,
-        volume_change: if rest_volume != 0.0 { (vol - rest_volume) / rest_volume } else { 0.0 },
+        volume_change: if rest_volume != 0.0 {
+            (vol - rest_volume) / rest_volume
+        } else {
+            0.0
+        },
         edge_strain_mean: if count > 0 { sum / count as f64 } else { 0.0 },
         edge_strain_max: max,
         max_anchor_distance,

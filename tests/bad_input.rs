@@ -545,18 +545,18 @@ fn device_lost_mid_run_is_an_error() {
     assert_eq!(before.positions.len(), model.vertex_count());
 
     ctx.device.destroy();
-    let after = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        engine
-            .frame(&input)
-            .and_then(|_| engine.read_back().map(|_| ()))
-    }));
+    // The engine learns of the loss through the device-lost callback and refuses the frame.
+    let after = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| engine.frame(&input)));
     match after {
         Ok(Err(e)) => {
             let text = e.to_string();
             eprintln!("after device.destroy(): {text}");
             assert!(matches!(e, Error::Gpu(_)), "{e:?}");
             assert_eq!(e.exit_code(), 1);
-            assert!(!text.is_empty(), "{e:?}");
+            assert!(
+                text.contains("device was lost") && text.contains("--backend cpu"),
+                "{text}"
+            );
         }
         Ok(Ok(())) => panic!("a frame on a destroyed device succeeded"),
         Err(panic) => panic!(

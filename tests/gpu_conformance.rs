@@ -183,12 +183,25 @@ fn hundred_thousand_vertices() {
 #[test]
 fn softened_seams_conform() {
     // Per-vertex anchor stiffness (seams.rs) travels in A.w from forward_map to relax.
-    let params = SkinParams { seam_band: 0.3, seam_stiffness: 0.05, ..SkinParams::default() };
+    let params = SkinParams {
+        seam_band: 0.3,
+        seam_stiffness: 0.05,
+        ..SkinParams::default()
+    };
     let model = random_model(32, 3000, params);
     let soft = model.anchor_weights.iter().filter(|&&w| w < 0.999).count();
-    assert!(soft > model.vertex_count() / 20, "the band must soften some vertices: {soft}");
-    assert!(model.anchor_weights.iter().all(|&w| (0.05..=1.0).contains(&w)));
-    assert_case("seams", run_case(ctx(), &model, &poses(&model, 32, 2)).unwrap());
+    assert!(
+        soft > model.vertex_count() / 20,
+        "the band must soften some vertices: {soft}"
+    );
+    assert!(model
+        .anchor_weights
+        .iter()
+        .all(|&w| (0.05..=1.0).contains(&w)));
+    assert_case(
+        "seams",
+        run_case(ctx(), &model, &poses(&model, 32, 2)).unwrap(),
+    );
 }
 
 #[test]
@@ -711,7 +724,13 @@ fn zero_iterations_return_the_anchors() {
     // ... and those are the forward map of the GPU's own slice frames.
     let frames = engine.read_slice_frames().unwrap();
     let mut want = vec![[0.0f32; 4]; model.vertex_count()];
-    cpu::forward_map(&input.component_world, &frames, &model.anchors, &model.anchor_weights, &mut want);
+    cpu::forward_map(
+        &input.component_world,
+        &frames,
+        &model.anchors,
+        &model.anchor_weights,
+        &mut want,
+    );
     assert!(
         max_point_error(&anchors, &want)
             <= conformance::FORWARD_MAP_BOUND * model.skin.extent() as f64

@@ -11,12 +11,21 @@ use sinew::compare::fit_and_compare;
 
 #[test]
 fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
-    let gltf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
-    let rows = fit_and_compare(&gltf, "Gallop", 8, BackendChoice::Gpu).expect("a GPU adapter (lavapipe: see README) and the horse data");
+    let gltf =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
+    let rows = fit_and_compare(&gltf, "Gallop", 8, BackendChoice::Gpu)
+        .expect("a GPU adapter (lavapipe: see README) and the horse data");
     println!("{}", sinew::compare::table("Gallop", &rows));
     // The reference poses' own figures (SOURCE.md): LBS loses up to ~8 % and self-intersects.
-    let worst = rows.iter().max_by(|a, b| (-a.lbs.volume_change).total_cmp(&-b.lbs.volume_change)).unwrap();
-    assert!(worst.lbs.volume_change < -0.05, "LBS's worst Gallop frame loses {:.2} %", 100.0 * worst.lbs.volume_change);
+    let worst = rows
+        .iter()
+        .max_by(|a, b| (-a.lbs.volume_change).total_cmp(&-b.lbs.volume_change))
+        .unwrap();
+    assert!(
+        worst.lbs.volume_change < -0.05,
+        "LBS's worst Gallop frame loses {:.2} %",
+        100.0 * worst.lbs.volume_change
+    );
     assert!(worst.lbs.self_intersections > 0);
     assert!(
         worst.sinew.volume_change.abs() < worst.lbs.volume_change.abs(),
@@ -25,8 +34,12 @@ fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
         100.0 * worst.sinew.volume_change,
         100.0 * worst.lbs.volume_change
     );
-    println!("self-intersecting pairs at frame {}: sinew {}, LBS {}", worst.frame, worst.sinew.self_intersections, worst.lbs.self_intersections);
+    println!(
+        "self-intersecting pairs at frame {}: sinew {}, LBS {}",
+        worst.frame, worst.sinew.self_intersections, worst.lbs.self_intersections
+    );
     // And over the whole clip sinew's largest volume change stays below LBS's largest.
-    let most = |f: &dyn Fn(&sinew::compare::CompareRow) -> f64| rows.iter().map(f).fold(0.0f64, f64::max);
+    let most =
+        |f: &dyn Fn(&sinew::compare::CompareRow) -> f64| rows.iter().map(f).fold(0.0f64, f64::max);
     assert!(most(&|r| r.sinew.volume_change.abs()) < most(&|r| r.lbs.volume_change.abs()));
 }

@@ -3,7 +3,9 @@
 
 use glam::{Quat, Vec3};
 use sinew::body::muscle::{drawn_mesh, enclosed_volume};
-use sinew::body::{Body, Ellipsoid, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind, TriAffine};
+use sinew::body::{
+    Body, Ellipsoid, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind, TriAffine,
+};
 use sinew::cpu::slice_frames;
 use sinew::layout::SliceFrame;
 use sinew::math::SplitMix64;
@@ -20,27 +22,49 @@ fn leg(twist: bool, gamma: f32) -> Body {
         limits_min: Vec3::splat(-2.0),
         limits_max: Vec3::splat(2.0),
     };
-    let skeleton = Skeleton { segments: vec![seg("thigh", None, Vec3::ZERO), seg("shank", Some(0), Vec3::new(0.0, -1.0, 0.0))] };
+    let skeleton = Skeleton {
+        segments: vec![
+            seg("thigh", None, Vec3::ZERO),
+            seg("shank", Some(0), Vec3::new(0.0, -1.0, 0.0)),
+        ],
+    };
     let bone = |name: &str, segment, center: Vec3| Rigid {
         name: name.into(),
         kind: TissueKind::Bone,
         segment,
-        shape: RigidShape::Ellipsoid(Ellipsoid { center, rotation: Quat::IDENTITY, radii: Vec3::new(0.08, 0.5, 0.08) }),
+        shape: RigidShape::Ellipsoid(Ellipsoid {
+            center,
+            rotation: Quat::IDENTITY,
+            radii: Vec3::new(0.08, 0.5, 0.08),
+        }),
     };
     let mut body = Body {
         skeleton,
-        rigids: vec![bone("femur", 0, Vec3::new(0.0, -0.5, 0.0)), bone("tibia", 1, Vec3::new(0.0, -0.5, 0.0))],
+        rigids: vec![
+            bone("femur", 0, Vec3::new(0.0, -0.5, 0.0)),
+            bone("tibia", 1, Vec3::new(0.0, -0.5, 0.0)),
+        ],
         bone_count: 2,
         muscles: vec![],
     };
-    let o = [body.attachment(0, Vec3::new(0.5, 0.6, 0.5)), body.attachment(0, Vec3::new(0.5, 0.6, -0.5))];
-    let i = [body.attachment(1, Vec3::new(0.6, 0.5, 0.4)), body.attachment(1, Vec3::new(0.6, 0.5, -0.4))];
+    let o = [
+        body.attachment(0, Vec3::new(0.5, 0.6, 0.5)),
+        body.attachment(0, Vec3::new(0.5, 0.6, -0.5)),
+    ];
+    let i = [
+        body.attachment(1, Vec3::new(0.6, 0.5, 0.4)),
+        body.attachment(1, Vec3::new(0.6, 0.5, -0.4)),
+    ];
     let mut m = Muscle::new("quad", o, i, 0.2);
     m.volume_exponent = gamma;
     if twist {
         m.twist = (0..m.slices).map(|k| 0.15 * k as f32).collect();
-        m.offset = (0..m.slices).map(|k| Vec3::new(0.01 * k as f32, -0.005 * k as f32, 0.0)).collect();
-        m.scale = (0..m.slices).map(|k| [1.0 + 0.05 * k as f32, 1.0 - 0.03 * k as f32]).collect();
+        m.offset = (0..m.slices)
+            .map(|k| Vec3::new(0.01 * k as f32, -0.005 * k as f32, 0.0))
+            .collect();
+        m.scale = (0..m.slices)
+            .map(|k| [1.0 + 0.05 * k as f32, 1.0 - 0.03 * k as f32])
+            .collect();
     }
     body.muscles.push(m);
     body
@@ -51,7 +75,12 @@ fn frames_at(body: &Body, packed: &PackedMuscles, knee: f32) -> Vec<SliceFrame> 
     pose.angles[1] = Vec3::new(knee, 0.0, 0.0);
     let input = FrameInput::new(body, &pose);
     let mut out = vec![SliceFrame::default(); packed.slices.len()];
-    slice_frames(&input.segment_world, &packed.muscles, &packed.slices, &mut out);
+    slice_frames(
+        &input.segment_world,
+        &packed.muscles,
+        &packed.slices,
+        &mut out,
+    );
     out
 }
 
@@ -75,13 +104,21 @@ fn interior_radii_follow_the_volume_law_and_ends_keep_rest_radii() {
             let (w, _) = body.skeleton.forward_kinematics(&pose);
             let m = &body.muscles[0];
             let p = |a: &sinew::body::Attachment| w[a.segment].transform_point3(a.local);
-            let l = ((p(&m.insertions[0]) + p(&m.insertions[1])) * 0.5 - (p(&m.origins[0]) + p(&m.origins[1])) * 0.5).length();
+            let l = ((p(&m.insertions[0]) + p(&m.insertions[1])) * 0.5
+                - (p(&m.origins[0]) + p(&m.origins[1])) * 0.5)
+                .length();
             assert!((l - length).abs() < 1e-6 * l);
             let sigma = (rest.rest_length / l).powf(gamma / 2.0);
             for k in 0..n {
                 let expect = if k == 0 || k == n - 1 { 1.0 } else { sigma };
-                assert!((f[k].center[3] - expect * rest.a0[k]).abs() <= 2e-6 * rest.a0[k], "a_{k} γ={gamma} knee={knee}");
-                assert!((f[k].x_axis[3] - expect * rest.b0[k]).abs() <= 2e-6 * rest.b0[k], "b_{k}");
+                assert!(
+                    (f[k].center[3] - expect * rest.a0[k]).abs() <= 2e-6 * rest.a0[k],
+                    "a_{k} γ={gamma} knee={knee}"
+                );
+                assert!(
+                    (f[k].x_axis[3] - expect * rest.b0[k]).abs() <= 2e-6 * rest.b0[k],
+                    "b_{k}"
+                );
             }
         }
     }
@@ -120,7 +157,12 @@ fn frames_are_orthonormal_and_corners_on_the_frame() {
             let z = x.cross(y);
             let c = v(s.center);
             let (a, b) = (s.center[3], s.x_axis[3]);
-            let expect = [c - x * a - y * b, c + x * a - y * b, c - x * a + y * b, c + x * a + y * b];
+            let expect = [
+                c - x * a - y * b,
+                c + x * a - y * b,
+                c - x * a + y * b,
+                c + x * a + y * b,
+            ];
             for (got, want) in s.corners.iter().zip(expect) {
                 assert!((v(*got) - want).length() < 1e-5);
             }
@@ -145,12 +187,18 @@ fn interior_section_volume_is_kept_as_the_knee_flexes() {
     for knee in [0.8f32, 1.3, 1.8, -1.0] {
         let f = frames_at(&body, &packed, knee);
         let stretch = f[0].y_axis[3] / rest[0].y_axis[3];
-        assert!((stretch - 1.0).abs() > 0.01, "the pose must change the length ({stretch})");
+        assert!(
+            (stretch - 1.0).abs() > 0.01,
+            "the pose must change the length ({stretch})"
+        );
         for k in 1..6 {
             let v0 = section_volume(&rest, k, ring);
             let v1 = section_volume(&f, k, ring);
             assert!(v0 > 0.0, "outward winding");
-            assert!(((v1 - v0) / v0).abs() < 0.01, "section {k} knee {knee}: {v0} -> {v1}");
+            assert!(
+                ((v1 - v0) / v0).abs() < 0.01,
+                "section {k} knee {knee}: {v0} -> {v1}"
+            );
         }
     }
     // And with γ = 0 it is not kept: the check above can fail.
@@ -159,7 +207,10 @@ fn interior_section_volume_is_kept_as_the_knee_flexes() {
     let r0 = frames_at(&body0, &packed0, 0.0);
     let f0 = frames_at(&body0, &packed0, 1.3);
     let (a, b) = (section_volume(&r0, 3, ring), section_volume(&f0, 3, ring));
-    assert!(((b - a) / a).abs() > 0.05, "γ=0 must change the volume: {a} -> {b}");
+    assert!(
+        ((b - a) / a).abs() > 0.05,
+        "γ=0 must change the volume: {a} -> {b}"
+    );
 }
 
 #[test]
@@ -172,11 +223,18 @@ fn tri_affine_inverse_round_trips_and_sections_join() {
         for k in 0..f.len() - 1 {
             let map = TriAffine::from_frames(&f[k], &f[k + 1]);
             for _ in 0..200 {
-                let stu = Vec3::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), rng.range(-0.5, 1.5));
+                let stu = Vec3::new(
+                    rng.range(-3.0, 3.0),
+                    rng.range(-3.0, 3.0),
+                    rng.range(-0.5, 1.5),
+                );
                 let x = map.eval(stu);
                 let inv = map.inverse(x, Vec3::new(0.0, 0.0, 0.5), 1e-7 * f[0].y_axis[3], 20);
                 assert!(inv.converged, "k={k} stu={stu} err={}", inv.error);
-                assert!((map.eval(inv.stu) - x).length() < 1e-5, "forward(inverse(x)) = x");
+                assert!(
+                    (map.eval(inv.stu) - x).length() < 1e-5,
+                    "forward(inverse(x)) = x"
+                );
             }
             if k + 1 < f.len() - 1 {
                 let next = TriAffine::from_frames(&f[k + 1], &f[k + 2]);
@@ -198,12 +256,20 @@ fn tri_affine_jacobian_matches_finite_differences_on_general_corners() {
         let mut corners = [[Vec3::ZERO; 4]; 2];
         for s in 0..2 {
             for c in 0..4 {
-                let base = Vec3::new(if c & 1 == 1 { 1.0 } else { -1.0 }, if c & 2 == 2 { 1.0 } else { -1.0 }, s as f32 * 2.0);
+                let base = Vec3::new(
+                    if c & 1 == 1 { 1.0 } else { -1.0 },
+                    if c & 2 == 2 { 1.0 } else { -1.0 },
+                    s as f32 * 2.0,
+                );
                 corners[s][c] = base + rng.in_unit_ball() * 0.4;
             }
         }
         let map = TriAffine { corners };
-        let p = Vec3::new(rng.range(-1.5, 1.5), rng.range(-1.5, 1.5), rng.range(-0.5, 1.5));
+        let p = Vec3::new(
+            rng.range(-1.5, 1.5),
+            rng.range(-1.5, 1.5),
+            rng.range(-0.5, 1.5),
+        );
         let j = map.jacobian(p);
         let h = 1e-3;
         for axis in 0..3 {

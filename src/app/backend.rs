@@ -33,8 +33,14 @@ pub struct Deformed {
 
 /// A model bound to a backend.
 pub enum Deformer<'m> {
-    Cpu { model: &'m Model },
-    Gpu { model: &'m Model, engine: Box<Engine>, ctx: GpuContext },
+    Cpu {
+        model: &'m Model,
+    },
+    Gpu {
+        model: &'m Model,
+        engine: Box<Engine>,
+        ctx: GpuContext,
+    },
 }
 
 impl<'m> Deformer<'m> {
@@ -46,7 +52,11 @@ impl<'m> Deformer<'m> {
             BackendChoice::Auto => match GpuContext::new() {
                 Ok(ctx) => {
                     let engine = Engine::new(&ctx, model)?;
-                    Ok(Deformer::Gpu { model, engine: Box::new(engine), ctx })
+                    Ok(Deformer::Gpu {
+                        model,
+                        engine: Box::new(engine),
+                        ctx,
+                    })
                 }
                 Err(e) => {
                     eprintln!("sinew: no GPU adapter ({e}); using the CPU reference");
@@ -59,7 +69,11 @@ impl<'m> Deformer<'m> {
     fn open_gpu(model: &'m Model) -> Result<Deformer<'m>> {
         let ctx = GpuContext::new()?;
         let engine = Engine::new(&ctx, model)?;
-        Ok(Deformer::Gpu { model, engine: Box::new(engine), ctx })
+        Ok(Deformer::Gpu {
+            model,
+            engine: Box::new(engine),
+            ctx,
+        })
     }
 
     /// "cpu" or the adapter's description.
@@ -72,7 +86,9 @@ impl<'m> Deformer<'m> {
 
     pub fn adapter(&self) -> String {
         match self {
-            Deformer::Cpu { .. } => format!("CPU reference ({} threads)", rayon::current_num_threads()),
+            Deformer::Cpu { .. } => {
+                format!("CPU reference ({} threads)", rayon::current_num_threads())
+            }
             Deformer::Gpu { ctx, .. } => ctx.summary().to_string(),
         }
     }

@@ -16,10 +16,19 @@ use super::job::{parse_frames, Job};
 use super::OutputFormat;
 
 /// `sinew demo`: the built-in creature through its trot.
-pub fn demo(out: PathBuf, frames: Option<usize>, resolution: usize, backend: BackendChoice, force: bool) -> Result<()> {
+pub fn demo(
+    out: PathBuf,
+    frames: Option<usize>,
+    resolution: usize,
+    backend: BackendChoice,
+    force: bool,
+) -> Result<()> {
     let started = std::time::Instant::now();
     let creature = Creature::try_new(resolution)?;
-    let mesh = ObjMesh::from_triangles(creature.skin.positions.clone(), creature.skin.triangles.clone());
+    let mesh = ObjMesh::from_triangles(
+        creature.skin.positions.clone(),
+        creature.skin.triangles.clone(),
+    );
     let animation = creature.animation.clone();
     let (model, anchoring) = try_build_model(creature.body, creature.skin, creature.params)?;
     eprintln!(
@@ -44,14 +53,32 @@ pub fn demo(out: PathBuf, frames: Option<usize>, resolution: usize, backend: Bac
         force,
     };
     let report = super::job::run(&job)?;
-    let worst = report.frames.iter().map(|f| f.stats.volume_change.abs()).fold(0.0, f64::max);
-    eprintln!("sinew: wrote {} frames to {} (largest volume change {:.2} %)", report.frames.len(), out.display(), 100.0 * worst);
+    let worst = report
+        .frames
+        .iter()
+        .map(|f| f.stats.volume_change.abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "sinew: wrote {} frames to {} (largest volume change {:.2} %)",
+        report.frames.len(),
+        out.display(),
+        100.0 * worst
+    );
     Ok(())
 }
 
 /// `sinew deform RIG`.
 #[allow(clippy::too_many_arguments)]
-pub fn deform(rig_path: &Path, frames: Option<&str>, out: PathBuf, format: OutputFormat, render: bool, report: Option<PathBuf>, backend: BackendChoice, force: bool) -> Result<()> {
+pub fn deform(
+    rig_path: &Path,
+    frames: Option<&str>,
+    out: PathBuf,
+    format: OutputFormat,
+    render: bool,
+    report: Option<PathBuf>,
+    backend: BackendChoice,
+    force: bool,
+) -> Result<()> {
     let rig = load_rig(rig_path)?;
     let skin = rig.skin();
     warn_about_skin(rig_path, &skin);
@@ -82,12 +109,30 @@ pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<Anc
     let skin = rig.skin();
     warn_about_skin(rig_path, &skin);
     let (_, r) = try_build_model(rig.body.clone(), skin, rig.params.clone())?;
-    println!("{} skin vertices anchored in {:.3} s", r.vertices, started.elapsed().as_secs_f64());
-    println!("{:<28} {:<9} {:>9} {:>13}", "component", "kind", "vertices", "max distance");
+    println!(
+        "{} skin vertices anchored in {:.3} s",
+        r.vertices,
+        started.elapsed().as_secs_f64()
+    );
+    println!(
+        "{:<28} {:<9} {:>9} {:>13}",
+        "component", "kind", "vertices", "max distance"
+    );
     for c in &r.components {
-        println!("{:<28} {:<9} {:>9} {:>13.6}", c.name, c.kind.as_str(), c.vertices, c.max_distance);
+        println!(
+            "{:<28} {:<9} {:>9} {:>13.6}",
+            c.name,
+            c.kind.as_str(),
+            c.vertices,
+            c.max_distance
+        );
     }
-    println!("Newton failures: {}; re-anchored off ill-conditioned muscles: {}; far vertices: {}", r.failures.len(), r.reanchored.len(), r.far.count);
+    println!(
+        "Newton failures: {}; re-anchored off ill-conditioned muscles: {}; far vertices: {}",
+        r.failures.len(),
+        r.reanchored.len(),
+        r.far.count
+    );
     if r.far.count > 0 {
         println!(
             "{} vertices lie farther than {:.6} (a tenth of the skin's extent) from every component; the worst, vertex {}, is {:.6} away: add anatomy under that part of the skin",
@@ -98,10 +143,14 @@ pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<Anc
         );
     }
     for f in &r.failures {
-        println!("vertex {}: Newton did not converge in muscle {} (residual {:.3e}); anchored to {}", f.vertex, r.components[f.component].name, f.error, f.fallback);
+        println!(
+            "vertex {}: Newton did not converge in muscle {} (residual {:.3e}); anchored to {}",
+            f.vertex, r.components[f.component].name, f.error, f.fallback
+        );
     }
     if let Some(path) = report {
-        let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Runtime(format!("report: {e}")))?;
+        let text =
+            serde_json::to_string_pretty(&r).map_err(|e| Error::Runtime(format!("report: {e}")))?;
         write_atomic(path, text.as_bytes(), force)?;
     }
     Ok(r)
@@ -114,11 +163,23 @@ pub fn warn_about_skin(rig_path: &Path, skin: &Skin) {
     let parts = skin_parts(skin);
     let mut notes = Vec::new();
     for (n, what) in [
-        (w.degenerate_triangles, "degenerate triangles dropped (two corners at one place, or zero area)"),
+        (
+            w.degenerate_triangles,
+            "degenerate triangles dropped (two corners at one place, or zero area)",
+        ),
         (w.duplicate_triangles, "duplicate triangles dropped"),
-        (w.non_manifold_edges, "non-manifold edges (shared by more than two triangles)"),
-        (w.boundary_edges, "boundary edges (the skin has holes; volumes are approximate)"),
-        (w.isolated_vertices, "isolated vertices (in no triangle: they follow their anchor only)"),
+        (
+            w.non_manifold_edges,
+            "non-manifold edges (shared by more than two triangles)",
+        ),
+        (
+            w.boundary_edges,
+            "boundary edges (the skin has holes; volumes are approximate)",
+        ),
+        (
+            w.isolated_vertices,
+            "isolated vertices (in no triangle: they follow their anchor only)",
+        ),
     ] {
         if n > 0 {
             notes.push(format!("{n} {what}"));
@@ -128,7 +189,11 @@ pub fn warn_about_skin(rig_path: &Path, skin: &Skin) {
         notes.push(format!("{parts} separate parts (no spring joins them)"));
     }
     if !notes.is_empty() {
-        eprintln!("sinew: warning: {}: skin: {}", rig_path.display(), notes.join("; "));
+        eprintln!(
+            "sinew: warning: {}: skin: {}",
+            rig_path.display(),
+            notes.join("; ")
+        );
     }
 }
 
@@ -153,5 +218,7 @@ fn skin_parts(skin: &Skin) -> usize {
     for &v in skin.triangles.iter().flatten() {
         used[v as usize] = true;
     }
-    (0..n as u32).filter(|&i| used[i as usize] && root(&mut parent, i) == i).count()
+    (0..n as u32)
+        .filter(|&i| used[i as usize] && root(&mut parent, i) == i)
+        .count()
 }

@@ -15,10 +15,20 @@ use crate::output::write_atomic;
 use crate::rig::load_rig;
 use crate::testgen::{random_body, random_pose, RandomBodyOptions};
 
-fn case(ctx: &GpuContext, name: String, model: &Model, inputs: &[FrameInput]) -> Result<CaseReport> {
+fn case(
+    ctx: &GpuContext,
+    name: String,
+    model: &Model,
+    inputs: &[FrameInput],
+) -> Result<CaseReport> {
     let mut r = run_case(ctx, model, inputs)?;
     r.name = name;
-    eprintln!("  {:<28} {:>8} vertices  {}", r.name, r.vertices, if r.ok { "ok" } else { "FAILED" });
+    eprintln!(
+        "  {:<28} {:>8} vertices  {}",
+        r.name,
+        r.vertices,
+        if r.ok { "ok" } else { "FAILED" }
+    );
     Ok(r)
 }
 
@@ -33,38 +43,67 @@ pub fn run(rig: Option<&Path>, report: Option<&Path>, force: bool) -> Result<()>
             let n = rig.animation.frame_count();
             let step = n.div_ceil(8).max(1);
             let segments = model.body.skeleton.len();
-            let inputs: Vec<FrameInput> = (0..n).step_by(step).map(|k| model.frame_input(&rig.animation.sample_frame(segments, k))).collect();
+            let inputs: Vec<FrameInput> = (0..n)
+                .step_by(step)
+                .map(|k| model.frame_input(&rig.animation.sample_frame(segments, k)))
+                .collect();
             cases.push(case(&ctx, path.display().to_string(), &model, &inputs)?);
         }
         None => {
             for (seed, vertices) in [(1u64, 60usize), (2, 500), (3, 2000), (4, 8000), (5, 25000)] {
-                let (body, skin) = random_body(&RandomBodyOptions { seed, target_vertices: vertices, ..RandomBodyOptions::default() });
+                let (body, skin) = random_body(&RandomBodyOptions {
+                    seed,
+                    target_vertices: vertices,
+                    ..RandomBodyOptions::default()
+                });
                 let (model, _) = try_build_model(body, skin, SkinParams::default())?;
-                let inputs: Vec<FrameInput> = (0..3).map(|k| model.frame_input(&random_pose(&model.body, seed * 7 + k, 0.8))).collect();
-                cases.push(case(&ctx, format!("random body (seed {seed})"), &model, &inputs)?);
+                let inputs: Vec<FrameInput> = (0..3)
+                    .map(|k| model.frame_input(&random_pose(&model.body, seed * 7 + k, 0.8)))
+                    .collect();
+                cases.push(case(
+                    &ctx,
+                    format!("random body (seed {seed})"),
+                    &model,
+                    &inputs,
+                )?);
             }
             let c = Creature::try_new(20_000)?;
             let animation = c.animation.clone();
             let (model, _) = try_build_model(c.body, c.skin, c.params)?;
             let segments = model.body.skeleton.len();
-            let inputs: Vec<FrameInput> = (0..animation.frame_count()).step_by(5).map(|k| model.frame_input(&animation.sample_frame(segments, k))).collect();
+            let inputs: Vec<FrameInput> = (0..animation.frame_count())
+                .step_by(5)
+                .map(|k| model.frame_input(&animation.sample_frame(segments, k)))
+                .collect();
             cases.push(case(&ctx, "built-in creature".into(), &model, &inputs)?);
         }
     }
     let r = ConformanceReport::new(ctx.summary(), cases);
     println!("{:<14} {:>14} {:>14}  ok", "pass", "max abs error", "bound");
     for p in &r.passes {
-        println!("{:<14} {:>14.3e} {:>14.3e}  {}", p.name, p.max_abs_error, p.bound, if p.ok { "yes" } else { "NO" });
+        println!(
+            "{:<14} {:>14.3e} {:>14.3e}  {}",
+            p.name,
+            p.max_abs_error,
+            p.bound,
+            if p.ok { "yes" } else { "NO" }
+        );
     }
     let deterministic = r.cases.iter().all(|c| c.deterministic);
-    println!("deterministic (same frame twice, bit-identical): {}", if deterministic { "yes" } else { "NO" });
+    println!(
+        "deterministic (same frame twice, bit-identical): {}",
+        if deterministic { "yes" } else { "NO" }
+    );
     if let Some(path) = report {
-        let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Runtime(format!("report: {e}")))?;
+        let text =
+            serde_json::to_string_pretty(&r).map_err(|e| Error::Runtime(format!("report: {e}")))?;
         write_atomic(path, text.as_bytes(), force)?;
     }
     if r.ok && deterministic {
         Ok(())
     } else {
-        Err(Error::Runtime("conformance: some pass is past its bound (see the table)".into()))
+        Err(Error::Runtime(
+            "conformance: some pass is past its bound (see the table)".into(),
+        ))
     }
 }

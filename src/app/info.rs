@@ -12,10 +12,20 @@ pub fn run() -> Result<()> {
             "    max_storage_buffer_binding_size {} B, max_buffer_size {} B, max_compute_workgroups_per_dimension {}, max_compute_invocations_per_workgroup {}",
             limits.max_storage_buffer_binding_size, limits.max_buffer_size, limits.max_compute_workgroups_per_dimension, limits.max_compute_invocations_per_workgroup
         );
-        println!("    subgroup size {}..{}, timestamp queries: {}", info.subgroup_min_size, info.subgroup_max_size, features.contains(wgpu::Features::TIMESTAMP_QUERY));
+        println!(
+            "    subgroup size {}..{}, timestamp queries: {}",
+            info.subgroup_min_size,
+            info.subgroup_max_size,
+            features.contains(wgpu::Features::TIMESTAMP_QUERY)
+        );
     }
     match GpuContext::new() {
-        Ok(ctx) => println!("selected (WGPU_BACKEND={:?}, WGPU_ADAPTER_NAME={:?}): {}", std::env::var("WGPU_BACKEND").ok(), std::env::var("WGPU_ADAPTER_NAME").ok(), ctx.summary()),
+        Ok(ctx) => println!(
+            "selected (WGPU_BACKEND={:?}, WGPU_ADAPTER_NAME={:?}): {}",
+            std::env::var("WGPU_BACKEND").ok(),
+            std::env::var("WGPU_ADAPTER_NAME").ok(),
+            ctx.summary()
+        ),
         Err(e) => println!("selected: none — {e}"),
     }
     println!("CPU reference: {} threads", rayon::current_num_threads());

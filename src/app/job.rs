@@ -80,15 +80,26 @@ impl AnchorSummary {
             failures: r.failures.len(),
             reanchored: r.reanchored.len(),
             far_vertices: r.far.count,
-            max_distance: r.components.iter().map(|c| c.max_distance).fold(0.0, f32::max),
+            max_distance: r
+                .components
+                .iter()
+                .map(|c| c.max_distance)
+                .fold(0.0, f32::max),
         }
     }
 }
 
 /// Parses `A..B` (half-open) against the animation's frame count.
 pub fn parse_frames(text: Option<&str>, frame_count: usize) -> Result<Range<usize>> {
-    let Some(text) = text else { return Ok(0..frame_count) };
-    let bad = || Error::input("--frames", format!("`{text}` is not a range A..B of frame numbers (B > A, both >= 0)"));
+    let Some(text) = text else {
+        return Ok(0..frame_count);
+    };
+    let bad = || {
+        Error::input(
+            "--frames",
+            format!("`{text}` is not a range A..B of frame numbers (B > A, both >= 0)"),
+        )
+    };
     let (a, b) = text.split_once("..").ok_or_else(bad)?;
     let a: usize = a.trim().parse().map_err(|_| bad())?;
     let b: usize = b.trim().parse().map_err(|_| bad())?;
@@ -104,21 +115,31 @@ fn xyz(a: &[f32; 4]) -> Vec3 {
 
 /// Runs the job; returns the report it also wrote.
 pub fn run(job: &Job) -> Result<RunReport> {
-    let report_path = job.report.clone().unwrap_or_else(|| job.out.join("report.json"));
+    let report_path = job
+        .report
+        .clone()
+        .unwrap_or_else(|| job.out.join("report.json"));
     let frames_dir = job.out.join("frames");
     // Refuse before doing any work rather than half-way through.
     if !job.force {
         let first = frames_dir.join(format!("{:04}.obj", job.frames.start));
         for p in [&report_path, &first, &job.out.join("animation.glb")] {
             if p.exists() {
-                return Err(Error::input(p.display().to_string(), "already exists; pass --force to replace the outputs"));
+                return Err(Error::input(
+                    p.display().to_string(),
+                    "already exists; pass --force to replace the outputs",
+                ));
             }
         }
     }
 
     let model = job.model;
     let mut deformer = Deformer::new(model, job.backend)?;
-    eprintln!("sinew: {} vertices on {}", model.vertex_count(), deformer.adapter());
+    eprintln!(
+        "sinew: {} vertices on {}",
+        model.vertex_count(),
+        deformer.adapter()
+    );
     let segments = model.body.skeleton.len();
     let rest_volume = volume(model, &model.rest_positions);
     let source_to_vertex = &model.skin.source_to_vertex;
@@ -131,13 +152,19 @@ pub fn run(job: &Job) -> Result<RunReport> {
             None => match crate::gpu::GpuContext::new() {
                 Ok(c) => Some(c),
                 Err(e) => {
-                    eprintln!("sinew: no adapter to render pictures with ({e}); writing no pictures");
+                    eprintln!(
+                        "sinew: no adapter to render pictures with ({e}); writing no pictures"
+                    );
                     None
                 }
             },
         };
         match ctx {
-            Some(ctx) => Some(super::pictures::Pictures::new(&ctx, &job.out, &model.rest_positions)?),
+            Some(ctx) => Some(super::pictures::Pictures::new(
+                &ctx,
+                &job.out,
+                &model.rest_positions,
+            )?),
             None => None,
         }
     } else {
@@ -154,23 +181,39 @@ pub fn run(job: &Job) -> Result<RunReport> {
         let stats = frame_stats(model, rest_volume, &d.positions, &d.anchors);
         if let Some(pictures) = pictures.as_mut() {
             let mut frames = vec![crate::layout::SliceFrame::default(); model.packed.slices.len()];
-            crate::cpu::slice_frames(&input.segment_world, &model.packed.muscles, &model.packed.slices, &mut frames);
+            crate::cpu::slice_frames(
+                &input.segment_world,
+                &model.packed.muscles,
+                &model.packed.slices,
+                &mut frames,
+            );
             let anatomy = crate::render::AnatomyMeshes::from_frame(model, &input, &frames)?;
             let skin = match deformer.gpu() {
                 Some((_, engine)) => crate::render::SkinMesh::engine(engine, &model.skin.triangles),
-                None => crate::render::SkinMesh::cpu(&d.positions, &d.normals, &model.skin.triangles),
+                None => {
+                    crate::render::SkinMesh::cpu(&d.positions, &d.normals, &model.skin.triangles)
+                }
             };
             pictures.add(k, &skin, &anatomy)?;
         }
 
         // Back to the input file's vertex order: welded duplicates share a position.
-        let positions: Vec<Vec3> = source_to_vertex.iter().map(|&v| xyz(&d.positions[v as usize])).collect();
-        let normals: Vec<Vec3> = source_to_vertex.iter().map(|&v| xyz(&d.normals[v as usize])).collect();
+        let positions: Vec<Vec3> = source_to_vertex
+            .iter()
+            .map(|&v| xyz(&d.positions[v as usize]))
+            .collect();
+        let normals: Vec<Vec3> = source_to_vertex
+            .iter()
+            .map(|&v| xyz(&d.normals[v as usize]))
+            .collect();
         match job.format {
             _ if job.format == OutputFormat::Obj || job.also_obj => {
                 let path = frames_dir.join(format!("{k:04}.obj"));
                 if !job.force && path.exists() {
-                    return Err(Error::input(path.display().to_string(), "already exists; pass --force to replace the outputs"));
+                    return Err(Error::input(
+                        path.display().to_string(),
+                        "already exists; pass --force to replace the outputs",
+                    ));
                 }
                 std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
                 crate::io::obj::write_obj(&path, &positions, &normals, job.mesh)?;
@@ -178,7 +221,10 @@ pub fn run(job: &Job) -> Result<RunReport> {
             _ => {}
         }
         if job.format == OutputFormat::Gltf || job.render {
-            kept.push((positions.iter().map(|p| p.to_array()).collect(), normals.iter().map(|p| p.to_array()).collect()));
+            kept.push((
+                positions.iter().map(|p| p.to_array()).collect(),
+                normals.iter().map(|p| p.to_array()).collect(),
+            ));
         }
         reports.push(FrameReport {
             frame: k,
@@ -197,7 +243,14 @@ pub fn run(job: &Job) -> Result<RunReport> {
         pictures.finish(&job.out, job.animation.fps)?;
     }
     if job.format == OutputFormat::Gltf {
-        write_glb(&job.out.join("animation.glb"), model, job.mesh, &kept, job.animation.fps, job.force)?;
+        write_glb(
+            &job.out.join("animation.glb"),
+            model,
+            job.mesh,
+            &kept,
+            job.animation.fps,
+            job.force,
+        )?;
     }
 
     let report = RunReport {
@@ -209,26 +262,59 @@ pub fn run(job: &Job) -> Result<RunReport> {
         anchoring: AnchorSummary::new(job.anchoring),
         frames: reports,
     };
-    let text = serde_json::to_string_pretty(&report).map_err(|e| Error::Runtime(format!("report: {e}")))?;
+    let text = serde_json::to_string_pretty(&report)
+        .map_err(|e| Error::Runtime(format!("report: {e}")))?;
     write_atomic(&report_path, text.as_bytes(), job.force)?;
     Ok(report)
 }
 
 /// The morph-target animation of the kept frames, over the input skin's rest shape.
-fn write_glb(path: &Path, model: &Model, mesh: &ObjMesh, frames: &[(Vec<[f32; 3]>, Vec<[f32; 3]>)], fps: f32, force: bool) -> Result<()> {
+fn write_glb(
+    path: &Path,
+    model: &Model,
+    mesh: &ObjMesh,
+    frames: &[(Vec<[f32; 3]>, Vec<[f32; 3]>)],
+    fps: f32,
+    force: bool,
+) -> Result<()> {
     let base_positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
-    let rest = crate::cpu::frame(model, &model.frame_input(&crate::body::Pose::rest(model.body.skeleton.len())), Some(0));
-    let base_normals: Vec<[f32; 3]> = model.skin.source_to_vertex.iter().map(|&v| xyz(&rest.normals[v as usize]).to_array()).collect();
+    let rest = crate::cpu::frame(
+        model,
+        &model.frame_input(&crate::body::Pose::rest(model.body.skeleton.len())),
+        Some(0),
+    );
+    let base_normals: Vec<[f32; 3]> = model
+        .skin
+        .source_to_vertex
+        .iter()
+        .map(|&v| xyz(&rest.normals[v as usize]).to_array())
+        .collect();
     let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-    let morph: Vec<MorphFrame> = frames.iter().map(|(p, n)| MorphFrame { positions: p, normals: n }).collect();
-    let bytes = animation_glb(&BaseMesh { positions: &base_positions, normals: &base_normals, indices: &indices }, &morph, fps);
+    let morph: Vec<MorphFrame> = frames
+        .iter()
+        .map(|(p, n)| MorphFrame {
+            positions: p,
+            normals: n,
+        })
+        .collect();
+    let bytes = animation_glb(
+        &BaseMesh {
+            positions: &base_positions,
+            normals: &base_normals,
+            indices: &indices,
+        },
+        &morph,
+        fps,
+    );
     write_atomic(path, &bytes, force)
 }
 
 /// A progress bar on a terminal; hidden in pipes and files.
 pub fn progress_bar(len: u64) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(len);
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{msg:>8} [{bar:40}] {pos}/{len} frames, {elapsed} ({eta} left)") {
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg:>8} [{bar:40}] {pos}/{len} frames, {elapsed} ({eta} left)",
+    ) {
         bar.set_style(style.progress_chars("=> "));
     }
     bar.set_message("deform");

@@ -16,7 +16,11 @@ pub use backend::{BackendChoice, Deformed, Deformer};
 use crate::error::Result;
 
 #[derive(Parser, Debug)]
-#[command(name = "sinew", version, about = "Anatomy-driven skin deformation on the GPU (Schneider & Wilhelms 1998)")]
+#[command(
+    name = "sinew",
+    version,
+    about = "Anatomy-driven skin deformation on the GPU (Schneider & Wilhelms 1998)"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -111,20 +115,59 @@ pub enum OutputFormat {
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info => info::run(),
-        Command::Fit { gltf, clip, out, force } => {
+        Command::Fit {
+            gltf,
+            clip,
+            out,
+            force,
+        } => {
             if out.exists() && !force {
-                return Err(crate::Error::input(out.display().to_string(), "already exists; pass --force to replace it"));
+                return Err(crate::Error::input(
+                    out.display().to_string(),
+                    "already exists; pass --force to replace it",
+                ));
             }
             let r = crate::fit::fit_gltf(&gltf, clip.as_deref(), &out)?;
             eprint!("{}", r.summary());
             Ok(())
         }
-        Command::Demo { out, frames, resolution, backend, force } => commands::demo(out, frames, resolution, backend, force),
-        Command::Deform { rig, frames, out, format, render, report, backend, force } => {
-            commands::deform(&rig, frames.as_deref(), out, format, render, report, backend, force)
+        Command::Demo {
+            out,
+            frames,
+            resolution,
+            backend,
+            force,
+        } => commands::demo(out, frames, resolution, backend, force),
+        Command::Deform {
+            rig,
+            frames,
+            out,
+            format,
+            render,
+            report,
+            backend,
+            force,
+        } => commands::deform(
+            &rig,
+            frames.as_deref(),
+            out,
+            format,
+            render,
+            report,
+            backend,
+            force,
+        ),
+        Command::Bench {
+            sizes,
+            iterations,
+            report,
+            force,
+        } => crate::bench::run(&sizes, iterations, report.as_deref(), force),
+        Command::Conformance { rig, report, force } => {
+            conformance::run(rig.as_deref(), report.as_deref(), force)
         }
-        Command::Bench { sizes, iterations, report, force } => crate::bench::run(&sizes, iterations, report.as_deref(), force),
-        Command::Conformance { rig, report, force } => conformance::run(rig.as_deref(), report.as_deref(), force),
-        Command::Anchor { rig, report, force } => commands::anchor(&rig, report.as_deref(), force).map(|_| ()),
+        Command::Anchor { rig, report, force } => {
+            commands::anchor(&rig, report.as_deref(), force).map(|_| ())
+        }
     }
 }

@@ -10,7 +10,9 @@ use image::RgbaImage;
 
 use crate::error::Result;
 use crate::gpu::GpuContext;
-use crate::render::{contact_sheet, write_gif, write_png, AnatomyMeshes, Camera, Renderer, SkinMesh};
+use crate::render::{
+    contact_sheet, write_gif, write_png, AnatomyMeshes, Camera, Renderer, SkinMesh,
+};
 
 pub struct Pictures {
     renderer: Renderer,
@@ -25,7 +27,12 @@ impl Pictures {
         let mut renderer = Renderer::new(ctx, 640, 480)?;
         let points: Vec<Vec3> = rest.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
         renderer.frame_points(&points, Camera::THREE_QUARTER);
-        Ok(Pictures { renderer, dir: out.join("pictures"), skin: Vec::new(), anatomy: Vec::new() })
+        Ok(Pictures {
+            renderer,
+            dir: out.join("pictures"),
+            skin: Vec::new(),
+            anatomy: Vec::new(),
+        })
     }
 
     pub fn add(&mut self, frame: usize, skin: &SkinMesh, anatomy: &AnatomyMeshes) -> Result<()> {
@@ -48,8 +55,14 @@ impl Pictures {
             let step = v.len().div_ceil(12).max(1);
             v.iter().step_by(step).cloned().collect()
         };
-        write_png(&self.dir.join("contact_sheet.png"), &contact_sheet(&pick(&self.skin), 4))?;
-        write_png(&self.dir.join("anatomy_sheet.png"), &contact_sheet(&pick(&self.anatomy), 4))?;
+        write_png(
+            &self.dir.join("contact_sheet.png"),
+            &contact_sheet(&pick(&self.skin), 4),
+        )?;
+        write_png(
+            &self.dir.join("anatomy_sheet.png"),
+            &contact_sheet(&pick(&self.anatomy), 4),
+        )?;
         write_gif(&out.join("animation.gif"), &self.skin, fps)?;
         write_gif(&out.join("anatomy.gif"), &self.anatomy, fps)?;
         Ok(())

@@ -50,10 +50,18 @@ impl MeshBone {
     /// Builds a mesh bone from vertices already in the segment frame, computing its box.
     /// Zero-thickness axes of the box get a tiny half-extent so parameters stay finite.
     pub fn new(vertices: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> MeshBone {
-        let (lo, hi) = vertices.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+        let (lo, hi) = vertices.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+        );
         let center = (lo + hi) * 0.5;
         let half = ((hi - lo) * 0.5).max(Vec3::splat(1e-6 * (hi - lo).length().max(1e-6)));
-        MeshBone { vertices, triangles, bbox_center: center, bbox_half: half }
+        MeshBone {
+            vertices,
+            triangles,
+            bbox_center: center,
+            bbox_half: half,
+        }
     }
 
     /// Maps box parameters (`[-1,1]^3` spans the box) into the segment frame:
@@ -158,12 +166,20 @@ impl Body {
     /// Per rigid component, the map from its parameters to world space for the given segment
     /// world transforms: `segment world * component local transform`.
     pub fn rigid_world(&self, segment_world: &[Affine3A]) -> Vec<Affine3A> {
-        self.rigids.iter().map(|r| segment_world[r.segment] * r.local_transform()).collect()
+        self.rigids
+            .iter()
+            .map(|r| segment_world[r.segment] * r.local_transform())
+            .collect()
     }
 
     /// Builds an attachment on bone `bone` at parameters `at`, resolved into its segment frame.
     pub fn attachment(&self, bone: usize, at: Vec3) -> Attachment {
         let b = &self.rigids[bone];
-        Attachment { bone, at, segment: b.segment, local: b.parametric_point(at) }
+        Attachment {
+            bone,
+            at,
+            segment: b.segment,
+            local: b.parametric_point(at),
+        }
     }
 }

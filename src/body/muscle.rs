@@ -48,7 +48,12 @@ pub struct Muscle {
 
 impl Muscle {
     /// A muscle with the defaults of SPEC §3 (8 slices, ring 12, thickness 0.6, γ = 1).
-    pub fn new(name: &str, origins: [Attachment; 2], insertions: [Attachment; 2], belly_width: f32) -> Muscle {
+    pub fn new(
+        name: &str,
+        origins: [Attachment; 2],
+        insertions: [Attachment; 2],
+        belly_width: f32,
+    ) -> Muscle {
         Muscle {
             name: name.to_string(),
             origins,
@@ -101,7 +106,11 @@ impl MuscleRest {
             a0.push(a);
             b0.push(b);
         }
-        MuscleRest { rest_length, a0, b0 }
+        MuscleRest {
+            rest_length,
+            a0,
+            b0,
+        }
     }
 }
 
@@ -133,7 +142,9 @@ pub struct InverseResult {
 impl TriAffine {
     pub fn from_frames(k: &SliceFrame, k1: &SliceFrame) -> TriAffine {
         let c = |f: &SliceFrame| f.corners.map(|p| Vec3::new(p[0], p[1], p[2]));
-        TriAffine { corners: [c(k), c(k1)] }
+        TriAffine {
+            corners: [c(k), c(k1)],
+        }
     }
 
     fn bilinear(&self, slice: usize, s: f32, t: f32) -> Vec3 {
@@ -164,17 +175,30 @@ impl TriAffine {
     /// Solves `F(s, t, u) = x` by Newton's method from `start`, with step halving when a step
     /// does not reduce the error. Runs in f64 so that tolerances near f32 rounding (SPEC §4 asks
     /// for ~1e-7 of the muscle length) are reachable; stops below `tolerance`.
-    pub fn inverse(&self, x: Vec3, start: Vec3, tolerance: f32, max_iterations: u32) -> InverseResult {
+    pub fn inverse(
+        &self,
+        x: Vec3,
+        start: Vec3,
+        tolerance: f32,
+        max_iterations: u32,
+    ) -> InverseResult {
         let c = self.corners.map(|s| s.map(|p| p.as_dvec3()));
         let bil = |k: usize, s: f64, t: f64| {
-            let (sm, sp, tm, tp) = ((1.0 - s) * 0.5, (1.0 + s) * 0.5, (1.0 - t) * 0.5, (1.0 + t) * 0.5);
+            let (sm, sp, tm, tp) = (
+                (1.0 - s) * 0.5,
+                (1.0 + s) * 0.5,
+                (1.0 - t) * 0.5,
+                (1.0 + t) * 0.5,
+            );
             c[k][0] * (sm * tm) + c[k][1] * (sp * tm) + c[k][2] * (sm * tp) + c[k][3] * (sp * tp)
         };
         let eval = |p: DVec3| bil(0, p.x, p.y) * (1.0 - p.z) + bil(1, p.x, p.y) * p.z;
         let jac = |p: DVec3| {
             let (s, t, u) = (p.x, p.y, p.z);
-            let d_ds = |q: &[DVec3; 4]| ((q[1] - q[0]) * (1.0 - t) + (q[3] - q[2]) * (1.0 + t)) * 0.25;
-            let d_dt = |q: &[DVec3; 4]| ((q[2] - q[0]) * (1.0 - s) + (q[3] - q[1]) * (1.0 + s)) * 0.25;
+            let d_ds =
+                |q: &[DVec3; 4]| ((q[1] - q[0]) * (1.0 - t) + (q[3] - q[2]) * (1.0 + t)) * 0.25;
+            let d_dt =
+                |q: &[DVec3; 4]| ((q[2] - q[0]) * (1.0 - s) + (q[3] - q[1]) * (1.0 + s)) * 0.25;
             DMat3::from_cols(
                 d_ds(&c[0]) * (1.0 - u) + d_ds(&c[1]) * u,
                 d_dt(&c[0]) * (1.0 - u) + d_dt(&c[1]) * u,
@@ -211,7 +235,12 @@ impl TriAffine {
                 break;
             }
         }
-        InverseResult { stu: stu.as_vec3(), converged: err <= tol && stu.is_finite(), iterations: it, error: err as f32 }
+        InverseResult {
+            stu: stu.as_vec3(),
+            converged: err <= tol && stu.is_finite(),
+            iterations: it,
+            error: err as f32,
+        }
     }
 }
 

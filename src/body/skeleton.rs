@@ -39,7 +39,10 @@ pub struct Pose {
 impl Pose {
     /// The rest pose: all angles and offsets zero.
     pub fn rest(segment_count: usize) -> Pose {
-        Pose { angles: vec![Vec3::ZERO; segment_count], translations: vec![Vec3::ZERO; segment_count] }
+        Pose {
+            angles: vec![Vec3::ZERO; segment_count],
+            translations: vec![Vec3::ZERO; segment_count],
+        }
     }
 }
 
@@ -80,7 +83,12 @@ impl Skeleton {
                 for dof in 0..3 {
                     let v = requested[dof].clamp(seg.limits_min[dof], seg.limits_max[dof]);
                     if v != requested[dof] {
-                        clamps.push(Clamp { segment: i, dof, requested: requested[dof], applied: v });
+                        clamps.push(Clamp {
+                            segment: i,
+                            dof,
+                            requested: requested[dof],
+                            applied: v,
+                        });
                     }
                     applied[dof] = v;
                 }
@@ -97,8 +105,9 @@ impl Skeleton {
         let mut world: Vec<Affine3A> = Vec::with_capacity(self.segments.len());
         for (i, seg) in self.segments.iter().enumerate() {
             let offset = pose.translations.get(i).copied().unwrap_or(Vec3::ZERO);
-            let local = Affine3A::from_rotation_translation(seg.rest_rotation, seg.rest_translation)
-                * Affine3A::from_rotation_translation(quat_from_euler_rad(angles[i]), offset);
+            let local =
+                Affine3A::from_rotation_translation(seg.rest_rotation, seg.rest_translation)
+                    * Affine3A::from_rotation_translation(quat_from_euler_rad(angles[i]), offset);
             let w = match seg.parent {
                 Some(p) => world[p] * local,
                 None => local,
@@ -128,7 +137,10 @@ mod tests {
             limits_max: Vec3::splat(1.0),
         };
         Skeleton {
-            segments: vec![seg("root", None, Vec3::new(0.0, 1.0, 0.0)), seg("child", Some(0), Vec3::new(1.0, 0.0, 0.0))],
+            segments: vec![
+                seg("root", None, Vec3::new(0.0, 1.0, 0.0)),
+                seg("child", Some(0), Vec3::new(1.0, 0.0, 0.0)),
+            ],
         }
     }
 
@@ -153,8 +165,14 @@ mod tests {
         let (angles, clamps) = s.clamp_pose(&pose);
         assert_eq!(angles[1], Vec3::new(1.0, -1.0, 0.5));
         assert_eq!(clamps.len(), 2);
-        assert_eq!((clamps[0].segment, clamps[0].dof, clamps[0].applied), (1, 0, 1.0));
-        assert_eq!((clamps[1].segment, clamps[1].dof, clamps[1].applied), (1, 1, -1.0));
+        assert_eq!(
+            (clamps[0].segment, clamps[0].dof, clamps[0].applied),
+            (1, 0, 1.0)
+        );
+        assert_eq!(
+            (clamps[1].segment, clamps[1].dof, clamps[1].applied),
+            (1, 1, -1.0)
+        );
         // The clamped pose is what FK uses.
         let (w_req, n) = s.forward_kinematics(&pose);
         let mut clamped_pose = pose.clone();

@@ -22,13 +22,20 @@ fn bilinear(c: &[[f32; 4]; 4], s: f32, t: f32) -> [f32; 3] {
     let ds = scale(add(sub(p1, p0), sub(p3, p2)), 0.25);
     let dt = scale(add(sub(p2, p0), sub(p3, p1)), 0.25);
     let dst = scale(sub(sub(p3, p2), sub(p1, p0)), 0.25);
-    add(add(mean, scale(ds, s)), add(scale(dt, t), scale(dst, s * t)))
+    add(
+        add(mean, scale(ds, s)),
+        add(scale(dt, t), scale(dst, s * t)),
+    )
 }
 
 /// World position of one virtual anchor (`.w` = 1; `forward_map` puts the vertex's
 /// anchor-stiffness multiplier there).
 #[inline]
-pub fn forward_map_vertex(components: &[Affine34], frames: &[SliceFrame], anchor: &VertexAnchor) -> [f32; 4] {
+pub fn forward_map_vertex(
+    components: &[Affine34],
+    frames: &[SliceFrame],
+    anchor: &VertexAnchor,
+) -> [f32; 4] {
     let q = anchor.q;
     let p = if anchor.is_muscle() {
         let k = anchor.index() as usize;
@@ -42,7 +49,13 @@ pub fn forward_map_vertex(components: &[Affine34], frames: &[SliceFrame], anchor
 }
 
 /// All vertices; parallel, and each output depends only on its own inputs.
-pub fn forward_map(components: &[Affine34], frames: &[SliceFrame], anchors: &[VertexAnchor], anchor_weights: &[f32], out: &mut [[f32; 4]]) {
+pub fn forward_map(
+    components: &[Affine34],
+    frames: &[SliceFrame],
+    anchors: &[VertexAnchor],
+    anchor_weights: &[f32],
+    out: &mut [[f32; 4]],
+) {
     out.par_iter_mut()
         .zip(anchors.par_iter().zip(anchor_weights.par_iter()))
         .with_min_len(4096)

@@ -36,7 +36,13 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
     slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames);
 
     let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
-    forward_map(&input.component_world, &frames, &model.anchors, &model.anchor_weights, &mut anchors);
+    forward_map(
+        &input.component_world,
+        &frames,
+        &model.anchors,
+        &model.anchor_weights,
+        &mut anchors,
+    );
 
     let mut x = anchors.clone();
     let mut scratch = Vec::new();
@@ -52,6 +58,18 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
     );
 
     let mut n = vec![[0.0f32; 4]; model.vertex_count()];
-    normals(&x, &model.skin.triangles, &model.skin.triangle_offsets, &model.skin.vertex_triangles, &mut n);
-    FrameOutput { slice_frames: frames, anchors, positions: x, normals: n, relax: outcome }
+    normals(
+        &x,
+        &model.skin.triangles,
+        &model.skin.triangle_offsets,
+        &model.skin.vertex_triangles,
+        &mut n,
+    );
+    FrameOutput {
+        slice_frames: frames,
+        anchors,
+        positions: x,
+        normals: n,
+        relax: outcome,
+    }
 }

@@ -8,7 +8,13 @@ use super::slice_frames::{add, cross, dot, scale, sub, xyz};
 
 /// Normal of vertex `i`; `[0, 0, 0, 0]` where the surrounding area is zero.
 #[inline]
-pub fn normal_vertex(positions: &[[f32; 4]], triangles: &[[u32; 3]], offsets: &[u32], vertex_triangles: &[u32], i: usize) -> [f32; 4] {
+pub fn normal_vertex(
+    positions: &[[f32; 4]],
+    triangles: &[[u32; 3]],
+    offsets: &[u32],
+    vertex_triangles: &[u32],
+    i: usize,
+) -> [f32; 4] {
     let mut n = [0.0f32; 3];
     for &t in &vertex_triangles[offsets[i] as usize..offsets[i + 1] as usize] {
         let tri = triangles[t as usize];
@@ -26,7 +32,13 @@ pub fn normal_vertex(positions: &[[f32; 4]], triangles: &[[u32; 3]], offsets: &[
     }
 }
 
-pub fn normals(positions: &[[f32; 4]], triangles: &[[u32; 3]], offsets: &[u32], vertex_triangles: &[u32], out: &mut [[f32; 4]]) {
+pub fn normals(
+    positions: &[[f32; 4]],
+    triangles: &[[u32; 3]],
+    offsets: &[u32],
+    vertex_triangles: &[u32],
+    out: &mut [[f32; 4]],
+) {
     out.par_iter_mut()
         .enumerate()
         .with_min_len(4096)

@@ -38,7 +38,11 @@ pub const SWITCH_BAND: f32 = 1e-3;
 #[inline]
 pub fn compress_weight(compress_ratio: f32, dist: f32, rest_length: f32) -> f32 {
     let band = SWITCH_BAND * rest_length;
-    let t = if band > 0.0 { ((dist - rest_length) / (2.0 * band) + 0.5).clamp(0.0, 1.0) } else { 1.0 };
+    let t = if band > 0.0 {
+        ((dist - rest_length) / (2.0 * band) + 0.5).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
     compress_ratio + (1.0 - compress_ratio) * t
 }
 
@@ -83,7 +87,14 @@ pub fn relax_vertex(
 }
 
 /// One iteration over all vertices: `x` -> `out`.
-pub fn relax_step(params: &RelaxParams, anchors: &[[f32; 4]], offsets: &[u32], springs: &[Spring], x: &[[f32; 4]], out: &mut [[f32; 4]]) {
+pub fn relax_step(
+    params: &RelaxParams,
+    anchors: &[[f32; 4]],
+    offsets: &[u32],
+    springs: &[Spring],
+    x: &[[f32; 4]],
+    out: &mut [[f32; 4]],
+) {
     out.par_iter_mut()
         .enumerate()
         .with_min_len(4096)
@@ -127,7 +138,11 @@ pub fn relax(
 ) -> RelaxOutcome {
     scratch.resize(x.len(), [0.0; 4]);
     let check_every = check_every.max(1);
-    let mut outcome = RelaxOutcome { iterations: 0, residual: f32::INFINITY, converged: false };
+    let mut outcome = RelaxOutcome {
+        iterations: 0,
+        residual: f32::INFINITY,
+        converged: false,
+    };
     for it in 1..=iterations {
         relax_step(params, anchors, offsets, springs, x, scratch);
         std::mem::swap(x, scratch);

@@ -25,7 +25,11 @@ pub(crate) fn dot(a: V3, b: V3) -> f32 {
 }
 #[inline]
 pub(crate) fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 #[inline]
 pub(crate) fn xyz(a: [f32; 4]) -> V3 {
@@ -57,7 +61,12 @@ fn across(v: V3, z: V3, axis_length: f32, fallback: &Affine34) -> V3 {
 }
 
 /// Computes slice `i` (global index). Same statements, in the same order, as the shader.
-pub fn slice_frame(segments: &[Affine34], muscles: &[MuscleGpu], slices: &[SliceGpu], i: usize) -> SliceFrame {
+pub fn slice_frame(
+    segments: &[Affine34],
+    muscles: &[MuscleGpu],
+    slices: &[SliceGpu],
+    i: usize,
+) -> SliceFrame {
     let slice = &slices[i];
     let m = &muscles[slice.muscle as usize];
     let o1 = segments[m.segments[0] as usize].point(xyz(m.origin1));
@@ -93,7 +102,11 @@ pub fn slice_frame(segments: &[Affine34], muscles: &[MuscleGpu], slices: &[Slice
     );
 
     // Volume preservation: interior slices scale by (L0/L)^(γ/2); end slices keep rest radii.
-    let sigma = if slice.rest_twist_end[3] > 0.5 { 1.0 } else { (m.rest_length / length).powf(0.5 * m.volume_exponent) };
+    let sigma = if slice.rest_twist_end[3] > 0.5 {
+        1.0
+    } else {
+        (m.rest_length / length).powf(0.5 * m.volume_exponent)
+    };
     let a = sigma * slice.rest_twist_end[0];
     let b = sigma * slice.rest_twist_end[1];
 
@@ -107,12 +120,22 @@ pub fn slice_frame(segments: &[Affine34], muscles: &[MuscleGpu], slices: &[Slice
         center: [center[0], center[1], center[2], a],
         x_axis: [x[0], x[1], x[2], b],
         y_axis: [y[0], y[1], y[2], length],
-        corners: [corner(-1.0, -1.0), corner(1.0, -1.0), corner(-1.0, 1.0), corner(1.0, 1.0)],
+        corners: [
+            corner(-1.0, -1.0),
+            corner(1.0, -1.0),
+            corner(-1.0, 1.0),
+            corner(1.0, 1.0),
+        ],
     }
 }
 
 /// All slices of all muscles.
-pub fn slice_frames(segments: &[Affine34], muscles: &[MuscleGpu], slices: &[SliceGpu], out: &mut [SliceFrame]) {
+pub fn slice_frames(
+    segments: &[Affine34],
+    muscles: &[MuscleGpu],
+    slices: &[SliceGpu],
+    out: &mut [SliceFrame],
+) {
     for (i, o) in out.iter_mut().enumerate().take(slices.len()) {
         *o = slice_frame(segments, muscles, slices, i);
     }

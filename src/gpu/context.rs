@@ -78,6 +78,9 @@ pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
+    /// Set (with wgpu's reason) when a device this context opened is lost; `None` until then,
+    /// and always for a caller's device (`from_device`), whose lost callback is the caller's.
+    pub lost: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 impl GpuContext {
@@ -124,10 +127,18 @@ impl GpuContext {
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| Error::Gpu(format!("adapter {} refused a device: {e}", describe(&info))))?;
+        let lost = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut l) = flag.lock() {
+                *l = Some(format!("{reason:?}: {message}"));
+            }
+        });
         Ok(GpuContext {
             device,
             queue,
             info,
+            lost,
         })
     }
 
@@ -142,7 +153,13 @@ impl GpuContext {
             device,
             queue,
             info,
+            lost: Default::default(),
         }
+    }
+
+    /// An error when the device has been lost, saying what to do.
+    pub fn check_lost(&self) -> Result<()> {
+        check_lost(&self.lost)
     }
 
     pub fn limits(&self) -> wgpu::Limits {
@@ -179,4 +196,14 @@ fn instance(request: &AdapterRequest) -> wgpu::Instance {
 
 fn describe(info: &wgpu::AdapterInfo) -> String {
     AdapterSummary::new(info).to_string()
+}
+
+/// `Error::Gpu` when `lost` records a lost device.
+pub(crate) fn check_lost(lost: &std::sync::Mutex<Option<String>>) -> Result<()> {
+    match lost.lock().ok().and_then(|l| l.clone()) {
+        Some(why) => Err(Error::Gpu(format!(
+            "the GPU device was lost ({why}); frames already written are complete; rerun, or use --backend cpu"
+        ))),
+        None => Ok(()),
+    }
 }

@@ -152,6 +152,8 @@ const TIMESTAMP_BYTES: u64 = 8 * 2 * PASS_COUNT as u64;
 /// One model on one device. See the module docs.
 pub struct Engine {
     device: wgpu::Device,
+    /// The context's lost-device record (checked before every submit and read-back).
+    lost: std::sync::Arc<std::sync::Mutex<Option<String>>>,
     queue: wgpu::Queue,
     pipelines: Pipelines,
     limits: BufferLimits,
@@ -353,7 +355,13 @@ impl Engine {
         let forward_map_group = bind(
             PipelineId::ForwardMap,
             "forward_map",
-            &[&components, &frames, &vertex_anchors, &anchors, &anchor_weights],
+            &[
+                &components,
+                &frames,
+                &vertex_anchors,
+                &anchors,
+                &anchor_weights,
+            ],
         );
         let side = |s: Side| match s {
             Side::Anchors => &anchors,
@@ -422,6 +430,7 @@ impl Engine {
 
         Ok(Engine {
             device,
+            lost: ctx.lost.clone(),
             queue: ctx.queue.clone(),
             pipelines,
             limits,
@@ -575,6 +584,7 @@ impl Engine {
 
     /// Positions, normals and the relaxation's outcome of the last submit, copied to the host.
     pub fn read_back(&mut self) -> Result<FrameResult> {
+        super::context::check_lost(&self.lost)?;
         let v = 16 * self.vertex_count as u64;
         let control_size = std::mem::size_of::<ControlGpu>() as u64;
         let ts = self
@@ -719,6 +729,9 @@ impl Engine {
 
     /// Records the chosen passes and submits them once.
     fn submit(&mut self, stages: Stages, run: RelaxRun) -> Result<()> {
+        // A non-blocking poll runs a pending device-lost callback, if any.
+        let _ = self.device.poll(wgpu::PollType::Poll);
+        super::context::check_lost(&self.lost)?;
         if stages.relax {
             self.ensure_args(&run)?;
             let args = run.initial_args(self.grid);

@@ -60,7 +60,10 @@ pub const PIPELINES: [PipelineDecl; 7] = [
     // segments, muscles, slices -> frames
     pipeline!(slice_frames, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
     // components, frames, vertex anchors -> anchors A
-    pipeline!(forward_map, [ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadOnly]),
+    pipeline!(
+        forward_map,
+        [ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadOnly]
+    ),
     // params, anchors A, spring offsets, springs, x -> x_out
     pipeline!(
         relax,

@@ -40,7 +40,8 @@ impl Bin {
 
     fn vec3(&mut self, v: &[[f32; 3]], with_bounds: bool) -> usize {
         let view = self.push(bytemuck::cast_slice(v), Some(34962));
-        let mut acc = json!({ "bufferView": view, "componentType": 5126, "count": v.len(), "type": "VEC3" });
+        let mut acc =
+            json!({ "bufferView": view, "componentType": 5126, "count": v.len(), "type": "VEC3" });
         if with_bounds {
             let mut lo = [f32::MAX; 3];
             let mut hi = [f32::MIN; 3];
@@ -64,7 +65,11 @@ impl Bin {
 
 /// Builds the `.glb` bytes for `frames` played at `fps`.
 pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8> {
-    let mut bin = Bin { data: Vec::new(), views: Vec::new(), accessors: Vec::new() };
+    let mut bin = Bin {
+        data: Vec::new(),
+        views: Vec::new(),
+        accessors: Vec::new(),
+    };
     let pos = bin.vec3(base.positions, true);
     let nrm = bin.vec3(base.normals, false);
     let idx_view = bin.push(bytemuck::cast_slice(base.indices), Some(34963));
@@ -73,14 +78,25 @@ pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8
 
     let mut targets = Vec::new();
     for f in frames {
-        let dp: Vec<[f32; 3]> = f.positions.iter().zip(base.positions).map(|(p, b)| [p[0] - b[0], p[1] - b[1], p[2] - b[2]]).collect();
-        let dn: Vec<[f32; 3]> = f.normals.iter().zip(base.normals).map(|(p, b)| [p[0] - b[0], p[1] - b[1], p[2] - b[2]]).collect();
+        let dp: Vec<[f32; 3]> = f
+            .positions
+            .iter()
+            .zip(base.positions)
+            .map(|(p, b)| [p[0] - b[0], p[1] - b[1], p[2] - b[2]])
+            .collect();
+        let dn: Vec<[f32; 3]> = f
+            .normals
+            .iter()
+            .zip(base.normals)
+            .map(|(p, b)| [p[0] - b[0], p[1] - b[1], p[2] - b[2]])
+            .collect();
         let p = bin.vec3(&dp, true); // morph target POSITION accessors must carry min/max
         let n = bin.vec3(&dn, false);
         targets.push(json!({ "POSITION": p, "NORMAL": n }));
     }
 
-    let mut primitive = json!({ "attributes": { "POSITION": pos, "NORMAL": nrm }, "indices": idx, "mode": 4 });
+    let mut primitive =
+        json!({ "attributes": { "POSITION": pos, "NORMAL": nrm }, "indices": idx, "mode": 4 });
     let mut mesh = json!({ "name": "skin", "primitives": [] });
     let mut animations = json!([]);
     if !frames.is_empty() {
@@ -92,8 +108,10 @@ pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8
             weights[k * frames.len() + k] = 1.0;
         }
         let tv = bin.push(bytemuck::cast_slice(&times), None);
-        bin.accessors.push(json!({ "bufferView": tv, "componentType": 5126, "count": times.len(), "type": "SCALAR",
-            "min": [times[0]], "max": [times[times.len() - 1]] }));
+        bin.accessors.push(
+            json!({ "bufferView": tv, "componentType": 5126, "count": times.len(), "type": "SCALAR",
+            "min": [times[0]], "max": [times[times.len() - 1]] }),
+        );
         let ta = bin.accessors.len() - 1;
         let wv = bin.push(bytemuck::cast_slice(&weights), None);
         bin.accessors.push(json!({ "bufferView": wv, "componentType": 5126, "count": weights.len(), "type": "SCALAR" }));
@@ -145,15 +163,35 @@ mod tests {
         let base_n = [[0.0, 0.0, 1.0]; 3];
         let f1 = [[0.0, 0.0, 0.5], [1.0, 0.0, 0.5], [0.0, 1.0, 0.5]];
         let f2 = [[0.1, 0.0, 0.0], [1.2, 0.0, 0.0], [0.0, 1.3, 0.0]];
-        let frames = [MorphFrame { positions: &f1, normals: &base_n }, MorphFrame { positions: &f2, normals: &base_n }];
-        let bytes = animation_glb(&BaseMesh { positions: &base_p, normals: &base_n, indices: &[0, 1, 2] }, &frames, 24.0);
+        let frames = [
+            MorphFrame {
+                positions: &f1,
+                normals: &base_n,
+            },
+            MorphFrame {
+                positions: &f2,
+                normals: &base_n,
+            },
+        ];
+        let bytes = animation_glb(
+            &BaseMesh {
+                positions: &base_p,
+                normals: &base_n,
+                indices: &[0, 1, 2],
+            },
+            &frames,
+            24.0,
+        );
         let (doc, buffers, _) = gltf::import_slice(&bytes).expect("valid glb");
         let mesh = doc.meshes().next().unwrap();
         let prim = mesh.primitives().next().unwrap();
         let reader = prim.reader(|b| Some(&buffers[b.index()]));
         let base: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
         assert_eq!(base, base_p);
-        let targets: Vec<Vec<[f32; 3]>> = reader.read_morph_targets().map(|(p, _, _)| p.unwrap().collect()).collect();
+        let targets: Vec<Vec<[f32; 3]>> = reader
+            .read_morph_targets()
+            .map(|(p, _, _)| p.unwrap().collect())
+            .collect();
         assert_eq!(targets.len(), 2);
         for (t, f) in targets.iter().zip([f1, f2]) {
             for i in 0..3 {
@@ -164,7 +202,10 @@ mod tests {
         }
         let anim = doc.animations().next().unwrap();
         let ch = anim.channels().next().unwrap();
-        assert_eq!(ch.target().property(), gltf::animation::Property::MorphTargetWeights);
+        assert_eq!(
+            ch.target().property(),
+            gltf::animation::Property::MorphTargetWeights
+        );
         let r = ch.reader(|b| Some(&buffers[b.index()]));
         let times: Vec<f32> = match r.read_inputs().unwrap() {
             gltf::accessor::Iter::Standard(it) => it.collect(),

@@ -12,7 +12,10 @@ use crate::error::{Error, Result};
 /// `overwrite == false` an existing `path` is an error that names it.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<()> {
     if !overwrite && path.exists() {
-        return Err(Error::input(path.display().to_string(), "already exists; pass --force to replace it"));
+        return Err(Error::input(
+            path.display().to_string(),
+            "already exists; pass --force to replace it",
+        ));
     }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
@@ -29,11 +32,18 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("sinew-out-{}", std::process::id()));
         let p = dir.join("a.txt");
         write_atomic(&p, b"one", false).unwrap();
-        assert!(write_atomic(&p, b"two", false).unwrap_err().to_string().contains("already exists"));
+        assert!(write_atomic(&p, b"two", false)
+            .unwrap_err()
+            .to_string()
+            .contains("already exists"));
         assert_eq!(std::fs::read(&p).unwrap(), b"one");
         write_atomic(&p, b"two", true).unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"two");
-        let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).filter(|e| e.path() != p).collect();
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.path() != p)
+            .collect();
         assert!(leftovers.is_empty());
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -107,7 +107,15 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         (None, Some((_, asset))) => gltf_skin_mesh(asset),
         (None, None) => return Err(at.err("skin", "give exactly one of \"obj\" and \"gltf\"")),
     };
-    within_range(&skin_mesh.positions, if skin_gltf.is_some() { "skin.gltf" } else { "skin.obj" }, &at)?;
+    within_range(
+        &skin_mesh.positions,
+        if skin_gltf.is_some() {
+            "skin.gltf"
+        } else {
+            "skin.obj"
+        },
+        &at,
+    )?;
     let extent =
         crate::skin::bounding_box(&skin_mesh.positions).map_or(0.0, |(lo, hi)| (hi - lo).length());
 
@@ -265,7 +273,11 @@ fn within_range(points: &[Vec3], item: &str, at: &Locator) -> Result<()> {
             let c = (0..3).find(|&c| p[c].abs() > limit).unwrap_or(0);
             Err(at.err(
                 item,
-                format!("vertex {} is at {p}: {}", i + 1, super::validate::out_of_range(c, p[c])),
+                format!(
+                    "vertex {} is at {p}: {}",
+                    i + 1,
+                    super::validate::out_of_range(c, p[c])
+                ),
             ))
         }
     }
@@ -329,10 +341,19 @@ fn gltf_skin_mesh(asset: &GltfAsset) -> ObjMesh {
     let name: String = asset
         .mesh_node
         .chars()
-        .map(|c| if c.is_whitespace() || c.is_control() { '_' } else { c })
+        .map(|c| {
+            if c.is_whitespace() || c.is_control() {
+                '_'
+            } else {
+                c
+            }
+        })
         .collect();
     if !name.is_empty() {
-        mesh.statements.push(ObjStatement { before_face: 0, text: format!("o {name}") });
+        mesh.statements.push(ObjStatement {
+            before_face: 0,
+            text: format!("o {name}"),
+        });
     }
     mesh
 }
@@ -361,10 +382,16 @@ fn gltf_animation(
     let Some(clip_name) = &a.clip else {
         return Err(at.err(
             "animation.clip",
-            format!("missing: name the clip to play; {} has: {}", asset.source, asset.clip_names().join(", ")),
+            format!(
+                "missing: name the clip to play; {} has: {}",
+                asset.source,
+                asset.clip_names().join(", ")
+            ),
         ));
     };
-    let clip = asset.clip(clip_name).map_err(|e| at.err("animation.clip", e.to_string()))?;
+    let clip = asset
+        .clip(clip_name)
+        .map_err(|e| at.err("animation.clip", e.to_string()))?;
     let duration = clip.duration() as f64;
     let frames = (duration * a.fps as f64 + 1e-4).floor();
     if frames > MAX_CLIP_FRAMES as f64 {
@@ -379,18 +406,29 @@ fn gltf_animation(
     }
     let frames = frames as usize;
     // The same expression as `Animation::frame_time`, so keys land exactly on frames.
-    let mut times: Vec<f32> = (0..=frames).map(|k| (k as f64 / a.fps as f64) as f32).collect();
+    let mut times: Vec<f32> = (0..=frames)
+        .map(|k| (k as f64 / a.fps as f64) as f32)
+        .collect();
     if (*times.last().expect("one key at least") as f64) < duration - 1e-6 {
         times.push(duration as f32);
     }
     let n = names.order.len();
-    let segment_of: Vec<Option<usize>> =
-        asset.joints.iter().map(|j| names.segment.get(&j.name).copied()).collect();
+    let segment_of: Vec<Option<usize>> = asset
+        .joints
+        .iter()
+        .map(|j| names.segment.get(&j.name).copied())
+        .collect();
     let mut previous = vec![Vec3::ZERO; n];
     let mut keys = Vec::with_capacity(times.len());
     for &time in &times {
-        let pose = asset.pose_at(clip_name, time).map_err(|e| at.err("animation.clip", e.to_string()))?;
-        let mut key = Key { time, angles: vec![Vec3::ZERO; n], translations: vec![Vec3::ZERO; n] };
+        let pose = asset
+            .pose_at(clip_name, time)
+            .map_err(|e| at.err("animation.clip", e.to_string()))?;
+        let mut key = Key {
+            time,
+            angles: vec![Vec3::ZERO; n],
+            translations: vec![Vec3::ZERO; n],
+        };
         for (j, s) in segment_of.iter().enumerate() {
             let (angles, offset) = (pose.angles[j], pose.translations[j]);
             match s {
@@ -455,8 +493,8 @@ mod tests {
     fn the_nearer_euler_triple_is_the_same_rotation() {
         for e in [
             Vec3::new(0.3, -0.2, 1.1),
-            Vec3::new(-2.9, 1.55, 3.0),   // middle angle near +90°
-            Vec3::new(1.0, -1.56, -0.4),   // and near -90°
+            Vec3::new(-2.9, 1.55, 3.0),  // middle angle near +90°
+            Vec3::new(1.0, -1.56, -0.4), // and near -90°
             Vec3::new(3.0, 0.1, -3.0),
         ] {
             let q = quat_from_euler_rad(e);
@@ -466,8 +504,14 @@ mod tests {
             // Near the other triple, the other one comes back.
             let got = nearer_euler(e, other * 0.9);
             assert_ne!(got, e);
-            assert!(got.abs().max_element() <= std::f32::consts::PI + 1e-6, "{got}");
-            assert!(quat_from_euler_rad(got).dot(q).abs() > 1.0 - 1e-6, "{e} -> {got}");
+            assert!(
+                got.abs().max_element() <= std::f32::consts::PI + 1e-6,
+                "{got}"
+            );
+            assert!(
+                quat_from_euler_rad(got).dot(q).abs() > 1.0 - 1e-6,
+                "{e} -> {got}"
+            );
             // Near itself, itself.
             assert_eq!(nearer_euler(e, e), e);
         }

@@ -511,13 +511,19 @@ fn check_skin_params(p: &SkinParamsDef, at: &Locator) -> Result<()> {
     if !(p.seam_band.is_finite() && p.seam_band >= 0.0) {
         return Err(at.err(
             field("seam_band"),
-            format!("{}; it must be 0 (off) or a positive length in skin units", p.seam_band),
+            format!(
+                "{}; it must be 0 (off) or a positive length in skin units",
+                p.seam_band
+            ),
         ));
     }
     if !(p.seam_stiffness > 0.0 && p.seam_stiffness <= 1.0) {
         return Err(at.err(
             field("seam_stiffness"),
-            format!("{}; it must be in (0, 1] (the anchor stiffness at a seam relative to elsewhere)", p.seam_stiffness),
+            format!(
+                "{}; it must be in (0, 1] (the anchor stiffness at a seam relative to elsewhere)",
+                p.seam_stiffness
+            ),
         ));
     }
     if p.iterations == 0 {

@@ -646,7 +646,9 @@ fn undo_folds(vertices: &mut [Vec3], before: &[Vec3], triangles: &[[u32; 3]]) {
     loop {
         let mut undo = vec![false; vertices.len()];
         for t in triangles {
-            if t.iter().all(|&i| vertices[i as usize] == before[i as usize]) {
+            if t.iter()
+                .all(|&i| vertices[i as usize] == before[i as usize])
+            {
                 continue;
             }
             let [a0, b0, c0] = t.map(|i| before[i as usize]);
@@ -940,7 +942,13 @@ mod tests {
 /// point. As springs, their very short edges get very stiff area weights and make Jacobi
 /// relaxation oscillate (two ends jumping over each other each iteration); evened out, the
 /// edges are of comparable length. The connectivity is unchanged.
-pub fn smooth_onto_surface(f: &(impl Fn(Vec3) -> f32 + Sync), cell: f32, passes: u32, vertices: &mut [Vec3], triangles: &[[u32; 3]]) {
+pub fn smooth_onto_surface(
+    f: &(impl Fn(Vec3) -> f32 + Sync),
+    cell: f32,
+    passes: u32,
+    vertices: &mut [Vec3],
+    triangles: &[[u32; 3]],
+) {
     let n = vertices.len();
     // 1-ring as CSR, ascending, so that centroids are summed in a fixed order.
     let mut ring: Vec<Vec<u32>> = vec![Vec::new(); n];
@@ -957,7 +965,11 @@ pub fn smooth_onto_surface(f: &(impl Fn(Vec3) -> f32 + Sync), cell: f32, passes:
     }
     let h = 0.05 * cell;
     let gradient = |p: Vec3| {
-        Vec3::new(f(p + Vec3::X * h) - f(p - Vec3::X * h), f(p + Vec3::Y * h) - f(p - Vec3::Y * h), f(p + Vec3::Z * h) - f(p - Vec3::Z * h)) / (2.0 * h)
+        Vec3::new(
+            f(p + Vec3::X * h) - f(p - Vec3::X * h),
+            f(p + Vec3::Y * h) - f(p - Vec3::Y * h),
+            f(p + Vec3::Z * h) - f(p - Vec3::Z * h),
+        ) / (2.0 * h)
     };
     for _ in 0..passes {
         let before = vertices.to_vec();
@@ -1008,16 +1020,27 @@ mod smoothing_tests {
         let cell = 0.1;
         let (mut v, t) = polygonize(f, Vec3::splat(-1.3), Vec3::splat(1.3), cell).unwrap();
         let shortest = |v: &[Vec3]| {
-            let mut e: Vec<f32> = t.iter().flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3]))).map(|(a, b)| (v[a as usize] - v[b as usize]).length()).collect();
+            let mut e: Vec<f32> = t
+                .iter()
+                .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+                .map(|(a, b)| (v[a as usize] - v[b as usize]).length())
+                .collect();
             e.sort_by(f32::total_cmp);
             e[e.len() / 1000]
         };
         let before = shortest(&v);
         smooth_onto_surface(&f, cell, 4, &mut v, &t);
         let after = shortest(&v);
-        assert!(after > 3.0 * before, "0.1% shortest edge {before} -> {after}");
+        assert!(
+            after > 3.0 * before,
+            "0.1% shortest edge {before} -> {after}"
+        );
         for p in &v {
-            assert!((p.length() - r).abs() < 1e-4, "off the sphere: {}", p.length());
+            assert!(
+                (p.length() - r).abs() < 1e-4,
+                "off the sphere: {}",
+                p.length()
+            );
         }
         // Still closed and outward: volume within 1% of the ball's.
         let vol = crate::body::muscle::enclosed_volume(&v, &t);

@@ -87,8 +87,16 @@ impl Skin {
         let mut tris = Vec::with_capacity(triangles.len());
         for t in triangles {
             let w = t.map(|i| source_to_vertex[i as usize]);
-            let (a, b, c) = (welded[w[0] as usize], welded[w[1] as usize], welded[w[2] as usize]);
-            if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] || (b - a).cross(c - a).length_squared() == 0.0 {
+            let (a, b, c) = (
+                welded[w[0] as usize],
+                welded[w[1] as usize],
+                welded[w[2] as usize],
+            );
+            if w[0] == w[1]
+                || w[1] == w[2]
+                || w[0] == w[2]
+                || (b - a).cross(c - a).length_squared() == 0.0
+            {
                 warnings.degenerate_triangles += 1;
                 continue;
             }
@@ -137,26 +145,10 @@ impl Skin {
             neighbour_offsets.push(neighbours.len() as u32);
         }
 
-        // Triangles around each vertex, ascending.
-        let mut count = vec![0u32; n + 1];
-        for t in &tris {
-            for &v in t {
-                count[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            count[i + 1] += count[i];
-        }
-        let triangle_offsets = count.clone();
-        let mut fill = count;
-        let mut vertex_triangles = vec![0u32; tris.len() * 3];
-        for (ti, t) in tris.iter().enumerate() {
-            for &v in t {
-                vertex_triangles[fill[v as usize] as usize] = ti as u32;
-                fill[v as usize] += 1;
-            }
-        }
-        warnings.isolated_vertices = (0..n).filter(|&i| triangle_offsets[i] == triangle_offsets[i + 1]).count();
+        let (triangle_offsets, vertex_triangles) = vertex_triangle_lists(n, &tris);
+        warnings.isolated_vertices = (0..n)
+            .filter(|&i| triangle_offsets[i] == triangle_offsets[i + 1])
+            .count();
 
         Skin {
             positions: welded,
@@ -182,7 +174,9 @@ impl Skin {
 
     /// Diagonal of the rest bounding box: the scale that tolerances are relative to.
     pub fn extent(&self) -> f32 {
-        bounding_box(&self.positions).map(|(lo, hi)| (hi - lo).length()).unwrap_or(0.0)
+        bounding_box(&self.positions)
+            .map(|(lo, hi)| (hi - lo).length())
+            .unwrap_or(0.0)
     }
 
     /// Mean rest length over undirected edges.
@@ -190,7 +184,8 @@ impl Skin {
         if self.rest_lengths.is_empty() {
             return 0.0;
         }
-        (self.rest_lengths.iter().map(|&l| l as f64).sum::<f64>() / self.rest_lengths.len() as f64) as f32
+        (self.rest_lengths.iter().map(|&l| l as f64).sum::<f64>() / self.rest_lengths.len() as f64)
+            as f32
     }
 
     /// c_ij per entry of `neighbours`.
@@ -233,10 +228,38 @@ impl Skin {
     }
 }
 
+/// CSR of the triangles around each of `n` vertices, in ascending triangle order:
+/// vertex v's are `list[offsets[v]..offsets[v + 1]]`.
+pub fn vertex_triangle_lists(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let mut count = vec![0u32; n + 1];
+    for t in triangles {
+        for &v in t {
+            count[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let offsets = count.clone();
+    let mut fill = count;
+    let mut list = vec![0u32; triangles.len() * 3];
+    for (ti, t) in triangles.iter().enumerate() {
+        for &v in t {
+            list[fill[v as usize] as usize] = ti as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    (offsets, list)
+}
+
 /// Axis-aligned bounds of a point set, `None` when empty.
 pub fn bounding_box(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
     let first = *points.first()?;
-    Some(points.iter().fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p))))
+    Some(
+        points
+            .iter()
+            .fold((first, first), |(lo, hi), p| (lo.min(*p), hi.max(*p))),
+    )
 }
 
 #[cfg(test)]
@@ -267,7 +290,10 @@ mod tests {
         let w = skin.edge_weights(EdgeWeights::Area);
         let mean: f32 = w.iter().sum::<f32>() / w.len() as f32;
         assert!((mean - 1.0).abs() < 1e-5);
-        assert!((w[diag] / w[skin.ring(0).start] - 1.0).abs() < 1e-5, "diag (1.0/2) vs side (0.5/1)");
+        assert!(
+            (w[diag] / w[skin.ring(0).start] - 1.0).abs() < 1e-5,
+            "diag (1.0/2) vs side (0.5/1)"
+        );
     }
 
     #[test]
