@@ -65,8 +65,54 @@ pub struct BenchReport {
     /// B3 at the paper's size: a seeded random body (`testgen::random_body`, seed 3).
     pub paper_frame: Option<FrameTimes>,
     pub sizes: Vec<SizeReport>,
+    /// B4 against the number of components, on one creature skin.
+    pub anchoring_by_components: Vec<AnchoringByComponents>,
     pub scaling: Vec<Scaling>,
     pub targets: Vec<Target>,
+}
+
+/// B4: anchoring the same skin against subsets of the creature's anatomy.
+#[derive(Clone, Debug, Serialize)]
+pub struct AnchoringByComponents {
+    pub anatomy: String,
+    pub components: usize,
+    pub vertices: usize,
+    pub anchoring_s: f64,
+}
+
+/// Anchors one creature skin (`resolution` vertices) against bones only, bones and stuffing,
+/// and the whole anatomy.
+fn anchoring_by_components(resolution: usize) -> Result<Vec<AnchoringByComponents>> {
+    let c = Creature::try_new(resolution)?;
+    let mut out = Vec::new();
+    for (name, stuffing, muscles) in [
+        ("bones", false, false),
+        ("bones + stuffing", true, false),
+        ("bones + stuffing + muscles", true, true),
+    ] {
+        let mut body = c.body.clone();
+        if !stuffing {
+            body.rigids.truncate(body.bone_count);
+        }
+        if !muscles {
+            body.muscles.clear();
+        }
+        let components = body.component_count();
+        let vertices = c.skin.vertex_count();
+        let started = Instant::now();
+        try_build_model(body, c.skin.clone(), c.params.clone())?;
+        out.push(AnchoringByComponents {
+            anatomy: name.into(),
+            components,
+            vertices,
+            anchoring_s: started.elapsed().as_secs_f64(),
+        });
+        eprintln!(
+            "B4: {vertices} vertices against {components} components ({name}): {:.3} s",
+            out.last().expect("pushed").anchoring_s
+        );
+    }
+    Ok(out)
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -290,6 +336,7 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
         print_row(rows.last().expect("pushed"));
     }
 
+    let by_components = anchoring_by_components(250_000)?;
     let scaling = scaling(&rows);
     let targets = targets(&rows, s.triad_gbs, &paper);
     let load_after = loadavg();
@@ -312,6 +359,7 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
         overhead,
         paper_frame: Some(paper),
         sizes: rows,
+        anchoring_by_components: by_components,
         scaling,
         targets,
     };
