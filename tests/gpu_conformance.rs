@@ -275,6 +275,29 @@ fn real_horse_mesh() {
     );
 }
 
+/// The real horse with the anatomy `sinew fit` places inside its skin (43 bones, 8 stuffing,
+/// 20 muscles), through frames of its own Gallop clip.
+#[test]
+fn fitted_horse_gallop() {
+    let gltf =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
+    let dir = std::env::temp_dir().join(format!("sinew-conformance-horse-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rig_path = dir.join("horse.rig.json");
+    sinew::fit::fit_gltf(&gltf, Some("Gallop"), &rig_path).unwrap();
+    let rig = sinew::rig::load_rig(&rig_path).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let model = build_model(rig.body.clone(), rig.skin(), rig.params.clone()).0;
+    assert!(model.body.muscles.len() >= 10 && model.vertex_count() == 1093);
+    let segments = model.body.skeleton.len();
+    let inputs: Vec<FrameInput> = (0..rig.animation.frame_count())
+        .step_by(4)
+        .map(|k| model.frame_input(&rig.animation.sample_frame(segments, k)))
+        .collect();
+    assert!(inputs.len() >= 4);
+    assert_case("fitted horse", run_case(ctx(), &model, &inputs).unwrap());
+}
+
 /// A hand-made body: two segments, two ellipsoid bones, a mesh bone, and (optionally) one
 /// muscle between the bones. Vertex i anchors on component i % 4 (the fourth being the
 /// muscle when there is one); rigid anchors are the rest positions' own parameters, muscle
