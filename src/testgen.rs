@@ -592,7 +592,9 @@ fn tiny_hull(lo: Vec3, hi: Vec3, target_vertices: usize) -> (Vec<Vec3>, Vec<[u32
     (v.iter().map(|p| c + *p * h * 3.0).collect(), t)
 }
 
-fn icosahedron() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+/// The regular icosahedron on the unit sphere, counter-clockwise from outside (12 vertices,
+/// 20 triangles): the seed of icospheres in tests.
+pub fn icosahedron() -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let g = (1.0 + 5f32.sqrt()) * 0.5;
     let v: Vec<Vec3> = [
         [-1.0, g, 0.0],
