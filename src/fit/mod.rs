@@ -457,7 +457,13 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         bones: Vec::new(),
         stuffing: Vec::new(),
         muscles: Vec::new(),
-        skin_params: SkinParamsDef::default(),
+        // An artist's mesh has well-shaped triangles, where Van Gelder's area weights model the
+        // membrane better than uniform ones (on the horse's Gallop they cut self-intersecting
+        // pairs at the worst frame from 52 to 38 at the same volume).
+        skin_params: SkinParamsDef {
+            edge_weights: crate::rig::schema::EdgeWeightsDef::Area,
+            ..SkinParamsDef::default()
+        },
         animation: None,
     };
     for (r, clearance) in body.rigids.iter().zip(
