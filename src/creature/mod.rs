@@ -85,6 +85,9 @@ impl Creature {
 pub fn params() -> SkinParams {
     SkinParams {
         edge_weights: EdgeWeights::Uniform,
+        // Compressed skin pushes back weakly (the paper's "pull harder than push"): where a
+        // flexing joint folds skin together it gives way instead of buckling into wrinkles.
+        compress_ratio: 0.1,
         // Soften the anchors along the seams where leg skin meets trunk skin, so that the
         // springs spread the shear of a bending joint instead of creasing (see `seams`).
         seam_band: 0.12,
