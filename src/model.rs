@@ -176,8 +176,8 @@ pub struct Model {
 impl Model {
     /// Packs a body and skin whose vertices are already anchored (`anchors[i]` for welded vertex i).
     ///
-    /// Skins of [`REORDER_MIN_VERTICES`] or more are renumbered along a space-filling curve
-    /// first, breadth-first ([`locality_order`]): `model.skin` and `model.anchors` then use the new welded
+    /// Skins of [`REORDER_MIN_VERTICES`] or more are renumbered for memory locality first,
+    /// breadth-first from a far end ([`locality_order`]): `model.skin` and `model.anchors` then use the new welded
     /// numbering, and `skin.source_to_vertex` maps the input's vertices to it, so outputs in
     /// input order are unchanged.
     pub fn new(
