@@ -570,18 +570,7 @@ fn make_skin(body: &Body, plan: &[Planned], rng: &mut SplitMix64, target_vertice
 /// three times the box's half extent so the whole box is inside.
 fn tiny_hull(lo: Vec3, hi: Vec3, target_vertices: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let (mut v, mut t) = if target_vertices < 9 {
-        let v = vec![Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
-        let t = vec![
-            [0, 2, 4],
-            [2, 1, 4],
-            [1, 3, 4],
-            [3, 0, 4],
-            [2, 0, 5],
-            [1, 2, 5],
-            [3, 1, 5],
-            [0, 3, 5],
-        ];
-        (v, t)
+        octahedron()
     } else {
         icosahedron()
     };
@@ -590,6 +579,23 @@ fn tiny_hull(lo: Vec3, hi: Vec3, target_vertices: usize) -> (Vec<Vec3>, Vec<[u32
     }
     let (c, h) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
     (v.iter().map(|p| c + *p * h * 3.0).collect(), t)
+}
+
+/// The regular octahedron on the unit sphere (vertices ±X, ±Y, ±Z), counter-clockwise from
+/// outside.
+pub fn octahedron() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let v = vec![Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+    let t = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    (v, t)
 }
 
 /// The regular icosahedron on the unit sphere, counter-clockwise from outside (12 vertices,

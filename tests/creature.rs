@@ -6,6 +6,9 @@
 //! number of the mesh (a sum of solid angles, in f64), topology is counted edge by edge, phase
 //! is a correlation of sampled angle curves, and muscle lengths come from the slice frames.
 
+mod common;
+use common::winding_number;
+
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
@@ -19,21 +22,6 @@ use sinew::model::{FrameInput, PackedMuscles};
 fn small() -> &'static Creature {
     static C: OnceLock<Creature> = OnceLock::new();
     C.get_or_init(|| Creature::new(5_000))
-}
-
-/// Generalized winding number of a closed triangle mesh around `p`: 1 inside, 0 outside
-/// (van Oosterom & Strackee's solid angle of each triangle, summed, over 4π).
-fn winding_number(vertices: &[Vec3], triangles: &[[u32; 3]], p: Vec3) -> f64 {
-    let p = p.as_dvec3();
-    let mut total = 0.0;
-    for t in triangles {
-        let [a, b, c] = t.map(|i| vertices[i as usize].as_dvec3() - p);
-        let (la, lb, lc) = (a.length(), b.length(), c.length());
-        let num = a.dot(b.cross(c));
-        let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
-        total += 2.0 * num.atan2(den);
-    }
-    total / (4.0 * std::f64::consts::PI)
 }
 
 /// Number of connected components (through shared vertices) among the triangles.

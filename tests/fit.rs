@@ -7,6 +7,8 @@
 //! the skeleton and the animation are compared with `GltfAsset::skeleton` / `pose_at` FK, which
 //! `tests/gltf_import.rs` checks against the glTF's own node transforms.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -466,27 +468,9 @@ fn errors_name_the_file_and_the_clips() {
 fn a_textured_gltf_skin_keeps_its_seams() {
     // The horse with a TEXCOORD_0 on every primitive (the x, y of its normals, read through a
     // strided view), so that welded vertices on hard edges carry several coordinates.
-    let mut j: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(horse_path()).unwrap()).unwrap();
-    let n_prims = j["meshes"][0]["primitives"].as_array().unwrap().len();
-    for p in 0..n_prims {
-        let normal = j["meshes"][0]["primitives"][p]["attributes"]["NORMAL"]
-            .as_u64()
-            .unwrap() as usize;
-        let acc = j["accessors"][normal].clone();
-        let mut view = j["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize].clone();
-        view["byteStride"] = 12.into();
-        view.as_object_mut().unwrap().remove("target");
-        let views = j["bufferViews"].as_array_mut().unwrap();
-        views.push(view);
-        let view_index = views.len() - 1;
-        let accessors = j["accessors"].as_array_mut().unwrap();
-        accessors.push(serde_json::json!({
-            "bufferView": view_index, "byteOffset": acc.get("byteOffset").cloned().unwrap_or(0.into()),
-            "componentType": 5126, "count": acc["count"], "type": "VEC2"
-        }));
-        j["meshes"][0]["primitives"][p]["attributes"]["TEXCOORD_0"] = (accessors.len() - 1).into();
-    }
+    let j = common::horse_with_normal_texcoords(
+        serde_json::from_slice(&std::fs::read(horse_path()).unwrap()).unwrap(),
+    );
     let dir = temp_dir("uv");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("uv.gltf"), serde_json::to_vec(&j).unwrap()).unwrap();

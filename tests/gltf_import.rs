@@ -8,6 +8,8 @@
 //! 5e-7 of printing, plus the f32 rounding of the writer's transform chains (up to 11 nodes deep,
 //! coordinates up to ~5, each product rounding at ~3e-7 relative); our side runs in f64.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -586,27 +588,8 @@ fn broken_files_give_errors_naming_the_item() {
 fn texcoords_follow_the_first_occurrence() {
     // The horse has no TEXCOORD_0; give every primitive one that reads (x, y) of its normals
     // through a strided view over the normal data, so the expected values are known.
-    let mut j = horse_json();
+    let j = common::horse_with_normal_texcoords(horse_json());
     let n_prims = j["meshes"][0]["primitives"].as_array().unwrap().len();
-    for p in 0..n_prims {
-        let normal = j["meshes"][0]["primitives"][p]["attributes"]["NORMAL"]
-            .as_u64()
-            .unwrap() as usize;
-        let acc = j["accessors"][normal].clone();
-        let mut view = j["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize].clone();
-        view["byteStride"] = 12.into();
-        view.as_object_mut().unwrap().remove("target");
-        let views = j["bufferViews"].as_array_mut().unwrap();
-        views.push(view);
-        let view_index = views.len() - 1;
-        let accessors = j["accessors"].as_array_mut().unwrap();
-        accessors.push(serde_json::json!({
-            "bufferView": view_index, "byteOffset": acc.get("byteOffset").cloned().unwrap_or(0.into()),
-            "componentType": 5126, "count": acc["count"], "type": "VEC2"
-        }));
-        let uv_index = accessors.len() - 1;
-        j["meshes"][0]["primitives"][p]["attributes"]["TEXCOORD_0"] = uv_index.into();
-    }
     let path = write_variant("uv.gltf", &j);
     let a = import::load_gltf(&path).unwrap();
     let _ = std::fs::remove_file(&path);

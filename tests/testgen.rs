@@ -1,6 +1,9 @@
 //! The implicit-surface polygonizer (`skin::implicit`) and the seeded random bodies
 //! (`testgen`), checked against analytic shapes and mesh invariants computed here from scratch.
 
+mod common;
+use common::winding_number;
+
 use std::collections::HashMap;
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -69,21 +72,6 @@ fn euler_characteristic(triangles: &[[u32; 3]], edges: usize) -> i64 {
     used.sort_unstable();
     used.dedup();
     used.len() as i64 - edges as i64 + triangles.len() as i64
-}
-
-/// Generalized winding number of a closed mesh around `p` (1 inside, 0 outside): the sum of the
-/// solid angles of its triangles (Van Oosterom & Strackee) over 4π, in f64.
-fn winding_number(p: Vec3, vertices: &[Vec3], triangles: &[[u32; 3]]) -> f64 {
-    let p = p.as_dvec3();
-    let mut total = 0.0;
-    for t in triangles {
-        let [a, b, c] = t.map(|i| vertices[i as usize].as_dvec3() - p);
-        let (la, lb, lc) = (a.length(), b.length(), c.length());
-        let num = a.dot(b.cross(c));
-        let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-        total += 2.0 * num.atan2(den);
-    }
-    total / (4.0 * PI)
 }
 
 fn bits(v: &[Vec3]) -> Vec<[u32; 3]> {
@@ -180,9 +168,9 @@ fn torus_has_euler_characteristic_zero() {
     let vol = enclosed_volume(&v, &t);
     assert!((vol / exact - 1.0).abs() < 0.01, "volume {vol} vs {exact}");
     // The hole is outside, the tube inside.
-    assert!(winding_number(c, &v, &t).abs() < 1e-6);
+    assert!(winding_number(&v, &t, c).abs() < 1e-6);
     let tube = c + axis.any_orthonormal_vector() * big;
-    assert!((winding_number(tube, &v, &t) - 1.0).abs() < 1e-6);
+    assert!((winding_number(&v, &t, tube) - 1.0).abs() < 1e-6);
 }
 
 /// Two spheres, one torus and a capsule in a smooth union: many slabs, blocks and cases.
@@ -466,7 +454,7 @@ fn skins_are_closed_single_and_hold_the_rigid_parts() {
         assert!(skin.volume(&skin.positions) > 0.0, "outward");
         let centers = rigid_centers(&body);
         for (i, c) in centers.iter().enumerate() {
-            let wn = winding_number(*c, &skin.positions, &skin.triangles);
+            let wn = winding_number(&skin.positions, &skin.triangles, *c);
             assert!(
                 wn > 0.5,
                 "seed {seed}: {} center {c} outside the skin (winding {wn})",
@@ -565,7 +553,7 @@ fn tiny_and_large_bodies() {
         assert_closed_and_consistent(&skin.triangles);
         assert!(skin.volume(&skin.positions) > 0.0);
         for c in rigid_centers(&body) {
-            assert!(winding_number(c, &skin.positions, &skin.triangles) > 0.5);
+            assert!(winding_number(&skin.positions, &skin.triangles, c) > 0.5);
         }
     }
     let (body, skin) = random_body(&opts(5, 1, 800));

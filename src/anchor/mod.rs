@@ -677,20 +677,11 @@ mod tests {
             });
         }
         // A mesh bone (an octahedron) among the bones, before the stuffing.
-        let oct = vec![Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z]
+        let (oct, tris) = crate::testgen::octahedron();
+        let oct = oct
             .into_iter()
             .map(|v| v * 0.15 + Vec3::new(0.1, -0.1, 0.0))
             .collect();
-        let tris = vec![
-            [0, 2, 4],
-            [2, 1, 4],
-            [1, 3, 4],
-            [3, 0, 4],
-            [2, 0, 5],
-            [1, 2, 5],
-            [3, 1, 5],
-            [0, 3, 5],
-        ];
         rigids.insert(
             8,
             Rigid {

@@ -1,0 +1,47 @@
+//! Helpers shared by several test files (each test file is its own crate; include with
+//! `mod common;`).
+
+/// The horse's glTF JSON with a `TEXCOORD_0` on every primitive that reads the (x, y) of its
+/// normals through a strided view over the normal data, so that the expected coordinates are
+/// known and welded vertices on hard edges carry several of them.
+#[allow(dead_code)]
+pub fn horse_with_normal_texcoords(mut j: serde_json::Value) -> serde_json::Value {
+    let n_prims = j["meshes"][0]["primitives"].as_array().unwrap().len();
+    for p in 0..n_prims {
+        let normal = j["meshes"][0]["primitives"][p]["attributes"]["NORMAL"]
+            .as_u64()
+            .unwrap() as usize;
+        let acc = j["accessors"][normal].clone();
+        let mut view = j["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize].clone();
+        view["byteStride"] = 12.into();
+        view.as_object_mut().unwrap().remove("target");
+        let views = j["bufferViews"].as_array_mut().unwrap();
+        views.push(view);
+        let view_index = views.len() - 1;
+        let accessors = j["accessors"].as_array_mut().unwrap();
+        accessors.push(serde_json::json!({
+            "bufferView": view_index, "byteOffset": acc.get("byteOffset").cloned().unwrap_or(0.into()),
+            "componentType": 5126, "count": acc["count"], "type": "VEC2"
+        }));
+        let uv_index = accessors.len() - 1;
+        j["meshes"][0]["primitives"][p]["attributes"]["TEXCOORD_0"] = uv_index.into();
+    }
+    j
+}
+
+/// Generalized winding number of a closed triangle mesh around `p`: 1 inside, 0 outside (the
+/// sum of the solid angles of its triangles, Van Oosterom & Strackee, over 4π, in f64). An
+/// inside test independent of the library's own.
+#[allow(dead_code)]
+pub fn winding_number(vertices: &[glam::Vec3], triangles: &[[u32; 3]], p: glam::Vec3) -> f64 {
+    let p = p.as_dvec3();
+    let mut total = 0.0;
+    for t in triangles {
+        let [a, b, c] = t.map(|i| vertices[i as usize].as_dvec3() - p);
+        let (la, lb, lc) = (a.length(), b.length(), c.length());
+        let num = a.dot(b.cross(c));
+        let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+        total += 2.0 * num.atan2(den);
+    }
+    total / (4.0 * std::f64::consts::PI)
+}
