@@ -325,12 +325,17 @@ fn every_vertex_goes_to_the_brute_force_nearest_component() {
                 "vertex {i}: tie not to the lower index"
             );
         }
-        // A reanchored vertex goes to the nearest rigid component.
+        // A reanchored vertex goes to the nearest rigid component on its muscle's segments.
         if let Some(r) = a.report.reanchored.iter().find(|r| r.vertex == i) {
-            let rigid = &d[..s.body.rigids.len()];
-            let nearest_rigid = rigid.iter().copied().fold(f64::INFINITY, f64::min);
+            let m = &s.body.muscles[r.muscle - s.body.rigids.len()];
+            let ends = [m.origins[0].segment, m.insertions[0].segment];
+            let own: Vec<usize> = (0..s.body.rigids.len())
+                .filter(|&c| ends.contains(&s.body.rigids[c].segment))
+                .collect();
+            assert!(own.contains(&r.component), "vertex {i}: {r:?}");
+            let nearest_own = own.iter().map(|&c| d[c]).fold(f64::INFINITY, f64::min);
             assert!(
-                rigid[r.component] <= nearest_rigid + tol,
+                d[r.component] <= nearest_own + tol,
                 "vertex {i}: {r:?} {d:?}"
             );
         }
@@ -794,12 +799,15 @@ fn the_section_nearest_the_axis_wins_and_ends_extrapolate() {
 }
 
 #[test]
-fn skin_beside_a_needle_thin_muscle_end_goes_to_the_nearest_rigid_component() {
+fn skin_beside_a_needle_thin_muscle_end_goes_to_the_nearest_bone_the_muscle_spans() {
     // Two small spheres 1 apart on two segments; a muscle from floating points off the first
     // to points off the second that are only 0.0004 apart, so its last slice is a needle.
+    // A third sphere on a third segment lies nearer to the skin beside the needle than either
+    // end bone: the skin must still go to the muscle's own bone (b), not across to c.
     let segments = vec![
         segment("a", None, Vec3::ZERO, Quat::IDENTITY),
         segment("b", Some(0), Vec3::X, Quat::IDENTITY),
+        segment("c", Some(0), Vec3::new(0.8, 0.15, 0.0), Quat::IDENTITY),
     ];
     let sphere = |name: &str, seg: usize| {
         ellipsoid(
@@ -813,8 +821,8 @@ fn skin_beside_a_needle_thin_muscle_end_goes_to_the_nearest_rigid_component() {
     };
     let mut body = Body {
         skeleton: Skeleton { segments },
-        rigids: vec![sphere("a", 0), sphere("b", 1)],
-        bone_count: 2,
+        rigids: vec![sphere("a", 0), sphere("b", 1), sphere("c", 2)],
+        bone_count: 3,
         muscles: vec![],
     };
     let o = [
@@ -831,10 +839,14 @@ fn skin_beside_a_needle_thin_muscle_end_goes_to_the_nearest_rigid_component() {
     // Beside the needle, just before its end, and beside its fat belly.
     let points = [Vec3::new(0.7995, 0.02, 0.0), Vec3::new(0.5, 0.04, 0.0)];
     let a = anchor_skin(&body, &packed, &frames, &points).unwrap();
-    assert_eq!(a.component, [2, 2], "the muscle is nearest to both");
+    assert_eq!(a.component, [3, 3], "the muscle is nearest to both");
+    // Sphere c is the nearest rigid component to the skin beside the needle (0.08 against
+    // 0.15 to b), but the muscle does not span its segment.
+    let to_sphere = |c: Vec3| (points[0] - c).length() - 0.05;
+    assert!(to_sphere(Vec3::new(0.8, 0.15, 0.0)) < 0.6 * to_sphere(Vec3::X));
     let r = &a.report.reanchored;
     assert_eq!(r.len(), 1, "{r:?}");
-    assert_eq!((r[0].vertex, r[0].muscle, r[0].component), (0, 2, 1));
+    assert_eq!((r[0].vertex, r[0].muscle, r[0].component), (0, 3, 1));
     // t = 0.02 / b, b = 0.6 x the radius there (about 3.3e-4): about 100.
     assert!(
         r[0].amplification > 60.0 && r[0].amplification < 200.0,
@@ -846,7 +858,7 @@ fn skin_beside_a_needle_thin_muscle_end_goes_to_the_nearest_rigid_component() {
         "{:?}",
         a.anchors[1]
     );
-    let rest = FrameInput::new(&body, &Pose::rest(2));
+    let rest = FrameInput::new(&body, &Pose::rest(3));
     for (anchor, x) in a.anchors.iter().zip(&points) {
         assert!(
             (v3(forward_map_vertex(&rest.component_world, &frames, anchor)) - *x).length() < 1e-6

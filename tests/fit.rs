@@ -15,7 +15,7 @@ use std::sync::OnceLock;
 use glam::{Affine3A, DVec3, Vec3};
 use rayon::prelude::*;
 use sinew::body::muscle::drawn_mesh;
-use sinew::body::Body;
+use sinew::body::{Body, RigidShape};
 use sinew::fit::{self, FitReport, SkinSurface};
 use sinew::import::{self, GltfAsset};
 use sinew::rig::{self, Rig};
@@ -153,9 +153,83 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
     assert_eq!(rig.body.bones().len(), report.bones);
     assert_eq!(rig.body.rigids.len() - rig.body.bone_count, report.stuffing);
     assert_eq!(rig.body.muscles.len(), report.muscles);
-    assert!(report.bones >= 40, "{}", report.bones);
+    assert!(report.bones >= 36, "{}", report.bones);
     assert!(report.stuffing >= 6, "{}", report.stuffing);
-    assert!(report.muscles >= 16, "{}", report.muscles);
+    assert!(report.muscles >= 24, "{}", report.muscles);
+    // The ears are short side branches, not limbs: one bone on Ear1 carries each, and the
+    // outer joints are listed as moving with it.
+    for side in ["L", "R"] {
+        assert!(rig.body.bone_index(&format!("Ear1.{side}_bone")).is_some());
+        for k in 2..=4 {
+            let joint = format!("Ear{k}.{side}");
+            let s = rig.body.skeleton.index_of(&joint).unwrap();
+            assert!(rig.body.rigids.iter().all(|r| r.segment != s), "{joint}");
+            assert!(
+                report
+                    .skipped
+                    .iter()
+                    .any(|k| k.item.contains(&format!("\"{joint}\""))
+                        && k.reason.contains(&format!("Ear1.{side}"))),
+                "{joint} not reported as moving with Ear1.{side}"
+            );
+        }
+    }
+    // The IK feet (parented to the armature, not to the leg) continue the legs: each leg's
+    // last bone aims at its IK joint, and muscles cross from it to the IK foot and below.
+    let rest_world = rig.body.skeleton.rest_world();
+    for (leg, ik, toe) in [
+        ("BackLowerLeg", "IKBackLeg", "FFB"),
+        ("FrontLowerLeg", "IKFrontLeg", "FF"),
+    ] {
+        for side in ["L", "R"] {
+            for (from, to) in [(leg, ik), (ik, toe)] {
+                for part in ["anterior", "posterior"] {
+                    let name = format!("{to}.{side}_{part}");
+                    let m = rig
+                        .body
+                        .muscles
+                        .iter()
+                        .find(|m| m.name == name)
+                        .unwrap_or_else(|| panic!("no muscle {name}"));
+                    let bone_name =
+                        |a: &sinew::body::Attachment| rig.body.rigids[a.bone].name.clone();
+                    assert_eq!(bone_name(&m.origins[0]), format!("{from}.{side}_bone"));
+                    assert_eq!(bone_name(&m.insertions[0]), format!("{to}.{side}_bone"));
+                }
+            }
+            // The leg's bone lies along the line from its joint to the IK joint.
+            let b = &rig.body.rigids[rig.body.bone_index(&format!("{leg}.{side}_bone")).unwrap()];
+            let seg = rig
+                .body
+                .skeleton
+                .index_of(&format!("{leg}.{side}"))
+                .unwrap();
+            let ik_seg = rig.body.skeleton.index_of(&format!("{ik}.{side}")).unwrap();
+            let (head, ik_head): (Vec3, Vec3) = (
+                rest_world[seg].translation.into(),
+                rest_world[ik_seg].translation.into(),
+            );
+            let world = rest_world[seg] * b.local_transform();
+            let long_axis: Vec3 = {
+                let RigidShape::Ellipsoid(e) = &b.shape else {
+                    panic!("ellipsoid")
+                };
+                let k = if e.radii.x >= e.radii.y && e.radii.x >= e.radii.z {
+                    Vec3::X
+                } else if e.radii.y >= e.radii.z {
+                    Vec3::Y
+                } else {
+                    Vec3::Z
+                };
+                world.transform_vector3(k).normalize()
+            };
+            let toward = (ik_head - head).normalize();
+            assert!(
+                long_axis.dot(toward).abs() > 0.999,
+                "{leg}.{side}: bone along {long_axis}, IK joint toward {toward}"
+            );
+        }
+    }
     for role in ["rump", "barrel", "chest", "head"] {
         assert!(
             rig.body.rigids.iter().any(|r| r.name == role),

@@ -1,10 +1,7 @@
 //! The real horse (../shared/data/horse), fitted by `sinew fit` and deformed through its Gallop
 //! on the GPU (lavapipe), against the glTF's own linear blend skinning at the same poses: at the
-//! worst Gallop frame sinew must lose less volume.
-//!
-//! Issue 5 also asks for no more self-intersections than LBS there; that does not hold yet
-//! (the fitted anchors already intersect at the ears and where the thigh meets the barrel,
-//! see the README's table), so it is printed, not asserted.
+//! worst Gallop frame (LBS's largest volume loss) sinew must lose less volume and have no more
+//! self-intersecting triangle pairs.
 
 use sinew::app::BackendChoice;
 use sinew::compare::fit_and_compare;
@@ -37,6 +34,13 @@ fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
     println!(
         "self-intersecting pairs at frame {}: sinew {}, LBS {}",
         worst.frame, worst.sinew.self_intersections, worst.lbs.self_intersections
+    );
+    assert!(
+        worst.sinew.self_intersections <= worst.lbs.self_intersections,
+        "frame {}: sinew {} self-intersecting pairs vs LBS {}",
+        worst.frame,
+        worst.sinew.self_intersections,
+        worst.lbs.self_intersections
     );
     // And over the whole clip sinew's largest volume change stays below LBS's largest.
     let most =

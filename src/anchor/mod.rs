@@ -16,9 +16,13 @@
 //! A muscle anchor far outside its muscle can be ill-conditioned: past a thin end, or beside a
 //! slice whose radius is tiny against the vertex's distance, `(s, t, u)` reach the hundreds,
 //! and the forward map then multiplies every rounding error in the corners (and every change
-//! of the muscle's shape) by that much. Such a vertex is anchored to its nearest rigid component
-//! instead, and listed in the report ([`MAX_AMPLIFICATION`]).
-//!
+//! of the muscle's shape) by that much. Such a vertex is anchored instead to the nearest rigid
+//! component on the muscle's own segments (its origin's and its insertion's: the bones it
+//! spans, and stuffing there), and listed in the report ([`MAX_AMPLIFICATION`]). The skin over
+//! a muscle moves with the bones the muscle spans; the nearest rigid component of the whole
+//! body can be across a joint (trunk stuffing beside a thigh muscle), and skin anchored there
+//! tears away from its neighbours on the muscle when the joint bends.
+
 //! Anchoring is the only step that is O(vertices x components). Each component has a world box
 //! at rest; a vertex evaluates the component with the nearest box first and then only those
 //! whose box is no farther than the best distance found, nearest box first. Vertices run in
@@ -120,7 +124,8 @@ pub struct Reanchored {
     /// The muscle's component index, and the amplification its anchor would have had.
     pub muscle: usize,
     pub amplification: f32,
-    /// The rigid component (nearest among bones and stuffing) that holds the vertex instead.
+    /// The rigid component that holds the vertex instead: the nearest of those on the muscle's
+    /// origin and insertion segments.
     pub component: usize,
 }
 
@@ -379,6 +384,8 @@ struct Components {
     shapes: Vec<Shape>,
     /// Components `0..rigid_count` are rigid, the rest muscles.
     rigid_count: usize,
+    /// Per muscle, the rigid components on its origin's and insertion's segments.
+    muscle_rigids: Vec<Vec<usize>>,
     lo: Vec<Vec3>,
     hi: Vec<Vec3>,
     /// Per rigid component: world -> its parameters, the inverse of exactly the f32 map that
@@ -488,8 +495,19 @@ impl Components {
             .iter()
             .map(|a| to_f64(&a.to_affine()).inverse())
             .collect();
+        let muscle_rigids = body
+            .muscles
+            .iter()
+            .map(|m| {
+                let ends = [m.origins[0].segment, m.insertions[0].segment];
+                (0..body.rigids.len())
+                    .filter(|&r| ends.contains(&body.rigids[r].segment))
+                    .collect()
+            })
+            .collect();
         Ok(Components {
             rigid_count: body.rigids.len(),
+            muscle_rigids,
             shapes,
             lo,
             hi,
@@ -567,6 +585,19 @@ impl Components {
         (best_c, best_d, best_p)
     }
 
+    /// The nearest to `x` of `candidates` (at least one; ties to the earlier).
+    fn nearest_of(&self, x: Vec3, candidates: &[usize]) -> usize {
+        let mut best = (f32::INFINITY, candidates[0]);
+        for &c in candidates {
+            if let Some((d, _)) = self.query(c, x, best.0) {
+                if d < best.0 {
+                    best = (d, c);
+                }
+            }
+        }
+        best.1
+    }
+
     /// `point` (world) in the parameters of component `c`: rigid parameters, or the muscle's
     /// section and `(s, t, u)`. `Err` (muscles only) carries the smallest residual when no
     /// section converged.
@@ -600,8 +631,8 @@ impl Components {
         let fallback = |p: DVec3| self.rigid_parameters(self.origin_bone(c), p);
         let (anchor, failure, reanchored) = match self.parameters(c, xd) {
             Ok(a) if a.is_muscle() && amplification(a.q) > MAX_AMPLIFICATION => {
-                // Muscles hang between bones, so there is always a rigid component to use.
-                let (r, _, _) = self.nearest_below(x, self.rigid_count, scratch);
+                // A muscle hangs between bones, so its segments always hold a rigid component.
+                let r = self.nearest_of(x, &self.muscle_rigids[c - self.rigid_count]);
                 (
                     self.rigid_parameters(r, xd),
                     None,

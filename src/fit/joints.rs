@@ -11,6 +11,12 @@
 //!   below it, among children that are neither a twin of a sibling (legs and ears branch off a
 //!   chain, they do not continue it) nor sitting on the joint itself (the horse's tail root
 //!   starts exactly at the hips). The spine is the chain from the heaviest root.
+//! - **Detached continuations.** An IK rig often parents a foot to the armature instead of to
+//!   the leg (the horse's `IKBackLeg.L` carries the fetlock and hoof, while the leg chain stops
+//!   at `BackLowerLeg.L`). A chain-end joint is continued by such a joint when that joint hangs
+//!   off the trunk above it (its parent is an ancestor of the chain end) and its head lies
+//!   near the far end of the chain end's bone: the bone then aims at it and the limb goes on
+//!   through it, muscles included.
 //! - **Axes.** A joint's bone runs from the joint to the joint that continues its chain. A
 //!   chain's last joint (a hoof, the head, a tail tip) has no such child: its bone runs from
 //!   the joint toward the middle of its dominated skin, to 85% of that skin's reach, or, when
@@ -26,6 +32,10 @@ pub const MIN_DOMINATED: usize = 3;
 
 /// How far toward the far end of a chain-end joint's skin its bone reaches.
 const CHAIN_END_REACH: f32 = 0.85;
+
+/// How near (in lengths of a chain end's bone) the end of that bone a detached joint's head
+/// must lie to continue the chain.
+pub const DETACHED_REACH: f32 = 0.5;
 
 /// A joint's bone axis at rest, in world space.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -198,6 +208,44 @@ impl Joints {
             .rev()
             .max_by(|&a, &b| self.subtree_weight[a].total_cmp(&self.subtree_weight[b]));
         root.map(|r| self.chain_from(r)).unwrap_or_default()
+    }
+
+    /// Whether `a` is `j` or one of its ancestors.
+    pub fn is_ancestor_or_self(&self, a: usize, mut j: usize) -> bool {
+        loop {
+            if j == a {
+                return true;
+            }
+            match self.parent[j] {
+                Some(p) => j = p,
+                None => return false,
+            }
+        }
+    }
+
+    /// The joint that continues chain-end `j` from elsewhere in the hierarchy, given `j`'s own
+    /// bone axis (see the module docs): the nearest joint carrying skin whose parent is an
+    /// ancestor of `j`, that is not itself on `j`'s path from the root, whose head lies within
+    /// [`DETACHED_REACH`] of the axis' length from the axis' end and beyond its middle.
+    pub fn detached_continuation(&self, j: usize, axis: &Axis) -> Option<usize> {
+        if self.continuation(j).is_some() {
+            return None;
+        }
+        let reach = DETACHED_REACH * axis.length();
+        (0..self.len())
+            .filter(|&k| {
+                self.subtree_weight[k] > 0.0
+                    && !self.is_ancestor_or_self(k, j)
+                    && !self.is_ancestor_or_self(j, k)
+                    && self.parent[k].is_some_and(|p| self.is_ancestor_or_self(p, j))
+                    && (self.head[k] - axis.end).length() <= reach
+                    && axis.param_of(self.head[k]) > 0.5
+            })
+            .min_by(|&a, &b| {
+                (self.head[a] - axis.end)
+                    .length()
+                    .total_cmp(&(self.head[b] - axis.end).length())
+            })
     }
 
     /// The axis of `j`'s bone at rest, or `None` when there is nothing to aim it at.

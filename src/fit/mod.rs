@@ -18,7 +18,10 @@
 //! - **Bones** ([`shapes`]): an ellipsoid along every joint that moves skin, from the joint to
 //!   the joint that continues its chain ([`joints`]), sized to the skin around it. Joints that
 //!   move no skin (no vertex has weight on them: the armature node, IK pole targets) are kept
-//!   as segments but get no component; the report lists them.
+//!   as segments but get no component; the report lists them. A short side branch that is
+//!   not a limb (an ear) is cartilage: one bone on its first joint carries the whole branch,
+//!   and the outer joints are listed as moving with it. (Separate bones along a thin ear put
+//!   its two faces, a hair apart, on different bones, which then cross as the ear bends.)
 //! - **Stuffing**: one ellipsoid per spine joint, fitted to the skin that joint dominates and
 //!   named for its place between the limbs: rump, barrel, chest, neck, head.
 //! - **Muscles**: on each limb (a left/right branch of the spine whose chain is long enough to
@@ -26,7 +29,10 @@
 //!   segment's bone to the joint's own: hip, stifle and hock, shoulder and knee on the horse.
 //!   A sideways connector (the horse's "shoulder" segments run across the body from the spine
 //!   to the top of the leg) holds the muscles of the joint below it but gets none across its
-//!   own. Bellies are inflated toward the overlying skin.
+//!   own. Bellies are inflated toward the overlying skin. An IK rig's foot, parented to the
+//!   armature rather than to the leg, continues its leg ([`joints`]): the leg's last bone aims
+//!   at it, and the muscles go on across it (the horse's fetlocks and pasterns), so that the
+//!   skin there is carried by muscles spanning both bones rather than split between them.
 //!
 //! Nothing sticks out at rest: every ellipsoid's sampled surface and every vertex of every
 //! drawn muscle is inside the skin by a margin (the winding-number test of [`surface`]); the
@@ -279,10 +285,71 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
     let mut skipped = Vec::new();
     let names = &joints.names;
 
-    // Bones.
-    let axes: Vec<Option<Axis>> = (0..joints.len())
+    // Bone axes; a chain end continued by a detached joint (an IK foot) aims at it.
+    let mut axes: Vec<Option<Axis>> = (0..joints.len())
         .map(|j| joints.axis(j, &skin.positions))
         .collect();
+    let detached: Vec<Option<usize>> = (0..joints.len())
+        .map(|j| axes[j].and_then(|a| joints.detached_continuation(j, &a)))
+        .collect();
+    for (j, k) in detached.iter().enumerate() {
+        if let Some(k) = *k {
+            axes[j] = Some(Axis {
+                start: joints.head[j],
+                end: joints.head[k],
+            });
+        }
+    }
+    // The chain from `j`, going on through detached continuations.
+    let limb_chain = |j: usize| {
+        let mut chain = joints.chain_from(j);
+        while let Some(k) = detached[*chain.last().expect("non-empty")] {
+            if chain.contains(&k) {
+                break;
+            }
+            chain.extend(joints.chain_from(k));
+        }
+        chain
+    };
+
+    // Limbs: left/right branches of the spine with leg-sized chains. Other branches (ears)
+    // are cartilage: one bone on their first joint carries the whole branch.
+    let spine = joints.spine();
+    let mut limbs: Vec<Limb> = Vec::new();
+    let mut short_branches: Vec<Vec<usize>> = Vec::new();
+    for (si, &g) in spine.iter().enumerate() {
+        for &c in &joints.children[g] {
+            if !joints.is_branch(c) {
+                continue;
+            }
+            let chain = limb_chain(c);
+            let length: f32 = chain
+                .iter()
+                .filter_map(|&j| axes[j].map(|a| a.length()))
+                .sum();
+            if length >= LIMB_FRACTION * extent {
+                limbs.push(Limb {
+                    girdle: g,
+                    spine_index: si,
+                    chain,
+                });
+            } else {
+                short_branches.push(chain);
+            }
+        }
+    }
+    let in_limb = |j: usize| limbs.iter().any(|l| l.chain.contains(&j));
+    let mut one_piece_with: Vec<Option<usize>> = vec![None; joints.len()];
+    for chain in short_branches
+        .iter()
+        .filter(|c| !c.iter().any(|&j| in_limb(j)))
+    {
+        for &j in &chain[1..] {
+            one_piece_with[j] = Some(chain[0]);
+        }
+    }
+
+    // Bones.
     let mut bones: Vec<BoneFit> = Vec::new();
     let mut bone_of = vec![None; joints.len()];
     for j in 0..joints.len() {
@@ -291,6 +358,16 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                 item: format!("segment \"{}\"", names[j]),
                 reason: "moves no skin (no vertex has weight on it): kept as a segment, no bone"
                     .into(),
+            });
+            continue;
+        }
+        if let Some(first) = one_piece_with[j] {
+            skipped.push(Skipped {
+                item: format!("bone of \"{}\"", names[j]),
+                reason: format!(
+                    "a short side branch (not a limb) moves as one piece with the bone of \"{}\"",
+                    names[first]
+                ),
             });
             continue;
         }
@@ -319,29 +396,6 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                 item: format!("bone of \"{}\"", names[j]),
                 reason,
             }),
-        }
-    }
-
-    // Limbs: left/right branches of the spine with leg-sized chains.
-    let spine = joints.spine();
-    let mut limbs: Vec<Limb> = Vec::new();
-    for (si, &g) in spine.iter().enumerate() {
-        for &c in &joints.children[g] {
-            if !joints.is_branch(c) {
-                continue;
-            }
-            let chain = joints.chain_from(c);
-            let length: f32 = chain
-                .iter()
-                .filter_map(|&j| axes[j].map(|a| a.length()))
-                .sum();
-            if length >= LIMB_FRACTION * extent {
-                limbs.push(Limb {
-                    girdle: g,
-                    spine_index: si,
-                    chain,
-                });
-            }
         }
     }
 
