@@ -51,7 +51,7 @@ fn measures(model: &Model, rest_volume: f64, x: &[Vec3]) -> Measures {
 }
 
 /// The clip's pose at `t` in the model's segment order (segments matched to joints by name).
-fn pose_for(asset: &GltfAsset, model: &Model, clip: &str, t: f32) -> Result<Pose> {
+pub fn pose_for(asset: &GltfAsset, model: &Model, clip: &str, t: f32) -> Result<Pose> {
     let skeleton = asset.skeleton();
     let clip_pose = asset.pose_at(clip, t)?;
     let mut pose = Pose::rest(model.body.skeleton.len());
@@ -145,8 +145,7 @@ pub fn fit_and_compare(
     let rig_path = dir.join("rig.json");
     crate::fit::fit_gltf(&gltf, Some(clip), &rig_path)?;
     let rig = crate::rig::load_rig(&rig_path)?;
-    let (model, _) =
-        crate::anchor::try_build_model(rig.body.clone(), rig.skin(), rig.params.clone())?;
+    let (model, _) = rig.build_model()?;
     let asset = crate::import::gltf::load_gltf(&gltf)?;
     let rows = compare_clip(&asset, &model, clip, frames, backend);
     let _ = std::fs::remove_dir_all(&dir);

@@ -866,3 +866,70 @@ fn skin_beside_a_needle_thin_muscle_end_goes_to_the_nearest_bone_the_muscle_span
     }
     assert!(a.report.failures.is_empty());
 }
+
+/// `BoneRestriction`: a bone holds only the vertices it is allowed; stuffing holds any; a vertex
+/// that may use nothing uses the nearest of everything.
+#[test]
+fn bones_hold_only_the_skin_they_are_allowed() {
+    use sinew::anchor::{anchor_skin_restricted, BoneRestriction};
+    // Bones on segments a (at 0) and b (at x = 1), stuffing on a at x = 3; segment c has none.
+    let segments = vec![
+        segment("a", None, Vec3::ZERO, Quat::IDENTITY),
+        segment("b", Some(0), Vec3::X, Quat::IDENTITY),
+        segment("c", Some(0), Vec3::Y, Quat::IDENTITY),
+    ];
+    let sphere = |name: &str, kind, seg: usize, center: Vec3| {
+        ellipsoid(name, kind, seg, center, Quat::IDENTITY, Vec3::splat(0.1))
+    };
+    let body = Body {
+        skeleton: Skeleton { segments },
+        rigids: vec![
+            sphere("bone_a", TissueKind::Bone, 0, Vec3::ZERO),
+            sphere("bone_b", TissueKind::Bone, 1, Vec3::ZERO),
+            sphere("fat_a", TissueKind::Stuffing, 0, Vec3::new(3.0, 0.0, 0.0)),
+        ],
+        bone_count: 2,
+        muscles: vec![],
+    };
+    let packed = PackedMuscles::new(&body);
+    let frames = rest_slice_frames(&body, &packed);
+    // Nearest bone_a (0.2 away); bone_b 0.6 away; the stuffing 2.6 away.
+    let near_a = Vec3::new(0.3, 0.0, 0.0);
+    // Nearest the stuffing (0.2), then bone_b (1.6), then bone_a (2.6).
+    let near_fat = Vec3::new(2.7, 0.0, 0.0);
+    let points = [near_a, near_a, near_a, near_fat, near_fat];
+    let lists = [
+        vec![],  // any bone: bone_a
+        vec![1], // only b's bone: bone_b
+        vec![2], // only c's, which has no bone: the stuffing, the nearest it may use
+        vec![1], // stuffing is always open: the stuffing
+        vec![0], // a's bone is allowed but farther than the stuffing: the stuffing
+    ];
+    let r = BoneRestriction::from_lists(&lists);
+    let a = anchor_skin_restricted(&body, &packed, &frames, &points, Some(&r)).unwrap();
+    assert_eq!(a.component, [0, 1, 2, 2, 2]);
+    for (i, d) in [0.2f32, 0.6, 2.6, 0.2, 0.2].iter().enumerate() {
+        assert!(
+            (a.distance[i] - d).abs() < 1e-5,
+            "vertex {i}: {}",
+            a.distance[i]
+        );
+    }
+    // Without the stuffing, a vertex allowed only c's (absent) bone may use nothing: it falls
+    // back to the nearest of all.
+    let mut bones_only = body.clone();
+    bones_only.rigids.pop();
+    let packed = PackedMuscles::new(&bones_only);
+    let frames = rest_slice_frames(&bones_only, &packed);
+    let r = BoneRestriction::from_lists(&[vec![2], vec![1]]);
+    let a =
+        anchor_skin_restricted(&bones_only, &packed, &frames, &[near_a, near_a], Some(&r)).unwrap();
+    assert_eq!(a.component, [0, 1]);
+    // A restriction for another skin is refused, not indexed out of bounds.
+    let r = BoneRestriction::from_lists(&[vec![1]]);
+    let e = anchor_skin_restricted(&bones_only, &packed, &frames, &[near_a, near_a], Some(&r));
+    assert!(e
+        .unwrap_err()
+        .to_string()
+        .contains("1 vertices on a skin of 2"));
+}

@@ -534,8 +534,7 @@ fn no_adapter_gpu_fails_and_auto_falls_back() {
 fn device_lost_mid_run_is_an_error() {
     use sinew::gpu::{Engine, GpuContext};
     let rig = sinew::rig::load_rig(&data_dir().join("example.json")).unwrap();
-    let (model, _) =
-        sinew::anchor::try_build_model(rig.body.clone(), rig.skin(), rig.params.clone()).unwrap();
+    let (model, _) = rig.build_model().unwrap();
     let ctx = GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
     eprintln!("adapter: {}", ctx.summary());
     let mut engine = Engine::new(&ctx, &model).unwrap();

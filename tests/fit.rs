@@ -439,12 +439,58 @@ fn the_fitted_rig_anchors_the_whole_skin() {
     let vertices = skin.vertex_count();
     let extent = skin.extent();
     let t = std::time::Instant::now();
-    let (model, report) = sinew::anchor::build_model(rig.body.clone(), skin, rig.params);
+    let (model, report) = rig.build_model().unwrap();
     println!(
         "anchoring: {:?}, {} reanchored off muscles",
         t.elapsed(),
         report.reanchored.len()
     );
+    // `skin.bones_by_weights`: a bone holds only skin that its joint (or a joint with no bone
+    // of its own below it) moves. The skin under the tail, weighted to the rump and hips only,
+    // is nearest to the tail's bones and must not go to them.
+    assert_eq!(
+        rig.source.skin.bones_by_weights,
+        Some(fit::BONES_BY_WEIGHTS)
+    );
+    assert_eq!(
+        model.skin.positions, skin.positions,
+        "no reordering at this size"
+    );
+    let a = asset();
+    let segments = &model.body.skeleton.segments;
+    let has_bone: Vec<bool> = (0..segments.len())
+        .map(|s| model.body.bones().iter().any(|b| b.segment == s))
+        .collect();
+    let bone_above = |mut s: usize| loop {
+        if has_bone[s] {
+            return Some(s);
+        }
+        s = segments[s].parent?;
+    };
+    let mut on_bones = 0;
+    for (v, anchor) in model.anchors.iter().enumerate() {
+        let c = anchor.index() as usize;
+        if anchor.is_muscle() || c >= model.body.bone_count {
+            continue;
+        }
+        on_bones += 1;
+        let bone_segment = model.body.rigids[c].segment;
+        let moved_by: Vec<usize> = a
+            .influences
+            .of(v)
+            .filter(|&(_, w)| w > 0.0)
+            .filter_map(|(k, _)| {
+                let name = &a.joints[a.skin_joints[k as usize]].name;
+                model.body.skeleton.index_of(name).and_then(bone_above)
+            })
+            .collect();
+        assert!(
+            moved_by.contains(&bone_segment),
+            "vertex {v} on {} whose joint does not move it ({moved_by:?})",
+            model.body.rigids[c].name
+        );
+    }
+    assert!(on_bones > 100, "{on_bones}");
     assert_eq!(report.vertices, vertices);
     assert_eq!(model.anchors.len(), vertices);
     assert_eq!(

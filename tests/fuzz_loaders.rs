@@ -15,7 +15,6 @@ use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
 use serde_json::Value;
-use sinew::anchor::try_build_model;
 use sinew::io::obj::parse_obj;
 use sinew::rig::{build_rig, parse_rig};
 use sinew::Error;
@@ -254,7 +253,7 @@ fn check_rig(text: &[u8], dir: &Path) -> Result<(), TestCaseError> {
 }
 
 fn check_deforms(rig: &sinew::rig::Rig) -> Result<(), TestCaseError> {
-    let (model, _) = match try_build_model(rig.body.clone(), rig.skin(), rig.params.clone()) {
+    let (model, _) = match rig.build_model() {
         Ok(m) => m,
         Err(e) => {
             // Not a loader error, but still a clean one.

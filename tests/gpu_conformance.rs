@@ -287,7 +287,7 @@ fn fitted_horse_gallop() {
     sinew::fit::fit_gltf(&gltf, Some("Gallop"), &rig_path).unwrap();
     let rig = sinew::rig::load_rig(&rig_path).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
-    let model = build_model(rig.body.clone(), rig.skin(), rig.params.clone()).0;
+    let model = rig.build_model().unwrap().0;
     assert!(model.body.muscles.len() >= 10 && model.vertex_count() == 1093);
     let segments = model.body.skeleton.len();
     let inputs: Vec<FrameInput> = (0..rig.animation.frame_count())

@@ -784,6 +784,22 @@ rejects!(
     |v| v["skin"] = json!({"gltf": "Horse.gltf"}),
     "rig.json: skin.gltf: "
 );
+// The bones-by-weights extension needs a glTF's skin weights and a fraction.
+rejects!(
+    bones_by_weights_without_gltf,
+    |v| v["skin"]["bones_by_weights"] = json!(0.1),
+    "rig.json: skin.bones_by_weights: needs a \"gltf\" skin: the weights are its skinning weights"
+);
+rejects!(
+    bones_by_weights_out_of_range,
+    |v| v["skin"] = json!({"gltf": "Horse.gltf", "bones_by_weights": 1.0}),
+    "rig.json: skin.bones_by_weights: 1 is not in [0, 1): a fraction of each vertex's skin weight"
+);
+rejects!(
+    bones_by_weights_negative,
+    |v| v["skin"] = json!({"gltf": "Horse.gltf", "bones_by_weights": -0.5}),
+    "rig.json: skin.bones_by_weights: -0.5 is not in [0, 1)"
+);
 rejects!(
     missing_gltf_animation_file,
     |v| v["animation"] = json!({"gltf": "Horse.gltf", "clip": "Gallop"}),

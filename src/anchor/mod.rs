@@ -18,11 +18,19 @@
 //! and the forward map then multiplies every rounding error in the corners (and every change
 //! of the muscle's shape) by that much. Such a vertex is anchored instead to the nearest rigid
 //! component on the muscle's own segments (its origin's and its insertion's: the bones it
-//! spans, and stuffing there), and listed in the report ([`MAX_AMPLIFICATION`]). The skin over
+//! spans, and stuffing there) that may hold it (see below), and listed in the report
+//! ([`MAX_AMPLIFICATION`]). The skin over
 //! a muscle moves with the bones the muscle spans; the nearest rigid component of the whole
 //! body can be across a joint (trunk stuffing beside a thigh muscle), and skin anchored there
 //! tears away from its neighbours on the muscle when the joint bends.
 
+//! A rig may say which bones each vertex may follow ([`BoneRestriction`]): a skin that comes
+//! with an artist's skin weights (glTF) says which joints move each vertex, and a bone must not
+//! take skin its joint does not move at all merely because it is nearest (the skin under a
+//! horse's tail is nearer to the tail's bones than to anything else, but moves with the rump).
+//! Stuffing and muscles, the soft tissue under the skin, stay open to every vertex; where a
+//! vertex may use no component at all, it uses any.
+//!
 //! Anchoring is the only step that is O(vertices x components). Each component has a world box
 //! at rest; a vertex evaluates the component with the nearest box first and then only those
 //! whose box is no farther than the best distance found, nearest box first. Vertices run in
@@ -61,6 +69,40 @@ pub const MAX_AMPLIFICATION: f32 = 32.0;
 pub fn amplification(stu: [f32; 3]) -> f32 {
     let [s, t, u] = stu;
     s.abs().max(1.0) * t.abs().max(1.0) * ((1.0 - u).abs() + u.abs())
+}
+
+/// Per skin vertex, the segments whose bones may hold it (stuffing and muscles may hold any
+/// vertex), as CSR: `offsets[v]..offsets[v + 1]` into `segments`. An empty list allows every
+/// bone.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BoneRestriction {
+    pub offsets: Vec<u32>,
+    pub segments: Vec<u32>,
+}
+
+impl BoneRestriction {
+    /// From one list of segments per vertex.
+    pub fn from_lists(lists: &[Vec<u32>]) -> BoneRestriction {
+        let mut r = BoneRestriction {
+            offsets: Vec::with_capacity(lists.len() + 1),
+            segments: Vec::new(),
+        };
+        r.offsets.push(0);
+        for l in lists {
+            r.segments.extend_from_slice(l);
+            r.offsets.push(r.segments.len() as u32);
+        }
+        r
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// The segments whose bones may hold vertex `v` (empty: every bone).
+    pub fn of(&self, v: usize) -> &[u32] {
+        &self.segments[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    }
 }
 
 /// The anchors of a skin and what anchoring found.
@@ -125,7 +167,8 @@ pub struct Reanchored {
     pub muscle: usize,
     pub amplification: f32,
     /// The rigid component that holds the vertex instead: the nearest of those on the muscle's
-    /// origin and insertion segments.
+    /// origin and insertion segments that may hold it (any rigid one that may, when none of
+    /// those may).
     pub component: usize,
 }
 
@@ -174,10 +217,21 @@ pub fn try_build_model(
     skin: Skin,
     params: SkinParams,
 ) -> Result<(Model, AnchorReport)> {
+    try_build_model_restricted(body, skin, params, None)
+}
+
+/// [`try_build_model`] with the bones each vertex may follow ([`BoneRestriction`], in the
+/// skin's welded vertex order).
+pub fn try_build_model_restricted(
+    body: Body,
+    skin: Skin,
+    params: SkinParams,
+    bones: Option<&BoneRestriction>,
+) -> Result<(Model, AnchorReport)> {
     validate_body(&body)?;
     let packed = PackedMuscles::new(&body);
     let frames = rest_slice_frames(&body, &packed);
-    let anchoring = anchor_skin(&body, &packed, &frames, &skin.positions)?;
+    let anchoring = anchor_skin_restricted(&body, &packed, &frames, &skin.positions, bones)?;
     let model = Model::new(body, skin, params, packed, anchoring.anchors);
     Ok((model, anchoring.report))
 }
@@ -253,7 +307,27 @@ pub fn anchor_skin(
     rest_frames: &[SliceFrame],
     positions: &[Vec3],
 ) -> Result<Anchoring> {
+    anchor_skin_restricted(body, packed, rest_frames, positions, None)
+}
+
+/// [`anchor_skin`] with the bones each vertex may follow ([`BoneRestriction`]).
+pub fn anchor_skin_restricted(
+    body: &Body,
+    packed: &PackedMuscles,
+    rest_frames: &[SliceFrame],
+    positions: &[Vec3],
+    bones: Option<&BoneRestriction>,
+) -> Result<Anchoring> {
     validate_body(body)?;
+    if let Some(r) = bones {
+        if r.vertex_count() != positions.len() {
+            return Err(Error::Runtime(format!(
+                "anchoring: a bone restriction for {} vertices on a skin of {}",
+                r.vertex_count(),
+                positions.len()
+            )));
+        }
+    }
     if packed.muscles.len() != body.muscles.len() || rest_frames.len() != packed.slices.len() {
         return Err(Error::Runtime(format!(
             "anchoring: {} packed muscles and {} rest slice frames for a body of {} muscles and {} slices",
@@ -279,10 +353,14 @@ pub fn anchor_skin(
 
     let results: Vec<VertexResult> = positions
         .par_iter()
+        .enumerate()
         .with_min_len(512)
         .map_init(
             || Vec::with_capacity(components.len()),
-            |scratch, &x| components.anchor_vertex(x, scratch),
+            |scratch, (v, &x)| {
+                let allowed = bones.map_or(&[][..], |r| r.of(v));
+                components.anchor_vertex(x, allowed, scratch)
+            },
         )
         .collect();
 
@@ -386,6 +464,8 @@ struct Components {
     rigid_count: usize,
     /// Per muscle, the rigid components on its origin's and insertion's segments.
     muscle_rigids: Vec<Vec<usize>>,
+    /// Per component, its segment when it is a bone (what a [`BoneRestriction`] names).
+    bone_segment: Vec<Option<u32>>,
     lo: Vec<Vec3>,
     hi: Vec<Vec3>,
     /// Per rigid component: world -> its parameters, the inverse of exactly the f32 map that
@@ -505,9 +585,13 @@ impl Components {
                     .collect()
             })
             .collect();
+        let bone_segment = (0..body.component_count())
+            .map(|c| (c < body.bone_count).then(|| body.rigids[c].segment as u32))
+            .collect();
         Ok(Components {
             rigid_count: body.rigids.len(),
             muscle_rigids,
+            bone_segment,
             shapes,
             lo,
             hi,
@@ -541,22 +625,23 @@ impl Components {
         }
     }
 
-    /// The nearest component to `x` (ties to the lower index), its distance and nearest point.
-    /// `scratch` is reused between vertices.
-    fn nearest(&self, x: Vec3, scratch: &mut Vec<(f32, u32)>) -> (usize, f32, DVec3) {
-        self.nearest_below(x, self.len(), scratch)
-    }
-
-    /// [`Self::nearest`] among components `0..limit` (at least one).
-    fn nearest_below(
+    /// The nearest component to `x` (ties to the lower index), its distance and nearest point,
+    /// among the components `allowed` may use (see [`Self::may_hold`]), or among all when it
+    /// may use none. `scratch` is reused between vertices.
+    fn nearest(
         &self,
         x: Vec3,
-        limit: usize,
+        allowed: &[u32],
         scratch: &mut Vec<(f32, u32)>,
     ) -> (usize, f32, DVec3) {
+        let allowed = if (0..self.len()).any(|c| self.may_hold(c, allowed)) {
+            allowed
+        } else {
+            &[]
+        };
         scratch.clear();
         let mut first = (f32::INFINITY, 0u32);
-        for c in 0..limit {
+        for c in (0..self.len()).filter(|&c| self.may_hold(c, allowed)) {
             let lb2 = box_distance_squared(x, self.lo[c], self.hi[c]) * BOX_SLACK;
             scratch.push((lb2, c as u32));
             if lb2 < first.0 {
@@ -583,6 +668,15 @@ impl Components {
             }
         }
         (best_c, best_d, best_p)
+    }
+
+    /// Whether component `c` may hold a vertex whose bones are restricted to the segments
+    /// `allowed` (empty: any bone). Stuffing and muscles may hold any vertex.
+    fn may_hold(&self, c: usize, allowed: &[u32]) -> bool {
+        match self.bone_segment[c] {
+            Some(s) => allowed.is_empty() || allowed.contains(&s),
+            None => true,
+        }
     }
 
     /// The nearest to `x` of `candidates` (at least one; ties to the earlier).
@@ -625,14 +719,34 @@ impl Components {
         )
     }
 
-    fn anchor_vertex(&self, x: Vec3, scratch: &mut Vec<(f32, u32)>) -> VertexResult {
-        let (c, distance, nearest) = self.nearest(x, scratch);
+    fn anchor_vertex(
+        &self,
+        x: Vec3,
+        allowed: &[u32],
+        scratch: &mut Vec<(f32, u32)>,
+    ) -> VertexResult {
+        let (c, distance, nearest) = self.nearest(x, allowed, scratch);
         let xd = x.as_dvec3();
         let fallback = |p: DVec3| self.rigid_parameters(self.origin_bone(c), p);
         let (anchor, failure, reanchored) = match self.parameters(c, xd) {
             Ok(a) if a.is_muscle() && amplification(a.q) > MAX_AMPLIFICATION => {
-                // A muscle hangs between bones, so its segments always hold a rigid component.
-                let r = self.nearest_of(x, &self.muscle_rigids[c - self.rigid_count]);
+                // The muscle's own rigid components that may hold the vertex; else any rigid
+                // one that may; else its own all the same (a muscle hangs between bones, so
+                // its segments always hold a rigid component).
+                let own = &self.muscle_rigids[c - self.rigid_count];
+                let may: Vec<usize> = own
+                    .iter()
+                    .copied()
+                    .filter(|&r| self.may_hold(r, allowed))
+                    .collect();
+                let may = if may.is_empty() {
+                    (0..self.rigid_count)
+                        .filter(|&r| self.may_hold(r, allowed))
+                        .collect()
+                } else {
+                    may
+                };
+                let r = self.nearest_of(x, if may.is_empty() { own } else { &may });
                 (
                     self.rigid_parameters(r, xd),
                     None,
@@ -755,7 +869,7 @@ mod tests {
         let mut pruned_work = 0usize;
         for _ in 0..4000 {
             let x = rng.in_unit_ball() * 1.5 + Vec3::new(0.0, -0.8, 0.0);
-            let (c, d, _) = comps.nearest(x, &mut scratch);
+            let (c, d, _) = comps.nearest(x, &[], &mut scratch);
             let mut best = (usize::MAX, f32::INFINITY);
             for k in 0..comps.len() {
                 let (dk, _) = comps.query(k, x, f32::INFINITY).unwrap();

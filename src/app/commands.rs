@@ -83,7 +83,7 @@ pub fn deform(
     let skin = rig.skin();
     warn_about_skin(rig_path, &skin);
     let range = parse_frames(frames, rig.animation.frame_count())?;
-    let (model, anchoring) = try_build_model(rig.body.clone(), skin, rig.params.clone())?;
+    let (model, anchoring) = rig.build_model()?;
     let job = Job {
         model: &model,
         animation: &rig.animation,
@@ -108,7 +108,7 @@ pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<Anc
     let started = std::time::Instant::now();
     let skin = rig.skin();
     warn_about_skin(rig_path, &skin);
-    let (_, r) = try_build_model(rig.body.clone(), skin, rig.params.clone())?;
+    let (_, r) = rig.build_model()?;
     println!(
         "{} skin vertices anchored in {:.3} s",
         r.vertices,

@@ -39,7 +39,7 @@ pub fn run(rig: Option<&Path>, report: Option<&Path>, force: bool) -> Result<()>
     match rig {
         Some(path) => {
             let rig = load_rig(path)?;
-            let (model, _) = try_build_model(rig.body.clone(), rig.skin(), rig.params.clone())?;
+            let (model, _) = rig.build_model()?;
             let n = rig.animation.frame_count();
             let step = n.div_ceil(8).max(1);
             let segments = model.body.skeleton.len();

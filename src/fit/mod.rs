@@ -67,6 +67,17 @@ pub const MARGIN_FRACTION: f32 = 1e-3;
 pub const LIMB_FRACTION: f32 = 0.15;
 /// A bone more aligned than this with the left-right axis is a sideways connector.
 const SIDEWAYS: f32 = 0.7;
+/// The anchor stiffness the fit writes (`skin_params.anchor_stiffness`). The fitted anatomy
+/// fills the skin closely (bellies inflated to most of the clearance), so its anchors are
+/// already near the skin, and holding the skin to them twice as hard as the springs' unit
+/// keeps the shape the anatomy preserves: on the horse's Gallop at the worst frame, volume
+/// -8.29 % at 1 and -7.90 % at 2 (LBS -8.24 %), self-intersecting pairs 7 and 3; at 3 and 4
+/// the seam at the throat stretches further (largest edge strain 1.5 and 1.7 against 1.3).
+pub const ANCHOR_STIFFNESS: f32 = 2.0;
+/// What the fit writes for `skin.bones_by_weights`: a bone holds only skin its joint moves at
+/// all. (Without it the skin under the horse's tail, weighted to the rump and hips only, went
+/// to the tail's bones, the nearest, and tore from the rump as the tail swung: strain 1.6.)
+pub const BONES_BY_WEIGHTS: f32 = 0.0;
 /// Joint limits written for every segment, degrees.
 pub const LIMIT_DEG: f32 = 180.0;
 
@@ -170,6 +181,7 @@ pub fn fit_gltf(path: &Path, clip: Option<&str>, out_rig: &Path) -> Result<FitRe
     rig.skin = SkinDef {
         obj: None,
         gltf: Some(reference.clone()),
+        bones_by_weights: Some(BONES_BY_WEIGHTS),
     };
     if let Some(clip) = clip {
         let fps = clip_fps(clip);
@@ -516,6 +528,7 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         // pairs at the worst frame from 52 to 38 at the same volume).
         skin_params: SkinParamsDef {
             edge_weights: crate::rig::schema::EdgeWeightsDef::Area,
+            anchor_stiffness: ANCHOR_STIFFNESS,
             ..SkinParamsDef::default()
         },
         animation: None,

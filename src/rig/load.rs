@@ -9,6 +9,7 @@ use glam::{Affine3A, Vec3};
 use super::schema::*;
 use super::validate::{validate, Locator, Resolved};
 use super::Rig;
+use crate::anchor::BoneRestriction;
 use crate::animation::{Animation, Interpolation, Key};
 use crate::body::{
     Body, Ellipsoid, MeshBone, Muscle, Rigid, RigidShape, Segment, Skeleton, TissueKind,
@@ -200,8 +201,14 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         },
     };
 
+    let bone_restriction = match (source.skin.bones_by_weights, &skin_gltf) {
+        (Some(fraction), Some((_, asset))) => Some(bones_by_weights(asset, &body, fraction)),
+        _ => None,
+    };
+
     Ok(Rig {
         params: SkinParams::from(&source.skin_params),
+        bone_restriction,
         body,
         skin_mesh,
         animation,
@@ -356,6 +363,63 @@ fn gltf_skin_mesh(asset: &GltfAsset) -> ObjMesh {
         });
     }
     mesh
+}
+
+/// `skin.bones_by_weights`: per welded glTF vertex (the skin mesh's order), the segments whose
+/// bones may hold it. A joint's weight counts for the nearest bone at or above it (a joint
+/// without a bone moves with that one); a segment qualifies with more than no weight and at
+/// least `fraction` of the vertex's total. Joints that are not segments of the rig are ignored.
+fn bones_by_weights(asset: &GltfAsset, body: &Body, fraction: f32) -> BoneRestriction {
+    let segments = &body.skeleton.segments;
+    let mut has_bone = vec![false; segments.len()];
+    for b in body.bones() {
+        has_bone[b.segment] = true;
+    }
+    let bone_at_or_above = |mut s: usize| -> Option<usize> {
+        loop {
+            if has_bone[s] {
+                return Some(s);
+            }
+            s = segments[s].parent?;
+        }
+    };
+    let bone_of_skin_joint: Vec<Option<usize>> = asset
+        .skin_joints
+        .iter()
+        .map(|&j| {
+            let name = &asset.joints[j].name;
+            segments
+                .iter()
+                .position(|s| &s.name == name)
+                .and_then(bone_at_or_above)
+        })
+        .collect();
+    let lists: Vec<Vec<u32>> = (0..asset.positions.len())
+        .map(|v| {
+            let mut shares: Vec<(u32, f32)> = Vec::new();
+            let mut total = 0.0f32;
+            for (k, w) in asset.influences.of(v) {
+                if !(w > 0.0) {
+                    continue;
+                }
+                total += w;
+                if let Some(s) = bone_of_skin_joint.get(k as usize).copied().flatten() {
+                    match shares.iter_mut().find(|e| e.0 == s as u32) {
+                        Some(e) => e.1 += w,
+                        None => shares.push((s as u32, w)),
+                    }
+                }
+            }
+            let mut l: Vec<u32> = shares
+                .into_iter()
+                .filter(|&(_, w)| w > 0.0 && w >= fraction * total)
+                .map(|(s, _)| s)
+                .collect();
+            l.sort_unstable();
+            l
+        })
+        .collect();
+    BoneRestriction::from_lists(&lists)
 }
 
 /// Most frames a glTF clip is sampled into (an hour at 24 fps is 86,400): past any real clip,

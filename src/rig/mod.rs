@@ -20,10 +20,12 @@ pub use load::{build_rig, load_rig, parse_rig};
 pub use schema::RigFile;
 pub use validate::MAX_MUSCLE_DIVISIONS;
 
+use crate::anchor::{try_build_model_restricted, AnchorReport, BoneRestriction};
 use crate::animation::Animation;
 use crate::body::Body;
 use crate::error::{Error, Result};
 use crate::io::obj::ObjMesh;
+use crate::model::Model;
 use crate::model::SkinParams;
 use crate::skin::Skin;
 
@@ -42,12 +44,34 @@ pub struct Rig {
     pub source: RigFile,
     /// Where the rig was loaded from.
     pub path: PathBuf,
+    /// Per skin vertex (the file's order), the segments whose bones may hold it, from
+    /// `skin.bones_by_weights`; `None`: every bone may.
+    pub bone_restriction: Option<BoneRestriction>,
 }
 
 impl Rig {
     /// The skin's spring network (welded seams, 1-ring, rest lengths).
     pub fn skin(&self) -> Skin {
         Skin::new(&self.skin_mesh.positions, &self.skin_mesh.triangles)
+    }
+
+    /// Anchors the rig's skin to its body, honouring `skin.bones_by_weights`, and builds the
+    /// model.
+    pub fn build_model(&self) -> Result<(Model, AnchorReport)> {
+        let skin = self.skin();
+        let bones = self.bone_restriction.as_ref().map(|r| {
+            // A welded vertex may use the bones of any of its file vertices.
+            let mut lists = vec![Vec::new(); skin.vertex_count()];
+            for (file_vertex, &v) in skin.source_to_vertex.iter().enumerate() {
+                lists[v as usize].extend_from_slice(r.of(file_vertex));
+            }
+            for l in &mut lists {
+                l.sort_unstable();
+                l.dedup();
+            }
+            BoneRestriction::from_lists(&lists)
+        });
+        try_build_model_restricted(self.body.clone(), skin, self.params.clone(), bones.as_ref())
     }
 }
 

@@ -43,6 +43,13 @@ pub struct SkinDef {
     pub obj: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gltf: Option<String>,
+    /// Extension, `gltf` skins only (SPEC §6 welcomes per-vertex pinning): a bone holds a
+    /// vertex only when its joint carries at least this fraction of the vertex's skin weight
+    /// (more than none at `0`), counting with it the joints that have no bone of their own and
+    /// move with it. Stuffing and muscles stay open to every vertex. Absent: the nearest
+    /// component, whatever it is (SPEC §4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bones_by_weights: Option<f32>,
 }
 
 /// A node of the hierarchy and its joint.

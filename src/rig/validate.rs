@@ -72,10 +72,25 @@ pub(crate) fn validate(rig: &RigFile, at: &Locator) -> Result<Resolved> {
 
 fn check_skin(skin: &SkinDef, at: &Locator) -> Result<()> {
     match (&skin.obj, &skin.gltf) {
-        (Some(p), None) => non_empty_path(p, "skin.obj", at),
-        (None, Some(p)) => non_empty_path(p, "skin.gltf", at),
-        _ => Err(at.err("skin", "give exactly one of \"obj\" and \"gltf\"")),
+        (Some(p), None) => non_empty_path(p, "skin.obj", at)?,
+        (None, Some(p)) => non_empty_path(p, "skin.gltf", at)?,
+        _ => return Err(at.err("skin", "give exactly one of \"obj\" and \"gltf\"")),
     }
+    if let Some(w) = skin.bones_by_weights {
+        if skin.gltf.is_none() {
+            return Err(at.err(
+                "skin.bones_by_weights",
+                "needs a \"gltf\" skin: the weights are its skinning weights",
+            ));
+        }
+        if !(0.0..1.0).contains(&w) {
+            return Err(at.err(
+                "skin.bones_by_weights",
+                format!("{w} is not in [0, 1): a fraction of each vertex's skin weight"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn non_empty_path(p: &str, item: impl Display, at: &Locator) -> Result<()> {
