@@ -139,7 +139,13 @@ pub fn fit_and_compare(
     frames: usize,
     backend: BackendChoice,
 ) -> Result<Vec<CompareRow>> {
-    let dir = std::env::temp_dir().join(format!("sinew-compare-{}-{clip}", std::process::id()));
+    // One directory per call: callers may compare in parallel (tests do).
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!(
+        "sinew-compare-{}-{call}-{clip}",
+        std::process::id()
+    ));
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let gltf = std::fs::canonicalize(gltf).map_err(|e| Error::io(gltf, e))?;
     let rig_path = dir.join("rig.json");

@@ -47,3 +47,29 @@ fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
         |f: &dyn Fn(&sinew::compare::CompareRow) -> f64| rows.iter().map(f).fold(0.0f64, f64::max);
     assert!(most(&|r| r.sinew.volume_change.abs()) < most(&|r| r.lbs.volume_change.abs()));
 }
+
+/// The same comparison at every frame of the clip at its own key rate (30 fps, 19 frames):
+/// LBS's worst frame there (t = 1/6 s) is worse than any of the 8 reference poses.
+#[test]
+fn sinew_beats_lbs_at_the_worst_frame_of_the_gallop_at_its_key_rate() {
+    let gltf =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
+    let rows = fit_and_compare(&gltf, "Gallop", 18, BackendChoice::Gpu)
+        .expect("a GPU adapter (lavapipe: see README) and the horse data");
+    let worst = rows
+        .iter()
+        .max_by(|a, b| (-a.lbs.volume_change).total_cmp(&-b.lbs.volume_change))
+        .unwrap();
+    println!(
+        "worst LBS frame {} (t = {:.3} s): volume sinew {:.2} % LBS {:.2} %, self-intersecting pairs sinew {} LBS {}",
+        worst.frame,
+        worst.time,
+        100.0 * worst.sinew.volume_change,
+        100.0 * worst.lbs.volume_change,
+        worst.sinew.self_intersections,
+        worst.lbs.self_intersections
+    );
+    assert!(worst.lbs.volume_change < -0.08);
+    assert!(worst.sinew.volume_change.abs() < worst.lbs.volume_change.abs());
+    assert!(worst.sinew.self_intersections <= worst.lbs.self_intersections);
+}
