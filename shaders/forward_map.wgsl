@@ -3,7 +3,8 @@
 //
 // A rigid anchor is one affine map (segment world * component local) of the component's
 // parameters; a muscle anchor is the tri-affine map of its section, evaluated with this
-// frame's corners: bilinear in (s, t) on slices k and k+1, then linear in u.
+// frame's corners: bilinear in (s, t) on slices k and k+1, then linear in u. A vertex that
+// blends across a seam is carried by two anchors: A = A1 + beta (A2 - A1).
 
 @group(0) @binding(0) var<storage, read> components: array<Affine>;
 @group(0) @binding(1) var<storage, read> frames: array<SliceFrame>;
@@ -11,6 +12,9 @@
 @group(0) @binding(3) var<storage, read_write> anchors: array<vec4<f32>>;
 // Per-vertex anchor stiffness multipliers (seams.rs); written into A.w for relax.
 @group(0) @binding(4) var<storage, read> anchor_weights: array<f32>;
+// The anchor each vertex blends toward across a seam, and its weight beta (0: none).
+@group(0) @binding(5) var<storage, read> blend_anchors: array<VertexAnchor>;
+@group(0) @binding(6) var<storage, read> blend_weights: array<f32>;
 
 // Bilinear blend of slice k's four corners at (s, t), in the CPU twin's order of operations:
 // M + s dS + t dT + (s t) dST around the corners' mean M. The same map as the corner weights
@@ -30,6 +34,18 @@ fn bilinear(k: u32, s: f32, t: f32) -> vec3<f32> {
     return (mean + ds * s) + (dt * t + dst * (s * t));
 }
 
+// One virtual anchor in world space: twin of cpu::forward_map::forward_map_vertex.
+fn anchor_point(anchor: VertexAnchor) -> vec3<f32> {
+    let q = anchor.q;
+    let index = anchor.code & ~ANCHOR_MUSCLE_BIT;
+    if (anchor.code & ANCHOR_MUSCLE_BIT) != 0u {
+        let b0 = bilinear(index, q.x, q.y);
+        let b1 = bilinear(index + 1u, q.x, q.y);
+        return b0 * (1.0 - q.z) + b1 * q.z;
+    }
+    return affine_point(components[index], q);
+}
+
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn main(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -40,16 +56,11 @@ fn main(
     if i >= arrayLength(&anchors) {
         return;
     }
-    let anchor = vertex_anchors[i];
-    let q = anchor.q;
-    let index = anchor.code & ~ANCHOR_MUSCLE_BIT;
-    var p: vec3<f32>;
-    if (anchor.code & ANCHOR_MUSCLE_BIT) != 0u {
-        let b0 = bilinear(index, q.x, q.y);
-        let b1 = bilinear(index + 1u, q.x, q.y);
-        p = b0 * (1.0 - q.z) + b1 * q.z;
-    } else {
-        p = affine_point(components[index], q);
+    var p = anchor_point(vertex_anchors[i]);
+    let beta = blend_weights[i];
+    if beta > 0.0 {
+        let p2 = anchor_point(blend_anchors[i]);
+        p = p + (p2 - p) * beta;
     }
     anchors[i] = vec4<f32>(p, anchor_weights[i]);
 }

@@ -167,6 +167,8 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
             &frames_cpu,
             &model.anchors,
             &model.anchor_weights,
+            &model.blend_anchors,
+            &model.blend_weights,
             &mut anchors_cpu,
         );
         engine.run_forward_map(input, Some(&frames_cpu))?;

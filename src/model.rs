@@ -28,6 +28,9 @@ pub struct SkinParams {
     /// down to `seam_stiffness` x `anchor_stiffness` at the seam (`seams`); 0 turns it off.
     pub seam_band: f32,
     pub seam_stiffness: f32,
+    /// Skin whose second-nearest component (one that moves differently) is less than this
+    /// much farther than its nearest follows a blend of both (`anchor`); 0 turns it off.
+    pub blend_band: f32,
 }
 
 impl Default for SkinParams {
@@ -43,6 +46,7 @@ impl Default for SkinParams {
             check_every: 8,
             seam_band: 0.0,
             seam_stiffness: 0.1,
+            blend_band: 0.0,
         }
     }
 }
@@ -154,6 +158,24 @@ impl FrameInput {
     }
 }
 
+/// Per welded vertex, a second virtual anchor and its blend weight (`anchor`'s blending across
+/// seams).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Blends {
+    pub anchors: Vec<VertexAnchor>,
+    pub weights: Vec<f32>,
+}
+
+impl Blends {
+    /// No blending: each vertex's blend anchor is its anchor, with weight 0.
+    pub fn none(anchors: &[VertexAnchor]) -> Blends {
+        Blends {
+            anchors: anchors.to_vec(),
+            weights: vec![0.0; anchors.len()],
+        }
+    }
+}
+
 /// A body, its skin and the skin's anchors, packed for deformation.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -165,6 +187,10 @@ pub struct Model {
     pub anchors: Vec<VertexAnchor>,
     /// Per welded vertex, its anchor-stiffness multiplier (1, or less near seams: `seams`).
     pub anchor_weights: Vec<f32>,
+    /// Per welded vertex, the virtual anchor it blends toward across a seam and the weight of
+    /// that one (0, the entry repeating `anchors`, where it does not blend: `anchor`).
+    pub blend_anchors: Vec<VertexAnchor>,
+    pub blend_weights: Vec<f32>,
     /// CSR springs: vertex i's are `springs[spring_offsets[i]..spring_offsets[i+1]]`.
     pub spring_offsets: Vec<u32>,
     pub springs: Vec<Spring>,
@@ -187,17 +213,38 @@ impl Model {
         packed: PackedMuscles,
         anchors: Vec<VertexAnchor>,
     ) -> Model {
+        let blends = Blends::none(&anchors);
+        Model::with_blends(body, skin, params, packed, anchors, blends)
+    }
+
+    /// [`Model::new`] with blend anchors (one per welded vertex, like `anchors`).
+    pub fn with_blends(
+        body: Body,
+        skin: Skin,
+        params: SkinParams,
+        packed: PackedMuscles,
+        anchors: Vec<VertexAnchor>,
+        blends: Blends,
+    ) -> Model {
         assert_eq!(
             anchors.len(),
             skin.vertex_count(),
             "one anchor per welded vertex"
         );
-        let (skin, anchors) = if skin.vertex_count() >= REORDER_MIN_VERTICES {
+        assert!(
+            blends.anchors.len() == anchors.len() && blends.weights.len() == anchors.len(),
+            "one blend anchor and weight per welded vertex"
+        );
+        let (skin, anchors, blends) = if skin.vertex_count() >= REORDER_MIN_VERTICES {
             let order = locality_order(&skin);
-            let anchors = order.iter().map(|&o| anchors[o as usize]).collect();
-            (permute_skin(&skin, &order), anchors)
+            let pick = |v: &[VertexAnchor]| order.iter().map(|&o| v[o as usize]).collect();
+            let blends = Blends {
+                anchors: pick(&blends.anchors),
+                weights: order.iter().map(|&o| blends.weights[o as usize]).collect(),
+            };
+            (permute_skin(&skin, &order), pick(&anchors), blends)
         } else {
-            (skin, anchors)
+            (skin, anchors, blends)
         };
         let weights = skin.edge_weights(params.edge_weights);
         let springs = skin
@@ -232,6 +279,8 @@ impl Model {
             relax_params,
             rest_positions,
             anchor_weights,
+            blend_anchors: blends.anchors,
+            blend_weights: blends.weights,
             body,
             skin,
             params,

@@ -871,7 +871,19 @@ fn skin_beside_a_needle_thin_muscle_end_goes_to_the_nearest_bone_the_muscle_span
 /// that may use nothing uses the nearest of everything.
 #[test]
 fn bones_hold_only_the_skin_they_are_allowed() {
-    use sinew::anchor::{anchor_skin_restricted, BoneRestriction};
+    use sinew::anchor::{anchor_skin_with, AnchorOptions, BoneRestriction};
+    let restricted = |body: &Body, packed, frames, points: &[Vec3], r| {
+        anchor_skin_with(
+            body,
+            packed,
+            frames,
+            points,
+            AnchorOptions {
+                bones: Some(r),
+                blend_band: 0.0,
+            },
+        )
+    };
     // Bones on segments a (at 0) and b (at x = 1), stuffing on a at x = 3; segment c has none.
     let segments = vec![
         segment("a", None, Vec3::ZERO, Quat::IDENTITY),
@@ -906,7 +918,7 @@ fn bones_hold_only_the_skin_they_are_allowed() {
         vec![0], // a's bone is allowed but farther than the stuffing: the stuffing
     ];
     let r = BoneRestriction::from_lists(&lists);
-    let a = anchor_skin_restricted(&body, &packed, &frames, &points, Some(&r)).unwrap();
+    let a = restricted(&body, &packed, &frames, &points, &r).unwrap();
     assert_eq!(a.component, [0, 1, 2, 2, 2]);
     for (i, d) in [0.2f32, 0.6, 2.6, 0.2, 0.2].iter().enumerate() {
         assert!(
@@ -922,14 +934,109 @@ fn bones_hold_only_the_skin_they_are_allowed() {
     let packed = PackedMuscles::new(&bones_only);
     let frames = rest_slice_frames(&bones_only, &packed);
     let r = BoneRestriction::from_lists(&[vec![2], vec![1]]);
-    let a =
-        anchor_skin_restricted(&bones_only, &packed, &frames, &[near_a, near_a], Some(&r)).unwrap();
+    let a = restricted(&bones_only, &packed, &frames, &[near_a, near_a], &r).unwrap();
     assert_eq!(a.component, [0, 1]);
     // A restriction for another skin is refused, not indexed out of bounds.
     let r = BoneRestriction::from_lists(&[vec![1]]);
-    let e = anchor_skin_restricted(&bones_only, &packed, &frames, &[near_a, near_a], Some(&r));
+    let e = restricted(&bones_only, &packed, &frames, &[near_a, near_a], &r);
     assert!(e
         .unwrap_err()
         .to_string()
         .contains("1 vertices on a skin of 2"));
+}
+
+/// Blending across seams: the weight is ½ (1 - (d2 - d1) / band), partners move differently,
+/// the rest pose gives the skin back, and the anchors no longer jump where the nearest
+/// component changes.
+#[test]
+fn blended_anchors_are_continuous_across_a_seam() {
+    use sinew::anchor::{anchor_skin_with, AnchorOptions};
+    use sinew::cpu::forward_map::blended_anchor;
+    // Spheres on segments a (at 0) and b (at x = 1, bending about z); stuffing on a beside
+    // bone a, which moves with it and so is never a partner of bone a.
+    let segments = vec![
+        segment("a", None, Vec3::ZERO, Quat::IDENTITY),
+        segment("b", Some(0), Vec3::X, Quat::IDENTITY),
+    ];
+    let sphere = |name: &str, kind, seg: usize, center: Vec3| {
+        ellipsoid(name, kind, seg, center, Quat::IDENTITY, Vec3::splat(0.1))
+    };
+    let body = Body {
+        skeleton: Skeleton { segments },
+        rigids: vec![
+            sphere("bone_a", TissueKind::Bone, 0, Vec3::ZERO),
+            sphere("bone_b", TissueKind::Bone, 1, Vec3::ZERO),
+            sphere("fat_a", TissueKind::Stuffing, 0, Vec3::new(-0.05, 0.3, 0.0)),
+        ],
+        bone_count: 2,
+        muscles: vec![],
+    };
+    let packed = PackedMuscles::new(&body);
+    let frames = rest_slice_frames(&body, &packed);
+    let band = 0.2;
+    let eps = 1e-4;
+    // On the seam's two sides, a little off it, farther off, and beyond the band.
+    let xs = [0.5 - eps, 0.5 + eps, 0.45, 0.3];
+    let points: Vec<Vec3> = xs.iter().map(|&x| Vec3::new(x, 0.0, 0.2)).collect();
+    let options = AnchorOptions {
+        bones: None,
+        blend_band: band,
+    };
+    let a = anchor_skin_with(&body, &packed, &frames, &points, options).unwrap();
+    let dist = |p: Vec3, c: Vec3| (p - c).length() - 0.1;
+    for (i, p) in points.iter().enumerate() {
+        let (da, db) = (dist(*p, Vec3::ZERO), dist(*p, Vec3::X));
+        let want = 0.5 * (1.0 - (da - db).abs() / band).clamp(0.0, 1.0);
+        assert!(
+            (a.blend_weights[i] - want).abs() < 1e-5,
+            "vertex {i}: weight {} want {want}",
+            a.blend_weights[i]
+        );
+        // The partner is the other bone, never the stuffing that moves with bone a.
+        if want > 0.0 {
+            let partner = a.blend_anchors[i].index();
+            assert_eq!(partner, 1 - a.component[i], "vertex {i}");
+        } else {
+            assert_eq!(a.blend_anchors[i], a.anchors[i]);
+        }
+    }
+    assert_eq!(a.component[..2], [0, 1]);
+    assert_eq!(
+        a.blend_weights[3], 0.0,
+        "0.4 farther than its nearest: beyond the band"
+    );
+
+    let at = |pose: &Pose, i: usize| {
+        let input = FrameInput::new(&body, pose);
+        Vec3::from(blended_anchor(
+            &input.component_world,
+            &frames,
+            &a.anchors[i],
+            &a.blend_anchors[i],
+            a.blend_weights[i],
+        ))
+    };
+    // At rest the blend gives every vertex back.
+    let rest = Pose::rest(2);
+    for (i, p) in points.iter().enumerate() {
+        assert!((at(&rest, i) - *p).length() < 1e-6, "vertex {i}");
+    }
+    // Bend b by 60°: the two sides of the seam stay together (the jump is of the order of
+    // their distance, 2e-4), where nearest-only anchors would be 0.2 apart.
+    let mut bent = Pose::rest(2);
+    bent.angles[1] = Vec3::new(0.0, 0.0, 60f32.to_radians());
+    let jump = (at(&bent, 0) - at(&bent, 1)).length();
+    let unblended = {
+        let input = FrameInput::new(&body, &bent);
+        let f = |i: usize| {
+            v3(forward_map_vertex(
+                &input.component_world,
+                &frames,
+                &a.anchors[i],
+            ))
+        };
+        (f(0) - f(1)).length()
+    };
+    assert!(jump < 1e-3, "blended jump {jump}");
+    assert!(unblended > 0.15, "unblended jump {unblended}");
 }

@@ -205,6 +205,38 @@ fn softened_seams_conform() {
 }
 
 #[test]
+fn blended_anchors_conform() {
+    // Anchors blended across seams (`anchor`): two maps per vertex in forward_map, on muscles
+    // and rigid components alike.
+    let params = SkinParams {
+        blend_band: 0.2,
+        ..SkinParams::default()
+    };
+    let model = random_model(33, 3000, params);
+    let blended: Vec<usize> = (0..model.vertex_count())
+        .filter(|&i| model.blend_weights[i] > 0.0)
+        .collect();
+    assert!(
+        blended.len() > model.vertex_count() / 20,
+        "the band must blend some vertices: {}",
+        blended.len()
+    );
+    assert!(model
+        .blend_weights
+        .iter()
+        .all(|&w| (0.0..=0.5).contains(&w)));
+    assert!(
+        blended.iter().any(|&i| model.blend_anchors[i].is_muscle())
+            && blended.iter().any(|&i| !model.blend_anchors[i].is_muscle()),
+        "blend partners of both kinds"
+    );
+    assert_case(
+        "blends",
+        run_case(ctx(), &model, &poses(&model, 33, 2)).unwrap(),
+    );
+}
+
+#[test]
 fn area_weights_compression_and_prestretch() {
     // The other branches of the spring law: area weights, prestretch, stiff anchors.
     let params = SkinParams {
@@ -752,6 +784,8 @@ fn zero_iterations_return_the_anchors() {
         &frames,
         &model.anchors,
         &model.anchor_weights,
+        &model.blend_anchors,
+        &model.blend_weights,
         &mut want,
     );
     assert!(

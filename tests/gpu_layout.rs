@@ -260,8 +260,8 @@ fn bindings_match_the_pipeline_table() {
             decl.name
         );
     }
-    // slice_frames 4, forward_map 5, relax 5, residual 2, control 1, finalize 2, normals 5.
-    assert_eq!(arrays, 24, "bound arrays whose stride was checked");
+    // slice_frames 4, forward_map 7, relax 5, residual 2, control 1, finalize 2, normals 5.
+    assert_eq!(arrays, 26, "bound arrays whose stride was checked");
 }
 
 /// The workgroup size is one Rust constant, handed to every per-element shader as the

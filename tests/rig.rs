@@ -729,6 +729,21 @@ rejects!(
     |v| v["skin_params"]["tolerance"] = json!(-1e-5),
     "rig.json: skin_params.tolerance: -0.00001"
 );
+rejects!(
+    negative_seam_band,
+    |v| v["skin_params"]["seam_band"] = json!(-0.1),
+    "rig.json: skin_params.seam_band: -0.1; it must be 0 (off) or a positive length in skin units"
+);
+rejects!(
+    negative_blend_band,
+    |v| v["skin_params"]["blend_band"] = json!(-0.2),
+    "rig.json: skin_params.blend_band: -0.2; it must be 0 (off) or a positive length in skin units"
+);
+rejects!(
+    huge_blend_band,
+    |v| v["skin_params"]["blend_band"] = json!(1e39),
+    "rig.json: skin_params.blend_band: "
+);
 
 // Animation.
 rejects!(

@@ -31,6 +31,15 @@
 //! Stuffing and muscles, the soft tissue under the skin, stay open to every vertex; where a
 //! vertex may use no component at all, it uses any.
 //!
+//! **Blending across seams** (an extension, `skin_params.blend_band`, off at 0): where two
+//! components that move differently meet, nearest-component anchoring puts neighbouring skin
+//! vertices on different maps, and the skin shears along the line where the nearest changes
+//! (a crease or a tear as the joint bends). With a band `b`, a vertex whose second-nearest such
+//! component is at `d2 < d1 + b` also gets a virtual anchor on it and a blend weight
+//! `β = ½ (1 - (d2 - d1) / b)`; the forward map gives `A = A1 + β (A2 - A1)`. On the line
+//! where the two are equally near both sides blend half and half of the same two maps, so the
+//! anchors no longer jump there. At rest both maps give the vertex back, so the blend does too.
+//!
 //! Anchoring is the only step that is O(vertices x components). Each component has a world box
 //! at rest; a vertex evaluates the component with the nearest box first and then only those
 //! whose box is no farther than the best distance found, nearest box first. Vertices run in
@@ -48,7 +57,7 @@ use serde::{Serialize, Serializer};
 use crate::body::{Body, ComponentKind, Pose, RigidShape};
 use crate::error::{Error, Result};
 use crate::layout::{SliceFrame, VertexAnchor};
-use crate::model::{FrameInput, Model, PackedMuscles, SkinParams};
+use crate::model::{Blends, FrameInput, Model, PackedMuscles, SkinParams};
 use crate::skin::Skin;
 
 use bvh::{box_distance_squared, TriangleBvh};
@@ -115,6 +124,10 @@ pub struct Anchoring {
     /// gives the anchor points at any pose, for display). For an ellipsoid that contains the
     /// vertex the nearest point of the solid is the vertex itself.
     pub surface: Vec<VertexAnchor>,
+    /// Per vertex, the virtual anchor on its blend partner and the weight of that one (0: no
+    /// partner, and the entry repeats `anchors`). See the module docs.
+    pub blend_anchors: Vec<VertexAnchor>,
+    pub blend_weights: Vec<f32>,
     /// Per vertex, its nearest component and the distance to it.
     pub component: Vec<u32>,
     pub distance: Vec<f32>,
@@ -231,8 +244,16 @@ pub fn try_build_model_restricted(
     validate_body(&body)?;
     let packed = PackedMuscles::new(&body);
     let frames = rest_slice_frames(&body, &packed);
-    let anchoring = anchor_skin_restricted(&body, &packed, &frames, &skin.positions, bones)?;
-    let model = Model::new(body, skin, params, packed, anchoring.anchors);
+    let options = AnchorOptions {
+        bones,
+        blend_band: params.blend_band,
+    };
+    let anchoring = anchor_skin_with(&body, &packed, &frames, &skin.positions, options)?;
+    let blends = Blends {
+        anchors: anchoring.blend_anchors,
+        weights: anchoring.blend_weights,
+    };
+    let model = Model::with_blends(body, skin, params, packed, anchoring.anchors, blends);
     Ok((model, anchoring.report))
 }
 
@@ -307,18 +328,40 @@ pub fn anchor_skin(
     rest_frames: &[SliceFrame],
     positions: &[Vec3],
 ) -> Result<Anchoring> {
-    anchor_skin_restricted(body, packed, rest_frames, positions, None)
+    anchor_skin_with(
+        body,
+        packed,
+        rest_frames,
+        positions,
+        AnchorOptions::default(),
+    )
 }
 
-/// [`anchor_skin`] with the bones each vertex may follow ([`BoneRestriction`]).
-pub fn anchor_skin_restricted(
+/// What [`anchor_skin_with`] may do beyond SPEC §4.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct AnchorOptions<'a> {
+    /// The bones each vertex may follow ([`BoneRestriction`]); `None`: any.
+    pub bones: Option<&'a BoneRestriction>,
+    /// Blending across seams (module docs); 0: off.
+    pub blend_band: f32,
+}
+
+/// [`anchor_skin`] with [`AnchorOptions`].
+pub fn anchor_skin_with(
     body: &Body,
     packed: &PackedMuscles,
     rest_frames: &[SliceFrame],
     positions: &[Vec3],
-    bones: Option<&BoneRestriction>,
+    options: AnchorOptions,
 ) -> Result<Anchoring> {
+    let bones = options.bones;
     validate_body(body)?;
+    if !(options.blend_band.is_finite() && options.blend_band >= 0.0) {
+        return Err(Error::Runtime(format!(
+            "anchoring: blend band {} is not 0 or a positive length",
+            options.blend_band
+        )));
+    }
     if let Some(r) = bones {
         if r.vertex_count() != positions.len() {
             return Err(Error::Runtime(format!(
@@ -359,7 +402,7 @@ pub fn anchor_skin_restricted(
             || Vec::with_capacity(components.len()),
             |scratch, (v, &x)| {
                 let allowed = bones.map_or(&[][..], |r| r.of(v));
-                components.anchor_vertex(x, allowed, scratch)
+                components.anchor_vertex(x, allowed, options.blend_band, scratch)
             },
         )
         .collect();
@@ -419,6 +462,14 @@ pub fn anchor_skin_restricted(
 
     Ok(Anchoring {
         anchors: results.iter().map(|r| r.anchor).collect(),
+        blend_anchors: results
+            .iter()
+            .map(|r| r.blend.map_or(r.anchor, |b| b.0))
+            .collect(),
+        blend_weights: results
+            .iter()
+            .map(|r| r.blend.map_or(0.0, |b| b.1))
+            .collect(),
         surface: results.iter().map(|r| r.surface).collect(),
         component: results.iter().map(|r| r.component).collect(),
         distance: results.iter().map(|r| r.distance).collect(),
@@ -443,6 +494,8 @@ struct VertexResult {
     failure: Option<f32>,
     /// The amplification of a rejected muscle anchor, and the rigid component used instead.
     reanchored: Option<(f32, u32)>,
+    /// The blend partner's virtual anchor and its weight.
+    blend: Option<(VertexAnchor, f32)>,
 }
 
 /// One component's geometry at rest, in world space.
@@ -466,6 +519,8 @@ struct Components {
     muscle_rigids: Vec<Vec<usize>>,
     /// Per component, its segment when it is a bone (what a [`BoneRestriction`] names).
     bone_segment: Vec<Option<u32>>,
+    /// Per rigid component, its segment.
+    rigid_segment: Vec<usize>,
     lo: Vec<Vec3>,
     hi: Vec<Vec3>,
     /// Per rigid component: world -> its parameters, the inverse of exactly the f32 map that
@@ -592,6 +647,7 @@ impl Components {
             rigid_count: body.rigids.len(),
             muscle_rigids,
             bone_segment,
+            rigid_segment: body.rigids.iter().map(|r| r.segment).collect(),
             shapes,
             lo,
             hi,
@@ -719,10 +775,63 @@ impl Components {
         )
     }
 
+    /// Whether components `a` and `b` carry skin the same way: rigid ones on one segment.
+    fn move_together(&self, a: usize, b: usize) -> bool {
+        a == b
+            || (a < self.rigid_count
+                && b < self.rigid_count
+                && self.rigid_segment[a] == self.rigid_segment[b])
+    }
+
+    /// The blend partner of a vertex at `x` whose nearest component is `c` at `d1` (module
+    /// docs): the nearest component that moves differently from `c`, may hold the vertex, and
+    /// is nearer than `d1 + band`, with a well-conditioned anchor; and its weight.
+    fn blend_partner(
+        &self,
+        x: Vec3,
+        c: usize,
+        d1: f32,
+        allowed: &[u32],
+        band: f32,
+    ) -> Option<(VertexAnchor, f32)> {
+        if !(band > 0.0) {
+            return None;
+        }
+        let bound = d1 + band;
+        let mut best: Option<(f32, usize)> = None;
+        for c2 in 0..self.len() {
+            if self.move_together(c, c2) || !self.may_hold(c2, allowed) {
+                continue;
+            }
+            let limit = best.map_or(bound, |b| b.0);
+            let lb2 = box_distance_squared(x, self.lo[c2], self.hi[c2]) * BOX_SLACK;
+            if lb2 > limit * limit {
+                continue;
+            }
+            // Within the bound, and (ties to the lower index) nearer than the best so far.
+            if let Some((d, _)) = self.query(c2, x, limit) {
+                if best.is_none_or(|b| d < b.0) {
+                    best = Some((d, c2));
+                }
+            }
+        }
+        let (d2, c2) = best?;
+        let weight = 0.5 * (1.0 - (d2 - d1).max(0.0) / band).clamp(0.0, 1.0);
+        if !(weight > 0.0) {
+            return None;
+        }
+        match self.parameters(c2, x.as_dvec3()) {
+            Ok(a) if a.is_muscle() && amplification(a.q) > MAX_AMPLIFICATION => None,
+            Ok(a) => Some((a, weight)),
+            Err(_) => None,
+        }
+    }
+
     fn anchor_vertex(
         &self,
         x: Vec3,
         allowed: &[u32],
+        blend_band: f32,
         scratch: &mut Vec<(f32, u32)>,
     ) -> VertexResult {
         let (c, distance, nearest) = self.nearest(x, allowed, scratch);
@@ -759,7 +868,14 @@ impl Components {
         let surface = self
             .parameters(c, nearest)
             .unwrap_or_else(|_| fallback(nearest));
+        // Only a vertex that kept its nearest component's anchor blends.
+        let blend = if reanchored.is_none() && failure.is_none() {
+            self.blend_partner(x, c, distance, allowed, blend_band)
+        } else {
+            None
+        };
         VertexResult {
+            blend,
             anchor,
             surface,
             component: c as u32,

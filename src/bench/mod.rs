@@ -683,6 +683,8 @@ fn cpu_anchors(model: &Model, input: &FrameInput) -> Vec<[f32; 4]> {
         &frames,
         &model.anchors,
         &model.anchor_weights,
+        &model.blend_anchors,
+        &model.blend_weights,
         &mut anchors,
     );
     anchors

@@ -1,6 +1,7 @@
 //! CPU twin of `shaders/forward_map.wgsl`: each skin vertex's virtual anchor in world space
 //! (SPEC §5.3). Rigid anchors are one affine map of the component's parameters; muscle anchors
-//! are the tri-affine map of their section with this frame's corners.
+//! are the tri-affine map of their section with this frame's corners. A vertex that blends
+//! across a seam (`anchor`) is carried by two anchors: `A = A1 + β (A2 - A1)`.
 
 use rayon::prelude::*;
 
@@ -48,19 +49,46 @@ pub fn forward_map_vertex(
     [p[0], p[1], p[2], 1.0]
 }
 
+/// One vertex's anchor, blended toward its second anchor `b` with weight `beta` (exactly the
+/// first when `beta` is 0), in the shader's order of operations.
+#[inline]
+pub fn blended_anchor(
+    components: &[Affine34],
+    frames: &[SliceFrame],
+    a: &VertexAnchor,
+    b: &VertexAnchor,
+    beta: f32,
+) -> [f32; 3] {
+    let p = xyz(forward_map_vertex(components, frames, a));
+    if beta > 0.0 {
+        let p2 = xyz(forward_map_vertex(components, frames, b));
+        add(p, scale(sub(p2, p), beta))
+    } else {
+        p
+    }
+}
+
 /// All vertices; parallel, and each output depends only on its own inputs.
 pub fn forward_map(
     components: &[Affine34],
     frames: &[SliceFrame],
     anchors: &[VertexAnchor],
     anchor_weights: &[f32],
+    blend_anchors: &[VertexAnchor],
+    blend_weights: &[f32],
     out: &mut [[f32; 4]],
 ) {
     out.par_iter_mut()
-        .zip(anchors.par_iter().zip(anchor_weights.par_iter()))
+        .enumerate()
         .with_min_len(4096)
-        .for_each(|(o, (a, &w))| {
-            let p = forward_map_vertex(components, frames, a);
-            *o = [p[0], p[1], p[2], w];
+        .for_each(|(i, o)| {
+            let p = blended_anchor(
+                components,
+                frames,
+                &anchors[i],
+                &blend_anchors[i],
+                blend_weights[i],
+            );
+            *o = [p[0], p[1], p[2], anchor_weights[i]];
         });
 }

@@ -41,6 +41,8 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
         &frames,
         &model.anchors,
         &model.anchor_weights,
+        &model.blend_anchors,
+        &model.blend_weights,
         &mut anchors,
     );
 

@@ -92,6 +92,10 @@ pub fn params() -> SkinParams {
         // springs spread the shear of a bending joint instead of creasing (see `seams`).
         seam_band: 0.12,
         seam_stiffness: 0.05,
+        // And blend the anchors across the seams (`anchor`), so that they do not jump there:
+        // the creases behind the shoulders and at the elbows and stifles go. Wider bands start
+        // to pull leg skin toward the trunk's lumps.
+        blend_band: 0.05,
         ..SkinParams::default()
     }
 }

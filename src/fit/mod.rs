@@ -74,6 +74,12 @@ const SIDEWAYS: f32 = 0.7;
 /// -8.29 % at 1 and -7.90 % at 2 (LBS -8.24 %), self-intersecting pairs 7 and 3; at 3 and 4
 /// the seam at the throat stretches further (largest edge strain 1.5 and 1.7 against 1.3).
 pub const ANCHOR_STIFFNESS: f32 = 2.0;
+/// The fit's `skin_params.blend_band`, as a fraction of the skin's extent: anchors blend
+/// across the seams between components (`anchor`). On the horse's Gallop (extent 7.6) it takes
+/// the largest edge strain from 0.92-1.31 to 0.56-0.75 and self-intersecting pairs over the 8
+/// frames from 33 to 20, at the same volume; at twice the band the worst frame loses as much
+/// volume as LBS.
+pub const BLEND_BAND_FRACTION: f32 = 0.025;
 /// What the fit writes for `skin.bones_by_weights`: a bone holds only skin its joint moves at
 /// all. (Without it the skin under the horse's tail, weighted to the rump and hips only, went
 /// to the tail's bones, the nearest, and tore from the rump as the tail swung: strain 1.6.)
@@ -529,6 +535,7 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         skin_params: SkinParamsDef {
             edge_weights: crate::rig::schema::EdgeWeightsDef::Area,
             anchor_stiffness: ANCHOR_STIFFNESS,
+            blend_band: BLEND_BAND_FRACTION * extent,
             ..SkinParamsDef::default()
         },
         animation: None,

@@ -294,6 +294,16 @@ impl Engine {
             bytemuck::cast_slice(&Model::padded(&model.anchor_weights, 1.0f32)),
             storage_in,
         );
+        let blend_anchors = init(
+            "blend anchors",
+            bytemuck::cast_slice(&model.blend_anchors),
+            storage_in,
+        );
+        let blend_weights = init(
+            "blend weights",
+            bytemuck::cast_slice(&Model::padded(&model.blend_weights, 0.0f32)),
+            storage_in,
+        );
         let anchors = empty("anchors", 16 * v, U::STORAGE | U::COPY_SRC | U::COPY_DST);
         let positions = empty(
             "positions",
@@ -361,6 +371,8 @@ impl Engine {
                 &vertex_anchors,
                 &anchors,
                 &anchor_weights,
+                &blend_anchors,
+                &blend_weights,
             ],
         );
         let side = |s: Side| match s {
@@ -981,6 +993,8 @@ impl BufferPlan {
             (format!("virtual anchors ({v} vertices x 16 bytes)"), v * std::mem::size_of::<VertexAnchor>() as u64, per_vertex_advice(16)),
             (format!("spring offsets ({} entries)", v + 1), 4 * (v + 1), per_vertex_advice(4)),
             (format!("anchor weights ({v} vertices x 4 bytes)"), 4 * v.max(1), per_vertex_advice(4)),
+            (format!("blend anchors ({v} vertices x 16 bytes)"), v * std::mem::size_of::<VertexAnchor>() as u64, per_vertex_advice(16)),
+            (format!("blend weights ({v} vertices x 4 bytes)"), 4 * v.max(1), per_vertex_advice(4)),
             (
                 format!("springs ({} directed edges x 12 bytes)", model.springs.len()),
                 12 * model.springs.len().max(1) as u64,

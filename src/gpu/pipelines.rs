@@ -59,10 +59,11 @@ pub enum PipelineId {
 pub const PIPELINES: [PipelineDecl; 7] = [
     // segments, muscles, slices -> frames
     pipeline!(slice_frames, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
-    // components, frames, vertex anchors -> anchors A
+    // components, frames, vertex anchors -> anchors A; anchor weights, blend anchors, blend
+    // weights
     pipeline!(
         forward_map,
-        [ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadOnly]
+        [ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadOnly, ReadOnly, ReadOnly]
     ),
     // params, anchors A, spring offsets, springs, x -> x_out
     pipeline!(

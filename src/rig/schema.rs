@@ -212,6 +212,9 @@ pub struct SkinParamsDef {
     /// components (`seams`), down to `seam_stiffness` times `anchor_stiffness` at the seam.
     pub seam_band: f32,
     pub seam_stiffness: f32,
+    /// Extension (off by default): skin whose second-nearest component is less than this much
+    /// farther than its nearest follows a blend of the two (`anchor`).
+    pub blend_band: f32,
 }
 
 impl Default for SkinParamsDef {
@@ -236,6 +239,7 @@ impl From<&SkinParams> for SkinParamsDef {
             check_every: p.check_every,
             seam_band: p.seam_band,
             seam_stiffness: p.seam_stiffness,
+            blend_band: p.blend_band,
         }
     }
 }
@@ -256,6 +260,7 @@ impl From<&SkinParamsDef> for SkinParams {
             check_every: p.check_every,
             seam_band: p.seam_band,
             seam_stiffness: p.seam_stiffness,
+            blend_band: p.blend_band,
         }
     }
 }

@@ -532,6 +532,15 @@ fn check_skin_params(p: &SkinParamsDef, at: &Locator) -> Result<()> {
             ),
         ));
     }
+    if !(p.blend_band.is_finite() && p.blend_band >= 0.0) {
+        return Err(at.err(
+            field("blend_band"),
+            format!(
+                "{}; it must be 0 (off) or a positive length in skin units",
+                p.blend_band
+            ),
+        ));
+    }
     if !(p.seam_stiffness > 0.0 && p.seam_stiffness <= 1.0) {
         return Err(at.err(
             field("seam_stiffness"),
