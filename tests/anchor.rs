@@ -867,6 +867,32 @@ fn skin_beside_a_needle_thin_muscle_end_goes_to_the_nearest_bone_the_muscle_span
     assert!(a.report.failures.is_empty());
 }
 
+/// Spheres of radius 0.1: bone_a on segment a (at 0), bone_b on segment b (at x = 1), and
+/// stuffing fat_a on segment a at `fat`; with `third_segment`, a segment c (at y = 1) with no
+/// component.
+fn two_bones_and_fat(fat: Vec3, third_segment: bool) -> Body {
+    let mut segments = vec![
+        segment("a", None, Vec3::ZERO, Quat::IDENTITY),
+        segment("b", Some(0), Vec3::X, Quat::IDENTITY),
+    ];
+    if third_segment {
+        segments.push(segment("c", Some(0), Vec3::Y, Quat::IDENTITY));
+    }
+    let sphere = |name: &str, kind, seg: usize, center: Vec3| {
+        ellipsoid(name, kind, seg, center, Quat::IDENTITY, Vec3::splat(0.1))
+    };
+    Body {
+        skeleton: Skeleton { segments },
+        rigids: vec![
+            sphere("bone_a", TissueKind::Bone, 0, Vec3::ZERO),
+            sphere("bone_b", TissueKind::Bone, 1, Vec3::ZERO),
+            sphere("fat_a", TissueKind::Stuffing, 0, fat),
+        ],
+        bone_count: 2,
+        muscles: vec![],
+    }
+}
+
 /// `BoneRestriction`: a bone holds only the vertices it is allowed; stuffing holds any; a vertex
 /// that may use nothing uses the nearest of everything.
 #[test]
@@ -885,24 +911,7 @@ fn bones_hold_only_the_skin_they_are_allowed() {
         )
     };
     // Bones on segments a (at 0) and b (at x = 1), stuffing on a at x = 3; segment c has none.
-    let segments = vec![
-        segment("a", None, Vec3::ZERO, Quat::IDENTITY),
-        segment("b", Some(0), Vec3::X, Quat::IDENTITY),
-        segment("c", Some(0), Vec3::Y, Quat::IDENTITY),
-    ];
-    let sphere = |name: &str, kind, seg: usize, center: Vec3| {
-        ellipsoid(name, kind, seg, center, Quat::IDENTITY, Vec3::splat(0.1))
-    };
-    let body = Body {
-        skeleton: Skeleton { segments },
-        rigids: vec![
-            sphere("bone_a", TissueKind::Bone, 0, Vec3::ZERO),
-            sphere("bone_b", TissueKind::Bone, 1, Vec3::ZERO),
-            sphere("fat_a", TissueKind::Stuffing, 0, Vec3::new(3.0, 0.0, 0.0)),
-        ],
-        bone_count: 2,
-        muscles: vec![],
-    };
+    let body = two_bones_and_fat(Vec3::new(3.0, 0.0, 0.0), true);
     let packed = PackedMuscles::new(&body);
     let frames = rest_slice_frames(&body, &packed);
     // Nearest bone_a (0.2 away); bone_b 0.6 away; the stuffing 2.6 away.
@@ -954,23 +963,7 @@ fn blended_anchors_are_continuous_across_a_seam() {
     use sinew::cpu::forward_map::blended_anchor;
     // Spheres on segments a (at 0) and b (at x = 1, bending about z); stuffing on a beside
     // bone a, which moves with it and so is never a partner of bone a.
-    let segments = vec![
-        segment("a", None, Vec3::ZERO, Quat::IDENTITY),
-        segment("b", Some(0), Vec3::X, Quat::IDENTITY),
-    ];
-    let sphere = |name: &str, kind, seg: usize, center: Vec3| {
-        ellipsoid(name, kind, seg, center, Quat::IDENTITY, Vec3::splat(0.1))
-    };
-    let body = Body {
-        skeleton: Skeleton { segments },
-        rigids: vec![
-            sphere("bone_a", TissueKind::Bone, 0, Vec3::ZERO),
-            sphere("bone_b", TissueKind::Bone, 1, Vec3::ZERO),
-            sphere("fat_a", TissueKind::Stuffing, 0, Vec3::new(-0.05, 0.3, 0.0)),
-        ],
-        bone_count: 2,
-        muscles: vec![],
-    };
+    let body = two_bones_and_fat(Vec3::new(-0.05, 0.3, 0.0), false);
     let packed = PackedMuscles::new(&body);
     let frames = rest_slice_frames(&body, &packed);
     let band = 0.2;

@@ -523,23 +523,13 @@ fn check_skin_params(p: &SkinParamsDef, at: &Locator) -> Result<()> {
             format!("{}; it must be in [0, 1) (springs rest at (1 - prestretch) times their rest length)", p.prestretch),
         ));
     }
-    if !(p.seam_band.is_finite() && p.seam_band >= 0.0) {
-        return Err(at.err(
-            field("seam_band"),
-            format!(
-                "{}; it must be 0 (off) or a positive length in skin units",
-                p.seam_band
-            ),
-        ));
-    }
-    if !(p.blend_band.is_finite() && p.blend_band >= 0.0) {
-        return Err(at.err(
-            field("blend_band"),
-            format!(
-                "{}; it must be 0 (off) or a positive length in skin units",
-                p.blend_band
-            ),
-        ));
+    for (name, band) in [("seam_band", p.seam_band), ("blend_band", p.blend_band)] {
+        if !(band.is_finite() && band >= 0.0) {
+            return Err(at.err(
+                field(name),
+                format!("{band}; it must be 0 (off) or a positive length in skin units"),
+            ));
+        }
     }
     if !(p.seam_stiffness > 0.0 && p.seam_stiffness <= 1.0) {
         return Err(at.err(
