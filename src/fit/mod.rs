@@ -77,7 +77,7 @@ pub const ANCHOR_STIFFNESS: f32 = 2.0;
 /// The fit's `skin_params.blend_band`, as a fraction of the skin's extent: anchors blend
 /// across the seams between components (`anchor`). On the horse's Gallop (extent 7.6) it takes
 /// the largest edge strain from 0.92-1.31 to 0.56-0.75 and self-intersecting pairs over the 8
-/// frames from 33 to 20, at the same volume; at twice the band the worst frame loses as much
+/// frames from 33 to 22, at about the same volume; at twice the band the worst frame loses as much
 /// volume as LBS.
 pub const BLEND_BAND_FRACTION: f32 = 0.025;
 /// What the fit writes for `skin.bones_by_weights`: a bone holds only skin its joint moves at
