@@ -481,6 +481,16 @@ fn anchoring_the_creature_is_clean() {
         worst < 0.15 * extent,
         "anchor distance {worst} vs extent {extent}"
     );
+    // The creature blends its anchors across seams: the report counts the vertices that do,
+    // and they are the model's vertices with a blend weight.
+    let blended = model.blend_weights.iter().filter(|&&w| w > 0.0).count();
+    println!("{blended} vertices blend across seams");
+    assert_eq!(report.blended, blended);
+    assert!(blended > 0);
+    assert!(model
+        .blend_weights
+        .iter()
+        .all(|&w| (0.0..=0.5).contains(&w)));
     // Every kind of component holds some skin.
     for kind in [
         sinew::body::ComponentKind::Bone,

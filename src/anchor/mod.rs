@@ -143,9 +143,11 @@ pub struct AnchorReport {
     /// Vertices whose tri-affine solve failed, with the fallback used.
     pub failures: Vec<AnchorFailure>,
     /// Vertices nearest to a muscle whose anchor there would be ill-conditioned, anchored to
-    /// their nearest rigid component instead.
+    /// a rigid component of the muscle's instead.
     pub reanchored: Vec<Reanchored>,
     pub far: FarReport,
+    /// Vertices that blend toward a second component across a seam (`blend_band`).
+    pub blended: usize,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -479,6 +481,7 @@ pub fn anchor_skin_with(
             failures,
             reanchored,
             far,
+            blended: results.iter().filter(|r| r.blend.is_some()).count(),
         },
     })
 }

@@ -128,10 +128,11 @@ pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<Anc
         );
     }
     println!(
-        "Newton failures: {}; re-anchored off ill-conditioned muscles: {}; far vertices: {}",
+        "Newton failures: {}; re-anchored off ill-conditioned muscles: {}; far vertices: {}; blended across seams: {}",
         r.failures.len(),
         r.reanchored.len(),
-        r.far.count
+        r.far.count,
+        r.blended
     );
     if r.far.count > 0 {
         println!(

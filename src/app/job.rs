@@ -72,6 +72,8 @@ pub struct AnchorSummary {
     pub reanchored: usize,
     pub far_vertices: usize,
     pub max_distance: f32,
+    /// Vertices blended across a seam toward a second component (`blend_band`).
+    pub blended: usize,
 }
 
 impl AnchorSummary {
@@ -80,6 +82,7 @@ impl AnchorSummary {
             failures: r.failures.len(),
             reanchored: r.reanchored.len(),
             far_vertices: r.far.count,
+            blended: r.blended,
             max_distance: r
                 .components
                 .iter()
