@@ -53,6 +53,13 @@ pub fn demo(
         force,
     };
     let report = super::job::run(&job)?;
+    print_summary(&report, &out);
+    Ok(())
+}
+
+/// The line `demo` and `deform` end with: how many frames went where, and the largest volume
+/// change among them.
+fn print_summary(report: &super::job::RunReport, out: &Path) {
     let worst = report
         .frames
         .iter()
@@ -64,7 +71,6 @@ pub fn demo(
         out.display(),
         100.0 * worst
     );
-    Ok(())
 }
 
 /// `sinew deform RIG`.
@@ -90,7 +96,7 @@ pub fn deform(
         mesh: &rig.skin_mesh,
         anchoring: &anchoring,
         frames: range,
-        out,
+        out: out.clone(),
         format,
         also_obj: false,
         render,
@@ -98,7 +104,8 @@ pub fn deform(
         backend,
         force,
     };
-    super::job::run(&job)?;
+    let report = super::job::run(&job)?;
+    print_summary(&report, &out);
     Ok(())
 }
 
