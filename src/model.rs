@@ -474,8 +474,8 @@ mod reorder_tests {
         for (s, &v) in q.source_to_vertex.iter().enumerate() {
             assert_eq!(q.positions[v as usize], pos[s]);
         }
-        for k in 0..q.vertex_count() {
-            let o = order[k] as usize;
+        for (k, &o) in order.iter().enumerate() {
+            let o = o as usize;
             let mut a: Vec<([u32; 3], u32)> = q
                 .ring(k)
                 .map(|e| {

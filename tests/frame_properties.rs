@@ -158,7 +158,7 @@ fn relaxation_reaches_equilibrium_below_tolerance() {
         "did not converge in 4000 iterations: residual {}",
         out.relax.residual
     );
-    assert!(out.relax.iterations < 4000 && out.relax.iterations % 8 == 0);
+    assert!(out.relax.iterations < 4000 && out.relax.iterations.is_multiple_of(8));
     let threshold = m.relax_params.step_threshold as f64;
     // The force residual (normalized as a step) is what the convergence test bounds; Jacobi's
     // step is exactly force / stiffness, so the independent f64 force must be below it too

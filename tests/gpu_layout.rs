@@ -40,8 +40,11 @@ fn every_assembled_shader_validates() {
     }
 }
 
-/// (WGSL struct, Rust size, [(WGSL member, Rust offset)]) for every mirror struct.
-fn mirrors() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+/// A WGSL struct, its Rust twin's size, and [(WGSL member, Rust offset)].
+type Mirror = (&'static str, usize, Vec<(&'static str, usize)>);
+
+/// Every mirror struct.
+fn mirrors() -> Vec<Mirror> {
     vec![
         (
             "Affine",

@@ -109,14 +109,14 @@ fn interior_radii_follow_the_volume_law_and_ends_keep_rest_radii() {
                 .length();
             assert!((l - length).abs() < 1e-6 * l);
             let sigma = (rest.rest_length / l).powf(gamma / 2.0);
-            for k in 0..n {
+            for (k, fk) in f.iter().enumerate().take(n) {
                 let expect = if k == 0 || k == n - 1 { 1.0 } else { sigma };
                 assert!(
-                    (f[k].center[3] - expect * rest.a0[k]).abs() <= 2e-6 * rest.a0[k],
+                    (fk.center[3] - expect * rest.a0[k]).abs() <= 2e-6 * rest.a0[k],
                     "a_{k} γ={gamma} knee={knee}"
                 );
                 assert!(
-                    (f[k].x_axis[3] - expect * rest.b0[k]).abs() <= 2e-6 * rest.b0[k],
+                    (fk.x_axis[3] - expect * rest.b0[k]).abs() <= 2e-6 * rest.b0[k],
                     "b_{k}"
                 );
             }
@@ -254,14 +254,14 @@ fn tri_affine_jacobian_matches_finite_differences_on_general_corners() {
     let mut rng = SplitMix64(11);
     for _ in 0..50 {
         let mut corners = [[Vec3::ZERO; 4]; 2];
-        for s in 0..2 {
-            for c in 0..4 {
+        for (s, slice) in corners.iter_mut().enumerate() {
+            for (c, corner) in slice.iter_mut().enumerate() {
                 let base = Vec3::new(
                     if c & 1 == 1 { 1.0 } else { -1.0 },
                     if c & 2 == 2 { 1.0 } else { -1.0 },
                     s as f32 * 2.0,
                 );
-                corners[s][c] = base + rng.in_unit_ball() * 0.4;
+                *corner = base + rng.in_unit_ball() * 0.4;
             }
         }
         let map = TriAffine { corners };

@@ -797,7 +797,7 @@ impl Components {
         allowed: &[u32],
         band: f32,
     ) -> Option<(VertexAnchor, f32)> {
-        if !(band > 0.0) {
+        if band.is_nan() || band <= 0.0 {
             return None;
         }
         let bound = d1 + band;
@@ -820,7 +820,7 @@ impl Components {
         }
         let (d2, c2) = best?;
         let weight = 0.5 * (1.0 - (d2 - d1).max(0.0) / band).clamp(0.0, 1.0);
-        if !(weight > 0.0) {
+        if weight.is_nan() || weight <= 0.0 {
             return None;
         }
         match self.parameters(c2, x.as_dvec3()) {

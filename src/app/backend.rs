@@ -31,7 +31,8 @@ pub struct Deformed {
     pub pass_ms: Option<PassMs>,
 }
 
-/// A model bound to a backend.
+/// A model bound to a backend. (One per run: the GPU variant's size does not matter.)
+#[allow(clippy::large_enum_variant)]
 pub enum Deformer<'m> {
     Cpu {
         model: &'m Model,

@@ -21,6 +21,8 @@ use crate::stats::{frame_stats, volume, FrameStats};
 use super::backend::{BackendChoice, Deformer};
 use super::OutputFormat;
 
+/// One frame's positions and normals, kept for the glTF writer.
+type FramePositionsNormals = (Vec<[f32; 3]>, Vec<[f32; 3]>);
 /// What to run and where to put it.
 pub struct Job<'a> {
     pub model: &'a Model,
@@ -176,7 +178,7 @@ pub fn run(job: &Job) -> Result<RunReport> {
 
     let bar = progress_bar(job.frames.len() as u64);
     let mut reports = Vec::new();
-    let mut kept: Vec<(Vec<[f32; 3]>, Vec<[f32; 3]>)> = Vec::new();
+    let mut kept: Vec<FramePositionsNormals> = Vec::new();
     for k in job.frames.clone() {
         let pose = job.animation.sample_frame(segments, k);
         let input = model.frame_input(&pose);
@@ -276,7 +278,7 @@ fn write_glb(
     path: &Path,
     model: &Model,
     mesh: &ObjMesh,
-    frames: &[(Vec<[f32; 3]>, Vec<[f32; 3]>)],
+    frames: &[FramePositionsNormals],
     fps: f32,
     force: bool,
 ) -> Result<()> {

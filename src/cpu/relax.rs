@@ -126,6 +126,7 @@ pub struct RelaxOutcome {
 
 /// Runs up to `iterations` Jacobi steps from `x` (which holds the start and receives the
 /// result), checking the step every `check_every` iterations and after the last one.
+#[allow(clippy::too_many_arguments)] // the binding order of relax.wgsl, as every twin
 pub fn relax(
     params: &RelaxParams,
     anchors: &[[f32; 4]],
@@ -147,7 +148,7 @@ pub fn relax(
         relax_step(params, anchors, offsets, springs, x, scratch);
         std::mem::swap(x, scratch);
         outcome.iterations = it;
-        if it % check_every == 0 || it == iterations {
+        if it.is_multiple_of(check_every) || it == iterations {
             outcome.residual = residual(x, scratch);
             if outcome.residual < params.step_threshold {
                 outcome.converged = true;

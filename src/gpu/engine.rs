@@ -39,7 +39,7 @@ pub struct BufferLimits {
 impl BufferLimits {
     pub fn of(limits: &wgpu::Limits) -> BufferLimits {
         BufferLimits {
-            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64,
+            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
             max_buffer_size: limits.max_buffer_size,
         }
     }

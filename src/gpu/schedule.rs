@@ -87,7 +87,7 @@ impl RelaxRun {
 
     /// Is there a check right after iteration `it` (1-based)? Same rule as `cpu::relax`.
     pub fn checks_after(&self, it: u32) -> bool {
-        it % self.check_every() == 0 || it == self.iterations
+        it.is_multiple_of(self.check_every()) || it == self.iterations
     }
 
     /// Argument slots needed: every relax and residual dispatch, and finalize.
@@ -110,7 +110,7 @@ impl RelaxRun {
     /// Does iteration `it` write the output buffer (else the scratch buffer)? The parity is
     /// chosen so that the last scheduled iteration always writes the output.
     pub fn writes_output(&self, it: u32) -> bool {
-        (self.iterations - it) % 2 == 0
+        (self.iterations - it).is_multiple_of(2)
     }
 
     /// The initial arguments: every relax and residual dispatch over the whole grid, finalize off.

@@ -25,7 +25,7 @@ struct Bin {
 
 impl Bin {
     fn push(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.data.len() % 4 != 0 {
+        while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
         let offset = self.data.len();
@@ -120,7 +120,7 @@ pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8
             "channels": [{ "sampler": 0, "target": { "node": 0, "path": "weights" } }] }]);
     }
     mesh["primitives"] = json!([primitive]);
-    while bin.data.len() % 4 != 0 {
+    while !bin.data.len().is_multiple_of(4) {
         bin.data.push(0);
     }
     let doc = json!({
@@ -135,7 +135,7 @@ pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8
         "accessors": bin.accessors,
     });
     let mut json_bytes = serde_json::to_vec(&doc).expect("JSON of plain values");
-    while json_bytes.len() % 4 != 0 {
+    while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
     let total = 12 + 8 + json_bytes.len() + 8 + bin.data.len();

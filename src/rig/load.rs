@@ -399,7 +399,7 @@ fn bones_by_weights(asset: &GltfAsset, body: &Body, fraction: f32) -> BoneRestri
             let mut shares: Vec<(u32, f32)> = Vec::new();
             let mut total = 0.0f32;
             for (k, w) in asset.influences.of(v) {
-                if !(w > 0.0) {
+                if w.is_nan() || w <= 0.0 {
                     continue;
                 }
                 total += w;

@@ -994,7 +994,7 @@ pub fn smooth_onto_surface(
                     break;
                 }
                 let step = g * (v / g2);
-                if !(step.length() < 0.5 * cell) {
+                if step.length().is_nan() || step.length() >= 0.5 * cell {
                     break;
                 }
                 p -= step;
