@@ -157,25 +157,26 @@ impl Animation {
             Interpolation::Linear => p0 + (p1 - p0) * s,
             Interpolation::Smooth => {
                 let h = self.keys[i + 1].time - self.keys[i].time;
+                // Cubic Hermite basis on s in [0, 1], with the velocities (per second) times
+                // the interval's length h.
                 let (m0, m1) = (
-                    self.velocity(i, channel, segment),
-                    self.velocity(i + 1, channel, segment),
+                    self.velocity_over(i, h, channel, segment),
+                    self.velocity_over(i + 1, h, channel, segment),
                 );
-                // Cubic Hermite basis on s in [0, 1]; velocities are per second, hence * h.
                 let (s2, s3) = (s * s, s * s * s);
                 let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
                 let h10 = s3 - 2.0 * s2 + s;
                 let h01 = -2.0 * s3 + 3.0 * s2;
                 let h11 = s3 - s2;
-                p0 * h00 + m0 * (h10 * h) + p1 * h01 + m1 * (h11 * h)
+                p0 * h00 + m0 * h10 + p1 * h01 + m1 * h11
             }
         }
     }
 
-    /// Catmull-Rom velocity at key `i`: the difference of its neighbours over their time
-    /// distance. Across a loop's seam the neighbours are taken from the other end (shifted by
-    /// one period, skipping the closing key, which repeats the first).
-    fn velocity(&self, i: usize, channel: Channel, segment: usize) -> Vec3 {
+    /// Catmull-Rom velocity at key `i` as the difference of its neighbours and their time
+    /// distance `(dp, dt)`. Across a loop's seam the neighbours are taken from the other end
+    /// (shifted by one period, skipping the closing key, which repeats the first).
+    fn velocity_step(&self, i: usize, channel: Channel, segment: usize) -> (Vec3, f32) {
         let n = self.keys.len();
         let key = |j: usize| (self.keys[j].time, self.keys[j].value(channel, segment));
         let period = self.period();
@@ -198,9 +199,16 @@ impl Animation {
         } else {
             (key(i - 1), key(i + 1))
         };
-        let dt = next.0 - prev.0;
+        (next.1 - prev.1, next.0 - prev.0)
+    }
+
+    /// The velocity at key `i` times `h`, a length no longer than the neighbours' time distance
+    /// (an interval next to the key): `dp (h / dt)`, so that keys a hair apart (1e-40 s) give a
+    /// bounded tangent instead of an infinite velocity times a tiny interval.
+    fn velocity_over(&self, i: usize, h: f32, channel: Channel, segment: usize) -> Vec3 {
+        let (dp, dt) = self.velocity_step(i, channel, segment);
         if dt > 0.0 {
-            (next.1 - prev.1) / dt
+            dp * (h / dt)
         } else {
             Vec3::ZERO
         }

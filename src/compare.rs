@@ -65,7 +65,7 @@ pub fn pose_for(asset: &GltfAsset, model: &Model, clip: &str, t: f32) -> Result<
 }
 
 /// Frames `k = 0..frames` at time `k / frames x T` (T = the clip's last key time), as the
-/// reference poses in `data/horse/poses/` are sampled.
+/// reference poses in `../shared/data/horse/poses/` are sampled.
 pub fn compare_clip(
     asset: &GltfAsset,
     model: &Model,

@@ -328,7 +328,12 @@ fn every_vertex_goes_to_the_brute_force_nearest_component() {
         // A reanchored vertex goes to the nearest rigid component on its muscle's segments.
         if let Some(r) = a.report.reanchored.iter().find(|r| r.vertex == i) {
             let m = &s.body.muscles[r.muscle - s.body.rigids.len()];
-            let ends = [m.origins[0].segment, m.insertions[0].segment];
+            let ends: Vec<usize> = m
+                .origins
+                .iter()
+                .chain(&m.insertions)
+                .map(|a| a.segment)
+                .collect();
             let own: Vec<usize> = (0..s.body.rigids.len())
                 .filter(|&c| ends.contains(&s.body.rigids[c].segment))
                 .collect();

@@ -456,6 +456,20 @@ proptest! {
         check_rig(serde_json::to_string_pretty(&v).unwrap().as_bytes(), &dir)?;
     }
 
+    /// The same with the extensions on (anchors blended across seams, softened seams), so
+    /// that their fields are mutated too and blended anchors are deformed.
+    #[test]
+    fn structurally_mutated_rig_with_extensions(edits in proptest::collection::vec(json_edit(), 1..4)) {
+        let mut v: Value = serde_json::from_str(&read("example.json")).unwrap();
+        v["skin_params"]["blend_band"] = serde_json::json!(0.1);
+        v["skin_params"]["seam_band"] = serde_json::json!(0.05);
+        for e in &edits {
+            apply_json(&mut v, e);
+        }
+        let dir = rig_dir("json-ext");
+        check_rig(serde_json::to_string_pretty(&v).unwrap().as_bytes(), &dir)?;
+    }
+
     /// The rig's mesh bone replaced by a broken OBJ: the error names the rig item too.
     #[test]
     fn rig_with_a_mutated_mesh_bone(edits in proptest::collection::vec(edit(), 1..5)) {
@@ -538,6 +552,20 @@ fn crasher_huge_edge_stiffness() {
 
 /// Found by `textually_mutated_rig`: `volume_exponent` 1e20 loaded; at the first bent pose
 /// `(L0/L)^(γ/2)` overflowed and the muscle's skin came out infinite.
+#[test]
+fn crasher_keys_a_subnormal_time_apart() {
+    // Found with PROPTEST_RNG_SEED=3: keys at 0 s and 1e-40 s made the smooth interpolation's
+    // first velocity infinite (1 / 1e-40 overflows f32), and infinity times the zero Hermite
+    // weight at the key is NaN.
+    let dir = rig_dir("crasher-key-time");
+    let mut v: Value = serde_json::from_str(&read("example.json")).unwrap();
+    v["animation"]["keys"][1]["time"] = serde_json::json!(1e-40);
+    let path = dir.join("rig.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let rig = sinew::rig::load_rig(&path).unwrap();
+    check_deforms(&rig).unwrap();
+}
+
 #[test]
 fn crasher_huge_volume_exponent() {
     let dir = rig_dir("crash-gamma");

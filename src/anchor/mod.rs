@@ -17,9 +17,9 @@
 //! slice whose radius is tiny against the vertex's distance, `(s, t, u)` reach the hundreds,
 //! and the forward map then multiplies every rounding error in the corners (and every change
 //! of the muscle's shape) by that much. Such a vertex is anchored instead to the nearest rigid
-//! component on the muscle's own segments (its origin's and its insertion's: the bones it
-//! spans, and stuffing there) that may hold it (see below), and listed in the report
-//! ([`MAX_AMPLIFICATION`]). The skin over
+//! component on the muscle's own segments (those of its origin and insertion points: the bones
+//! it spans, and stuffing there) that may hold it (see below; when none may, the nearest rigid
+//! component that may), and listed in the report ([`MAX_AMPLIFICATION`]). The skin over
 //! a muscle moves with the bones the muscle spans; the nearest rigid component of the whole
 //! body can be across a joint (trunk stuffing beside a thigh muscle), and skin anchored there
 //! tears away from its neighbours on the muscle when the joint bends.
@@ -518,7 +518,7 @@ struct Components {
     shapes: Vec<Shape>,
     /// Components `0..rigid_count` are rigid, the rest muscles.
     rigid_count: usize,
-    /// Per muscle, the rigid components on its origin's and insertion's segments.
+    /// Per muscle, the rigid components on the segments of its origin and insertion points.
     muscle_rigids: Vec<Vec<usize>>,
     /// Per component, its segment when it is a bone (what a [`BoneRestriction`] names).
     bone_segment: Vec<Option<u32>>,
@@ -637,7 +637,12 @@ impl Components {
             .muscles
             .iter()
             .map(|m| {
-                let ends = [m.origins[0].segment, m.insertions[0].segment];
+                let ends = [
+                    m.origins[0].segment,
+                    m.origins[1].segment,
+                    m.insertions[0].segment,
+                    m.insertions[1].segment,
+                ];
                 (0..body.rigids.len())
                     .filter(|&r| ends.contains(&body.rigids[r].segment))
                     .collect()

@@ -17,9 +17,9 @@
 //!   off the trunk above it (its parent is an ancestor of the chain end) and its head lies
 //!   near the far end of the chain end's bone: the bone then aims at it and the limb goes on
 //!   through it, muscles included.
-//! - **Axes.** A joint's bone runs from the joint to the joint that continues its chain. A
-//!   chain's last joint (a hoof, the head, a tail tip) has no such child: its bone runs from
-//!   the joint toward the middle of its dominated skin, to 85% of that skin's reach, or, when
+//! - **Axes.** A joint's bone runs from the joint to the joint that continues its chain (a
+//!   detached one included: `sinew fit` aims a chain end at it). A chain's last joint (a hoof,
+//!   the head, a tail tip) has no such child: its bone runs from the joint toward the middle of its dominated skin, to 85% of that skin's reach, or, when
 //!   that skin sits around the joint itself, along the skin's principal axis.
 
 use glam::{Affine3A, DMat3, DVec3, Vec3};

@@ -23,10 +23,11 @@
 //!   and the outer joints are listed as moving with it. (Separate bones along a thin ear put
 //!   its two faces, a hair apart, on different bones, which then cross as the ear bends.)
 //! - **Stuffing**: one ellipsoid per spine joint, fitted to the skin that joint dominates and
-//!   named for its place between the limbs: rump, barrel, chest, neck, head.
+//!   named for its place between the limbs: rump, barrel, chest, neck, head (repeated names
+//!   numbered: neck_1, neck_2, ...; "trunk" up to a lone girdle).
 //! - **Muscles**: on each limb (a left/right branch of the spine whose chain is long enough to
-//!   be a leg) a front and a back muscle across every joint of the leg, from the parent
-//!   segment's bone to the joint's own: hip, stifle and hock, shoulder and knee on the horse.
+//!   be a leg) a front and a back muscle across every joint of the leg, from the bone before it
+//!   in the leg's chain to the joint's own: hip, stifle and hock, shoulder and knee on the horse.
 //!   A sideways connector (the horse's "shoulder" segments run across the body from the spine
 //!   to the top of the leg) holds the muscles of the joint below it but gets none across its
 //!   own. Bellies are inflated toward the overlying skin. An IK rig's foot, parented to the
@@ -70,13 +71,14 @@ const SIDEWAYS: f32 = 0.7;
 /// The anchor stiffness the fit writes (`skin_params.anchor_stiffness`). The fitted anatomy
 /// fills the skin closely (bellies inflated to most of the clearance), so its anchors are
 /// already near the skin, and holding the skin to them twice as hard as the springs' unit
-/// keeps the shape the anatomy preserves: on the horse's Gallop at the worst frame, volume
-/// -8.29 % at 1 and -7.90 % at 2 (LBS -8.24 %), self-intersecting pairs 7 and 3; at 3 and 4
-/// the seam at the throat stretches further (largest edge strain 1.5 and 1.7 against 1.3).
+/// keeps the shape the anatomy preserves: on the horse's Gallop at the worst frame (measured
+/// before `blend_band`), volume -8.29 % at 1 and -7.90 % at 2 (LBS -8.24 %), self-intersecting
+/// pairs 7 and 3; at 3 and 4 the seam at the throat stretched further (largest edge strain 1.5
+/// and 1.7 against 1.3).
 pub const ANCHOR_STIFFNESS: f32 = 2.0;
 /// The fit's `skin_params.blend_band`, as a fraction of the skin's extent: anchors blend
 /// across the seams between components (`anchor`). On the horse's Gallop (extent 7.6) it takes
-/// the largest edge strain from 0.92-1.31 to 0.56-0.75 and self-intersecting pairs over the 8
+/// the largest edge strain from 0.92-1.31 to 0.65-0.76 and self-intersecting pairs over the 8
 /// frames from 33 to 22, at about the same volume; at twice the band the worst frame loses as much
 /// volume as LBS.
 pub const BLEND_BAND_FRACTION: f32 = 0.025;
