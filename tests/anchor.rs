@@ -990,7 +990,7 @@ fn blended_anchors_are_continuous_across_a_seam() {
             "vertex {i}: weight {} want {want}",
             a.blend_weights[i]
         );
-        // The partner is the other bone, never the stuffing that moves with bone a.
+        // The partner is the other bone.
         if want > 0.0 {
             let partner = a.blend_anchors[i].index();
             assert_eq!(partner, 1 - a.component[i], "vertex {i}");
@@ -1037,4 +1037,40 @@ fn blended_anchors_are_continuous_across_a_seam() {
     };
     assert!(jump < 1e-3, "blended jump {jump}");
     assert!(unblended > 0.15, "unblended jump {unblended}");
+}
+
+/// A blend partner moves differently from the nearest component: with stuffing on segment a
+/// nearest, bone a (on a too, and nearer than bone b) is passed over for bone b.
+#[test]
+fn the_blend_partner_is_on_another_segment() {
+    use sinew::anchor::{anchor_skin_with, AnchorOptions};
+    let body = two_bones_and_fat(Vec3::new(0.45, 0.0, 0.45), false);
+    let packed = PackedMuscles::new(&body);
+    let frames = rest_slice_frames(&body, &packed);
+    let p = Vec3::new(0.45, 0.0, 0.25);
+    let band = 0.5;
+    let options = AnchorOptions {
+        bones: None,
+        blend_band: band,
+    };
+    let a = anchor_skin_with(&body, &packed, &frames, &[p], options).unwrap();
+    let d_fat = 0.1f32;
+    let d_a = p.length() - 0.1;
+    let d_b = (p - Vec3::X).length() - 0.1;
+    assert!(
+        d_fat < d_a && d_a + 0.05 < d_b,
+        "fat, then bone a, then bone b"
+    );
+    assert_eq!(a.component, [2], "the stuffing is nearest");
+    assert_eq!(
+        a.blend_anchors[0].index(),
+        1,
+        "bone b, not the nearer bone a"
+    );
+    let want = 0.5 * (1.0 - (d_b - d_fat) / band);
+    assert!(
+        (a.blend_weights[0] - want).abs() < 1e-5,
+        "{} vs {want}",
+        a.blend_weights[0]
+    );
 }

@@ -456,6 +456,13 @@ fn the_fitted_rig_anchors_the_whole_skin() {
         model.skin.positions, skin.positions,
         "no reordering at this size"
     );
+    assert!(
+        skin.source_to_vertex
+            .iter()
+            .enumerate()
+            .all(|(i, &v)| i == v as usize),
+        "the glTF skin is already welded: asset vertex i is model vertex i"
+    );
     let a = asset();
     let segments = &model.body.skeleton.segments;
     let has_bone: Vec<bool> = (0..segments.len())
@@ -468,7 +475,15 @@ fn the_fitted_rig_anchors_the_whole_skin() {
         s = segments[s].parent?;
     };
     let mut on_bones = 0;
-    for (v, anchor) in model.anchors.iter().enumerate() {
+    // Both the anchor and, where the vertex blends, its blend partner hold the vertex.
+    let holders = model.anchors.iter().enumerate().chain(
+        model
+            .blend_anchors
+            .iter()
+            .enumerate()
+            .filter(|&(v, _)| model.blend_weights[v] > 0.0),
+    );
+    for (v, anchor) in holders {
         let c = anchor.index() as usize;
         if anchor.is_muscle() || c >= model.body.bone_count {
             continue;

@@ -237,6 +237,33 @@ fn blended_anchors_conform() {
 }
 
 #[test]
+fn blended_anchors_survive_the_locality_reordering() {
+    // Past REORDER_MIN_VERTICES the model renumbers its vertices; the blend anchors and
+    // weights must move with them: at rest every vertex's blended anchor is its rest position.
+    let params = SkinParams {
+        blend_band: 0.2,
+        ..SkinParams::default()
+    };
+    let model = random_model(34, 40_000, params);
+    assert!(model.vertex_count() >= sinew::model::REORDER_MIN_VERTICES);
+    assert!(model.blend_weights.iter().filter(|&&w| w > 0.0).count() > 1000);
+    let rest = model.frame_input(&sinew::body::Pose::rest(model.body.skeleton.len()));
+    let out = sinew::cpu::frame(&model, &rest, Some(0));
+    let extent = model.skin.extent();
+    let worst = out
+        .anchors
+        .iter()
+        .zip(&model.rest_positions)
+        .map(|(a, r)| Vec3::new(a[0] - r[0], a[1] - r[1], a[2] - r[2]).length())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-5 * extent, "rest anchors off by {worst}");
+    assert_case(
+        "blends 40k",
+        run_case(ctx(), &model, &poses(&model, 34, 1)).unwrap(),
+    );
+}
+
+#[test]
 fn area_weights_compression_and_prestretch() {
     // The other branches of the spring law: area weights, prestretch, stiff anchors.
     let params = SkinParams {

@@ -48,8 +48,9 @@ fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
     assert!(most(&|r| r.sinew.volume_change.abs()) < most(&|r| r.lbs.volume_change.abs()));
 }
 
-/// The same comparison at every frame of the clip at its own key rate (30 fps, 19 frames):
-/// LBS's worst frame there (t = 1/6 s) is worse than any of the 8 reference poses.
+/// The same comparison at the clip's own key rate: 18 frames at k/18 of its 0.6 s, every 30 fps
+/// key but the last. LBS's worst frame there (t = 1/6 s) is worse than any of the 8 reference
+/// poses.
 #[test]
 fn sinew_beats_lbs_at_the_worst_frame_of_the_gallop_at_its_key_rate() {
     let gltf =

@@ -39,6 +39,9 @@
 //! `β = ½ (1 - (d2 - d1) / b)`; the forward map gives `A = A1 + β (A2 - A1)`. On the line
 //! where the two are equally near both sides blend half and half of the same two maps, so the
 //! anchors no longer jump there. At rest both maps give the vertex back, so the blend does too.
+//! Limits: a partner whose anchor would be ill-conditioned (or not solve) gives no blend rather
+//! than the next partner, and where three components meet, the partner changes along a line,
+//! where the anchors still jump by β times the difference of the two partners' maps.
 //!
 //! Anchoring is the only step that is O(vertices x components). Each component has a world box
 //! at rest; a vertex evaluates the component with the nearest box first and then only those
@@ -82,7 +85,7 @@ pub fn amplification(stu: [f32; 3]) -> f32 {
 
 /// Per skin vertex, the segments whose bones may hold it (stuffing and muscles may hold any
 /// vertex), as CSR: `offsets[v]..offsets[v + 1]` into `segments`. An empty list allows every
-/// bone.
+/// bone; a list of segments without bones (`u32::MAX`, say) allows none.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BoneRestriction {
     pub offsets: Vec<u32>,
@@ -365,6 +368,14 @@ pub fn anchor_skin_with(
         )));
     }
     if let Some(r) = bones {
+        let offsets_ok = r.offsets.first() == Some(&0)
+            && r.offsets.windows(2).all(|w| w[0] <= w[1])
+            && r.offsets.last().map(|&o| o as usize) == Some(r.segments.len());
+        if !offsets_ok {
+            return Err(Error::Runtime(
+                "anchoring: a bone restriction's offsets do not index its segments (CSR)".into(),
+            ));
+        }
         if r.vertex_count() != positions.len() {
             return Err(Error::Runtime(format!(
                 "anchoring: a bone restriction for {} vertices on a skin of {}",
@@ -637,12 +648,13 @@ impl Components {
             .muscles
             .iter()
             .map(|m| {
-                let ends = [
-                    m.origins[0].segment,
-                    m.origins[1].segment,
-                    m.insertions[0].segment,
-                    m.insertions[1].segment,
-                ];
+                // The segments of the bones it is attached to (validate_body checked them).
+                let ends: Vec<usize> = m
+                    .origins
+                    .iter()
+                    .chain(&m.insertions)
+                    .map(|a| body.rigids[a.bone].segment)
+                    .collect();
                 (0..body.rigids.len())
                     .filter(|&r| ends.contains(&body.rigids[r].segment))
                     .collect()
@@ -698,11 +710,7 @@ impl Components {
         allowed: &[u32],
         scratch: &mut Vec<(f32, u32)>,
     ) -> (usize, f32, DVec3) {
-        let allowed = if (0..self.len()).any(|c| self.may_hold(c, allowed)) {
-            allowed
-        } else {
-            &[]
-        };
+        let allowed = self.effective(allowed);
         scratch.clear();
         let mut first = (f32::INFINITY, 0u32);
         for c in (0..self.len()).filter(|&c| self.may_hold(c, allowed)) {
@@ -734,6 +742,15 @@ impl Components {
         (best_c, best_d, best_p)
     }
 
+    /// `allowed`, or no restriction (`&[]`) when it allows no component at all.
+    fn effective<'a>(&self, allowed: &'a [u32]) -> &'a [u32] {
+        if (0..self.len()).any(|c| self.may_hold(c, allowed)) {
+            allowed
+        } else {
+            &[]
+        }
+    }
+
     /// Whether component `c` may hold a vertex whose bones are restricted to the segments
     /// `allowed` (empty: any bone). Stuffing and muscles may hold any vertex.
     fn may_hold(&self, c: usize, allowed: &[u32]) -> bool {
@@ -744,8 +761,8 @@ impl Components {
     }
 
     /// The nearest to `x` of `candidates` (at least one; ties to the earlier).
-    fn nearest_of(&self, x: Vec3, candidates: &[usize]) -> usize {
-        let mut best = (f32::INFINITY, candidates[0]);
+    fn nearest_of(&self, x: Vec3, candidates: &[usize]) -> Option<usize> {
+        let mut best = (f32::INFINITY, *candidates.first()?);
         for &c in candidates {
             if let Some((d, _)) = self.query(c, x, best.0) {
                 if d < best.0 {
@@ -753,7 +770,7 @@ impl Components {
                 }
             }
         }
-        best.1
+        Some(best.1)
     }
 
     /// `point` (world) in the parameters of component `c`: rigid parameters, or the muscle's
@@ -842,14 +859,16 @@ impl Components {
         blend_band: f32,
         scratch: &mut Vec<(f32, u32)>,
     ) -> VertexResult {
+        // The same restriction for the nearest component, re-anchoring and the blend partner.
+        let allowed = self.effective(allowed);
         let (c, distance, nearest) = self.nearest(x, allowed, scratch);
         let xd = x.as_dvec3();
         let fallback = |p: DVec3| self.rigid_parameters(self.origin_bone(c), p);
         let (anchor, failure, reanchored) = match self.parameters(c, xd) {
             Ok(a) if a.is_muscle() && amplification(a.q) > MAX_AMPLIFICATION => {
                 // The muscle's own rigid components that may hold the vertex; else any rigid
-                // one that may; else its own all the same (a muscle hangs between bones, so
-                // its segments always hold a rigid component).
+                // one that may; else its own all the same; else its first origin bone (a
+                // muscle hangs between bones, so its own list holds at least those).
                 let own = &self.muscle_rigids[c - self.rigid_count];
                 let may: Vec<usize> = own
                     .iter()
@@ -863,7 +882,9 @@ impl Components {
                 } else {
                     may
                 };
-                let r = self.nearest_of(x, if may.is_empty() { own } else { &may });
+                let r = self
+                    .nearest_of(x, if may.is_empty() { own } else { &may })
+                    .unwrap_or_else(|| self.origin_bone(c));
                 (
                     self.rigid_parameters(r, xd),
                     None,

@@ -18,8 +18,8 @@
 //! - **Bones** ([`shapes`]): an ellipsoid along every joint that moves skin, from the joint to
 //!   the joint that continues its chain ([`joints`]), sized to the skin around it. Joints that
 //!   move no skin (no vertex has weight on them: the armature node, IK pole targets) are kept
-//!   as segments but get no component; the report lists them. A short side branch that is
-//!   not a limb (an ear) is cartilage: one bone on its first joint carries the whole branch,
+//!   as segments but get no component; the report lists them. A short side branch of the
+//!   head (an ear) is cartilage: one bone on its first joint carries the whole branch,
 //!   and the outer joints are listed as moving with it. (Separate bones along a thin ear put
 //!   its two faces, a hair apart, on different bones, which then cross as the ear bends.)
 //! - **Stuffing**: one ellipsoid per spine joint, fitted to the skin that joint dominates and
@@ -309,9 +309,24 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
     let mut axes: Vec<Option<Axis>> = (0..joints.len())
         .map(|j| joints.axis(j, &skin.positions))
         .collect();
-    let detached: Vec<Option<usize>> = (0..joints.len())
+    let mut detached: Vec<Option<usize>> = (0..joints.len())
         .map(|j| axes[j].and_then(|a| joints.detached_continuation(j, &a)))
         .collect();
+    // Each detached joint continues one chain end: the one whose bone ends nearest to it.
+    let mut claimed_by: Vec<Option<(usize, f32)>> = vec![None; joints.len()];
+    for (j, k) in detached.iter().enumerate() {
+        if let (Some(k), Some(a)) = (*k, axes[j]) {
+            let d = (joints.head[k] - a.end).length();
+            if claimed_by[k].is_none_or(|(_, best)| d < best) {
+                claimed_by[k] = Some((j, d));
+            }
+        }
+    }
+    for (j, k) in detached.iter_mut().enumerate() {
+        if k.is_some_and(|k| claimed_by[k].map(|c| c.0) != Some(j)) {
+            *k = None;
+        }
+    }
     for (j, k) in detached.iter().enumerate() {
         if let Some(k) = *k {
             axes[j] = Some(Axis {
@@ -332,14 +347,16 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         chain
     };
 
-    // Limbs: left/right branches of the spine with leg-sized chains. Other branches (ears)
+    // Limbs: left/right branches of the spine with leg-sized chains (a branch that continues
+    // a leg, an IK foot, is part of that leg instead). Shorter branches of the head (ears)
     // are cartilage: one bone on their first joint carries the whole branch.
     let spine = joints.spine();
+    let head = spine.last().copied();
     let mut limbs: Vec<Limb> = Vec::new();
     let mut short_branches: Vec<Vec<usize>> = Vec::new();
     for (si, &g) in spine.iter().enumerate() {
         for &c in &joints.children[g] {
-            if !joints.is_branch(c) {
+            if !joints.is_branch(c) || claimed_by[c].is_some_and(|(j, _)| detached[j] == Some(c)) {
                 continue;
             }
             let chain = limb_chain(c);
@@ -353,7 +370,7 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                     spine_index: si,
                     chain,
                 });
-            } else {
+            } else if Some(g) == head {
                 short_branches.push(chain);
             }
         }
@@ -385,7 +402,7 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
             skipped.push(Skipped {
                 item: format!("bone of \"{}\"", names[j]),
                 reason: format!(
-                    "a short side branch (not a limb) moves as one piece with the bone of \"{}\"",
+                    "a short side branch of the head (not a limb) moves as one piece with the bone of \"{}\"",
                     names[first]
                 ),
             });

@@ -1120,16 +1120,29 @@ fn validate_model(model: &Model) -> Result<()> {
             ),
         ));
     }
-    if model.anchors.len() != v {
-        return Err(Error::input(
-            "model.anchors",
-            format!("{} anchors for {v} vertices", model.anchors.len()),
-        ));
+    for (what, len) in [
+        ("model.anchors", model.anchors.len()),
+        ("model.anchor_weights", model.anchor_weights.len()),
+        ("model.blend_anchors", model.blend_anchors.len()),
+        ("model.blend_weights", model.blend_weights.len()),
+    ] {
+        if len != v {
+            return Err(Error::input(
+                what,
+                format!("{len} entries for {v} vertices"),
+            ));
+        }
     }
     let slices = &model.packed.slices;
     let muscles = &model.packed.muscles;
     let segments = model.body.skeleton.len();
-    for (i, a) in model.anchors.iter().enumerate() {
+    let all_anchors = [
+        ("model.anchors", &model.anchors),
+        ("model.blend_anchors", &model.blend_anchors),
+    ]
+    .into_iter()
+    .flat_map(|(name, list)| list.iter().enumerate().map(move |(i, a)| (name, i, a)));
+    for (name, i, a) in all_anchors {
         let k = a.index() as usize;
         let ok = if a.is_muscle() {
             // A section is slices k and k+1 of one muscle.
@@ -1144,7 +1157,7 @@ fn validate_model(model: &Model) -> Result<()> {
                 "rigid component"
             };
             return Err(Error::input(
-                format!("model.anchors[{i}]"),
+                format!("{name}[{i}]"),
                 format!("no {what} {k}"),
             ));
         }

@@ -370,6 +370,7 @@ fn gltf_skin_mesh(asset: &GltfAsset) -> ObjMesh {
 /// without a bone moves with that one); a segment qualifies with more than no weight and at
 /// least `fraction` of the vertex's total. Joints that are not segments of the rig are ignored.
 fn bones_by_weights(asset: &GltfAsset, body: &Body, fraction: f32) -> BoneRestriction {
+    const NO_BONE: u32 = u32::MAX;
     let segments = &body.skeleton.segments;
     let mut has_bone = vec![false; segments.len()];
     for b in body.bones() {
@@ -416,6 +417,11 @@ fn bones_by_weights(asset: &GltfAsset, body: &Body, fraction: f32) -> BoneRestri
                 .map(|(s, _)| s)
                 .collect();
             l.sort_unstable();
+            // Weighted, but to no joint with a bone at or above it: no bone may hold it (an
+            // empty list would allow every bone).
+            if l.is_empty() && total > 0.0 {
+                l.push(NO_BONE);
+            }
             l
         })
         .collect();

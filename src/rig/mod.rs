@@ -60,15 +60,33 @@ impl Rig {
     pub fn build_model(&self) -> Result<(Model, AnchorReport)> {
         let skin = self.skin();
         let bones = self.bone_restriction.as_ref().map(|r| {
-            // A welded vertex may use the bones of any of its file vertices.
-            let mut lists = vec![Vec::new(); skin.vertex_count()];
+            // A welded vertex may use the bones of any of its file vertices (any bone at all
+            // when one of them is unrestricted, an empty list).
+            let mut lists: Vec<Option<Vec<u32>>> = vec![Some(Vec::new()); skin.vertex_count()];
+            let mut unrestricted = vec![false; skin.vertex_count()];
             for (file_vertex, &v) in skin.source_to_vertex.iter().enumerate() {
-                lists[v as usize].extend_from_slice(r.of(file_vertex));
+                let own = r.of(file_vertex);
+                if own.is_empty() {
+                    unrestricted[v as usize] = true;
+                }
+                if let Some(l) = &mut lists[v as usize] {
+                    l.extend_from_slice(own);
+                }
             }
-            for l in &mut lists {
-                l.sort_unstable();
-                l.dedup();
+            for (l, &any) in lists.iter_mut().zip(&unrestricted) {
+                if any {
+                    *l = None;
+                }
             }
+            let lists: Vec<Vec<u32>> = lists
+                .into_iter()
+                .map(|l| {
+                    let mut l = l.unwrap_or_default();
+                    l.sort_unstable();
+                    l.dedup();
+                    l
+                })
+                .collect();
             BoneRestriction::from_lists(&lists)
         });
         try_build_model_restricted(self.body.clone(), skin, self.params.clone(), bones.as_ref())
