@@ -1074,3 +1074,84 @@ fn the_blend_partner_is_on_another_segment() {
         a.blend_weights[0]
     );
 }
+
+/// Blend partners on the arm, against brute force: the partner of a blending vertex is the
+/// nearest component that moves differently from its own (rigid components on one segment move
+/// together) but for muscles passed over (ill-conditioned anchors), its weight is
+/// ½ (1 - (d2 - d1) / band), and a vertex with a rigid such component well inside the band
+/// blends.
+#[test]
+fn blend_partners_are_the_brute_force_nearest_differently_moving_components() {
+    use sinew::anchor::{anchor_skin_with, AnchorOptions};
+    let s = setup();
+    let band = 0.05 * s.extent;
+    let options = AnchorOptions {
+        bones: None,
+        blend_band: band,
+    };
+    let a = anchor_skin_with(&s.body, &s.packed, &s.frames, &s.points, options).unwrap();
+    // Blending changes no vertex's own anchor.
+    assert_eq!(a.anchors, s.anchoring.anchors);
+    let rigid = s.body.rigids.len();
+    let component_of = |anchor: &VertexAnchor| {
+        if anchor.is_muscle() {
+            rigid + s.packed.slices[anchor.index() as usize].muscle as usize
+        } else {
+            anchor.index() as usize
+        }
+    };
+    let together = |p: usize, q: usize| {
+        p == q || (p < rigid && q < rigid && s.body.rigids[p].segment == s.body.rigids[q].segment)
+    };
+    let tol = 1e-5 * s.extent as f64;
+    let (mut blended, mut checked) = (0, 0);
+    for (i, &x) in s.points.iter().enumerate() {
+        if s.anchoring.report.reanchored.iter().any(|r| r.vertex == i) {
+            continue; // re-anchored vertices do not blend
+        }
+        let d = brute_distances(&s.body, &s.rest, &s.frames, &s.packed, x);
+        let c = a.component[i] as usize;
+        let d1 = d[c];
+        let (c2, d2) = d.iter().enumerate().filter(|&(k, _)| !together(c, k)).fold(
+            (usize::MAX, f64::INFINITY),
+            |b, (k, &dk)| if dk < b.1 { (k, dk) } else { b },
+        );
+        let w = a.blend_weights[i];
+        if w > 0.0 {
+            blended += 1;
+            let partner = component_of(&a.blend_anchors[i]);
+            assert!(
+                !together(c, partner),
+                "vertex {i}: partner {partner} moves with {c}"
+            );
+            // Only muscles (passed over) may be nearer than the partner.
+            for (k, &dk) in d.iter().enumerate() {
+                if !together(c, k) && dk < d[partner] - tol {
+                    assert!(
+                        k >= rigid,
+                        "vertex {i}: rigid {k} at {dk} nearer than partner {partner} at {}",
+                        d[partner]
+                    );
+                }
+            }
+            let want = 0.5 * (1.0 - (d[partner] - d1) / band as f64);
+            assert!(
+                (w as f64 - want).abs() < 1e-4,
+                "vertex {i}: weight {w} vs {want}"
+            );
+        } else if d2 - d1 < 0.5 * band as f64 {
+            // Well inside the band but no blend: every candidate there was a muscle.
+            checked += 1;
+            for (k, &dk) in d.iter().enumerate() {
+                if !together(c, k) && dk - d1 < 0.5 * band as f64 - tol {
+                    assert!(
+                        k >= rigid,
+                        "vertex {i}: rigid {k} inside the band refused ({c2})"
+                    );
+                }
+            }
+        }
+    }
+    assert!(blended > 50, "{blended} vertices blend");
+    eprintln!("{blended} blended; {checked} had only ill-conditioned muscles inside the band");
+}

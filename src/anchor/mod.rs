@@ -39,9 +39,9 @@
 //! `β = ½ (1 - (d2 - d1) / b)`; the forward map gives `A = A1 + β (A2 - A1)`. On the line
 //! where the two are equally near both sides blend half and half of the same two maps, so the
 //! anchors no longer jump there. At rest both maps give the vertex back, so the blend does too.
-//! Limits: a partner whose anchor would be ill-conditioned (or not solve) gives no blend rather
-//! than the next partner, and where three components meet, the partner changes along a line,
-//! where the anchors still jump by β times the difference of the two partners' maps.
+//! A candidate whose anchor would be ill-conditioned (a muscle's, see below) is passed over for
+//! the next. Where three components meet, the partner changes along a line, where the anchors
+//! still jump by β times the difference of the two partners' maps.
 //!
 //! Anchoring is the only step that is O(vertices x components). Each component has a world box
 //! at rest; a vertex evaluates the component with the nearest box first and then only those
@@ -809,8 +809,8 @@ impl Components {
     }
 
     /// The blend partner of a vertex at `x` whose nearest component is `c` at `d1` (module
-    /// docs): the nearest component that moves differently from `c`, may hold the vertex, and
-    /// is nearer than `d1 + band`, with a well-conditioned anchor; and its weight.
+    /// docs): the nearest component with a well-conditioned anchor that moves differently from
+    /// `c`, may hold the vertex, and is nearer than `d1 + band`; and its weight.
     fn blend_partner(
         &self,
         x: Vec3,
@@ -823,33 +823,27 @@ impl Components {
             return None;
         }
         let bound = d1 + band;
-        let mut best: Option<(f32, usize)> = None;
-        for c2 in 0..self.len() {
-            if self.move_together(c, c2) || !self.may_hold(c2, allowed) {
-                continue;
+        // Every candidate within the band, nearest first (ties to the lower index).
+        let mut candidates: Vec<(f32, usize)> = (0..self.len())
+            .filter(|&c2| !self.move_together(c, c2) && self.may_hold(c2, allowed))
+            .filter(|&c2| {
+                box_distance_squared(x, self.lo[c2], self.hi[c2]) * BOX_SLACK <= bound * bound
+            })
+            .filter_map(|c2| self.query(c2, x, bound).map(|(d, _)| (d, c2)))
+            .collect();
+        candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        // The nearest whose anchor is well-conditioned (a muscle's may not be).
+        candidates.into_iter().find_map(|(d2, c2)| {
+            let weight = 0.5 * (1.0 - (d2 - d1).max(0.0) / band).clamp(0.0, 1.0);
+            if weight.is_nan() || weight <= 0.0 {
+                return None;
             }
-            let limit = best.map_or(bound, |b| b.0);
-            let lb2 = box_distance_squared(x, self.lo[c2], self.hi[c2]) * BOX_SLACK;
-            if lb2 > limit * limit {
-                continue;
+            match self.parameters(c2, x.as_dvec3()) {
+                Ok(a) if a.is_muscle() && amplification(a.q) > MAX_AMPLIFICATION => None,
+                Ok(a) => Some((a, weight)),
+                Err(_) => None,
             }
-            // Within the bound, and (ties to the lower index) nearer than the best so far.
-            if let Some((d, _)) = self.query(c2, x, limit) {
-                if best.is_none_or(|b| d < b.0) {
-                    best = Some((d, c2));
-                }
-            }
-        }
-        let (d2, c2) = best?;
-        let weight = 0.5 * (1.0 - (d2 - d1).max(0.0) / band).clamp(0.0, 1.0);
-        if weight.is_nan() || weight <= 0.0 {
-            return None;
-        }
-        match self.parameters(c2, x.as_dvec3()) {
-            Ok(a) if a.is_muscle() && amplification(a.q) > MAX_AMPLIFICATION => None,
-            Ok(a) => Some((a, weight)),
-            Err(_) => None,
-        }
+        })
     }
 
     fn anchor_vertex(
