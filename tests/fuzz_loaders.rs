@@ -12,6 +12,7 @@
 //! Every crasher found is kept below as a named regression test.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use proptest::prelude::*;
 use serde_json::Value;
@@ -484,6 +485,41 @@ proptest! {
         let dir = rig_dir("skin");
         std::fs::write(dir.join("skin.obj"), apply_all(read("skin.obj").as_bytes(), &edits)).unwrap();
         check_rig(read("example.json").as_bytes(), &dir)?;
+    }
+}
+
+/// The real horse's rig as `sinew fit` writes it (glTF skin and clip, `bones_by_weights`,
+/// `blend_band`), as JSON with the glTF path made absolute, fitted once.
+fn fitted_horse_rig() -> &'static Value {
+    static RIG: OnceLock<Value> = OnceLock::new();
+    RIG.get_or_init(|| {
+        let gltf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
+        let gltf = std::fs::canonicalize(gltf).expect("the horse data");
+        let dir = rig_dir("fit");
+        let out = dir.join("horse.rig.json");
+        sinew::fit::fit_gltf(&gltf, Some("Gallop"), &out).unwrap();
+        let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        let g = serde_json::json!(gltf.display().to_string());
+        v["skin"]["gltf"] = g.clone();
+        v["animation"]["gltf"] = g;
+        v
+    })
+}
+
+proptest! {
+    #![proptest_config(config(150))]
+
+    /// The fitted horse rig, structurally mutated: its glTF skin with weights picks the bones
+    /// (`bones_by_weights`), its anchors blend, and its clip is sampled; a rig that loads must
+    /// deform finitely.
+    #[test]
+    fn structurally_mutated_fitted_rig(edits in proptest::collection::vec(json_edit(), 1..4)) {
+        let mut v = fitted_horse_rig().clone();
+        for e in &edits {
+            apply_json(&mut v, e);
+        }
+        let dir = rig_dir("json-fitted");
+        check_rig(serde_json::to_string(&v).unwrap().as_bytes(), &dir)?;
     }
 }
 
