@@ -174,8 +174,21 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
             );
         }
     }
-    // The IK feet (parented to the armature, not to the leg) continue the legs: each leg's
-    // last bone aims at its IK joint, and muscles cross from it to the IK foot and below.
+    // The IK feet (parented to the armature, not to the leg) continue the legs: the report
+    // says so, each leg's last bone aims at its IK joint, and muscles cross from it to the IK
+    // foot and below.
+    let mut continued = report.continued.clone();
+    continued.sort();
+    assert_eq!(
+        continued,
+        [
+            ["BackLowerLeg.L", "IKBackLeg.L"],
+            ["BackLowerLeg.R", "IKBackLeg.R"],
+            ["FrontLowerLeg.L", "IKFrontLeg.L"],
+            ["FrontLowerLeg.R", "IKFrontLeg.R"],
+        ]
+        .map(|p| p.map(String::from))
+    );
     let rest_world = rig.body.skeleton.rest_world();
     for (leg, ik, toe) in [
         ("BackLowerLeg", "IKBackLeg", "FFB"),

@@ -111,6 +111,8 @@ pub struct FitReport {
     pub rest_rotation_round_trip_deg: f32,
     /// Per component, in the rig's component order (bones, stuffing, muscles).
     pub components: Vec<ComponentFit>,
+    /// Chain ends continued by a detached joint (an IK foot), `[chain end, joint]` by name.
+    pub continued: Vec<[String; 2]>,
     pub skipped: Vec<Skipped>,
     pub warnings: Vec<String>,
     pub seconds: f64,
@@ -134,6 +136,11 @@ impl FitReport {
             "fitted {} segments: {} bones, {} stuffing, {} muscles in {:.2} s{tightest}\n",
             self.segments, self.bones, self.stuffing, self.muscles, self.seconds
         );
+        for [end, joint] in &self.continued {
+            text.push_str(&format!(
+                "  continued \"{end}\" through \"{joint}\" (a joint hanging off the trunk where its bone ends, an IK foot): muscles cross it\n"
+            ));
+        }
         for s in &self.skipped {
             text.push_str(&format!("  skipped {}: {}\n", s.item, s.reason));
         }
@@ -644,6 +651,11 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         muscles: rig.muscles.len(),
         rest_rotation_round_trip_deg: round_trip,
         components,
+        continued: detached
+            .iter()
+            .enumerate()
+            .filter_map(|(j, k)| k.map(|k| [names[j].clone(), names[k].clone()]))
+            .collect(),
         skipped,
         warnings,
         seconds: 0.0,
