@@ -4,20 +4,28 @@
 //! self-intersecting triangle pairs.
 
 use sinew::app::BackendChoice;
-use sinew::compare::fit_and_compare;
+use sinew::compare::{fit_and_compare, CompareRow};
 
-#[test]
-fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
+/// The horse fitted and compared over `frames` frames of its Gallop (GPU), and the frame where
+/// LBS loses the most volume.
+fn gallop(frames: usize) -> (Vec<CompareRow>, CompareRow) {
     let gltf =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
-    let rows = fit_and_compare(&gltf, "Gallop", 8, BackendChoice::Gpu)
+    let rows = fit_and_compare(&gltf, "Gallop", frames, BackendChoice::Gpu)
         .expect("a GPU adapter (lavapipe: see README) and the horse data");
-    println!("{}", sinew::compare::table("Gallop", &rows));
-    // The reference poses' own figures (SOURCE.md): LBS loses up to ~8 % and self-intersects.
     let worst = rows
         .iter()
         .max_by(|a, b| (-a.lbs.volume_change).total_cmp(&-b.lbs.volume_change))
-        .unwrap();
+        .unwrap()
+        .clone();
+    (rows, worst)
+}
+
+#[test]
+fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
+    let (rows, worst) = gallop(8);
+    println!("{}", sinew::compare::table("Gallop", &rows));
+    // The reference poses' own figures (SOURCE.md): LBS loses up to ~8 % and self-intersects.
     assert!(
         worst.lbs.volume_change < -0.05,
         "LBS's worst Gallop frame loses {:.2} %",
@@ -53,14 +61,7 @@ fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
 /// poses.
 #[test]
 fn sinew_beats_lbs_at_the_worst_frame_of_the_gallop_at_its_key_rate() {
-    let gltf =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
-    let rows = fit_and_compare(&gltf, "Gallop", 18, BackendChoice::Gpu)
-        .expect("a GPU adapter (lavapipe: see README) and the horse data");
-    let worst = rows
-        .iter()
-        .max_by(|a, b| (-a.lbs.volume_change).total_cmp(&-b.lbs.volume_change))
-        .unwrap();
+    let (_, worst) = gallop(18);
     println!(
         "worst LBS frame {} (t = {:.3} s): volume sinew {:.2} % LBS {:.2} %, self-intersecting pairs sinew {} LBS {}",
         worst.frame,

@@ -89,7 +89,7 @@ pub fn deform(
     let skin = rig.skin();
     warn_about_skin(rig_path, &skin);
     let range = parse_frames(frames, rig.animation.frame_count())?;
-    let (model, anchoring) = rig.build_model()?;
+    let (model, anchoring) = rig.build_model_for(skin)?;
     let job = Job {
         model: &model,
         animation: &rig.animation,
@@ -115,7 +115,7 @@ pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<Anc
     let started = std::time::Instant::now();
     let skin = rig.skin();
     warn_about_skin(rig_path, &skin);
-    let (_, r) = rig.build_model()?;
+    let (_, r) = rig.build_model_for(skin)?;
     println!(
         "{} skin vertices anchored in {:.3} s",
         r.vertices,

@@ -58,7 +58,11 @@ impl Rig {
     /// Anchors the rig's skin to its body, honouring `skin.bones_by_weights`, and builds the
     /// model.
     pub fn build_model(&self) -> Result<(Model, AnchorReport)> {
-        let skin = self.skin();
+        self.build_model_for(self.skin())
+    }
+
+    /// [`Rig::build_model`] with the rig's skin already built (`Rig::skin`).
+    pub fn build_model_for(&self, skin: Skin) -> Result<(Model, AnchorReport)> {
         let bones = self.bone_restriction.as_ref().map(|r| {
             // A welded vertex may use the bones of any of its file vertices (any bone at all
             // when one of them is unrestricted, an empty list).
