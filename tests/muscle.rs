@@ -1,11 +1,11 @@
 //! Muscle shape: slice frames, volume preservation and the tri-affine map, on a hand-built leg
 //! whose knee bends. Truth is analytic: the radii law of SPEC §3 and exact volumes.
 
+mod common;
+
 use glam::{Quat, Vec3};
 use sinew::body::muscle::{drawn_mesh, enclosed_volume};
-use sinew::body::{
-    Body, Ellipsoid, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind, TriAffine,
-};
+use sinew::body::{Body, Ellipsoid, Muscle, Pose, Rigid, RigidShape, TissueKind, TriAffine};
 use sinew::cpu::slice_frames;
 use sinew::layout::SliceFrame;
 use sinew::math::SplitMix64;
@@ -14,20 +14,7 @@ use sinew::model::{FrameInput, PackedMuscles};
 /// Thigh (segment 0) hanging down from the origin, shank (segment 1) below the knee at y = -1.
 /// A muscle runs from the front of the femur to the top of the tibia, across the knee.
 fn leg(twist: bool, gamma: f32) -> Body {
-    let seg = |name: &str, parent, t: Vec3| Segment {
-        name: name.into(),
-        parent,
-        rest_translation: t,
-        rest_rotation: Quat::IDENTITY,
-        limits_min: Vec3::splat(-2.0),
-        limits_max: Vec3::splat(2.0),
-    };
-    let skeleton = Skeleton {
-        segments: vec![
-            seg("thigh", None, Vec3::ZERO),
-            seg("shank", Some(0), Vec3::new(0.0, -1.0, 0.0)),
-        ],
-    };
+    let skeleton = common::thigh_and_shank();
     let bone = |name: &str, segment, center: Vec3| Rigid {
         name: name.into(),
         kind: TissueKind::Bone,

@@ -5,15 +5,15 @@
 //! in their colours, the skin-only view of the same scene none of them. The GPU tests run on
 //! whatever adapter the environment names (lavapipe here) and fail without one.
 
+mod common;
+
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use glam::{Affine3A, Quat, Vec3};
 use image::{AnimationDecoder, Rgba, RgbaImage};
 use sinew::body::muscle::{drawn_mesh, enclosed_volume};
-use sinew::body::{
-    Body, Ellipsoid, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind,
-};
+use sinew::body::{Body, Ellipsoid, Muscle, Pose, Rigid, RigidShape, TissueKind};
 use sinew::gpu::GpuContext;
 use sinew::layout::SliceFrame;
 use sinew::model::{FrameInput, PackedMuscles};
@@ -492,20 +492,7 @@ fn a_rotated_mesh_turns_its_silhouette() {
 /// ellipsoid bone in each, a muscle from the femur to the tibia in front of the knee (+X), and
 /// a pad of stuffing on the shank toward +Z.
 fn leg() -> Body {
-    let seg = |name: &str, parent, t: Vec3| Segment {
-        name: name.into(),
-        parent,
-        rest_translation: t,
-        rest_rotation: Quat::IDENTITY,
-        limits_min: Vec3::splat(-2.0),
-        limits_max: Vec3::splat(2.0),
-    };
-    let skeleton = Skeleton {
-        segments: vec![
-            seg("thigh", None, Vec3::ZERO),
-            seg("shank", Some(0), Vec3::new(0.0, -1.0, 0.0)),
-        ],
-    };
+    let skeleton = common::thigh_and_shank();
     let ellipsoid = |name: &str, kind, segment, center: Vec3, radii: Vec3| Rigid {
         name: name.into(),
         kind,

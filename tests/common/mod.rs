@@ -45,3 +45,23 @@ pub fn winding_number(vertices: &[glam::Vec3], triangles: &[[u32; 3]], p: glam::
     }
     total / (4.0 * std::f64::consts::PI)
 }
+
+/// A leg's skeleton: thigh (segment 0) hanging from the origin, shank (segment 1) below the
+/// knee at y = -1, no rest rotation, limits ±2 rad.
+#[allow(dead_code)]
+pub fn thigh_and_shank() -> sinew::body::Skeleton {
+    let seg = |name: &str, parent, t: glam::Vec3| sinew::body::Segment {
+        name: name.into(),
+        parent,
+        rest_translation: t,
+        rest_rotation: glam::Quat::IDENTITY,
+        limits_min: glam::Vec3::splat(-2.0),
+        limits_max: glam::Vec3::splat(2.0),
+    };
+    sinew::body::Skeleton {
+        segments: vec![
+            seg("thigh", None, glam::Vec3::ZERO),
+            seg("shank", Some(0), glam::Vec3::new(0.0, -1.0, 0.0)),
+        ],
+    }
+}
