@@ -51,6 +51,7 @@ pub fn demo(
         report: None,
         backend,
         force,
+        warnings: &[],
     };
     let report = super::job::run(&job)?;
     print_summary(&report, &out);
@@ -87,7 +88,7 @@ pub fn deform(
 ) -> Result<()> {
     let rig = load_rig(rig_path)?;
     let skin = rig.skin();
-    warn_about_skin(rig_path, &skin);
+    let warnings = print_warnings(rig_path, &rig, &skin);
     let range = parse_frames(frames, rig.animation.frame_count())?;
     let (model, anchoring) = rig.build_model_for(skin)?;
     let job = Job {
@@ -103,6 +104,7 @@ pub fn deform(
         report,
         backend,
         force,
+        warnings: &warnings,
     };
     let report = super::job::run(&job)?;
     print_summary(&report, &out);
@@ -114,7 +116,7 @@ pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<Anc
     let rig = load_rig(rig_path)?;
     let started = std::time::Instant::now();
     let skin = rig.skin();
-    warn_about_skin(rig_path, &skin);
+    print_warnings(rig_path, &rig, &skin);
     let (_, r) = rig.build_model_for(skin)?;
     println!(
         "{} skin vertices anchored in {:.3} s",
@@ -164,9 +166,24 @@ pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<Anc
     Ok(r)
 }
 
-/// What `Skin::new` handled rather than refused, on stderr, so that a broken mesh is not
-/// deformed silently: dropped triangles, holes, non-manifold edges, loose vertices and parts.
-pub fn warn_about_skin(rig_path: &Path, skin: &Skin) {
+/// Everything the loaders noticed and handled rather than refused, printed on stderr (one
+/// `sinew: warning:` line each, naming the rig) so that nothing is deformed silently, and
+/// returned for the report: the rig's own warnings (a glTF's, `Rig::warnings`) and the skin's
+/// (`skin_notes`).
+pub fn print_warnings(rig_path: &Path, rig: &crate::rig::Rig, skin: &Skin) -> Vec<String> {
+    let mut lines = rig.warnings.clone();
+    if let Some(notes) = skin_notes(skin) {
+        lines.push(format!("skin: {notes}"));
+    }
+    for line in &lines {
+        eprintln!("sinew: warning: {}: {line}", rig_path.display());
+    }
+    lines
+}
+
+/// What `Skin::new` handled rather than refused: dropped triangles, holes, non-manifold edges,
+/// loose vertices and parts, in one line (`None` when there is nothing to say).
+pub fn skin_notes(skin: &Skin) -> Option<String> {
     let w = &skin.warnings;
     let parts = skin_parts(skin);
     let mut notes = Vec::new();
@@ -196,13 +213,7 @@ pub fn warn_about_skin(rig_path: &Path, skin: &Skin) {
     if parts > 1 {
         notes.push(format!("{parts} separate parts (no spring joins them)"));
     }
-    if !notes.is_empty() {
-        eprintln!(
-            "sinew: warning: {}: skin: {}",
-            rig_path.display(),
-            notes.join("; ")
-        );
-    }
+    (!notes.is_empty()).then(|| notes.join("; "))
 }
 
 /// Connected parts of the skin's triangles (isolated vertices not counted), by union-find.

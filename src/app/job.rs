@@ -39,6 +39,8 @@ pub struct Job<'a> {
     pub report: Option<PathBuf>,
     pub backend: BackendChoice,
     pub force: bool,
+    /// Lines for the report's `warnings` (the caller has printed them).
+    pub warnings: &'a [String],
 }
 
 /// One line of the report's `frames` (SPEC §7).
@@ -64,6 +66,9 @@ pub struct RunReport {
     pub source_vertices: usize,
     pub rest_volume: f64,
     pub anchoring: AnchorSummary,
+    /// What the loaders noticed and handled (the skin's holes or dropped triangles, a glTF's
+    /// ignored parts), one line each; also printed on stderr.
+    pub warnings: Vec<String>,
     pub frames: Vec<FrameReport>,
 }
 
@@ -265,6 +270,7 @@ pub fn run(job: &Job) -> Result<RunReport> {
         source_vertices: source_to_vertex.len(),
         rest_volume,
         anchoring: AnchorSummary::new(job.anchoring),
+        warnings: job.warnings.to_vec(),
         frames: reports,
     };
     let text = serde_json::to_string_pretty(&report)

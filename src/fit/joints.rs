@@ -8,9 +8,11 @@
 //!   plane of symmetry. The plane is `x = const` or `z = const` through the skin's box center,
 //!   whichever pairs more joints (glTF is +Y up, so the creature faces along Z or along X).
 //! - **Chains.** The child that *continues* a joint's chain is the one carrying the most skin
-//!   below it, among children that are neither a twin of a sibling (legs and ears branch off a
-//!   chain, they do not continue it) nor sitting on the joint itself (the horse's tail root
-//!   starts exactly at the hips). The spine is the chain from the heaviest root.
+//!   below it, among children that are not a twin of a sibling (legs and ears branch off a
+//!   chain, they do not continue it). A child may sit on the joint itself (the fox's armature,
+//!   root and hips are stacked at one point; the horse's tail root starts exactly at the
+//!   hips): the chain goes through it, and the bone aims at the first joint down the chain
+//!   that is somewhere else. The spine is the chain from the heaviest root.
 //! - **Detached continuations.** An IK rig often parents a foot to the armature instead of to
 //!   the leg (the horse's `IKBackLeg.L` carries the fetlock and hoof, while the leg chain stops
 //!   at `BackLowerLeg.L`). A chain-end joint is continued by such a joint when that joint hangs
@@ -53,6 +55,10 @@ impl Axis {
     }
     pub fn at(&self, u: f32) -> Vec3 {
         self.start + (self.end - self.start) * u
+    }
+    /// Distance from `p` to the nearest point of the axis segment.
+    pub fn distance_to(&self, p: Vec3) -> f32 {
+        (p - self.at(self.param_of(p).clamp(0.0, 1.0))).length()
     }
     /// Parameter of the point of the axis line nearest to `p`.
     pub fn param_of(&self, p: Vec3) -> f32 {
@@ -182,14 +188,22 @@ impl Joints {
         self.children[j]
             .iter()
             .copied()
-            .filter(|&c| {
-                self.subtree_weight[c] > 0.0
-                    && !self.is_branch(c)
-                    && (self.head[c] - self.head[j]).length() > self.tolerance
-            })
+            .filter(|&c| self.subtree_weight[c] > 0.0 && !self.is_branch(c))
             // max_by keeps the last of equals; iterate so that the lower index wins ties.
             .rev()
             .max_by(|&a, &b| self.subtree_weight[a].total_cmp(&self.subtree_weight[b]))
+    }
+
+    /// The first joint down `j`'s chain that does not sit on `j` itself: where `j`'s bone
+    /// points. Rigs often stack joints at one point (an armature, a root and the hips of the
+    /// fox; a tail root on the horse's hips); such a stack is one place, and the bone of its
+    /// top joint runs on to the next joint that is somewhere else.
+    pub fn continuation_away(&self, j: usize) -> Option<usize> {
+        let mut c = self.continuation(j)?;
+        while (self.head[c] - self.head[j]).length() <= self.tolerance {
+            c = self.continuation(c)?;
+        }
+        Some(c)
     }
 
     /// `j` and the joints that continue its chain, in order.
@@ -251,7 +265,7 @@ impl Joints {
     /// The axis of `j`'s bone at rest, or `None` when there is nothing to aim it at.
     pub fn axis(&self, j: usize, positions: &[Vec3]) -> Option<Axis> {
         let start = self.head[j];
-        if let Some(c) = self.continuation(j) {
+        if let Some(c) = self.continuation_away(j) {
             return Some(Axis {
                 start,
                 end: self.head[c],

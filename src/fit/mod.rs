@@ -252,7 +252,8 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
     }
     let extent = skin.extent();
     let margin = MARGIN_FRACTION * extent;
-    let mut warnings = Vec::new();
+    // What the loader noticed reaches the user with what the fit noticed.
+    let mut warnings = asset.warnings.clone();
     if skin.warnings.boundary_edges > 0 || skin.warnings.non_manifold_edges > 0 {
         warnings.push(format!(
             "the skin is not closed ({} boundary and {} non-manifold edges): \"inside\" is only approximate near them",
@@ -495,9 +496,31 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
     // Muscles across the joints of every limb: from the parent's bone to the joint's own.
     let mut muscles: Vec<(Muscle, f32)> = Vec::new();
     for limb in &limbs {
-        let sideways = |b: usize| bones[b].axis.dir().dot(joints.lateral).abs() > SIDEWAYS;
+        // A limb's first bone is a connector when it runs sideways and the limb turns away
+        // from it (by more than 60°); a limb held out sideways all along (a T-posed arm) has
+        // none, and gets muscles across every joint.
+        let connector = |b: usize, next: Option<usize>| {
+            let dir = bones[b].axis.dir();
+            dir.dot(joints.lateral).abs() > SIDEWAYS
+                && next.is_none_or(|n| dir.dot(bones[n].axis.dir()).abs() < 0.5)
+        };
         let joints_and_parents = std::iter::once(limb.girdle).chain(limb.chain.iter().copied());
-        let ends: Vec<Option<usize>> = joints_and_parents.map(|j| bone_of[j]).collect();
+        let mut ends: Vec<Option<usize>> = joints_and_parents.map(|j| bone_of[j]).collect();
+        // A girdle joint without a bone of its own (the human's "Body", a stub the hips hang
+        // under) lends the limb the spine bone nearest the limb's root instead: the muscles
+        // across the hip still start on the pelvis.
+        if ends[0].is_none() {
+            let root = joints.head[limb.chain[0]];
+            ends[0] = spine
+                .iter()
+                .filter_map(|&j| bone_of[j])
+                .min_by(|&a, &b| {
+                    bones[a]
+                        .axis
+                        .distance_to(root)
+                        .total_cmp(&bones[b].axis.distance_to(root))
+                });
+        }
         for (k, pair) in ends.windows(2).enumerate() {
             let (Some(p), Some(c)) = (pair[0], pair[1]) else {
                 let missing = if pair[0].is_none() {
@@ -513,11 +536,16 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
             };
             // A sideways connector (the horse's "shoulders" run across the body to the leg)
             // holds the muscles that cross the next joint, but gets none across its own.
-            if sideways(c) {
+            let next = ends.get(k + 2).copied().flatten();
+            if k == 0 && connector(c, next) {
+                skipped.push(Skipped {
+                    item: format!("muscles across \"{}\"", names[bones[c].joint]),
+                    reason: "its bone is a sideways connector (it runs across the body to the limb, which turns away from it): it holds the muscles of the next joint instead".into(),
+                });
                 continue;
             }
             // From the spine or a connector, muscles start where it is nearest the limb.
-            let from_trunk = k == 0 || sideways(p);
+            let from_trunk = k == 0 || (k == 1 && connector(p, Some(c)));
             for (side, side_name) in [(1.0f32, "anterior"), (-1.0, "posterior")] {
                 let name = format!("{}_{side_name}", names[bones[c].joint]);
                 let (o, i) = muscle_ends(&bones[p], &bones[c], from_trunk, side, joints.lateral);

@@ -9,7 +9,7 @@
 
 use std::collections::HashMap;
 
-use glam::{DQuat, EulerRot, IVec3, Vec3};
+use glam::{DAffine3, DQuat, EulerRot, IVec3, Vec3};
 
 use super::clip::LocalTrs;
 use super::gltf::{GltfAsset, Influences};
@@ -17,9 +17,9 @@ use crate::body::{Pose, Segment, Skeleton};
 use crate::error::{Error, Result};
 
 impl GltfAsset {
-    /// Local transforms that put every skin joint exactly at its bind pose,
-    /// `global(j) = inverse_bind_j⁻¹`: `local(j) = global(parent)⁻¹ · inverse_bind_j⁻¹`. Nodes
-    /// that are no joints keep their rest transform. At these locals every joint matrix is the
+    /// Rigid local transforms of the bind pose, every skin joint exactly where
+    /// `global(j) = inverse_bind_j⁻¹` puts it (nodes that are no joints where their rest
+    /// transforms put them): see [`rigid_locals`]. At the bind pose every joint matrix is the
     /// identity and skinning returns the mesh as stored.
     ///
     /// The nodes' own rest transforms need not be the bind pose: in the horse, BackShoulder.L/R
@@ -27,29 +27,13 @@ impl GltfAsset {
     /// 0.007 (1e-3 of the extent). Where a file's inverse bind matrices are not rigid (the
     /// horse's tail carries a 1.1e-5 non-uniform scale), the TRS locals hold the nearest TRS.
     pub fn bind_locals(&self) -> Vec<LocalTrs> {
-        let globals = super::lbs::bind_globals(self);
-        self.joints
-            .iter()
-            .enumerate()
-            .map(|(i, j)| {
-                let local = match j.parent {
-                    Some(p) => globals[p].inverse() * globals[i],
-                    None => globals[i],
-                };
-                let (scale, rotation, translation) = local.to_scale_rotation_translation();
-                LocalTrs {
-                    translation: translation.as_vec3(),
-                    rotation: rotation.normalize().as_quat(),
-                    scale: scale.as_vec3(),
-                }
-            })
-            .collect()
+        rigid_locals(&self.joints, &super::lbs::bind_globals(self))
     }
 
     /// The joint hierarchy as sinew's skeleton: one segment per joint node, same index and
     /// name, its rest translation and rotation from [`GltfAsset::bind_locals`], so the
     /// skeleton's rest pose is the pose the skin was bound in (the mesh as stored, sinew's rest
-    /// skin). Scale is dropped (sinew's segments are rigid; the loader warns when it is not ~1).
+    /// skin). Node scales are baked in: the joints sit where the scaled hierarchy puts them.
     /// [`GltfAsset::skeleton_with_rest`] takes other rest locals, e.g. `rest_locals()`.
     ///
     /// Limits are ±180° on every degree of freedom: a glTF rig carries no joint limits, and
@@ -59,7 +43,8 @@ impl GltfAsset {
         self.skeleton_with_rest(&self.bind_locals())
     }
 
-    /// The skeleton with the given local transforms as its rest (scale dropped).
+    /// The skeleton with the given local transforms as its rest (their scale, 1 for
+    /// [`rigid_locals`], dropped).
     pub fn skeleton_with_rest(&self, rest: &[LocalTrs]) -> Skeleton {
         let pi = std::f32::consts::PI;
         Skeleton {
@@ -86,7 +71,8 @@ impl GltfAsset {
     /// then equal translations need `t_rest + r_rest p = t_anim`, so `p = r_rest⁻¹ (t_anim - t_rest)`.
     pub fn pose_at(&self, clip: &str, t: f32) -> Result<Pose> {
         let locals = self.sample_clip(clip, t)?;
-        Ok(self.pose_from_locals(&self.bind_locals(), &locals))
+        let globals = super::lbs::global_transforms(&self.joints, &locals);
+        Ok(self.pose_from_locals(&self.bind_locals(), &rigid_locals(&self.joints, &globals)))
     }
 
     /// The pose (angles, offsets) that makes the FK of `skeleton_with_rest(rest)` reproduce
@@ -237,4 +223,41 @@ impl GltfAsset {
             ..self.clone()
         })
     }
+}
+
+/// Rigid local transforms that put every node where `globals` puts it, with the world scale
+/// baked out: each global `T R S` keeps its translation and rotation (`S` dropped), and each
+/// local is the rigid parent's inverse times the rigid child.
+///
+/// sinew's segments are rigid, but rigs that went through FBX often scale the armature by
+/// 0.01 or 0.0254 and give the joints' translations in the scaled units. Dropping each
+/// *local* scale would put every joint 100 times too far; dropping the *world* scale keeps
+/// each joint's position and orientation, and under a uniform scale that is constant in time
+/// (the usual case) each joint's skinning matrix `global · inverse_bind` is exactly the rigid
+/// motion of the joint, so nothing is lost. A non-uniform world scale keeps the rotation of
+/// its polar decomposition (the loader warns).
+pub fn rigid_locals(joints: &[super::gltf::JointNode], globals: &[DAffine3]) -> Vec<LocalTrs> {
+    let rigid: Vec<DAffine3> = globals
+        .iter()
+        .map(|g| {
+            let (_, rotation, translation) = g.to_scale_rotation_translation();
+            DAffine3::from_rotation_translation(rotation.normalize(), translation)
+        })
+        .collect();
+    joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let local = match j.parent {
+                Some(p) => rigid[p].inverse() * rigid[i],
+                None => rigid[i],
+            };
+            let (_, rotation, translation) = local.to_scale_rotation_translation();
+            LocalTrs {
+                translation: translation.as_vec3(),
+                rotation: rotation.normalize().as_quat(),
+                scale: Vec3::ONE,
+            }
+        })
+        .collect()
 }

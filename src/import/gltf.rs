@@ -269,13 +269,16 @@ pub fn load_gltf(path: &Path) -> Result<GltfAsset> {
     let skin_joints: Vec<usize> = skin_nodes.iter().map(|n| node_to_joint[n]).collect();
     let clips = read_clips(&doc, &get, &node_to_joint, &file, &mut warnings)?;
 
-    let scale_dev = joints
-        .iter()
-        .map(|j| (j.rest.scale - Vec3::ONE).abs().max_element())
-        .fold(0.0f32, f32::max);
-    if scale_dev > 1e-3 {
+    // Uniform node scales are baked into the rigid skeleton exactly (`convert::rigid_locals`);
+    // a non-uniform one is approximated by its rotation, so say where.
+    if let Some(j) = joints.iter().find(|j| {
+        let s = j.rest.scale;
+        (s.max_element() - s.min_element()).abs() > 1e-3 * s.abs().max_element()
+    }) {
         warnings.push(format!(
-            "rest scales differ from 1 by up to {scale_dev:.3}; body::Skeleton has no scale, so skeleton() ignores them"
+            "node \"{}\" has a non-uniform scale {:?}: sinew's segments are rigid, so joints under it keep its rotation and position but not its stretch (skin weights still follow it under LBS)",
+            j.name,
+            j.rest.scale.to_array()
         ));
     }
 

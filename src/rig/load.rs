@@ -185,6 +185,7 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         body.muscles.push(muscle);
     }
 
+    let mut animation_warnings = Vec::new();
     let animation = match &source.animation {
         None => Animation::default(),
         Some(a) => match &a.gltf {
@@ -195,6 +196,7 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
                 }
                 _ => {
                     let asset = load_referenced_gltf(&dir, g, "animation.gltf", &at)?;
+                    animation_warnings.extend(asset.warnings.iter().map(|w| format!("{g}: {w}")));
                     gltf_animation(a, &asset, &names, extent, &at)?
                 }
             },
@@ -206,7 +208,13 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         _ => None,
     };
 
+    let mut warnings = Vec::new();
+    if let Some((name, asset)) = &skin_gltf {
+        warnings.extend(asset.warnings.iter().map(|w| format!("{name}: {w}")));
+    }
+    warnings.extend(animation_warnings);
     Ok(Rig {
+        warnings,
         params: SkinParams::from(&source.skin_params),
         bone_restriction,
         body,

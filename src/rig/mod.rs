@@ -47,6 +47,10 @@ pub struct Rig {
     /// Per skin vertex (the file's order), the segments whose bones may hold it, from
     /// `skin.bones_by_weights`; `None`: every bone may.
     pub bone_restriction: Option<BoneRestriction>,
+    /// What the loaders noticed and handled rather than refused (a referenced glTF's ignored
+    /// nodes, non-uniform scales, ...), one line each, prefixed with the file: `deform` and
+    /// `anchor` print them and `report.json` carries them.
+    pub warnings: Vec<String>,
 }
 
 impl Rig {
