@@ -14,7 +14,7 @@ use glam::{DAffine3, DVec3, Vec3};
 use rayon::prelude::*;
 
 use super::clip::LocalTrs;
-use super::gltf::{GltfAsset, JointNode};
+use super::gltf::{GltfAsset, Influences, JointNode};
 
 /// World transform of every node of a parents-first hierarchy for the given local transforms:
 /// `global(i) = global(parent(i)) * local(i)`.
@@ -63,13 +63,23 @@ pub fn joint_matrices(asset: &GltfAsset, locals: &[LocalTrs]) -> Vec<DAffine3> {
 
 /// The welded skin's positions under linear blend skinning at these joint locals.
 pub fn skin_positions(asset: &GltfAsset, locals: &[LocalTrs]) -> Vec<Vec3> {
-    let mats = joint_matrices(asset, locals);
-    (0..asset.positions.len())
+    skin_points(
+        &asset.positions,
+        &asset.influences,
+        &joint_matrices(asset, locals),
+    )
+}
+
+/// Linear blend skinning of plain inputs: each point `positions[v]` moved by its influences'
+/// (`influences.of(v)`: skin joint, weight) matrices `mats`, weights used as given. Joint
+/// indices of nonzero weights must index `mats` (the glTF loader checks them).
+pub fn skin_points(positions: &[Vec3], influences: &Influences, mats: &[DAffine3]) -> Vec<Vec3> {
+    (0..positions.len())
         .into_par_iter()
         .map(|v| {
-            let x = asset.positions[v].as_dvec3();
+            let x = positions[v].as_dvec3();
             let mut acc = DVec3::ZERO;
-            for (j, w) in asset.influences.of(v) {
+            for (j, w) in influences.of(v) {
                 if w != 0.0 {
                     acc += w as f64 * mats[j as usize].transform_point3(x);
                 }

@@ -18,9 +18,12 @@
 //! - [`clip`] samples a clip at a time `t` (LINEAR, STEP, CUBICSPLINE; rotations slerped).
 //! - [`lbs`] evaluates node globals, joint matrices and linear blend skinning: the baseline the
 //!   anatomical deformer is compared against, and a way to check an import end to end.
+//! - [`dqs`] evaluates dual-quaternion skinning from the same joint matrices: the second
+//!   baseline, rigid blends without LBS's collapse under twists.
 
 pub mod clip;
 pub mod convert;
+pub mod dqs;
 pub mod gltf;
 pub mod lbs;
 
