@@ -63,6 +63,14 @@ struct Spring {
 }
 
 // Uniform parameters of relax (Rust `RelaxParams`).
+// Rust `layout::VolumeParams`: the volume projection's constants.
+struct VolumeParams {
+    rest_volume: f32,
+    stiffness: f32,
+    partial_count: u32,
+    vertex_count: u32,
+}
+
 struct RelaxParams {
     vertex_count: u32,
     anchor_stiffness: f32,

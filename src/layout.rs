@@ -107,6 +107,21 @@ pub struct Spring {
 }
 const _: () = assert!(std::mem::size_of::<Spring>() == 12);
 
+/// Uniform parameters of the volume projection (`volume_gradient`, `volume_lambda`). WGSL
+/// twin: `struct VolumeParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct VolumeParams {
+    /// The rest skin's enclosed volume, as `cpu::volume` computes it.
+    pub rest_volume: f32,
+    /// Fraction of the volume error one projection removes.
+    pub stiffness: f32,
+    /// Partial sums written by `volume_gradient` (one per workgroup of the dispatch grid).
+    pub partial_count: u32,
+    pub vertex_count: u32,
+}
+const _: () = assert!(std::mem::size_of::<VolumeParams>() == 16);
+
 /// Uniform parameters of `relax`. WGSL twin: `struct RelaxParams`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]

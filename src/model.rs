@@ -9,7 +9,9 @@
 use glam::{Affine3A, Vec3};
 
 use crate::body::{Body, MuscleRest, Pose};
-use crate::layout::{Affine34, MuscleGpu, RelaxParams, SliceFrame, SliceGpu, Spring, VertexAnchor};
+use crate::layout::{
+    Affine34, MuscleGpu, RelaxParams, SliceFrame, SliceGpu, Spring, VertexAnchor, VolumeParams,
+};
 use crate::math::v4;
 use crate::skin::{EdgeWeights, Skin};
 
@@ -31,6 +33,11 @@ pub struct SkinParams {
     /// Skin whose second-nearest component (one that moves differently) is less than this
     /// much farther than its nearest follows a blend of both (`anchor`); 0 turns it off.
     pub blend_band: f32,
+    /// Projections of the skin onto its rest volume after the relaxation (`cpu::volume`);
+    /// 0 turns the volume term off.
+    pub volume_projections: u32,
+    /// The fraction of the volume error each projection removes, in (0, 1].
+    pub volume_stiffness: f32,
 }
 
 impl Default for SkinParams {
@@ -47,6 +54,8 @@ impl Default for SkinParams {
             seam_band: 0.0,
             seam_stiffness: 0.1,
             blend_band: 0.0,
+            volume_projections: 0,
+            volume_stiffness: 1.0,
         }
     }
 }
@@ -195,6 +204,8 @@ pub struct Model {
     pub spring_offsets: Vec<u32>,
     pub springs: Vec<Spring>,
     pub relax_params: RelaxParams,
+    /// The volume projection's constants (used when `params.volume_projections > 0`).
+    pub volume_params: VolumeParams,
     /// Rest positions as `vec4` (w = 1), the layout the passes use.
     pub rest_positions: Vec<[f32; 4]>,
 }
@@ -264,7 +275,18 @@ impl Model {
             compress_ratio: params.compress_ratio,
             step_threshold: params.tolerance * skin.mean_edge_length(),
         };
-        let rest_positions = skin.positions.iter().map(|p| v4(*p, 1.0)).collect();
+        let rest_positions: Vec<[f32; 4]> = skin.positions.iter().map(|p| v4(*p, 1.0)).collect();
+        let volume_params = VolumeParams {
+            rest_volume: crate::cpu::volume::enclosed_volume(
+                &rest_positions,
+                &skin.triangles,
+                &skin.triangle_offsets,
+                &skin.vertex_triangles,
+            ),
+            stiffness: params.volume_stiffness,
+            partial_count: skin.vertex_count().div_ceil(crate::gpu::WORKGROUP_SIZE as usize) as u32,
+            vertex_count: skin.vertex_count() as u32,
+        };
         let anchor_weights = crate::seams::seam_weights(
             &skin,
             &anchors,
@@ -277,6 +299,7 @@ impl Model {
             spring_offsets: skin.neighbour_offsets.clone(),
             springs,
             relax_params,
+            volume_params,
             rest_positions,
             anchor_weights,
             blend_anchors: blends.anchors,

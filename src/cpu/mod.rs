@@ -8,6 +8,7 @@ pub mod forward_map;
 pub mod normals;
 pub mod relax;
 pub mod slice_frames;
+pub mod volume;
 
 pub use forward_map::forward_map;
 pub use normals::normals;
@@ -57,6 +58,15 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
         &mut scratch,
         iterations.unwrap_or(model.params.iterations),
         model.params.check_every,
+    );
+
+    volume::project_volume(
+        &model.volume_params,
+        &model.skin.triangles,
+        &model.skin.triangle_offsets,
+        &model.skin.vertex_triangles,
+        model.params.volume_projections,
+        &mut x,
     );
 
     let mut n = vec![[0.0f32; 4]; model.vertex_count()];

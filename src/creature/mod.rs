@@ -96,6 +96,7 @@ pub fn params() -> SkinParams {
         // the creases behind the shoulders and at the elbows and stifles go. Wider bands start
         // to pull leg skin toward the trunk's lumps.
         blend_band: 0.05,
+        volume_projections: crate::fit::VOLUME_PROJECTIONS,
         ..SkinParams::default()
     }
 }

@@ -86,6 +86,10 @@ pub const BLEND_BAND_FRACTION: f32 = 0.025;
 /// all. (Without it the skin under the horse's tail, weighted to the rump and hips only, went
 /// to the tail's bones, the nearest, and tore from the rump as the tail swung: strain 1.6.)
 pub const BONES_BY_WEIGHTS: f32 = 0.0;
+/// What the fit writes for `skin_params.volume_projections`: the skin is held at its rest
+/// volume (`cpu::volume`). Three projections restore it to f32 rounding on every dev clip
+/// (horse, wolf, fox, human: from LBS-like losses of 3-11 % to below 0.01 %).
+pub const VOLUME_PROJECTIONS: u32 = 3;
 /// Joint limits written for every segment, degrees.
 pub const LIMIT_DEG: f32 = 180.0;
 
@@ -590,6 +594,7 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
             edge_weights: crate::rig::schema::EdgeWeightsDef::Area,
             anchor_stiffness: ANCHOR_STIFFNESS,
             blend_band: BLEND_BAND_FRACTION * extent,
+            volume_projections: VOLUME_PROJECTIONS,
             ..SkinParamsDef::default()
         },
         animation: None,

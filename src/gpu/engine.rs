@@ -11,7 +11,9 @@
 //!    scratch buffer (the first reads `A` directly, since relaxation starts at `x = A`), each
 //!    check followed by `residual` and `control` (see [`super::schedule`]), then `finalize`,
 //!    which copies the scratch buffer into the output when an early stop left the result there,
-//! 4. `normals`.
+//! 4. when the model holds the skin's volume (`volume_projections` > 0), that many rounds of
+//!    `volume_gradient`, `volume_lambda` and `volume_apply` on the output (`cpu::volume`),
+//! 5. `normals` (its timestamps cover the volume rounds too).
 //!
 //! The positions and normals end in two fixed buffers (`VERTEX | STORAGE | COPY_SRC`,
 //! `vec4<f32>` per welded vertex: `Float32x4`, stride 16) that a renderer on the same device
@@ -98,6 +100,7 @@ struct Stages {
     slice_frames: bool,
     forward_map: bool,
     relax: bool,
+    volume: bool,
     normals: bool,
 }
 
@@ -106,12 +109,14 @@ impl Stages {
         slice_frames: true,
         forward_map: true,
         relax: true,
+        volume: true,
         normals: true,
     };
     const NONE: Stages = Stages {
         slice_frames: false,
         forward_map: false,
         relax: false,
+        volume: false,
         normals: false,
     };
 }
@@ -184,6 +189,9 @@ pub struct Engine {
     control_group: wgpu::BindGroup,
     finalize_group: wgpu::BindGroup,
     normals_group: wgpu::BindGroup,
+    /// `volume_gradient`, `volume_lambda`, `volume_apply`, and how many rounds a frame runs.
+    volume_groups: [wgpu::BindGroup; 3],
+    volume_projections: u32,
     /// Kept for rebuilding the control bind group when the arguments buffer grows.
     relax_params: wgpu::Buffer,
 
@@ -413,6 +421,46 @@ impl Engine {
             &[&relax_params, &control, &args],
         );
         let finalize_group = bind(PipelineId::Finalize, "finalize", &[&scratch, &positions]);
+        let volume_params = init(
+            "volume params",
+            bytemuck::bytes_of(&crate::layout::VolumeParams {
+                partial_count: grid.0 * grid.1,
+                ..model.volume_params
+            }),
+            U::UNIFORM,
+        );
+        let gradient = empty("volume gradient", 16 * v, U::STORAGE);
+        let partials = empty(
+            "volume partials",
+            8 * (grid.0 as u64 * grid.1 as u64),
+            U::STORAGE,
+        );
+        let lambda = empty("volume lambda", 16, U::STORAGE);
+        let volume_groups = [
+            bind(
+                PipelineId::VolumeGradient,
+                "volume_gradient",
+                &[
+                    &volume_params,
+                    &positions,
+                    &triangles,
+                    &triangle_offsets,
+                    &vertex_triangles,
+                    &gradient,
+                    &partials,
+                ],
+            ),
+            bind(
+                PipelineId::VolumeLambda,
+                "volume_lambda",
+                &[&volume_params, &partials, &lambda],
+            ),
+            bind(
+                PipelineId::VolumeApply,
+                "volume_apply",
+                &[&gradient, &lambda, &positions],
+            ),
+        ];
         let normals_group = bind(
             PipelineId::Normals,
             "normals",
@@ -469,6 +517,8 @@ impl Engine {
             control_group,
             finalize_group,
             normals_group,
+            volume_groups,
+            volume_projections: model.params.volume_projections,
             relax_params,
             timestamps,
             staging: None,
@@ -579,6 +629,21 @@ impl Engine {
         self.submit(
             Stages {
                 normals: true,
+                ..Stages::NONE
+            },
+            RelaxRun::exactly(0),
+        )
+    }
+
+    /// The volume projection alone (`volume_projections` rounds), of the given positions, one
+    /// per vertex; the result is read back as the positions.
+    pub fn run_volume(&mut self, positions: &[[f32; 4]]) -> Result<()> {
+        self.check_vertex_array("positions", positions.len())?;
+        self.queue
+            .write_buffer(&self.positions, 0, bytemuck::cast_slice(positions));
+        self.submit(
+            Stages {
+                volume: true,
                 ..Stages::NONE
             },
             RelaxRun::exactly(0),
@@ -806,11 +871,16 @@ impl Engine {
             let mut pass = encoder.begin_compute_pass(&pass_desc("relax", 2));
             self.record_relax(&mut pass, &run);
         }
-        if stages.normals {
+        if stages.normals || stages.volume {
             let mut pass = encoder.begin_compute_pass(&pass_desc("normals", 3));
-            pass.set_pipeline(self.pipelines.pipeline(PipelineId::Normals));
-            pass.set_bind_group(0, &self.normals_group, &[]);
-            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+            if stages.volume {
+                self.record_volume(&mut pass);
+            }
+            if stages.normals {
+                pass.set_pipeline(self.pipelines.pipeline(PipelineId::Normals));
+                pass.set_bind_group(0, &self.normals_group, &[]);
+                pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+            }
         }
         if timed {
             let t = self.timestamps.as_ref().expect("timed implies timestamps");
@@ -820,6 +890,21 @@ impl Engine {
         scope.pop("recording or submitting a frame")?;
         self.last_was_frame = stages == Stages::ALL;
         Ok(())
+    }
+
+    /// The volume projection's rounds on the output positions (`cpu::volume::project_volume`).
+    fn record_volume(&self, pass: &mut wgpu::ComputePass<'_>) {
+        for _ in 0..self.volume_projections {
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeGradient));
+            pass.set_bind_group(0, &self.volume_groups[0], &[]);
+            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeLambda));
+            pass.set_bind_group(0, &self.volume_groups[1], &[]);
+            pass.dispatch_workgroups(1, 1, 1);
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeApply));
+            pass.set_bind_group(0, &self.volume_groups[2], &[]);
+            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+        }
     }
 
     /// The relaxation: every iteration an indirect dispatch, checks after the iterations the

@@ -53,10 +53,13 @@ pub enum PipelineId {
     Control = 4,
     Finalize = 5,
     Normals = 6,
+    VolumeGradient = 7,
+    VolumeLambda = 8,
+    VolumeApply = 9,
 }
 
 /// The table. Binding order is the shader's `@binding(n)` order.
-pub const PIPELINES: [PipelineDecl; 7] = [
+pub const PIPELINES: [PipelineDecl; 10] = [
     // segments, muscles, slices -> frames
     pipeline!(slice_frames, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
     // components, frames, vertex anchors -> anchors A; anchor weights, blend anchors, blend
@@ -78,6 +81,15 @@ pub const PIPELINES: [PipelineDecl; 7] = [
     pipeline!(finalize, [ReadOnly, ReadWrite]),
     // positions, triangles, triangle offsets, vertex triangles -> normals
     pipeline!(normals, [ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
+    // params, positions, triangles, triangle offsets, vertex triangles -> gradient, partials
+    pipeline!(
+        volume_gradient,
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadWrite]
+    ),
+    // params, partials -> lambda
+    pipeline!(volume_lambda, [Uniform, ReadOnly, ReadWrite]),
+    // gradient, lambda -> positions
+    pipeline!(volume_apply, [ReadOnly, ReadOnly, ReadWrite]),
 ];
 
 /// The built pipelines, indexed by [`PipelineId`].

@@ -215,6 +215,11 @@ pub struct SkinParamsDef {
     /// Extension (off by default): skin whose second-nearest component is less than this much
     /// farther than its nearest follows a blend of the two (`anchor`).
     pub blend_band: f32,
+    /// Extension (off by default): after relaxing, project the skin this many times onto its
+    /// rest enclosed volume (`cpu::volume`); each projection removes `volume_stiffness` of
+    /// the volume error.
+    pub volume_projections: u32,
+    pub volume_stiffness: f32,
 }
 
 impl Default for SkinParamsDef {
@@ -240,6 +245,8 @@ impl From<&SkinParams> for SkinParamsDef {
             seam_band: p.seam_band,
             seam_stiffness: p.seam_stiffness,
             blend_band: p.blend_band,
+            volume_projections: p.volume_projections,
+            volume_stiffness: p.volume_stiffness,
         }
     }
 }
@@ -261,6 +268,8 @@ impl From<&SkinParamsDef> for SkinParams {
             seam_band: p.seam_band,
             seam_stiffness: p.seam_stiffness,
             blend_band: p.blend_band,
+            volume_projections: p.volume_projections,
+            volume_stiffness: p.volume_stiffness,
         }
     }
 }

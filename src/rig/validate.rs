@@ -540,6 +540,25 @@ fn check_skin_params(p: &SkinParamsDef, at: &Locator) -> Result<()> {
             ),
         ));
     }
+    if !(p.volume_stiffness > 0.0 && p.volume_stiffness <= 1.0) {
+        return Err(at.err(
+            field("volume_stiffness"),
+            format!(
+                "{}; it must be in (0, 1] (the fraction of the volume error one projection removes)",
+                p.volume_stiffness
+            ),
+        ));
+    }
+    if p.volume_projections > crate::cpu::volume::MAX_PROJECTIONS {
+        return Err(at.err(
+            field("volume_projections"),
+            format!(
+                "{}; use 0 (off) to {} (each projection is three GPU passes; 2 or 3 restore the volume to rounding)",
+                p.volume_projections,
+                crate::cpu::volume::MAX_PROJECTIONS
+            ),
+        ));
+    }
     if p.iterations == 0 {
         return Err(at.err(
             field("iterations"),

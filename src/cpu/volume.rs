@@ -1,0 +1,166 @@
+//! CPU twin of `shaders/volume_gradient.wgsl`, `volume_lambda.wgsl` and `volume_apply.wgsl`:
+//! the skin held at its rest enclosed volume.
+//!
+//! Springs that pull toward anchors on rigid parts cannot keep the volume of a body whose hips
+//! and stifles fold: the skin over the fold follows anchors that move closer together, and
+//! the enclosed volume falls (the horse's gallop loses 8 % under LBS and nearly as much under
+//! relaxation alone). After the relaxation, the skin is therefore projected onto the
+//! constraint `V(x) = V0` by Lagrange steps (a Gauss-Newton step on one scalar constraint):
+//!
+//! ```text
+//! V(x)  = 1/3 Σ_i (x_i − x_0) · g_i        (the divergence theorem over the closed skin)
+//! g_i   = ∂V/∂x_i = 1/6 Σ_{t ∋ i} (b − a) × (c − a)     over the triangles (a, b, c) of i
+//! λ     = k (V0 − V(x)) / Σ_i |g_i|²
+//! x_i  += λ g_i
+//! ```
+//!
+//! `g_i` is a third of vertex `i`'s area vector (the sum `normals` normalizes): the step moves
+//! each vertex along its normal in proportion to the area around it, the smallest motion (in
+//! the least-squares sense) that restores the volume to first order; `volume_projections`
+//! steps (2 or 3) restore it to rounding. The form `(b − a) × (c − a)` equals the textbook
+//! `b × c` summed over a closed fan, but does not grow with the distance from the origin, and
+//! `x_0` (vertex 0) as the origin of the volume sum keeps a body far from the world origin
+//! from cancelling digits.
+//!
+//! Where the correction goes: the uniform weighting above moves skin where there is area,
+//! which is the flank, rump and thigh a folding hip collapses. Weighting it by the anatomy
+//! under the skin (muscles and stuffing 1, bones 0.25) or away from compressed edges was
+//! measured on the eight dev clips (horse, wolf, fox, human): the volume is restored either
+//! way, and neither weighting gave fewer self-intersections, so the plain projection is kept.
+//! It runs after the springs, so the pull-harder-than-push rule (`compress_ratio`) shapes the
+//! skin first and the projection then inflates that shape evenly; the springs do not undo it
+//! within the frame.
+//!
+//! Sums are in a fixed order on both backends: per block of `WORKGROUP_SIZE` vertices a tree
+//! (the workgroup's shared-memory reduction), then the blocks in order by one thread; no float
+//! atomics, so the GPU result is the same run to run.
+
+use rayon::prelude::*;
+
+use super::slice_frames::{add, cross, dot, scale, sub, xyz};
+use crate::gpu::WORKGROUP_SIZE;
+use crate::layout::VolumeParams;
+
+/// Most projections a rig may ask for (each is three GPU passes).
+pub const MAX_PROJECTIONS: u32 = 16;
+
+/// The volume gradient of vertex `i`, `1/6 Σ (b − a) × (c − a)` over its triangles in
+/// ascending order.
+#[inline]
+pub fn gradient_vertex(
+    positions: &[[f32; 4]],
+    triangles: &[[u32; 3]],
+    offsets: &[u32],
+    vertex_triangles: &[u32],
+    i: usize,
+) -> [f32; 3] {
+    let mut n = [0.0f32; 3];
+    for &t in &vertex_triangles[offsets[i] as usize..offsets[i + 1] as usize] {
+        let tri = triangles[t as usize];
+        let a = xyz(positions[tri[0] as usize]);
+        let b = xyz(positions[tri[1] as usize]);
+        let c = xyz(positions[tri[2] as usize]);
+        n = add(n, cross(sub(b, a), sub(c, a)));
+    }
+    scale(n, 1.0 / 6.0)
+}
+
+/// `volume_gradient`: every vertex's gradient (`w` = 0) and, per block of `WORKGROUP_SIZE`
+/// vertices, the partial sums `[Σ (x_i − x_0) · g_i, Σ |g_i|²]` reduced as a tree.
+pub fn volume_gradient(
+    positions: &[[f32; 4]],
+    triangles: &[[u32; 3]],
+    offsets: &[u32],
+    vertex_triangles: &[u32],
+    gradient: &mut [[f32; 4]],
+    partials: &mut Vec<[f32; 2]>,
+) {
+    let origin = positions.first().map_or([0.0; 3], |p| xyz(*p));
+    gradient.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, g)| {
+        let v = gradient_vertex(positions, triangles, offsets, vertex_triangles, i);
+        *g = [v[0], v[1], v[2], 0.0];
+    });
+    let wg = WORKGROUP_SIZE as usize;
+    *partials = (0..positions.len().div_ceil(wg))
+        .into_par_iter()
+        .map(|block| {
+            let mut s = vec![[0.0f32; 2]; wg];
+            for (lid, slot) in s.iter_mut().enumerate() {
+                let i = block * wg + lid;
+                if i < positions.len() {
+                    let g = xyz(gradient[i]);
+                    *slot = [dot(sub(xyz(positions[i]), origin), g), dot(g, g)];
+                }
+            }
+            let mut stride = wg / 2;
+            while stride > 0 {
+                for lid in 0..stride {
+                    s[lid] = [s[lid][0] + s[lid + stride][0], s[lid][1] + s[lid + stride][1]];
+                }
+                stride /= 2;
+            }
+            s[0]
+        })
+        .collect();
+}
+
+/// `volume_lambda`: the block sums added in order, then the step `λ` (0 where the skin has no
+/// area). Returns `[λ, V, Σ |g|², 0]` (what the shader writes).
+pub fn volume_lambda(params: &VolumeParams, partials: &[[f32; 2]]) -> [f32; 4] {
+    let mut sum = [0.0f32; 2];
+    for p in partials {
+        sum = [sum[0] + p[0], sum[1] + p[1]];
+    }
+    let volume = sum[0] / 3.0;
+    let lambda = if sum[1] > 0.0 {
+        params.stiffness * (params.rest_volume - volume) / sum[1]
+    } else {
+        0.0
+    };
+    [lambda, volume, sum[1], 0.0]
+}
+
+/// `volume_apply`: `x_i += λ g_i` (`w` kept).
+pub fn volume_apply(gradient: &[[f32; 4]], lambda: [f32; 4], positions: &mut [[f32; 4]]) {
+    positions
+        .par_iter_mut()
+        .zip(gradient.par_iter())
+        .with_min_len(4096)
+        .for_each(|(x, g)| {
+            let p = add(xyz(*x), scale(xyz(*g), lambda[0]));
+            *x = [p[0], p[1], p[2], x[3]];
+        });
+}
+
+/// The enclosed volume as the passes compute it (`volume_gradient` then `volume_lambda`'s
+/// sum), for the rest volume the projection aims at.
+pub fn enclosed_volume(
+    positions: &[[f32; 4]],
+    triangles: &[[u32; 3]],
+    offsets: &[u32],
+    vertex_triangles: &[u32],
+) -> f32 {
+    let mut gradient = vec![[0.0f32; 4]; positions.len()];
+    let mut partials = Vec::new();
+    volume_gradient(positions, triangles, offsets, vertex_triangles, &mut gradient, &mut partials);
+    volume_lambda(&VolumeParams::default(), &partials)[1]
+}
+
+/// `projections` volume projections of `x` in place: gradient, λ, apply, in that order each
+/// time.
+pub fn project_volume(
+    params: &VolumeParams,
+    triangles: &[[u32; 3]],
+    offsets: &[u32],
+    vertex_triangles: &[u32],
+    projections: u32,
+    x: &mut [[f32; 4]],
+) {
+    let mut gradient = vec![[0.0f32; 4]; x.len()];
+    let mut partials = Vec::new();
+    for _ in 0..projections {
+        volume_gradient(x, triangles, offsets, vertex_triangles, &mut gradient, &mut partials);
+        let lambda = volume_lambda(params, &partials);
+        volume_apply(&gradient, lambda, x);
+    }
+}
