@@ -1,5 +1,6 @@
 //! Conformance: every GPU pass against its CPU twin (`crate::cpu`), on the same inputs and the
-//! same iteration counts, with the bounds of SPEC §8.
+//! same iteration counts, with the bounds of SPEC §8 (and `VOLUME_BOUND` for the volume
+//! projection, when the model has one).
 //!
 //! Each pass is compared *alone*, from identical inputs, so that its bound measures that pass
 //! and not the ones before it: forward_map gets the CPU's slice frames, relax the CPU's anchors,
@@ -28,6 +29,10 @@ pub const FORWARD_MAP_BOUND: f64 = 2e-6;
 pub const RELAX_BOUND: f64 = 1e-5;
 pub const NORMALS_BOUND_RAD: f64 = 1e-4;
 pub const WHOLE_FRAME_BOUND: f64 = 1e-5;
+/// The volume projection (sinew's extension, not in SPEC §8): every vertex moves by `λ g_i`
+/// with one `λ` from two sums of the whole skin in a fixed order on both sides, so the two
+/// differ by the sums' rounding times the step.
+pub const VOLUME_BOUND: f64 = 1e-5;
 /// Iterations of the relax and whole-frame comparisons.
 pub const RELAX_ITERATIONS: u32 = 64;
 
@@ -144,6 +149,7 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
     let mut relax = PassReport::new("relax", RELAX_BOUND * extent);
     let mut normals = PassReport::new("normals", NORMALS_BOUND_RAD);
     let mut whole = PassReport::new("whole_frame", WHOLE_FRAME_BOUND * extent);
+    let mut volume = PassReport::new("volume", VOLUME_BOUND * extent);
     let mut schedule = Vec::with_capacity(inputs.len());
     let mut deterministic = true;
     let p = &model.packed;
@@ -175,12 +181,31 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
         forward_map.add(max_point_error(&anchors_cpu, &engine.read_anchors()?), v);
 
         // relax, exactly RELAX_ITERATIONS from the CPU's anchors.
-        let positions_cpu = relax_exactly(model, &anchors_cpu, RELAX_ITERATIONS);
+        let mut positions_cpu = relax_exactly(model, &anchors_cpu, RELAX_ITERATIONS);
         engine.run_relax(&anchors_cpu, RelaxRun::exactly(RELAX_ITERATIONS))?;
         relax.add(
             max_point_error(&positions_cpu, &engine.read_back()?.positions),
             v,
         );
+
+        // The volume projection (when the model has one), of the CPU's relaxed positions.
+        if model.params.volume_projections > 0 {
+            let relaxed = positions_cpu.clone();
+            let skin = &model.skin;
+            cpu::volume::project_volume(
+                &model.volume_params,
+                &skin.triangles,
+                &skin.triangle_offsets,
+                &skin.vertex_triangles,
+                model.params.volume_projections,
+                &mut positions_cpu,
+            );
+            engine.run_volume(&relaxed)?;
+            volume.add(
+                max_point_error(&positions_cpu, &engine.read_back()?.positions),
+                v,
+            );
+        }
 
         // normals, of the CPU's relaxed positions.
         let mut normals_cpu = vec![[0.0f32; 4]; v];
@@ -237,7 +262,10 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
         });
     }
 
-    let passes = vec![slice_frames, forward_map, relax, normals, whole];
+    let mut passes = vec![slice_frames, forward_map, relax, normals, whole];
+    if model.params.volume_projections > 0 {
+        passes.insert(3, volume);
+    }
     let ok = deterministic && passes.iter().all(|p| p.ok);
     let amplification = model
         .anchors

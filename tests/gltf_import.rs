@@ -389,17 +389,17 @@ fn fk_of_pose_at_reproduces_the_gltf_globals() {
             let pose = a.pose_at(clip, t).unwrap();
             let (fk, clamps) = skeleton.forward_kinematics(&pose);
             assert!(clamps.is_empty(), "±180° limits never clamp: {clamps:?}");
-            // sinew's segments are rigid: compare with the glTF globals without node scale, then
-            // show separately what the file's near-1 scales (|s - 1| <= 1.1e-5) change.
-            let rigid: Vec<_> = locals
+            // sinew's segments are rigid: compare with the glTF globals with their world scale
+            // baked out (each joint where the scaled hierarchy puts it, turned as it turns it),
+            // then show separately what the file's near-1 scales (|s - 1| <= 1.1e-5) change.
+            let with_scale = a.global_transforms(&locals);
+            let globals: Vec<_> = with_scale
                 .iter()
-                .map(|l| import::LocalTrs {
-                    scale: Vec3::ONE,
-                    ..*l
+                .map(|g| {
+                    let (_, r, t) = g.to_scale_rotation_translation();
+                    glam::Affine3A::from_rotation_translation(r.normalize(), t)
                 })
                 .collect();
-            let globals = a.global_transforms(&rigid);
-            let with_scale = a.global_transforms(&locals);
             for i in 0..fk.len() {
                 worst = worst.max(cmp(&fk[i], &globals[i]));
                 worst_scale = worst_scale.max(cmp(&globals[i], &with_scale[i]));

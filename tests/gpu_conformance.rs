@@ -72,6 +72,7 @@ fn assert_case(name: &str, report: CaseReport) -> CaseReport {
             "forward_map",
             "relax",
             "normals",
+            "volume",
             "whole_frame",
         ],
     )
@@ -155,7 +156,7 @@ fn random_bodies_every_pass_within_bounds() {
         cases.push(assert_passes(
             &format!("bones {seed}"),
             report,
-            &["forward_map", "relax", "normals", "whole_frame"],
+            &["forward_map", "relax", "normals", "volume", "whole_frame"],
         ));
     }
     // The run-level report is the worst case per pass and stays serializable.

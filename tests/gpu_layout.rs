@@ -9,7 +9,9 @@ use std::mem::{offset_of, size_of};
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use sinew::gpu::pipelines::{BindingKind, PIPELINES};
 use sinew::gpu::schedule::ControlGpu;
-use sinew::layout::{Affine34, MuscleGpu, RelaxParams, SliceFrame, SliceGpu, Spring, VertexAnchor};
+use sinew::layout::{
+    Affine34, MuscleGpu, RelaxParams, SliceFrame, SliceGpu, Spring, VertexAnchor, VolumeParams,
+};
 
 fn parse(name: &str, source: &str) -> naga::Module {
     naga::front::wgsl::parse_str(source)
@@ -18,7 +20,7 @@ fn parse(name: &str, source: &str) -> naga::Module {
 
 #[test]
 fn every_assembled_shader_validates() {
-    assert_eq!(PIPELINES.len(), 7);
+    assert_eq!(PIPELINES.len(), 10);
     for decl in &PIPELINES {
         let module = parse(decl.name, decl.source);
         // No optional capabilities: the shaders must run on any adapter wgpu offers.
@@ -124,6 +126,16 @@ fn mirrors() -> Vec<Mirror> {
             ],
         ),
         (
+            "VolumeParams",
+            size_of::<VolumeParams>(),
+            vec![
+                ("rest_volume", offset_of!(VolumeParams, rest_volume)),
+                ("stiffness", offset_of!(VolumeParams, stiffness)),
+                ("partial_count", offset_of!(VolumeParams, partial_count)),
+                ("vertex_count", offset_of!(VolumeParams, vertex_count)),
+            ],
+        ),
+        (
             "Control",
             size_of::<ControlGpu>(),
             vec![
@@ -207,6 +219,13 @@ fn rust_element_size(module: &naga::Module, base: naga::Handle<naga::Type>) -> u
                 scalar,
             },
         ) if scalar.width == 4 => 16,
+        (
+            _,
+            naga::TypeInner::Vector {
+                size: naga::VectorSize::Bi,
+                scalar,
+            },
+        ) if scalar.width == 4 => 8,
         (_, naga::TypeInner::Scalar(s)) if s.width == 4 => 4,
         other => panic!("unexpected array element {other:?}"),
     }
@@ -263,8 +282,9 @@ fn bindings_match_the_pipeline_table() {
             decl.name
         );
     }
-    // slice_frames 4, forward_map 7, relax 5, residual 2, control 1, finalize 2, normals 5.
-    assert_eq!(arrays, 26, "bound arrays whose stride was checked");
+    // slice_frames 4, forward_map 7, relax 5, residual 2, control 1, finalize 2, normals 5,
+    // volume_gradient 6, volume_lambda 1, volume_apply 2.
+    assert_eq!(arrays, 35, "bound arrays whose stride was checked");
 }
 
 /// The workgroup size is one Rust constant, handed to every per-element shader as the
@@ -274,7 +294,8 @@ fn workgroup_size_is_the_override() {
     for decl in &PIPELINES {
         let module = parse(decl.name, decl.source);
         let ep = &module.entry_points[0];
-        if decl.name == "control" {
+        // The one-thread passes: control, and the volume projection's λ.
+        if decl.name == "control" || decl.name == "volume_lambda" {
             assert_eq!(ep.workgroup_size, [1, 1, 1]);
             continue;
         }
