@@ -298,3 +298,48 @@ fn antipodal_quaternions_give_the_same_skin() {
         );
     }
 }
+
+/// The largest volume loss of LBS and DQS over frames k/8 of a clip (k = 0..8) of a data
+/// set, in per cent, and the bind pose's edge–triangle crossings.
+fn worst_losses(file: &str, clip: &str) -> (f64, f64, usize) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data")
+        .join(file);
+    let asset = sinew::import::load_gltf(&path).expect("the shared data sets");
+    let skin = sinew::skin::Skin::new(&asset.positions, &asset.triangles);
+    let rest = volume(&skin.positions, &skin.triangles);
+    let duration = asset.clip_duration(clip).unwrap();
+    let (mut l, mut d) = (0.0f64, 0.0f64);
+    for k in 0..8 {
+        let t = k as f32 / 8.0 * duration;
+        let change = |p: Vec<Vec3>| 100.0 * (1.0 - volume(&p, &skin.triangles) / rest);
+        l = l.max(change(lbs::skin_clip(&asset, clip, t).unwrap()));
+        d = d.max(change(dqs::skin_clip(&asset, clip, t).unwrap()));
+    }
+    let crossings = sinew::quality::edge_triangle_crossings(&skin.positions, &skin.triangles);
+    (l, d, crossings.len())
+}
+
+/// The figures the data sets' SOURCE.md files give (to 0.1 %), measured independently of
+/// this crate: the fox's Run (LBS 8.8 %, DQS 7.4 %), the wolf's Gallop (10.5 %, 8.4 %) and the
+/// human's Walk (3.1 %, 0.9 %, and 152 edge–triangle crossings at bind).
+#[test]
+fn the_data_sets_lose_the_documented_volume() {
+    for (file, clip, lbs_loss, dqs_loss, bind_crossings) in [
+        ("fox/Fox.glb", "Run", 8.8, 7.4, 0),
+        ("wolf/Wolf.gltf", "Gallop", 10.5, 8.4, 0),
+        ("human/BaseCharacter.gltf", "Walk", 3.1, 0.9, 152),
+    ] {
+        let (l, d, c) = worst_losses(file, clip);
+        println!("{file} {clip}: LBS loses up to {l:.2} %, DQS {d:.2} %; {c} crossings at bind");
+        assert!(
+            (l - lbs_loss).abs() <= 0.05,
+            "{file}: LBS {l:.3} % vs {lbs_loss} %"
+        );
+        assert!(
+            (d - dqs_loss).abs() <= 0.05,
+            "{file}: DQS {d:.3} % vs {dqs_loss} %"
+        );
+        assert_eq!(c, bind_crossings, "{file}: crossings at bind");
+    }
+}
