@@ -1,5 +1,6 @@
 //! The README's comparison table: sinew (anatomy fitted by `sinew fit`) against the glTF's own
-//! linear blend skinning, on the real horse's Gallop and Walk, 8 frames each.
+//! linear blend skinning (LBS) and against dual-quaternion skinning (DQS), on the real horse's
+//! Gallop and Walk, 8 frames each.
 //!
 //!     cargo run --release --example horse_vs_lbs [-- cpu]
 

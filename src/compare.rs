@@ -1,34 +1,114 @@
-//! sinew against plain linear blend skinning (LBS) on a rigged glTF clip: per frame, the
-//! enclosed volume's change from rest, the number of self-intersecting triangle pairs, and the
-//! mean and largest edge strain, for both deformers on the same skin and the same pose.
+//! sinew against the two baselines on a rigged glTF clip: linear blend skinning (LBS, what
+//! every glTF viewer does: [`crate::import::lbs`]) and dual-quaternion skinning (DQS:
+//! [`crate::import::dqs`]), on the same welded skin at the same pose.
+//!
+//! Per frame and deformer ([`Measures`]), as SPEC §10 defines them:
+//! - `volume_change`: the enclosed volume's change from the bind pose, a fraction;
+//! - `crossings`: edge–triangle crossings beyond those the bind pose already has
+//!   ([`crate::quality::crossings_beyond`]);
+//! - `self_intersections`: intersecting triangle pairs sharing no vertex, all of them
+//!   ([`crate::quality::self_intersecting_pairs`]);
+//! - `strain_mean`, `strain_max`: edge strain `|l / r − 1|` over the skin's springs.
+//!
+//! Frame `k` of `N` is the clip at `t = k / N × T`, `T` its last key time. The "worst" frame of
+//! a deformer is the one with its largest `|volume_change|` ([`worst_frame`]).
 
 use glam::Vec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::app::backend::{BackendChoice, Deformer};
 use crate::body::Pose;
 use crate::error::{Error, Result};
 use crate::import::gltf::GltfAsset;
 use crate::model::Model;
+use crate::quality::Crossing;
+
+/// The three deformers compared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    Sinew,
+    Lbs,
+    Dqs,
+}
+
+impl Method {
+    /// In the order of tables, reports and the side-by-side picture.
+    pub const ALL: [Method; 3] = [Method::Sinew, Method::Lbs, Method::Dqs];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Sinew => "sinew",
+            Method::Lbs => "LBS",
+            Method::Dqs => "DQS",
+        }
+    }
+}
 
 /// One deformer's measures on one frame.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Measures {
     pub volume_change: f64,
+    /// Edge–triangle crossings beyond the bind pose's.
+    pub crossings: usize,
+    /// Intersecting triangle pairs (those of the bind pose included).
     pub self_intersections: usize,
     pub strain_mean: f64,
     pub strain_max: f64,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CompareRow {
     pub frame: usize,
     pub time: f32,
     pub sinew: Measures,
     pub lbs: Measures,
+    pub dqs: Measures,
 }
 
-fn measures(model: &Model, rest_volume: f64, x: &[Vec3]) -> Measures {
+impl CompareRow {
+    pub fn of(&self, method: Method) -> &Measures {
+        match method {
+            Method::Sinew => &self.sinew,
+            Method::Lbs => &self.lbs,
+            Method::Dqs => &self.dqs,
+        }
+    }
+}
+
+/// The row where `method` changes the volume most (largest `|volume_change|`; the first of
+/// equals); `None` without rows.
+pub fn worst_frame(rows: &[CompareRow], method: Method) -> Option<&CompareRow> {
+    rows.iter().reduce(|best, r| {
+        let (a, b) = (
+            r.of(method).volume_change.abs(),
+            best.of(method).volume_change.abs(),
+        );
+        if a > b {
+            r
+        } else {
+            best
+        }
+    })
+}
+
+/// The row where `method` has the most crossings beyond the bind pose (the first of equals).
+pub fn most_crossings(rows: &[CompareRow], method: Method) -> Option<&CompareRow> {
+    rows.iter().reduce(|best, r| {
+        if r.of(method).crossings > best.of(method).crossings {
+            r
+        } else {
+            best
+        }
+    })
+}
+
+/// What every frame is measured against: the bind pose's volume and crossings.
+struct BindPose {
+    volume: f64,
+    crossings: Vec<Crossing>,
+}
+
+fn measures(model: &Model, bind: &BindPose, x: &[Vec3]) -> Measures {
     let skin = &model.skin;
     let (mut sum, mut max, mut n) = (0.0f64, 0.0f64, 0usize);
     for i in 0..skin.vertex_count() {
@@ -43,7 +123,8 @@ fn measures(model: &Model, rest_volume: f64, x: &[Vec3]) -> Measures {
         }
     }
     Measures {
-        volume_change: (skin.volume(x) - rest_volume) / rest_volume,
+        volume_change: (skin.volume(x) - bind.volume) / bind.volume,
+        crossings: crate::quality::crossings_beyond(&bind.crossings, x, &skin.triangles),
         self_intersections: crate::quality::self_intersecting_pairs(x, &skin.triangles),
         strain_mean: sum / n.max(1) as f64,
         strain_max: max,
@@ -64,8 +145,110 @@ pub fn pose_for(asset: &GltfAsset, model: &Model, clip: &str, t: f32) -> Result<
     Ok(pose)
 }
 
+/// The three deformers' skins on one frame (welded vertex order).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FramePositions {
+    pub frame: usize,
+    pub time: f32,
+    pub sinew: Vec<Vec3>,
+    pub lbs: Vec<Vec3>,
+    pub dqs: Vec<Vec3>,
+}
+
+impl FramePositions {
+    pub fn of(&self, method: Method) -> &[Vec3] {
+        match method {
+            Method::Sinew => &self.sinew,
+            Method::Lbs => &self.lbs,
+            Method::Dqs => &self.dqs,
+        }
+    }
+}
+
+/// A whole comparison: the rows, what they were measured against, where sinew ran, and the
+/// three skins at LBS's worst frame (for pictures).
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    pub rows: Vec<CompareRow>,
+    pub rest_volume: f64,
+    /// Edge–triangle crossings of the bind pose (not counted against any deformer).
+    pub rest_crossings: usize,
+    pub backend: String,
+    pub adapter: String,
+    /// The skins at [`worst_frame`]`(rows, Method::Lbs)`; `None` without frames.
+    pub lbs_worst: Option<FramePositions>,
+}
+
+/// The model's skin must be the asset's welded skin, vertex for vertex.
+fn check_same_skin(asset: &GltfAsset, model: &Model) -> Result<()> {
+    let p = &model.skin.positions;
+    if p.len() != asset.positions.len() || p.iter().zip(&asset.positions).any(|(a, b)| a != b) {
+        return Err(Error::input(
+            "compare",
+            "the rig's skin is not the glTF's welded skin in the same order",
+        ));
+    }
+    Ok(())
+}
+
 /// Frames `k = 0..frames` at time `k / frames x T` (T = the clip's last key time), as the
-/// reference poses in `../shared/data/horse/poses/` are sampled.
+/// reference poses in `../shared/data/horse/poses/` are sampled: each deformed by sinew on
+/// `backend`, by LBS and by DQS, and measured.
+pub fn run_comparison(
+    asset: &GltfAsset,
+    model: &Model,
+    clip: &str,
+    frames: usize,
+    backend: BackendChoice,
+) -> Result<Comparison> {
+    check_same_skin(asset, model)?;
+    let duration = asset.clip_duration(clip)?;
+    let rest = &model.skin.positions;
+    let bind = BindPose {
+        volume: model.skin.volume(rest),
+        crossings: crate::quality::edge_triangle_crossings(rest, &model.skin.triangles),
+    };
+    let mut deformer = Deformer::new(model, backend)?;
+    let mut rows: Vec<CompareRow> = Vec::with_capacity(frames);
+    let mut lbs_worst: Option<FramePositions> = None;
+    for k in 0..frames {
+        let t = k as f32 / frames as f32 * duration;
+        let input = model.frame_input(&pose_for(asset, model, clip, t)?);
+        let d = deformer.frame(&input)?;
+        let skins = FramePositions {
+            frame: k,
+            time: t,
+            sinew: d
+                .positions
+                .iter()
+                .map(|p| Vec3::new(p[0], p[1], p[2]))
+                .collect(),
+            lbs: crate::import::lbs::skin_clip(asset, clip, t)?,
+            dqs: crate::import::dqs::skin_clip(asset, clip, t)?,
+        };
+        let m = |method| measures(model, &bind, skins.of(method));
+        rows.push(CompareRow {
+            frame: k,
+            time: t,
+            sinew: m(Method::Sinew),
+            lbs: m(Method::Lbs),
+            dqs: m(Method::Dqs),
+        });
+        if worst_frame(&rows, Method::Lbs).map(|r| r.frame) == Some(k) {
+            lbs_worst = Some(skins);
+        }
+    }
+    Ok(Comparison {
+        rows,
+        rest_volume: bind.volume,
+        rest_crossings: bind.crossings.len(),
+        backend: deformer.backend_name().to_string(),
+        adapter: deformer.adapter(),
+        lbs_worst,
+    })
+}
+
+/// [`run_comparison`]'s rows.
 pub fn compare_clip(
     asset: &GltfAsset,
     model: &Model,
@@ -73,87 +256,219 @@ pub fn compare_clip(
     frames: usize,
     backend: BackendChoice,
 ) -> Result<Vec<CompareRow>> {
-    // The model's skin must be the asset's welded skin, vertex for vertex.
-    if model.skin.positions.len() != asset.positions.len()
-        || model
-            .skin
-            .positions
-            .iter()
-            .zip(&asset.positions)
-            .any(|(a, b)| a != b)
-    {
-        return Err(Error::input(
-            "compare",
-            "the rig's skin is not the glTF's welded skin in the same order",
-        ));
-    }
-    let duration = asset.clip_duration(clip)?;
-    let rest_volume = model.skin.volume(&model.skin.positions);
-    let mut deformer = Deformer::new(model, backend)?;
-    let mut rows = Vec::with_capacity(frames);
-    for k in 0..frames {
-        let t = k as f32 / frames as f32 * duration;
-        let input = model.frame_input(&pose_for(asset, model, clip, t)?);
-        let d = deformer.frame(&input)?;
-        let sinew: Vec<Vec3> = d
-            .positions
-            .iter()
-            .map(|p| Vec3::new(p[0], p[1], p[2]))
-            .collect();
-        let lbs = crate::import::lbs::skin_clip(asset, clip, t)?;
-        rows.push(CompareRow {
-            frame: k,
-            time: t,
-            sinew: measures(model, rest_volume, &sinew),
-            lbs: measures(model, rest_volume, &lbs),
-        });
-    }
-    Ok(rows)
+    Ok(run_comparison(asset, model, clip, frames, backend)?.rows)
 }
 
-/// The rows as a Markdown table.
+/// The rows as a Markdown table: per frame, each measure for sinew, LBS and DQS.
 pub fn table(clip: &str, rows: &[CompareRow]) -> String {
-    let mut s = format!("| {clip} frame | volume change sinew | LBS | self-intersections sinew | LBS | strain mean sinew | LBS | strain max sinew | LBS |\n|---|---|---|---|---|---|---|---|---|\n");
+    let mut s = format!("| {clip} frame |");
+    for what in [
+        "volume change",
+        "crossings",
+        "self-intersections",
+        "strain mean",
+        "strain max",
+    ] {
+        s += &format!(" {what} sinew | LBS | DQS |");
+    }
+    s += &format!("\n|---|{}\n", "---|".repeat(15));
     for r in rows {
-        s += &format!(
-            "| {} | {:+.2} % | {:+.2} % | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} |\n",
-            r.frame,
-            100.0 * r.sinew.volume_change,
-            100.0 * r.lbs.volume_change,
-            r.sinew.self_intersections,
-            r.lbs.self_intersections,
-            r.sinew.strain_mean,
-            r.lbs.strain_mean,
-            r.sinew.strain_max,
-            r.lbs.strain_max
-        );
+        s += &format!("| {} |", r.frame);
+        let cells: [&dyn Fn(&Measures) -> String; 5] = [
+            &|m| format!("{:+.2} %", 100.0 * m.volume_change),
+            &|m| m.crossings.to_string(),
+            &|m| m.self_intersections.to_string(),
+            &|m| format!("{:.3}", m.strain_mean),
+            &|m| format!("{:.3}", m.strain_max),
+        ];
+        for cell in cells {
+            for method in Method::ALL {
+                s += &format!(" {} |", cell(r.of(method)));
+            }
+        }
+        s += "\n";
     }
     s
 }
 
-/// Fits a rig to the glTF (into a temporary directory), deforms `clip` with it and compares
-/// each frame with the glTF's own LBS.
+/// A temporary directory, removed when dropped (also on errors).
+struct TempDir(std::path::PathBuf);
+
+impl TempDir {
+    fn new(what: &str) -> Result<TempDir> {
+        // One directory per call: callers may compare in parallel (tests do).
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!(
+            "sinew-compare-{}-{call}-{what}",
+            std::process::id()
+        ));
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        Ok(TempDir(dir))
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A glTF with a rig fitted to it: the glTF itself, the rig's model and the fitter's report.
+pub struct Fitted {
+    pub asset: GltfAsset,
+    pub model: Model,
+    pub fit: crate::fit::FitReport,
+}
+
+/// Fits a rig to the glTF with `sinew fit`'s fitter (into a temporary directory, removed
+/// afterwards) and builds its model.
+pub fn fit_model(gltf: &std::path::Path, clip: &str) -> Result<Fitted> {
+    let gltf = std::fs::canonicalize(gltf).map_err(|e| Error::io(gltf, e))?;
+    let dir = TempDir::new("fit")?;
+    let rig_path = dir.0.join("rig.json");
+    let fit = crate::fit::fit_gltf(&gltf, Some(clip), &rig_path)?;
+    let rig = crate::rig::load_rig(&rig_path)?;
+    let (model, _) = rig.build_model()?;
+    let asset = crate::import::gltf::load_gltf(&gltf)?;
+    Ok(Fitted { asset, model, fit })
+}
+
+/// Fits a rig to the glTF ([`fit_model`]), deforms `clip` with it and compares each frame
+/// with the glTF's own LBS and with DQS.
 pub fn fit_and_compare(
     gltf: &std::path::Path,
     clip: &str,
     frames: usize,
     backend: BackendChoice,
 ) -> Result<Vec<CompareRow>> {
-    // One directory per call: callers may compare in parallel (tests do).
-    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!(
-        "sinew-compare-{}-{call}-{clip}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-    let gltf = std::fs::canonicalize(gltf).map_err(|e| Error::io(gltf, e))?;
-    let rig_path = dir.join("rig.json");
-    crate::fit::fit_gltf(&gltf, Some(clip), &rig_path)?;
-    let rig = crate::rig::load_rig(&rig_path)?;
-    let (model, _) = rig.build_model()?;
-    let asset = crate::import::gltf::load_gltf(&gltf)?;
-    let rows = compare_clip(&asset, &model, clip, frames, backend);
-    let _ = std::fs::remove_dir_all(&dir);
-    rows
+    let f = fit_model(gltf, clip)?;
+    compare_clip(&f.asset, &f.model, clip, frames, backend)
+}
+
+/// A deformer's worst frames: the largest volume change, and the most crossings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorstOf {
+    pub volume_frame: usize,
+    pub volume_change: f64,
+    pub crossings_frame: usize,
+    pub crossings: usize,
+}
+
+impl WorstOf {
+    pub fn of(rows: &[CompareRow], method: Method) -> Option<WorstOf> {
+        let v = worst_frame(rows, method)?;
+        let c = most_crossings(rows, method)?;
+        Some(WorstOf {
+            volume_frame: v.frame,
+            volume_change: v.of(method).volume_change,
+            crossings_frame: c.frame,
+            crossings: c.of(method).crossings,
+        })
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Worst {
+    pub sinew: WorstOf,
+    pub lbs: WorstOf,
+    pub dqs: WorstOf,
+}
+
+/// `sinew compare --report`: the comparison as JSON (README, "Reports").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CompareReport {
+    /// The glTF, as given.
+    pub model: String,
+    pub clip: String,
+    /// The clip's last key time T, seconds; frame k is at k / frames x T.
+    pub duration: f32,
+    pub frames: usize,
+    /// Where sinew ran (`gpu` or `cpu`) and on which device.
+    pub backend: String,
+    pub adapter: String,
+    /// Welded skin vertices and triangles.
+    pub vertices: usize,
+    pub triangles: usize,
+    pub rest_volume: f64,
+    pub rest_crossings: usize,
+    pub rows: Vec<CompareRow>,
+    /// `None` when there are no rows.
+    pub worst: Option<Worst>,
+}
+
+impl CompareReport {
+    pub fn new(
+        model: &str,
+        clip: &str,
+        duration: f32,
+        skin: &crate::skin::Skin,
+        c: &Comparison,
+    ) -> CompareReport {
+        let worst = |m| WorstOf::of(&c.rows, m);
+        CompareReport {
+            model: model.to_string(),
+            clip: clip.to_string(),
+            duration,
+            frames: c.rows.len(),
+            backend: c.backend.clone(),
+            adapter: c.adapter.clone(),
+            vertices: skin.vertex_count(),
+            triangles: skin.triangles.len(),
+            rest_volume: c.rest_volume,
+            rest_crossings: c.rest_crossings,
+            rows: c.rows.clone(),
+            worst: match (worst(Method::Sinew), worst(Method::Lbs), worst(Method::Dqs)) {
+                (Some(sinew), Some(lbs), Some(dqs)) => Some(Worst { sinew, lbs, dqs }),
+                _ => None,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(frame: usize, volumes: [f64; 3], crossings: [usize; 3]) -> CompareRow {
+        let m = |k: usize| Measures {
+            volume_change: volumes[k],
+            crossings: crossings[k],
+            self_intersections: 0,
+            strain_mean: 0.0,
+            strain_max: 0.0,
+        };
+        CompareRow {
+            frame,
+            time: frame as f32,
+            sinew: m(0),
+            lbs: m(1),
+            dqs: m(2),
+        }
+    }
+
+    #[test]
+    fn worst_frames_are_the_largest_changes_either_way() {
+        let rows = [
+            row(0, [-0.01, -0.02, 0.03], [1, 0, 2]),
+            row(1, [0.02, -0.05, -0.01], [1, 4, 2]),
+            row(2, [-0.02, 0.04, 0.0], [0, 4, 3]),
+        ];
+        assert_eq!(worst_frame(&rows, Method::Sinew).unwrap().frame, 1);
+        assert_eq!(worst_frame(&rows, Method::Lbs).unwrap().frame, 1);
+        assert_eq!(worst_frame(&rows, Method::Dqs).unwrap().frame, 0);
+        assert_eq!(most_crossings(&rows, Method::Sinew).unwrap().frame, 0);
+        assert_eq!(most_crossings(&rows, Method::Lbs).unwrap().frame, 1);
+        assert_eq!(most_crossings(&rows, Method::Dqs).unwrap().frame, 2);
+        assert!(worst_frame(&[], Method::Lbs).is_none());
+        let t = table("Run", &rows);
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 5);
+        // 1 + 15 cells on every line.
+        assert!(lines.iter().all(|l| l.matches('|').count() == 17), "{t}");
+        assert_eq!(
+            lines[3],
+            "| 1 | +2.00 % | -5.00 % | -1.00 % | 1 | 4 | 2 | 0 | 0 | 0 | 0.000 | 0.000 | 0.000 | 0.000 | 0.000 | 0.000 |"
+        );
+    }
 }

@@ -1,7 +1,7 @@
 //! The real horse (../shared/data/horse), fitted by `sinew fit` and deformed through its Gallop
 //! on the GPU (lavapipe), against the glTF's own linear blend skinning at the same poses: at the
 //! worst Gallop frame (LBS's largest volume loss) sinew must lose less volume and have no more
-//! self-intersecting triangle pairs.
+//! self-intersecting triangle pairs. (The rows also hold dual-quaternion skinning, printed.)
 
 use sinew::app::BackendChoice;
 use sinew::compare::{fit_and_compare, CompareRow};
@@ -63,13 +63,15 @@ fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
 fn sinew_beats_lbs_at_the_worst_frame_of_the_gallop_at_its_key_rate() {
     let (_, worst) = gallop(18);
     println!(
-        "worst LBS frame {} (t = {:.3} s): volume sinew {:.2} % LBS {:.2} %, self-intersecting pairs sinew {} LBS {}",
+        "worst LBS frame {} (t = {:.3} s): volume sinew {:.2} % LBS {:.2} % DQS {:.2} %, self-intersecting pairs sinew {} LBS {} DQS {}",
         worst.frame,
         worst.time,
         100.0 * worst.sinew.volume_change,
         100.0 * worst.lbs.volume_change,
+        100.0 * worst.dqs.volume_change,
         worst.sinew.self_intersections,
-        worst.lbs.self_intersections
+        worst.lbs.self_intersections,
+        worst.dqs.self_intersections
     );
     assert!(worst.lbs.volume_change < -0.08);
     assert!(worst.sinew.volume_change.abs() < worst.lbs.volume_change.abs());

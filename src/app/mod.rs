@@ -2,6 +2,7 @@
 
 pub mod backend;
 pub mod commands;
+pub mod compare;
 pub mod conformance;
 pub mod info;
 pub mod job;
@@ -80,6 +81,26 @@ pub enum Command {
         clip: Option<String>,
         #[arg(long)]
         out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+    /// sinew against linear blend and dual-quaternion skinning on a rigged glTF clip: fits an
+    /// anatomy, deforms frames k/N of the clip with all three, prints and reports the measures.
+    Compare {
+        model: PathBuf,
+        #[arg(long)]
+        clip: String,
+        /// Frames k = 0..N at k/N of the clip's length.
+        #[arg(long, default_value_t = 8)]
+        frames: usize,
+        /// Where to write the JSON report (none without it).
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Draw LBS's worst frame with sinew | LBS | DQS side by side as DIR/compare_worst.png.
+        #[arg(long)]
+        pictures: Option<PathBuf>,
+        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+        backend: BackendChoice,
         #[arg(long)]
         force: bool,
     },
@@ -163,6 +184,24 @@ pub fn run(cli: Cli) -> Result<()> {
             report,
             force,
         } => crate::bench::run(&sizes, iterations, report.as_deref(), force),
+        Command::Compare {
+            model,
+            clip,
+            frames,
+            report,
+            pictures,
+            backend,
+            force,
+        } => compare::run(&compare::CompareArgs {
+            model,
+            clip,
+            frames,
+            report,
+            pictures,
+            backend,
+            force,
+        })
+        .map(|_| ()),
         Command::Conformance { rig, report, force } => {
             conformance::run(rig.as_deref(), report.as_deref(), force)
         }

@@ -1,0 +1,189 @@
+//! `sinew compare MODEL.gltf --clip NAME`: sinew against linear blend skinning (LBS) and
+//! dual-quaternion skinning (DQS) on a rigged glTF clip ([`crate::compare`]).
+//!
+//! It fits an anatomy with `sinew fit`'s fitter (in a temporary directory), deforms frames
+//! `k = 0..N` at `t = k / N × T` with all three, prints one row per frame and deformer and a
+//! summary line of each one's worst frames, and writes, when asked:
+//! - `--report FILE`: the JSON of [`CompareReport`];
+//! - `--pictures DIR`: `DIR/compare_worst.png`, the frame where LBS changes the volume most,
+//!   drawn three times side by side, left to right **sinew | LBS | DQS**, with one camera
+//!   framed on the union of the three skins' bounds (so their sizes compare), each panel
+//!   640 × 480 ([`PANEL_WIDTH`], [`PANEL_HEIGHT`]), separated by the contact sheet's gap.
+//!
+//! Existing outputs are refused before any work unless `--force` is given.
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use image::RgbaImage;
+
+use crate::compare::{run_comparison, CompareReport, Comparison, FramePositions, Method};
+use crate::error::{Error, Result};
+use crate::gpu::GpuContext;
+use crate::output::write_atomic;
+use crate::render::{contact_sheet, encode_png, vertex_normals, Camera, Renderer, SkinMesh};
+
+use super::backend::BackendChoice;
+
+/// The size of each of the picture's three panels.
+pub const PANEL_WIDTH: u32 = 640;
+pub const PANEL_HEIGHT: u32 = 480;
+/// The picture's file name in `--pictures DIR`.
+pub const PICTURE: &str = "compare_worst.png";
+
+/// What `sinew compare` was asked to do.
+#[derive(Clone, Debug)]
+pub struct CompareArgs {
+    pub model: PathBuf,
+    pub clip: String,
+    pub frames: usize,
+    pub report: Option<PathBuf>,
+    pub pictures: Option<PathBuf>,
+    pub backend: BackendChoice,
+    pub force: bool,
+}
+
+/// Runs `sinew compare`; returns the report (also written with `--report`).
+pub fn run(args: &CompareArgs) -> Result<CompareReport> {
+    let picture = args.pictures.as_ref().map(|d| d.join(PICTURE));
+    check_inputs(args, picture.as_deref())?;
+    // Pictures need an adapter whatever the backend: find out before the work, not after.
+    let render_ctx =
+        match &picture {
+            Some(_) => Some(GpuContext::new().map_err(|e| {
+                Error::Gpu(format!("--pictures needs an adapter to render with: {e}"))
+            })?),
+            None => None,
+        };
+    let asset = crate::import::load_gltf(&args.model)?;
+    let duration = asset.clip_duration(&args.clip)?;
+    let fitted = crate::compare::fit_model(&args.model, &args.clip)?;
+    eprint!("{}", fitted.fit.summary());
+    let (asset, model) = (&fitted.asset, &fitted.model);
+    let comparison = run_comparison(asset, model, &args.clip, args.frames, args.backend)?;
+    let report = CompareReport::new(
+        &args.model.display().to_string(),
+        &args.clip,
+        duration,
+        &model.skin,
+        &comparison,
+    );
+    print!("{}", rows_text(&comparison));
+    println!("{}", summary(&report));
+    if let Some(path) = &args.report {
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| Error::Runtime(format!("report: {e}")))?;
+        write_atomic(path, text.as_bytes(), args.force)?;
+    }
+    if let (Some(path), Some(ctx), Some(worst)) = (&picture, &render_ctx, &comparison.lbs_worst) {
+        let image = side_by_side(ctx, worst, &model.skin.triangles)?;
+        write_atomic(path, &encode_png(&image)?, args.force)?;
+        eprintln!(
+            "sinew: {}: frame {} (t = {:.3} s, LBS's largest volume change), left to right sinew | LBS | DQS",
+            path.display(),
+            worst.frame,
+            worst.time
+        );
+    }
+    Ok(report)
+}
+
+/// Bad arguments, a missing model and outputs in the way, before any work.
+fn check_inputs(args: &CompareArgs, picture: Option<&Path>) -> Result<()> {
+    if args.frames == 0 {
+        return Err(Error::input("--frames", "must be at least 1"));
+    }
+    if !args.model.is_file() {
+        let what = if args.model.exists() {
+            "is not a file (expected a rigged .gltf or .glb)"
+        } else {
+            "no such file (expected a rigged .gltf or .glb)"
+        };
+        return Err(Error::input(args.model.display().to_string(), what));
+    }
+    if !args.force {
+        for p in args.report.iter().map(PathBuf::as_path).chain(picture) {
+            if p.exists() {
+                return Err(Error::input(
+                    p.display().to_string(),
+                    "already exists; pass --force to replace it",
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One row per frame and deformer.
+fn rows_text(c: &Comparison) -> String {
+    let mut s = format!(
+        "{:>5} {:>7}  {:<8} {:>9} {:>9} {:>9} {:>11} {:>10}\n",
+        "frame", "time", "deformer", "volume", "crossings", "self-int", "strain mean", "strain max"
+    );
+    for r in &c.rows {
+        for method in Method::ALL {
+            let m = r.of(method);
+            s += &format!(
+                "{:>5} {:>7.3}  {:<8} {:>+7.2} % {:>9} {:>9} {:>11.3} {:>10.3}\n",
+                r.frame,
+                r.time,
+                method.name(),
+                100.0 * m.volume_change,
+                m.crossings,
+                m.self_intersections,
+                m.strain_mean,
+                m.strain_max
+            );
+        }
+    }
+    s
+}
+
+/// The worst frames of each deformer, in one line.
+fn summary(report: &CompareReport) -> String {
+    let Some(w) = &report.worst else {
+        return "no frames".to_string();
+    };
+    let each = |f: &dyn Fn(&crate::compare::WorstOf) -> String| {
+        [("sinew", &w.sinew), ("LBS", &w.lbs), ("DQS", &w.dqs)]
+            .iter()
+            .map(|(name, x)| format!("{name} {}", f(x)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "worst volume change: {}; most crossings beyond bind ({} at bind): {}",
+        each(&|x| format!(
+            "{:+.2} % (frame {})",
+            100.0 * x.volume_change,
+            x.volume_frame
+        )),
+        report.rest_crossings,
+        each(&|x| format!("{} (frame {})", x.crossings, x.crossings_frame)),
+    )
+}
+
+/// The three skins of one frame side by side (sinew | LBS | DQS), one camera for all three.
+pub fn side_by_side(
+    ctx: &GpuContext,
+    skins: &FramePositions,
+    triangles: &[[u32; 3]],
+) -> Result<RgbaImage> {
+    let mut renderer = Renderer::new(ctx, PANEL_WIDTH, PANEL_HEIGHT)?;
+    let all: Vec<Vec3> = Method::ALL
+        .iter()
+        .flat_map(|&m| skins.of(m).iter().copied())
+        .filter(|p| p.is_finite())
+        .collect();
+    let lo = all.iter().fold(Vec3::splat(f32::MAX), |a, p| a.min(*p));
+    let hi = all.iter().fold(Vec3::splat(f32::MIN), |a, p| a.max(*p));
+    renderer.frame_box(lo, hi, Camera::THREE_QUARTER);
+    let mut panels = Vec::with_capacity(3);
+    for method in Method::ALL {
+        let p: Vec<[f32; 3]> = skins.of(method).iter().map(|v| v.to_array()).collect();
+        let normals = vertex_normals(&p, triangles);
+        let positions: Vec<[f32; 4]> = p.iter().map(|v| [v[0], v[1], v[2], 1.0]).collect();
+        panels.push(renderer.render_skin(&SkinMesh::cpu(&positions, &normals, triangles))?);
+    }
+    Ok(contact_sheet(&panels, 3))
+}
