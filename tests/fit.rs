@@ -156,23 +156,20 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
     assert!(report.bones >= 36, "{}", report.bones);
     assert!(report.stuffing >= 6, "{}", report.stuffing);
     assert!(report.muscles >= 24, "{}", report.muscles);
-    // The ears are short side branches, not limbs: one bone on Ear1 carries each, and the
-    // outer joints are listed as moving with it.
+    // The ears keep the clip's motion: a bone on every joint of each ear chain but the tip,
+    // which is too thin for one inside the margin; the report says so, and its skin goes to
+    // the bone before it (`bones_by_weights`).
     for side in ["L", "R"] {
-        assert!(rig.body.bone_index(&format!("Ear1.{side}_bone")).is_some());
-        for k in 2..=4 {
-            let joint = format!("Ear{k}.{side}");
-            let s = rig.body.skeleton.index_of(&joint).unwrap();
-            assert!(rig.body.rigids.iter().all(|r| r.segment != s), "{joint}");
-            assert!(
-                report
-                    .skipped
-                    .iter()
-                    .any(|k| k.item.contains(&format!("\"{joint}\""))
-                        && k.reason.contains(&format!("Ear1.{side}"))),
-                "{joint} not reported as moving with Ear1.{side}"
-            );
+        for k in 1..=3 {
+            let bone = format!("Ear{k}.{side}_bone");
+            assert!(rig.body.bone_index(&bone).is_some(), "no {bone}");
         }
+        let tip = format!("\"Ear4.{side}\"");
+        assert!(
+            rig.body.bone_index(&format!("Ear4.{side}_bone")).is_some()
+                || report.skipped.iter().any(|k| k.item.contains(&tip) && k.reason.contains("skin")),
+            "{tip}: neither a bone nor a reason"
+        );
     }
     // The IK feet (parented to the armature, not to the leg) continue the legs: the report
     // says so, each leg's last bone aims at its IK joint, and muscles cross from it to the IK

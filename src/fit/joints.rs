@@ -22,7 +22,9 @@
 //! - **Axes.** A joint's bone runs from the joint to the joint that continues its chain (a
 //!   detached one included: `sinew fit` aims a chain end at it). A chain's last joint (a hoof,
 //!   the head, a tail tip) has no such child: its bone runs from the joint toward the middle of its dominated skin, to 85% of that skin's reach, or, when
-//!   that skin sits around the joint itself, along the skin's principal axis.
+//!   that skin sits around the joint itself, along the skin's principal axis. A chain end that
+//!   dominates almost no skin (an ear tip sharing its skin with the joint before it) uses the
+//!   skin it carries a quarter or more of instead.
 
 use glam::{Affine3A, DMat3, DVec3, Vec3};
 
@@ -31,6 +33,10 @@ use crate::import::GltfAsset;
 
 /// Fewest dominated vertices that define an axis or a principal frame.
 pub const MIN_DOMINATED: usize = 3;
+
+/// The weight on a joint that makes a vertex part of the skin it moves, for a chain end with
+/// too little skin of its own.
+pub const INFLUENCED_WEIGHT: f32 = 0.25;
 
 /// How far toward the far end of a chain-end joint's skin its bone reaches.
 const CHAIN_END_REACH: f32 = 0.85;
@@ -80,6 +86,8 @@ pub struct Joints {
     pub subtree_weight: Vec<f32>,
     /// Welded skin vertices whose largest weight is this joint's.
     pub dominated: Vec<Vec<u32>>,
+    /// Welded skin vertices carrying at least [`INFLUENCED_WEIGHT`] of this joint.
+    pub influenced: Vec<Vec<u32>>,
     /// The joint's mirror twin, if any.
     pub twin: Vec<Option<usize>>,
     /// Unit normal of the plane of symmetry (world X or Z).
@@ -105,12 +113,16 @@ impl Joints {
 
         let mut weight = vec![0.0f32; n];
         let mut dominated = vec![Vec::new(); n];
+        let mut influenced = vec![Vec::new(); n];
         for v in 0..positions.len() {
             let mut best: Option<(usize, f32)> = None;
             for (k, w) in asset.influences.of(v) {
                 let Some(&j) = asset.skin_joints.get(k as usize) else {
                     continue;
                 };
+                if w >= INFLUENCED_WEIGHT && influenced[j].last() != Some(&(v as u32)) {
+                    influenced[j].push(v as u32);
+                }
                 if w > 0.0 {
                     weight[j] += w;
                     // Ties go to the lower joint index, so the split is deterministic.
@@ -163,6 +175,7 @@ impl Joints {
             weight,
             subtree_weight,
             dominated,
+            influenced,
             twin,
             lateral,
             mid,
@@ -271,7 +284,13 @@ impl Joints {
                 end: self.head[c],
             });
         }
-        let d = &self.dominated[j];
+        // Too little skin of its own (an ear tip shares its skin with the joint before it):
+        // the skin it carries a good share of instead.
+        let d = if self.dominated[j].len() >= MIN_DOMINATED {
+            &self.dominated[j]
+        } else {
+            &self.influenced[j]
+        };
         if d.len() < MIN_DOMINATED {
             return None;
         }

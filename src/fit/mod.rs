@@ -18,10 +18,11 @@
 //! - **Bones** ([`shapes`]): an ellipsoid along every joint that moves skin, from the joint to
 //!   the joint that continues its chain ([`joints`]), sized to the skin around it. Joints that
 //!   move no skin (no vertex has weight on them: the armature node, IK pole targets) are kept
-//!   as segments but get no component; the report lists them. A short side branch of the
-//!   head (an ear) is cartilage: one bone on its first joint carries the whole branch,
-//!   and the outer joints are listed as moving with it. (Separate bones along a thin ear put
-//!   its two faces, a hair apart, on different bones, which then cross as the ear bends.)
+//!   as segments but get no component; the report lists them. Short side branches (ears)
+//!   get a bone on every joint too, so that the clip's ear motion is kept: with bones held
+//!   only by the skin their joints move (`skin.bones_by_weights`) and anchors blended across
+//!   the seams, the two faces of a thin ear no longer cross as it bends (the horse's Gallop
+//!   has as few crossings with four ear bones a side as with one).
 //! - **Stuffing**: one ellipsoid per spine joint, fitted to the skin that joint dominates and
 //!   named for its place between the limbs: rump, barrel, chest, neck, head (repeated names
 //!   numbered: neck_1, neck_2, ...; "trunk" up to a lone girdle).
@@ -360,12 +361,10 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
     };
 
     // Limbs: left/right branches of the spine with leg-sized chains (a branch that continues
-    // a leg, an IK foot, is part of that leg instead). Shorter branches of the head (ears)
-    // are cartilage: one bone on their first joint carries the whole branch.
+    // a leg, an IK foot, is part of that leg instead). Shorter branches (ears) get a bone on
+    // every joint like the rest, so that the clip's ear motion is kept.
     let spine = joints.spine();
-    let head = spine.last().copied();
     let mut limbs: Vec<Limb> = Vec::new();
-    let mut short_branches: Vec<Vec<usize>> = Vec::new();
     for (si, &g) in spine.iter().enumerate() {
         for &c in &joints.children[g] {
             if !joints.is_branch(c) || claimed_by[c].is_some_and(|(j, _)| detached[j] == Some(c)) {
@@ -382,22 +381,9 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                     spine_index: si,
                     chain,
                 });
-            } else if Some(g) == head {
-                short_branches.push(chain);
             }
         }
     }
-    let in_limb = |j: usize| limbs.iter().any(|l| l.chain.contains(&j));
-    let mut one_piece_with: Vec<Option<usize>> = vec![None; joints.len()];
-    for chain in short_branches
-        .iter()
-        .filter(|c| !c.iter().any(|&j| in_limb(j)))
-    {
-        for &j in &chain[1..] {
-            one_piece_with[j] = Some(chain[0]);
-        }
-    }
-
     // Bones.
     let mut bones: Vec<BoneFit> = Vec::new();
     let mut bone_of = vec![None; joints.len()];
@@ -407,16 +393,6 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
                 item: format!("segment \"{}\"", names[j]),
                 reason: "moves no skin (no vertex has weight on it): kept as a segment, no bone"
                     .into(),
-            });
-            continue;
-        }
-        if let Some(first) = one_piece_with[j] {
-            skipped.push(Skipped {
-                item: format!("bone of \"{}\"", names[j]),
-                reason: format!(
-                    "a short side branch of the head (not a limb) moves as one piece with the bone of \"{}\"",
-                    names[first]
-                ),
             });
             continue;
         }
