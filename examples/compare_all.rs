@@ -1,0 +1,45 @@
+//! The README's table of the dev models: for each model and clip, `sinew fit`'s anatomy and,
+//! over 8 frames at t = k/8 x T, the worst-frame volume change and the most crossings beyond
+//! the bind pose of sinew, LBS and DQS, and the largest edge strain of sinew and LBS.
+//!
+//! `WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe cargo run --release --example compare_all`
+//! (sinew on the GPU when there is one, else on the CPU reference; the two agree to 1e-5 of
+//! the extent). Reads `../shared/data`.
+
+use sinew::app::backend::BackendChoice;
+use sinew::compare::{compare_clip, fit_model, most_crossings, worst_frame, Method};
+
+const CASES: [(&str, &str); 8] = [
+    ("horse/Horse.gltf", "Gallop"),
+    ("horse/Horse.gltf", "Walk"),
+    ("wolf/Wolf.gltf", "Gallop"),
+    ("wolf/Wolf.gltf", "Walk"),
+    ("fox/Fox.glb", "Run"),
+    ("fox/Fox.glb", "Walk"),
+    ("human/BaseCharacter.gltf", "Walk"),
+    ("human/BaseCharacter.gltf", "Run"),
+];
+
+fn main() -> sinew::Result<()> {
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    println!("| model / clip | anatomy (bones, stuffing, muscles) | worst-frame volume change sinew / LBS / DQS | most crossings beyond bind sinew / LBS / DQS | largest edge strain sinew / LBS | frames sinew strains more than LBS |");
+    println!("|---|---|---|---|---|---|");
+    for (model, clip) in CASES {
+        let f = fit_model(&data.join(model), clip)?;
+        let rows = compare_clip(&f.asset, &f.model, clip, 8, BackendChoice::Auto)?;
+        let vol = Method::ALL.map(|m| 100.0 * worst_frame(&rows, m).unwrap().of(m).volume_change);
+        let cross = Method::ALL.map(|m| most_crossings(&rows, m).unwrap().of(m).crossings);
+        let strain = |m: Method| rows.iter().map(|r| r.of(m).strain_max).fold(0.0, f64::max);
+        let worse = rows.iter().filter(|r| r.sinew.strain_max > r.lbs.strain_max).count();
+        let name = model.split('/').next().unwrap_or(model);
+        println!(
+            "| {name} {clip} | {}, {}, {} | {:+.2} % / {:+.2} % / {:+.2} % | {} / {} / {} | {:.2} / {:.2} | {worse} of {} |",
+            f.fit.bones, f.fit.stuffing, f.fit.muscles,
+            vol[0], vol[1], vol[2],
+            cross[0], cross[1], cross[2],
+            strain(Method::Sinew), strain(Method::Lbs),
+            rows.len()
+        );
+    }
+    Ok(())
+}
