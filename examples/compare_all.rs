@@ -30,7 +30,10 @@ fn main() -> sinew::Result<()> {
         let vol = Method::ALL.map(|m| 100.0 * worst_frame(&rows, m).unwrap().of(m).volume_change);
         let cross = Method::ALL.map(|m| most_crossings(&rows, m).unwrap().of(m).crossings);
         let strain = |m: Method| rows.iter().map(|r| r.of(m).strain_max).fold(0.0, f64::max);
-        let worse = rows.iter().filter(|r| r.sinew.strain_max > r.lbs.strain_max).count();
+        let worse = rows
+            .iter()
+            .filter(|r| r.sinew.strain_max > r.lbs.strain_max)
+            .count();
         let name = model.split('/').next().unwrap_or(model);
         println!(
             "| {name} {clip} | {}, {}, {} | {:+.2} % / {:+.2} % / {:+.2} % | {} / {} / {} | {:.2} / {:.2} | {worse} of {} |",

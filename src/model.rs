@@ -284,7 +284,9 @@ impl Model {
                 &skin.vertex_triangles,
             ),
             stiffness: params.volume_stiffness,
-            partial_count: skin.vertex_count().div_ceil(crate::gpu::WORKGROUP_SIZE as usize) as u32,
+            partial_count: skin
+                .vertex_count()
+                .div_ceil(crate::gpu::WORKGROUP_SIZE as usize) as u32,
             vertex_count: skin.vertex_count() as u32,
         };
         let anchor_weights = crate::seams::seam_weights(

@@ -167,7 +167,10 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
         let tip = format!("\"Ear4.{side}\"");
         assert!(
             rig.body.bone_index(&format!("Ear4.{side}_bone")).is_some()
-                || report.skipped.iter().any(|k| k.item.contains(&tip) && k.reason.contains("skin")),
+                || report
+                    .skipped
+                    .iter()
+                    .any(|k| k.item.contains(&tip) && k.reason.contains("skin")),
             "{tip}: neither a bone nor a reason"
         );
     }

@@ -54,7 +54,10 @@ fn every_model_gets_bones_stuffing_and_muscles() {
                 .skipped
                 .iter()
                 .any(|s| s.item.contains(&quoted) && !s.reason.is_empty());
-            assert!(has_bone || said, "{m}: joint {quoted} moves skin, has no bone and no reason");
+            assert!(
+                has_bone || said,
+                "{m}: joint {quoted} moves skin, has no bone and no reason"
+            );
         }
     }
 }
@@ -67,24 +70,48 @@ fn muscles_cross_the_joints_that_bend_far() {
             "human/BaseCharacter.gltf",
             // hips, knees, ankles (IK feet), shoulders, elbows, wrists
             &[
-                "UpperLeg.L", "LowerLeg.L", "Foot.L", "UpperLeg.R", "LowerLeg.R", "Foot.R",
-                "UpperArm.L", "LowerArm.L", "Fist.L", "UpperArm.R", "LowerArm.R", "Fist.R",
+                "UpperLeg.L",
+                "LowerLeg.L",
+                "Foot.L",
+                "UpperLeg.R",
+                "LowerLeg.R",
+                "Foot.R",
+                "UpperArm.L",
+                "LowerArm.L",
+                "Fist.L",
+                "UpperArm.R",
+                "LowerArm.R",
+                "Fist.R",
             ],
         ),
         (
             "fox/Fox.glb",
             &[
-                "b_LeftLeg01_015", "b_LeftLeg02_016", "b_LeftFoot01_017",
-                "b_RightLeg01_019", "b_RightLeg02_020", "b_RightFoot01_021",
-                "b_LeftUpperArm_09", "b_LeftForeArm_010", "b_LeftHand_011",
-                "b_RightUpperArm_06", "b_RightForeArm_07", "b_RightHand_08",
+                "b_LeftLeg01_015",
+                "b_LeftLeg02_016",
+                "b_LeftFoot01_017",
+                "b_RightLeg01_019",
+                "b_RightLeg02_020",
+                "b_RightFoot01_021",
+                "b_LeftUpperArm_09",
+                "b_LeftForeArm_010",
+                "b_LeftHand_011",
+                "b_RightUpperArm_06",
+                "b_RightForeArm_07",
+                "b_RightHand_08",
             ],
         ),
         (
             "wolf/Wolf.gltf",
             &[
-                "BackUpperLeg.L", "BackLowerLeg.L", "FrontUpperLeg.L", "FrontLowerLeg.L",
-                "BackUpperLeg.R", "BackLowerLeg.R", "FrontUpperLeg.R", "FrontLowerLeg.R",
+                "BackUpperLeg.L",
+                "BackLowerLeg.L",
+                "FrontUpperLeg.L",
+                "FrontLowerLeg.L",
+                "BackUpperLeg.R",
+                "BackLowerLeg.R",
+                "FrontUpperLeg.R",
+                "FrontLowerLeg.R",
             ],
         ),
     ];
@@ -161,8 +188,15 @@ fn the_armature_scale_is_baked_into_the_rest_pose() {
             import::lbs::skin_clip(&fox, "Run", t).unwrap(),
             import::lbs::skin_clip(&small, "Run", t).unwrap(),
         );
-        let lbs_gap = a.iter().zip(&b).map(|(p, q)| (*p - *q).length()).fold(0.0, f32::max);
-        assert!(lbs_gap < 1e-4 * extent, "scale {s}: LBS differs by {lbs_gap}");
+        let lbs_gap = a
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (*p - *q).length())
+            .fold(0.0, f32::max);
+        assert!(
+            lbs_gap < 1e-4 * extent,
+            "scale {s}: LBS differs by {lbs_gap}"
+        );
 
         // The skeleton at rest and in the clip puts every joint where the unscaled one does.
         let (k0, k1) = (fox.skeleton(), small.skeleton());
@@ -182,10 +216,19 @@ fn the_armature_scale_is_baked_into_the_rest_pose() {
             "scale {s}"
         );
         for (b0, b1) in r0.bones.iter().zip(&r1.bones) {
-            let (e0, e1) = (b0.ellipsoid.as_ref().unwrap(), b1.ellipsoid.as_ref().unwrap());
+            let (e0, e1) = (
+                b0.ellipsoid.as_ref().unwrap(),
+                b1.ellipsoid.as_ref().unwrap(),
+            );
             let d = (Vec3::from(e0.center) - Vec3::from(e1.center)).length();
-            let dr = (Vec3::from(e0.radii) - Vec3::from(e1.radii)).abs().max_element();
-            assert!(d < 1e-3 * extent && dr < 1e-3 * extent, "{}: {d} {dr}", b0.name);
+            let dr = (Vec3::from(e0.radii) - Vec3::from(e1.radii))
+                .abs()
+                .max_element();
+            assert!(
+                d < 1e-3 * extent && dr < 1e-3 * extent,
+                "{}: {d} {dr}",
+                b0.name
+            );
         }
     }
 }

@@ -129,7 +129,10 @@ fn a_shrunken_sphere_is_projected_back_onto_itself() {
         for (a, b) in x.iter().zip(&skin.positions) {
             let moved = Vec3::new(a[0], a[1], a[2]) - *b * shrink;
             let cos = moved.normalize().dot(b.normalize()) * (1.0 - shrink).signum();
-            assert!(cos > 0.999, "shrink {shrink}: a vertex moved off its radius (cos {cos})");
+            assert!(
+                cos > 0.999,
+                "shrink {shrink}: a vertex moved off its radius (cos {cos})"
+            );
         }
         assert!(x.iter().all(|v| v[3] == 1.0), "w is kept");
     }
@@ -145,7 +148,10 @@ fn a_shrunken_sphere_is_projected_back_onto_itself() {
     assert!(one < 0.05 && one > 1e-4, "after one projection: {one}");
     project(&skin, &params, 1, &mut x);
     let two = ((volume_f64(&skin, &x) - v0) / v0).abs();
-    assert!(two < 0.05 * one, "after two projections: {two} (one: {one})");
+    assert!(
+        two < 0.05 * one,
+        "after two projections: {two} (one: {one})"
+    );
 }
 
 #[test]
@@ -169,7 +175,10 @@ fn rigid_motions_and_no_projections_change_nothing() {
         .zip(&moved)
         .map(|(a, b)| (Vec3::new(a[0], a[1], a[2]) - Vec3::new(b[0], b[1], b[2])).length())
         .fold(0.0f32, f32::max);
-    assert!(worst < 1e-5, "a rigidly moved skin keeps its volume: moved {worst}");
+    assert!(
+        worst < 1e-5,
+        "a rigidly moved skin keeps its volume: moved {worst}"
+    );
 
     let mut squashed: Vec<[f32; 4]> = skin
         .positions

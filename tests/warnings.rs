@@ -12,7 +12,8 @@ fn horse() -> PathBuf {
 
 /// The horse with node `Ear4.L` scaled by (1, 1.5, 1), written into a fresh directory.
 fn stretched_horse(name: &str) -> PathBuf {
-    let mut j: serde_json::Value = serde_json::from_slice(&std::fs::read(horse()).unwrap()).unwrap();
+    let mut j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(horse()).unwrap()).unwrap();
     let node = j["nodes"]
         .as_array()
         .unwrap()
@@ -47,24 +48,51 @@ fn loader_warnings_are_printed_and_reported() {
     let dir = gltf.parent().unwrap();
     let asset = sinew::import::load_gltf(&gltf).unwrap();
     let said = |text: &str| text.contains("Ear4.L") && text.contains("non-uniform scale");
-    assert!(asset.warnings.iter().any(|w| said(w)), "{:?}", asset.warnings);
+    assert!(
+        asset.warnings.iter().any(|w| said(w)),
+        "{:?}",
+        asset.warnings
+    );
 
     // fit: the summary on stderr and the report.
     let rig = dir.join("rig.json");
     let report = sinew::fit::fit_gltf(&gltf, Some("Gallop"), &rig).unwrap();
-    assert!(report.warnings.iter().any(|w| said(w)), "{:?}", report.warnings);
-    let (code, stderr) = sinew(&["fit", gltf.to_str().unwrap(), "--clip", "Gallop", "--out", rig.to_str().unwrap(), "--force"]);
+    assert!(
+        report.warnings.iter().any(|w| said(w)),
+        "{:?}",
+        report.warnings
+    );
+    let (code, stderr) = sinew(&[
+        "fit",
+        gltf.to_str().unwrap(),
+        "--clip",
+        "Gallop",
+        "--out",
+        rig.to_str().unwrap(),
+        "--force",
+    ]);
     assert_eq!(code, 0, "{stderr}");
     assert!(said(&stderr), "fit did not print the warning: {stderr}");
 
     // deform: stderr, and report.json's `warnings`.
     let out = dir.join("frames");
-    let (code, stderr) = sinew(&["deform", rig.to_str().unwrap(), "--frames", "0..2", "--out", out.to_str().unwrap(), "--backend", "cpu"]);
+    let (code, stderr) = sinew(&[
+        "deform",
+        rig.to_str().unwrap(),
+        "--frames",
+        "0..2",
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
     assert_eq!(code, 0, "{stderr}");
     assert!(said(&stderr), "deform did not print the warning: {stderr}");
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
-    let warnings = json["warnings"].as_array().expect("report.json has warnings");
+    let warnings = json["warnings"]
+        .as_array()
+        .expect("report.json has warnings");
     assert!(
         warnings.iter().any(|w| said(w.as_str().unwrap_or(""))),
         "{warnings:?}"
@@ -81,7 +109,16 @@ fn loader_warnings_are_printed_and_reported() {
     let clean_rig = clean_dir.join("rig.json");
     sinew::fit::fit_gltf(&horse(), Some("Gallop"), &clean_rig).unwrap();
     let clean_out = clean_dir.join("frames");
-    let (code, stderr) = sinew(&["deform", clean_rig.to_str().unwrap(), "--frames", "0..1", "--out", clean_out.to_str().unwrap(), "--backend", "cpu"]);
+    let (code, stderr) = sinew(&[
+        "deform",
+        clean_rig.to_str().unwrap(),
+        "--frames",
+        "0..1",
+        "--out",
+        clean_out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
     assert_eq!(code, 0, "{stderr}");
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(clean_out.join("report.json")).unwrap()).unwrap();

@@ -76,10 +76,14 @@ pub fn volume_gradient(
     partials: &mut Vec<[f32; 2]>,
 ) {
     let origin = positions.first().map_or([0.0; 3], |p| xyz(*p));
-    gradient.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, g)| {
-        let v = gradient_vertex(positions, triangles, offsets, vertex_triangles, i);
-        *g = [v[0], v[1], v[2], 0.0];
-    });
+    gradient
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(4096)
+        .for_each(|(i, g)| {
+            let v = gradient_vertex(positions, triangles, offsets, vertex_triangles, i);
+            *g = [v[0], v[1], v[2], 0.0];
+        });
     let wg = WORKGROUP_SIZE as usize;
     *partials = (0..positions.len().div_ceil(wg))
         .into_par_iter()
@@ -95,7 +99,10 @@ pub fn volume_gradient(
             let mut stride = wg / 2;
             while stride > 0 {
                 for lid in 0..stride {
-                    s[lid] = [s[lid][0] + s[lid + stride][0], s[lid][1] + s[lid + stride][1]];
+                    s[lid] = [
+                        s[lid][0] + s[lid + stride][0],
+                        s[lid][1] + s[lid + stride][1],
+                    ];
                 }
                 stride /= 2;
             }
@@ -142,7 +149,14 @@ pub fn enclosed_volume(
 ) -> f32 {
     let mut gradient = vec![[0.0f32; 4]; positions.len()];
     let mut partials = Vec::new();
-    volume_gradient(positions, triangles, offsets, vertex_triangles, &mut gradient, &mut partials);
+    volume_gradient(
+        positions,
+        triangles,
+        offsets,
+        vertex_triangles,
+        &mut gradient,
+        &mut partials,
+    );
     volume_lambda(&VolumeParams::default(), &partials)[1]
 }
 
@@ -159,7 +173,14 @@ pub fn project_volume(
     let mut gradient = vec![[0.0f32; 4]; x.len()];
     let mut partials = Vec::new();
     for _ in 0..projections {
-        volume_gradient(x, triangles, offsets, vertex_triangles, &mut gradient, &mut partials);
+        volume_gradient(
+            x,
+            triangles,
+            offsets,
+            vertex_triangles,
+            &mut gradient,
+            &mut partials,
+        );
         let lambda = volume_lambda(params, &partials);
         volume_apply(&gradient, lambda, x);
     }

@@ -491,15 +491,12 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         // across the hip still start on the pelvis.
         if ends[0].is_none() {
             let root = joints.head[limb.chain[0]];
-            ends[0] = spine
-                .iter()
-                .filter_map(|&j| bone_of[j])
-                .min_by(|&a, &b| {
-                    bones[a]
-                        .axis
-                        .distance_to(root)
-                        .total_cmp(&bones[b].axis.distance_to(root))
-                });
+            ends[0] = spine.iter().filter_map(|&j| bone_of[j]).min_by(|&a, &b| {
+                bones[a]
+                    .axis
+                    .distance_to(root)
+                    .total_cmp(&bones[b].axis.distance_to(root))
+            });
         }
         for (k, pair) in ends.windows(2).enumerate() {
             let (Some(p), Some(c)) = (pair[0], pair[1]) else {
