@@ -52,6 +52,7 @@ pub fn demo(
         backend,
         force,
         warnings: &[],
+        attachments: &[],
     };
     let report = super::job::run(&job)?;
     print_summary(&report, &out);
@@ -105,6 +106,7 @@ pub fn deform(
         backend,
         force,
         warnings: &warnings,
+        attachments: &rig.attachments,
     };
     let report = super::job::run(&job)?;
     print_summary(&report, &out);

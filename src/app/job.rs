@@ -1,20 +1,24 @@
 //! The frame loop shared by `sinew demo` and `sinew deform`: pose each frame, deform it on the
 //! chosen backend, measure it, and write the outputs of SPEC §7 into the output directory:
-//! `frames/NNNN.obj`, `animation.glb`, `report.json` (and pictures, when asked).
+//! `frames/NNNN.obj`, `animation.glb`, `report.json` (and pictures, when asked). Attachments
+//! (unskinned meshes under the joints) move rigidly with their segments and are written with
+//! the skin in every output ([`crate::output::attachments`]).
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{Affine3A, Vec3};
 use serde::Serialize;
 
 use crate::anchor::AnchorReport;
 use crate::animation::Animation;
 use crate::error::{Error, Result};
 use crate::gpu::PassMs;
+use crate::import::Attachment;
 use crate::io::obj::ObjMesh;
 use crate::model::Model;
-use crate::output::gltf_anim::{animation_glb, BaseMesh, MorphFrame};
+use crate::output::attachments::{self as attached, Carried, Placed};
+use crate::output::gltf_anim::{animated_meshes_glb, AnimatedMesh, BaseMesh, MorphFrame};
 use crate::output::write_atomic;
 use crate::stats::{frame_stats, volume, FrameStats};
 
@@ -41,6 +45,8 @@ pub struct Job<'a> {
     pub force: bool,
     /// Lines for the report's `warnings` (the caller has printed them).
     pub warnings: &'a [String],
+    /// Unskinned meshes carried by the segments named after their joints (a glTF rig's).
+    pub attachments: &'a [Attachment],
 }
 
 /// One line of the report's `frames` (SPEC §7).
@@ -64,6 +70,8 @@ pub struct RunReport {
     /// Welded skin vertices (the spring network) and the input file's vertices.
     pub vertices: usize,
     pub source_vertices: usize,
+    /// Attachments (unskinned meshes under the joints) written with the skin.
+    pub attachments: usize,
     pub rest_volume: f64,
     pub anchoring: AnchorSummary,
     /// What the loaders noticed and handled (the skin's holes or dropped triangles, a glTF's
@@ -153,6 +161,10 @@ pub fn run(job: &Job) -> Result<RunReport> {
     let segments = model.body.skeleton.len();
     let rest_volume = volume(model, &model.rest_positions);
     let source_to_vertex = &model.skin.source_to_vertex;
+    let (carried, carry_warnings) = attached::carriers(job.attachments, &model.body.skeleton);
+    for w in &carry_warnings {
+        eprintln!("sinew: warning: {w}");
+    }
 
     // Pictures on the engine's device (its output buffers drawn in place), or on any adapter
     // for the CPU backend; without one, say so and go on without pictures.
@@ -174,6 +186,10 @@ pub fn run(job: &Job) -> Result<RunReport> {
                 &ctx,
                 &job.out,
                 &model.rest_positions,
+                &carried
+                    .iter()
+                    .flat_map(|c| c.attachment.positions.iter().copied())
+                    .collect::<Vec<_>>(),
             )?),
             None => None,
         }
@@ -184,11 +200,14 @@ pub fn run(job: &Job) -> Result<RunReport> {
     let bar = progress_bar(job.frames.len() as u64);
     let mut reports = Vec::new();
     let mut kept: Vec<FramePositionsNormals> = Vec::new();
+    let mut kept_attached: Vec<Vec<Placed>> = Vec::new();
     for k in job.frames.clone() {
         let pose = job.animation.sample_frame(segments, k);
         let input = model.frame_input(&pose);
         let d = deformer.frame(&input)?;
         let stats = frame_stats(model, rest_volume, &d.positions, &d.anchors);
+        let world: Vec<Affine3A> = input.segment_world.iter().map(|w| w.to_affine()).collect();
+        let placed = attached::place_all(&carried, &world);
         if let Some(pictures) = pictures.as_mut() {
             let mut frames = vec![crate::layout::SliceFrame::default(); model.packed.slices.len()];
             crate::cpu::slice_frames(
@@ -204,7 +223,7 @@ pub fn run(job: &Job) -> Result<RunReport> {
                     crate::render::SkinMesh::cpu(&d.positions, &d.normals, &model.skin.triangles)
                 }
             };
-            pictures.add(k, &skin, &anatomy)?;
+            pictures.add(k, &skin, &anatomy, &attached::meshes(&carried, &placed))?;
         }
 
         // Back to the input file's vertex order: welded duplicates share a position.
@@ -226,7 +245,9 @@ pub fn run(job: &Job) -> Result<RunReport> {
                     ));
                 }
                 std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
-                crate::io::obj::write_obj(&path, &positions, &normals, job.mesh)?;
+                attached::write_obj_frame(
+                    &path, &positions, &normals, job.mesh, &carried, &placed,
+                )?;
             }
             _ => {}
         }
@@ -235,6 +256,7 @@ pub fn run(job: &Job) -> Result<RunReport> {
                 positions.iter().map(|p| p.to_array()).collect(),
                 normals.iter().map(|p| p.to_array()).collect(),
             ));
+            kept_attached.push(placed);
         }
         reports.push(FrameReport {
             frame: k,
@@ -258,6 +280,7 @@ pub fn run(job: &Job) -> Result<RunReport> {
             model,
             job.mesh,
             &kept,
+            (&carried, &kept_attached),
             job.animation.fps,
             job.force,
         )?;
@@ -268,9 +291,10 @@ pub fn run(job: &Job) -> Result<RunReport> {
         adapter: deformer.adapter(),
         vertices: model.vertex_count(),
         source_vertices: source_to_vertex.len(),
+        attachments: carried.len(),
         rest_volume,
         anchoring: AnchorSummary::new(job.anchoring),
-        warnings: job.warnings.to_vec(),
+        warnings: [job.warnings, &carry_warnings].concat(),
         frames: reports,
     };
     let text = serde_json::to_string_pretty(&report)
@@ -279,12 +303,14 @@ pub fn run(job: &Job) -> Result<RunReport> {
     Ok(report)
 }
 
-/// The morph-target animation of the kept frames, over the input skin's rest shape.
+/// The morph-target animation of the kept frames, over the input skin's rest shape, and of the
+/// attachments' kept frames (per frame, one `Placed` per carried attachment) over theirs.
 fn write_glb(
     path: &Path,
     model: &Model,
     mesh: &ObjMesh,
     frames: &[FramePositionsNormals],
+    (carried, attached_frames): (&[Carried], &[Vec<Placed>]),
     fps: f32,
     force: bool,
 ) -> Result<()> {
@@ -308,16 +334,41 @@ fn write_glb(
             normals: n,
         })
         .collect();
-    let bytes = animation_glb(
-        &BaseMesh {
+    let mut meshes = vec![AnimatedMesh {
+        name: "skin",
+        base: BaseMesh {
             positions: &base_positions,
             normals: &base_normals,
             indices: &indices,
         },
-        &morph,
-        fps,
-    );
-    write_atomic(path, &bytes, force)
+        frames: morph,
+    }];
+    let bases: Vec<(Placed, Vec<u32>)> = carried
+        .iter()
+        .map(|c| {
+            let a = c.attachment;
+            let base = attached::placed(a.positions.clone(), &a.triangles);
+            (base, a.triangles.iter().flatten().copied().collect())
+        })
+        .collect();
+    for (i, (c, (base, indices))) in carried.iter().zip(&bases).enumerate() {
+        meshes.push(AnimatedMesh {
+            name: &c.attachment.name,
+            base: BaseMesh {
+                positions: &base.positions,
+                normals: &base.normals,
+                indices,
+            },
+            frames: attached_frames
+                .iter()
+                .map(|f| MorphFrame {
+                    positions: &f[i].positions,
+                    normals: &f[i].normals,
+                })
+                .collect(),
+        });
+    }
+    write_atomic(path, &animated_meshes_glb(&meshes, fps), force)
 }
 
 /// A progress bar on a terminal; hidden in pipes and files.

@@ -2,6 +2,8 @@
 //! (`pictures/skin_NNNN.png`, `pictures/anatomy_NNNN.png`), contact sheets of both, and
 //! animated GIFs (`animation.gif`, `anatomy.gif`). Rendered headlessly on the GPU device (the
 //! engine's own, drawing its output buffers in place; with the CPU backend, any adapter).
+//! Attachments (unskinned meshes carried by the joints) are drawn in both pictures, opaque, in
+//! the skin's colour.
 
 use std::path::{Path, PathBuf};
 
@@ -22,10 +24,17 @@ pub struct Pictures {
 }
 
 impl Pictures {
-    /// A renderer framed once on the rest skin, so the camera holds still through the animation.
-    pub fn new(ctx: &GpuContext, out: &Path, rest: &[[f32; 4]]) -> Result<Pictures> {
+    /// A renderer framed once on the rest skin and the attachments' rest positions
+    /// (`attached`), so the camera holds still through the animation.
+    pub fn new(
+        ctx: &GpuContext,
+        out: &Path,
+        rest: &[[f32; 4]],
+        attached: &[Vec3],
+    ) -> Result<Pictures> {
         let mut renderer = Renderer::new(ctx, 640, 480)?;
-        let points: Vec<Vec3> = rest.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+        let mut points: Vec<Vec3> = rest.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+        points.extend_from_slice(attached);
         renderer.frame_points(&points, Camera::THREE_QUARTER);
         Ok(Pictures {
             renderer,
@@ -35,9 +44,23 @@ impl Pictures {
         })
     }
 
-    pub fn add(&mut self, frame: usize, skin: &SkinMesh, anatomy: &AnatomyMeshes) -> Result<()> {
-        let a = self.renderer.render_skin(skin)?;
-        let b = self.renderer.render_anatomy(Some(skin), anatomy)?;
+    /// Frame `frame`'s pictures: `attached` holds the attachments' meshes in this frame's pose
+    /// (parts of kind `PartKind::Attachment`).
+    pub fn add(
+        &mut self,
+        frame: usize,
+        skin: &SkinMesh,
+        anatomy: &AnatomyMeshes,
+        attached: &AnatomyMeshes,
+    ) -> Result<()> {
+        let a = self.renderer.render_skin_with(skin, attached)?;
+        let b = if attached.parts.is_empty() {
+            self.renderer.render_anatomy(Some(skin), anatomy)?
+        } else {
+            let mut all = anatomy.clone();
+            all.parts.extend(attached.parts.iter().cloned());
+            self.renderer.render_anatomy(Some(skin), &all)?
+        };
         std::fs::create_dir_all(&self.dir).map_err(|e| crate::Error::io(&self.dir, e))?;
         write_png(&self.dir.join(format!("skin_{frame:04}.png")), &a)?;
         write_png(&self.dir.join(format!("anatomy_{frame:04}.png")), &b)?;

@@ -137,6 +137,9 @@ pub struct GltfAsset {
     pub clips: Vec<Clip>,
     /// What was ignored or repaired while loading, one line each.
     pub warnings: Vec<String>,
+    /// Unskinned meshes under the joints, which move rigidly with them
+    /// ([`super::attachments`]).
+    pub attachments: Vec<super::attachments::Attachment>,
 }
 
 /// Loads the skinned mesh, its joint hierarchy and every clip of a `.gltf` or `.glb` file.
@@ -282,7 +285,7 @@ pub fn load_gltf(path: &Path) -> Result<GltfAsset> {
         ));
     }
 
-    Ok(GltfAsset {
+    let mut asset = GltfAsset {
         source: file,
         mesh_node: mesh_node
             .name()
@@ -306,7 +309,12 @@ pub fn load_gltf(path: &Path) -> Result<GltfAsset> {
         inverse_bind,
         clips,
         warnings,
-    })
+        attachments: Vec::new(),
+    };
+    let (attachments, ignored) = super::attachments::read_attachments(&doc, &get, &asset)?;
+    asset.attachments = attachments;
+    asset.warnings.extend(ignored);
+    Ok(asset)
 }
 
 fn validation_error(file: &str, e: ::gltf::Error) -> Error {

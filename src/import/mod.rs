@@ -18,14 +18,18 @@
 //! - [`clip`] samples a clip at a time `t` (LINEAR, STEP, CUBICSPLINE; rotations slerped).
 //! - [`lbs`] evaluates node globals, joint matrices and linear blend skinning: the baseline the
 //!   anatomical deformer is compared against, and a way to check an import end to end.
+//! - [`attachments`] reads the unskinned meshes under the joints (antlers, a hat, eyes), which
+//!   move rigidly with their joint.
 //! - [`dqs`] evaluates dual-quaternion skinning from the same joint matrices: the second
 //!   baseline, rigid blends without LBS's collapse under twists.
 
+pub mod attachments;
 pub mod clip;
 pub mod convert;
 pub mod dqs;
 pub mod gltf;
 pub mod lbs;
 
+pub use self::attachments::{place, Attachment};
 pub use self::clip::{Channel, ChannelTarget, Clip, Interpolation, LocalTrs};
 pub use self::gltf::{load_gltf, GltfAsset, Influences, JointNode, PrimitiveRange};

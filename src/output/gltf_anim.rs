@@ -1,16 +1,20 @@
 //! The whole animation as one binary glTF 2.0 file (`.glb`) that standard viewers play: the rest
 //! skin as the base mesh, one morph target per frame (position and normal deltas), and an
 //! animation whose `weights` channel switches exactly one target on per frame (STEP sampling).
+//! Further meshes (the attachments carried by the joints) are further nodes animated the same
+//! way, in step with the skin.
 
 use serde_json::json;
 
 /// One deformed frame in the output (input-skin) vertex order.
+#[derive(Clone, Copy)]
 pub struct MorphFrame<'a> {
     pub positions: &'a [[f32; 3]],
     pub normals: &'a [[f32; 3]],
 }
 
 /// Base mesh in output vertex order.
+#[derive(Clone, Copy)]
 pub struct BaseMesh<'a> {
     pub positions: &'a [[f32; 3]],
     pub normals: &'a [[f32; 3]],
@@ -63,82 +67,141 @@ impl Bin {
     }
 }
 
-/// Builds the `.glb` bytes for `frames` played at `fps`.
+/// Builds the `.glb` bytes for `frames` played at `fps`: one mesh, `skin`.
 pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8> {
+    animated_meshes_glb(
+        &[AnimatedMesh {
+            name: "skin",
+            base: *base,
+            frames: frames.to_vec(),
+        }],
+        fps,
+    )
+}
+
+/// One mesh of the file and its frames (every mesh of a file has the same number).
+pub struct AnimatedMesh<'a> {
+    pub name: &'a str,
+    pub base: BaseMesh<'a>,
+    pub frames: Vec<MorphFrame<'a>>,
+}
+
+/// Builds the `.glb` bytes of several meshes played together at `fps`: mesh `i` is node `i`
+/// (the skin first, then e.g. the attachments), each with one morph target per frame and its
+/// own `weights` channel, all channels sharing one key time and weight accessor.
+pub fn animated_meshes_glb(meshes: &[AnimatedMesh], fps: f32) -> Vec<u8> {
     let mut bin = Bin {
         data: Vec::new(),
         views: Vec::new(),
         accessors: Vec::new(),
     };
-    let pos = bin.vec3(base.positions, true);
-    let nrm = bin.vec3(base.normals, false);
-    let idx_view = bin.push(bytemuck::cast_slice(base.indices), Some(34963));
-    bin.accessors.push(json!({ "bufferView": idx_view, "componentType": 5125, "count": base.indices.len(), "type": "SCALAR" }));
-    let idx = bin.accessors.len() - 1;
-
-    let mut targets = Vec::new();
-    for f in frames {
-        let dp: Vec<[f32; 3]> = f
-            .positions
-            .iter()
-            .zip(base.positions)
-            .map(|(p, b)| [p[0] - b[0], p[1] - b[1], p[2] - b[2]])
-            .collect();
-        let dn: Vec<[f32; 3]> = f
-            .normals
-            .iter()
-            .zip(base.normals)
-            .map(|(p, b)| [p[0] - b[0], p[1] - b[1], p[2] - b[2]])
-            .collect();
-        let p = bin.vec3(&dp, true); // morph target POSITION accessors must carry min/max
-        let n = bin.vec3(&dn, false);
-        targets.push(json!({ "POSITION": p, "NORMAL": n }));
-    }
-
-    let mut primitive =
-        json!({ "attributes": { "POSITION": pos, "NORMAL": nrm }, "indices": idx, "mode": 4 });
-    let mut mesh = json!({ "name": "skin", "primitives": [] });
+    let frame_count = meshes.iter().map(|m| m.frames.len()).max().unwrap_or(0);
+    let meshes_json: Vec<serde_json::Value> = meshes
+        .iter()
+        .map(|m| mesh_json(&mut bin, m, frame_count))
+        .collect();
     let mut animations = json!([]);
-    if !frames.is_empty() {
-        primitive["targets"] = json!(targets);
-        mesh["weights"] = json!(vec![0.0f32; frames.len()]);
-        let times: Vec<f32> = (0..frames.len()).map(|k| k as f32 / fps).collect();
-        let mut weights = vec![0.0f32; frames.len() * frames.len()];
-        for k in 0..frames.len() {
-            weights[k * frames.len() + k] = 1.0;
-        }
-        let tv = bin.push(bytemuck::cast_slice(&times), None);
-        bin.accessors.push(
-            json!({ "bufferView": tv, "componentType": 5126, "count": times.len(), "type": "SCALAR",
-            "min": [times[0]], "max": [times[times.len() - 1]] }),
-        );
-        let ta = bin.accessors.len() - 1;
-        let wv = bin.push(bytemuck::cast_slice(&weights), None);
-        bin.accessors.push(json!({ "bufferView": wv, "componentType": 5126, "count": weights.len(), "type": "SCALAR" }));
-        let wa = bin.accessors.len() - 1;
-        animations = json!([{ "name": "deform", "samplers": [{ "input": ta, "output": wa, "interpolation": "STEP" }],
-            "channels": [{ "sampler": 0, "target": { "node": 0, "path": "weights" } }] }]);
+    if frame_count > 0 {
+        let (ta, wa) = step_keys(&mut bin, frame_count, fps);
+        let samplers: Vec<_> = meshes
+            .iter()
+            .map(|_| json!({ "input": ta, "output": wa, "interpolation": "STEP" }))
+            .collect();
+        let channels: Vec<_> = (0..meshes.len())
+            .map(|i| json!({ "sampler": i, "target": { "node": i, "path": "weights" } }))
+            .collect();
+        animations = json!([{ "name": "deform", "samplers": samplers, "channels": channels }]);
     }
-    mesh["primitives"] = json!([primitive]);
     while !bin.data.len().is_multiple_of(4) {
         bin.data.push(0);
     }
+    let nodes: Vec<_> = meshes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| json!({ "name": m.name, "mesh": i }))
+        .collect();
     let doc = json!({
         "asset": { "version": "2.0", "generator": "sinew" },
         "scene": 0,
-        "scenes": [{ "nodes": [0] }],
-        "nodes": [{ "name": "skin", "mesh": 0 }],
-        "meshes": [mesh],
+        "scenes": [{ "nodes": (0..meshes.len()).collect::<Vec<_>>() }],
+        "nodes": nodes,
+        "meshes": meshes_json,
         "animations": animations,
         "buffers": [{ "byteLength": bin.data.len() }],
         "bufferViews": bin.views,
         "accessors": bin.accessors,
     });
-    let mut json_bytes = serde_json::to_vec(&doc).expect("JSON of plain values");
+    glb_bytes(&doc, &bin.data)
+}
+
+/// A mesh's base attributes, indices and morph targets in `bin`, and its JSON. A mesh with
+/// fewer frames than the file (none, for a static one) repeats its last shape (its base).
+fn mesh_json(bin: &mut Bin, m: &AnimatedMesh, frame_count: usize) -> serde_json::Value {
+    let base = &m.base;
+    let pos = bin.vec3(base.positions, true);
+    let nrm = bin.vec3(base.normals, false);
+    let idx_view = bin.push(bytemuck::cast_slice(base.indices), Some(34963));
+    bin.accessors.push(json!({ "bufferView": idx_view, "componentType": 5125, "count": base.indices.len(), "type": "SCALAR" }));
+    let idx = bin.accessors.len() - 1;
+    let delta = |v: &[[f32; 3]], b: &[[f32; 3]]| -> Vec<[f32; 3]> {
+        v.iter()
+            .zip(b)
+            .map(|(p, b)| [p[0] - b[0], p[1] - b[1], p[2] - b[2]])
+            .collect()
+    };
+    let mut targets = Vec::new();
+    for k in 0..frame_count {
+        let (dp, dn) = match m.frames.get(k).or(m.frames.last()) {
+            Some(f) => (
+                delta(f.positions, base.positions),
+                delta(f.normals, base.normals),
+            ),
+            None => (
+                vec![[0.0; 3]; base.positions.len()],
+                vec![[0.0; 3]; base.normals.len()],
+            ),
+        };
+        let p = bin.vec3(&dp, true); // morph target POSITION accessors must carry min/max
+        let n = bin.vec3(&dn, false);
+        targets.push(json!({ "POSITION": p, "NORMAL": n }));
+    }
+    let mut primitive =
+        json!({ "attributes": { "POSITION": pos, "NORMAL": nrm }, "indices": idx, "mode": 4 });
+    let mut mesh = json!({ "name": m.name });
+    if frame_count > 0 {
+        primitive["targets"] = json!(targets);
+        mesh["weights"] = json!(vec![0.0f32; frame_count]);
+    }
+    mesh["primitives"] = json!([primitive]);
+    mesh
+}
+
+/// The key times `k / fps` and the weights that switch target `k` on at key `k`: the two
+/// accessors of a STEP sampler.
+fn step_keys(bin: &mut Bin, frames: usize, fps: f32) -> (usize, usize) {
+    let times: Vec<f32> = (0..frames).map(|k| k as f32 / fps).collect();
+    let mut weights = vec![0.0f32; frames * frames];
+    for k in 0..frames {
+        weights[k * frames + k] = 1.0;
+    }
+    let tv = bin.push(bytemuck::cast_slice(&times), None);
+    bin.accessors.push(
+        json!({ "bufferView": tv, "componentType": 5126, "count": times.len(), "type": "SCALAR",
+        "min": [times[0]], "max": [times[times.len() - 1]] }),
+    );
+    let ta = bin.accessors.len() - 1;
+    let wv = bin.push(bytemuck::cast_slice(&weights), None);
+    bin.accessors.push(json!({ "bufferView": wv, "componentType": 5126, "count": weights.len(), "type": "SCALAR" }));
+    (ta, bin.accessors.len() - 1)
+}
+
+/// The GLB container: header, JSON chunk (space-padded), binary chunk.
+fn glb_bytes(doc: &serde_json::Value, data: &[u8]) -> Vec<u8> {
+    let mut json_bytes = serde_json::to_vec(doc).expect("JSON of plain values");
     while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
-    let total = 12 + 8 + json_bytes.len() + 8 + bin.data.len();
+    let total = 12 + 8 + json_bytes.len() + 8 + data.len();
     let mut out = Vec::with_capacity(total);
     out.extend_from_slice(b"glTF");
     out.extend_from_slice(&2u32.to_le_bytes());
@@ -146,9 +209,9 @@ pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8
     out.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
     out.extend_from_slice(b"JSON");
     out.extend_from_slice(&json_bytes);
-    out.extend_from_slice(&(bin.data.len() as u32).to_le_bytes());
+    out.extend_from_slice(&(data.len() as u32).to_le_bytes());
     out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin.data);
+    out.extend_from_slice(data);
     out
 }
 

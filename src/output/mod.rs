@@ -1,6 +1,7 @@
 //! Writing results: every file is written whole or not at all (a temporary file in the same
 //! directory, then a rename), and an existing file is replaced only when the caller says so.
 
+pub mod attachments;
 pub mod gltf_anim;
 
 use std::path::Path;

@@ -19,6 +19,9 @@ pub enum PartKind {
     Bone,
     Stuffing,
     Muscle,
+    /// An unskinned mesh carried by a joint (`import::attachments`), drawn opaque in the skin's
+    /// colour.
+    Attachment,
 }
 
 /// One part: `(positions, triangles, kind)`, the triangles indexing the part's own positions.

@@ -76,6 +76,7 @@ impl Palette {
             PartKind::Bone => self.bone,
             PartKind::Stuffing => self.stuffing,
             PartKind::Muscle => self.muscle,
+            PartKind::Attachment => self.skin,
         }
     }
 }
@@ -200,21 +201,31 @@ enum Geometry {
     Anatomy,
 }
 
-/// Uniform slots: the skin opaque, the skin translucent, then one per part kind.
+/// Uniform slots: the skin opaque, the skin translucent, then one per anatomy part kind
+/// (attachments are drawn with the opaque skin's).
 const SLOT_SKIN: u32 = 0;
 const SLOT_SKIN_TRANSLUCENT: u32 = 1;
-const PART_KINDS: [PartKind; 3] = [PartKind::Bone, PartKind::Stuffing, PartKind::Muscle];
+const PART_KINDS: [PartKind; 4] = [
+    PartKind::Bone,
+    PartKind::Stuffing,
+    PartKind::Muscle,
+    PartKind::Attachment,
+];
 
 fn kind_index(kind: PartKind) -> usize {
     match kind {
         PartKind::Bone => 0,
         PartKind::Stuffing => 1,
         PartKind::Muscle => 2,
+        PartKind::Attachment => 3,
     }
 }
 
 fn slot_of(kind: PartKind) -> u32 {
-    2 + kind_index(kind) as u32
+    match kind {
+        PartKind::Attachment => SLOT_SKIN,
+        _ => 2 + kind_index(kind) as u32,
+    }
 }
 
 /// Draws skins and anatomy into an offscreen picture of fixed size.
@@ -347,6 +358,16 @@ impl Renderer {
     /// The skin alone, opaque.
     pub fn render_skin(&mut self, skin: &SkinMesh) -> Result<RgbaImage> {
         self.render(Some((skin, Pass::Opaque)), None)
+    }
+
+    /// The skin, opaque, with `attached` (meshes carried by the joints, e.g. antlers: parts of
+    /// kind [`PartKind::Attachment`]) drawn opaque beside it.
+    pub fn render_skin_with(
+        &mut self,
+        skin: &SkinMesh,
+        attached: &AnatomyMeshes,
+    ) -> Result<RgbaImage> {
+        self.render(Some((skin, Pass::Opaque)), Some(attached))
     }
 
     /// The anatomy, opaque, under the skin drawn translucent ([`Palette::skin_alpha`]); without
@@ -527,7 +548,7 @@ impl Renderer {
         }
         let mut positions = Vec::with_capacity(vertices);
         let mut normals = Vec::with_capacity(vertices);
-        let mut by_kind: [Vec<u32>; 3] = Default::default();
+        let mut by_kind: [Vec<u32>; 4] = Default::default();
         for (k, (points, triangles, kind)) in anatomy.parts.iter().enumerate() {
             if let Some(t) = triangles
                 .iter()

@@ -213,8 +213,10 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         warnings.extend(asset.warnings.iter().map(|w| format!("{name}: {w}")));
     }
     warnings.extend(animation_warnings);
+    let attachments = skin_gltf.map(|(_, a)| a.attachments).unwrap_or_default();
     Ok(Rig {
         warnings,
+        attachments,
         params: SkinParams::from(&source.skin_params),
         bone_restriction,
         body,

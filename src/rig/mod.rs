@@ -51,6 +51,9 @@ pub struct Rig {
     /// nodes, non-uniform scales, ...), one line each, prefixed with the file: `deform` and
     /// `anchor` print them and `report.json` carries them.
     pub warnings: Vec<String>,
+    /// The glTF skin's unskinned meshes under its joints, which move rigidly with them
+    /// (`crate::import::attachments`); empty for an OBJ skin.
+    pub attachments: Vec<crate::import::Attachment>,
 }
 
 impl Rig {
