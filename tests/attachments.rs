@@ -273,6 +273,7 @@ fn the_antler_moves_rigidly_with_the_head_in_the_obj_and_glb_frames() {
         o,
         "--backend",
         "cpu",
+        "--render",
     ]);
     sinew(&[
         "deform",
@@ -290,6 +291,7 @@ fn the_antler_moves_rigidly_with_the_head_in_the_obj_and_glb_frames() {
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(obj_out.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["attachments"], 1);
+    assert!(obj_out.join("pictures/skin_0002.png").exists());
     let warnings = report["warnings"].as_array().unwrap();
     assert!(
         warnings
@@ -375,4 +377,176 @@ fn assert_rigid(bind: &[Vec3], now: &[Vec3]) {
             );
         }
     }
+}
+
+#[test]
+fn a_broken_attachment_mesh_is_an_error_naming_it() {
+    let dir = temp("broken");
+    let path = horse_with_antler(&dir);
+    let cube_mesh = 1; // the horse has one mesh; the cube is the next
+                       // An index past the cube's 8 vertices.
+    let mut bin = std::fs::read(dir.join("cube.bin")).unwrap();
+    bin[96..98].copy_from_slice(&20u16.to_le_bytes());
+    std::fs::write(dir.join("cube.bin"), &bin).unwrap();
+    let e = load_gltf(&path).unwrap_err().to_string();
+    let at = format!("Horse.gltf: meshes[{cube_mesh}].primitives[0].indices");
+    assert!(
+        e.contains(&at) && e.contains("index 0 is 20, past the 8 vertices"),
+        "{e}"
+    );
+
+    // Texture coordinates given as 3-vectors (the positions): refused before the reader
+    // would misread them.
+    std::fs::write(dir.join("cube.bin"), {
+        bin[96..98].copy_from_slice(&0u16.to_le_bytes());
+        &bin
+    })
+    .unwrap();
+    let mut j: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let attributes = &mut j["meshes"][cube_mesh]["primitives"][0]["attributes"];
+    attributes["TEXCOORD_0"] = attributes["POSITION"].clone();
+    std::fs::write(&path, serde_json::to_vec(&j).unwrap()).unwrap();
+    let e = load_gltf(&path).unwrap_err().to_string();
+    let at = format!("meshes[{cube_mesh}].primitives[0].attributes.TEXCOORD_0");
+    assert!(
+        e.contains(&at) && e.contains("is Vec3, expected [Vec2]"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The skin picture draws an attachment opaque in the skin's colour, covering the projection
+/// of its front face (a cube seen head on along its axis shows only that face).
+#[test]
+fn an_attachment_is_drawn_in_the_skin_picture() {
+    use sinew::render::{AnatomyMeshes, Camera, PartKind, Renderer, SkinMesh};
+    let ctx = sinew::gpu::GpuContext::new()
+        .unwrap_or_else(|e| panic!("render tests need a GPU adapter: {e}"));
+    let (w, h) = (160, 120);
+    let mut r = Renderer::with_samples(&ctx, w, h, 1).unwrap();
+    r.camera = Camera::look_at(
+        Vec3::new(0.0, 0.0, 6.0),
+        Vec3::ZERO,
+        Vec3::Y,
+        35f32.to_radians(),
+        0.5,
+        20.0,
+    );
+    r.shading.ambient = 1.0; // flat: every covered pixel is the skin's colour
+    let (corners, tris) = cube();
+    let points: Vec<[f32; 3]> = corners.iter().map(|c| (*c * 10.0).to_array()).collect();
+    let tris: Vec<[u32; 3]> = tris.iter().map(|t| t.map(u32::from)).collect();
+    let attached = AnatomyMeshes {
+        parts: vec![(points, tris, PartKind::Attachment)],
+    };
+    let no_skin = SkinMesh::cpu(&[], &[], &[]);
+    let (bg, skin) = (r.palette.background, r.palette.skin);
+    let covered = |img: &image::RgbaImage| {
+        img.pixels()
+            .filter(|p| p.0[..3] != bg)
+            .inspect(|p| {
+                let off = (0..3).map(|k| p.0[k].abs_diff(skin[k])).max().unwrap();
+                assert!(off <= 1, "pixel {p:?} is not the skin's colour {skin:?}");
+            })
+            .count() as f64
+    };
+    assert_eq!(covered(&r.render_skin(&no_skin).unwrap()), 0.0);
+    let img = r.render_skin_with(&no_skin, &attached).unwrap();
+    let n = covered(&img);
+    // The front face z = +0.5 projected: a square of side `s` pixels.
+    let vp = r.camera.view_projection(w as f32 / h as f32);
+    let ndc = |p: Vec3| vp.project_point3(p);
+    let (a, b) = (
+        ndc(Vec3::new(-0.5, -0.5, 0.5)),
+        ndc(Vec3::new(0.5, 0.5, 0.5)),
+    );
+    let (sx, sy) = (
+        ((b.x - a.x) * w as f32 / 2.0) as f64,
+        ((b.y - a.y) * h as f32 / 2.0) as f64,
+    );
+    let exact = sx * sy;
+    eprintln!("attachment picture: {n} pixels covered, projection {exact:.1}");
+    assert!((n - exact).abs() < sx + sy, "{n} pixels against {exact:.1}");
+}
+
+/// An attachment with texture coordinates after a skin with its own: `tobj` (an independent
+/// reader) finds both objects, each with its own positions, texture coordinates and faces.
+#[test]
+fn obj_objects_after_the_skin_keep_their_texture_coordinates() {
+    use sinew::import::Attachment;
+    use sinew::output::attachments::{carriers, placed, write_obj_frame};
+    let dir = temp("obj");
+    let skin_text = "o skin\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n";
+    let skin = sinew::io::obj::parse_obj(skin_text.as_bytes(), "skin.obj").unwrap();
+    let hat = Attachment {
+        name: "a hat".into(),
+        node: 0,
+        joint: 0,
+        joint_path: vec!["head".into()],
+        positions: vec![Vec3::Z, Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 1.0, 1.0)],
+        triangles: vec![[0, 1, 2]],
+        texcoords: Some(vec![[0.5, 0.5], [0.75, 0.5], [0.5, 0.75]]),
+        material: None,
+    };
+    let skeleton = sinew::body::Skeleton {
+        segments: vec![sinew::body::Segment {
+            name: "head".into(),
+            parent: None,
+            rest_translation: Vec3::ZERO,
+            rest_rotation: glam::Quat::IDENTITY,
+            limits_min: Vec3::splat(-1.0),
+            limits_max: Vec3::splat(1.0),
+        }],
+    };
+    let attachments = [hat.clone()];
+    let (carried, warnings) = carriers(&attachments, &skeleton);
+    assert!(warnings.is_empty());
+    let moved: Vec<Vec3> = hat.positions.iter().map(|p| *p + Vec3::X).collect();
+    let frame = [placed(moved.clone(), &hat.triangles)];
+    let path = dir.join("0000.obj");
+    let normals = vec![Vec3::Z; 3];
+    write_obj_frame(&path, &skin.positions, &normals, &skin, &carried, &frame).unwrap();
+
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        ..Default::default()
+    };
+    let (models, _) = tobj::load_obj(&path, &opts).unwrap();
+    let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["skin", "a_hat"]);
+    let m = &models[1].mesh;
+    let corners: Vec<Vec3> = m
+        .indices
+        .iter()
+        .map(|&i| Vec3::from_slice(&m.positions[3 * i as usize..3 * i as usize + 3]))
+        .collect();
+    assert_eq!(corners, moved);
+    let uv: Vec<[f32; 2]> = m
+        .texcoord_indices
+        .iter()
+        .map(|&i| [m.texcoords[2 * i as usize], m.texcoords[2 * i as usize + 1]])
+        .collect();
+    assert_eq!(Some(uv), hat.texcoords);
+    let n: Vec<f32> = m
+        .normal_indices
+        .iter()
+        .flat_map(|&i| m.normals[3 * i as usize..3 * i as usize + 3].to_vec())
+        .collect();
+    assert_eq!(n, [0.0, 0.0, 1.0].repeat(3), "the hat faces +z");
+    // The skin's lines come first, as without attachments.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut alone = Vec::new();
+    sinew::io::obj::write_obj_to(&mut alone, &skin.positions, &normals, &skin).unwrap();
+    assert!(text.starts_with(std::str::from_utf8(&alone).unwrap()));
+    // A rig without the joint's segment leaves the hat out, saying so.
+    let other = sinew::body::Skeleton {
+        segments: vec![sinew::body::Segment {
+            name: "tail".into(),
+            ..skeleton.segments[0].clone()
+        }],
+    };
+    let (none, warnings) = carriers(&attachments, &other);
+    assert!(none.is_empty());
+    assert!(warnings[0].contains("attachment \"a hat\""), "{warnings:?}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
