@@ -550,3 +550,34 @@ fn obj_objects_after_the_skin_keep_their_texture_coordinates() {
     assert!(warnings[0].contains("attachment \"a hat\""), "{warnings:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Odd but valid files load: a mesh node in a cycle of parents away from the joints is under
+/// no joint (the climb ends), and an attachment whose only primitive is points is ignored.
+#[test]
+fn a_cycle_away_from_the_joints_and_a_point_cloud_are_ignored_with_warnings() {
+    let dir = temp("odd");
+    let path = horse_with_antler(&dir);
+    let mut j: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let nodes = j["nodes"].as_array().unwrap().len();
+    let mesh = j["meshes"].as_array().unwrap().len() - 1;
+    let nodes_json = j["nodes"].as_array_mut().unwrap();
+    nodes_json.push(json!({ "name": "Loop1", "mesh": mesh, "children": [nodes + 1] }));
+    nodes_json.push(json!({ "name": "Loop2", "children": [nodes] }));
+    j["meshes"][mesh]["primitives"][0]["mode"] = 0.into(); // POINTS
+    std::fs::write(&path, serde_json::to_vec(&j).unwrap()).unwrap();
+    let asset = load_gltf(&path).unwrap();
+    assert!(asset.attachments.is_empty());
+    let has = |s: &str| asset.warnings.iter().any(|w| w.contains(s));
+    assert!(
+        has("node \"Loop1\" (a mesh without a skin, under no joint)"),
+        "{:?}",
+        asset.warnings
+    );
+    assert!(
+        has("node \"Antler\": its mesh has no triangles; ignored"),
+        "{:?}",
+        asset.warnings
+    );
+    assert!(has("mode Points is not a surface"), "{:?}", asset.warnings);
+    let _ = std::fs::remove_dir_all(&dir);
+}
