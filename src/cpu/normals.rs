@@ -6,6 +6,28 @@ use rayon::prelude::*;
 
 use super::slice_frames::{add, cross, dot, scale, sub, xyz};
 
+/// Vertex `i`'s area vector: `Σ (b − a) × (c − a)` over its triangles in ascending order
+/// (twice the area around it, along its normal). `normals` normalizes it; the volume term
+/// (`cpu::volume`) takes a sixth of it as the volume's gradient.
+#[inline]
+pub fn area_vector(
+    positions: &[[f32; 4]],
+    triangles: &[[u32; 3]],
+    offsets: &[u32],
+    vertex_triangles: &[u32],
+    i: usize,
+) -> [f32; 3] {
+    let mut n = [0.0f32; 3];
+    for &t in &vertex_triangles[offsets[i] as usize..offsets[i + 1] as usize] {
+        let tri = triangles[t as usize];
+        let a = xyz(positions[tri[0] as usize]);
+        let b = xyz(positions[tri[1] as usize]);
+        let c = xyz(positions[tri[2] as usize]);
+        n = add(n, cross(sub(b, a), sub(c, a)));
+    }
+    n
+}
+
 /// Normal of vertex `i`; `[0, 0, 0, 0]` where the surrounding area is zero.
 #[inline]
 pub fn normal_vertex(
@@ -15,14 +37,7 @@ pub fn normal_vertex(
     vertex_triangles: &[u32],
     i: usize,
 ) -> [f32; 4] {
-    let mut n = [0.0f32; 3];
-    for &t in &vertex_triangles[offsets[i] as usize..offsets[i + 1] as usize] {
-        let tri = triangles[t as usize];
-        let a = xyz(positions[tri[0] as usize]);
-        let b = xyz(positions[tri[1] as usize]);
-        let c = xyz(positions[tri[2] as usize]);
-        n = add(n, cross(sub(b, a), sub(c, a)));
-    }
+    let n = area_vector(positions, triangles, offsets, vertex_triangles, i);
     let l2 = dot(n, n);
     if l2 > 0.0 {
         let r = scale(n, 1.0 / l2.sqrt());

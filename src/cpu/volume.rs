@@ -37,15 +37,14 @@
 
 use rayon::prelude::*;
 
-use super::slice_frames::{add, cross, dot, scale, sub, xyz};
+use super::slice_frames::{add, dot, scale, sub, xyz};
 use crate::gpu::WORKGROUP_SIZE;
 use crate::layout::VolumeParams;
 
 /// Most projections a rig may ask for (each is three GPU passes).
 pub const MAX_PROJECTIONS: u32 = 16;
 
-/// The volume gradient of vertex `i`, `1/6 Σ (b − a) × (c − a)` over its triangles in
-/// ascending order.
+/// The volume gradient of vertex `i`: a sixth of its area vector (`normals::area_vector`).
 #[inline]
 pub fn gradient_vertex(
     positions: &[[f32; 4]],
@@ -54,14 +53,7 @@ pub fn gradient_vertex(
     vertex_triangles: &[u32],
     i: usize,
 ) -> [f32; 3] {
-    let mut n = [0.0f32; 3];
-    for &t in &vertex_triangles[offsets[i] as usize..offsets[i + 1] as usize] {
-        let tri = triangles[t as usize];
-        let a = xyz(positions[tri[0] as usize]);
-        let b = xyz(positions[tri[1] as usize]);
-        let c = xyz(positions[tri[2] as usize]);
-        n = add(n, cross(sub(b, a), sub(c, a)));
-    }
+    let n = super::normals::area_vector(positions, triangles, offsets, vertex_triangles, i);
     scale(n, 1.0 / 6.0)
 }
 

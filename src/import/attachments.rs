@@ -35,7 +35,7 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{Affine3A, DAffine3, DQuat, Quat, Vec3};
 
-use super::gltf::GltfAsset;
+use super::gltf::{check_accessor, GltfAsset};
 use crate::error::{Error, Result};
 
 /// An unskinned mesh that moves rigidly with a joint of the hierarchy.
@@ -345,38 +345,6 @@ fn triangulate<'i>(
             Box::new(idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]))
         }
     }
-}
-
-/// What the `gltf` crate's readers assume of an accessor (the skinned mesh's loader checks the
-/// same): its type and dimensions, at least one element, a stride no smaller than an element.
-fn check_accessor(
-    acc: &::gltf::Accessor,
-    dims: &[Dimensions],
-    types: &[DataType],
-    loc: &str,
-) -> Result<()> {
-    let bad = |m: String| Err(Error::input(loc, format!("accessor {}: {m}", acc.index())));
-    if !dims.contains(&acc.dimensions()) {
-        return bad(format!("is {:?}, expected {:?}", acc.dimensions(), dims));
-    }
-    if !types.contains(&acc.data_type()) {
-        return bad(format!("holds {:?}, expected {:?}", acc.data_type(), types));
-    }
-    if acc.count() == 0 {
-        return bad("is empty".into());
-    }
-    let stride = acc.view().and_then(|v| v.stride());
-    if stride.is_some_and(|s| s < acc.size()) {
-        return bad(format!(
-            "byteStride {} is smaller than an element ({} bytes)",
-            stride.unwrap_or(0),
-            acc.size()
-        ));
-    }
-    if acc.sparse().is_some_and(|s| s.count() == 0) {
-        return bad("has an empty sparse section".into());
-    }
-    Ok(())
 }
 
 fn unreadable(loc: &str) -> Error {

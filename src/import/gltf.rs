@@ -353,8 +353,9 @@ fn unreadable(loc: &str, acc: &::gltf::Accessor) -> Error {
     )
 }
 
-/// Checks what the `gltf` crate's readers assume (and would panic or misread on otherwise).
-fn check_accessor(
+/// Checks what the `gltf` crate's readers assume (and would panic or misread on otherwise);
+/// the attachments' reader (`super::attachments`) checks its accessors with it too.
+pub(super) fn check_accessor(
     acc: &::gltf::Accessor,
     dims: &[Dimensions],
     types: &[DataType],

@@ -386,6 +386,20 @@ fn logical_lines(bytes: &[u8]) -> impl Iterator<Item = (usize, Cow<'_, str>)> {
 /// lines and give one `vn` per vertex, the texture coordinates and kept statements are written
 /// back as read, and every face is written as read, `f v/vt/vn` (normal index = vertex index).
 /// The file is written whole or not at all.
+/// `name` as an OBJ `o`/`g` name: whitespace and control characters become `_` (a name is one
+/// token on its line).
+pub fn object_name(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_whitespace() || c.is_control() {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect()
+}
+
 pub fn write_obj(path: &Path, positions: &[Vec3], normals: &[Vec3], mesh: &ObjMesh) -> Result<()> {
     if positions.len() != mesh.positions.len()
         || !(normals.is_empty() || normals.len() == positions.len())

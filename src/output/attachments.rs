@@ -138,17 +138,7 @@ fn write_object(
     p: &Placed,
     offsets: &mut [usize; 2],
 ) -> std::io::Result<()> {
-    let name: String = a
-        .name
-        .chars()
-        .map(|c| {
-            if c.is_whitespace() || c.is_control() {
-                '_'
-            } else {
-                c
-            }
-        })
-        .collect();
+    let name = crate::io::obj::object_name(&a.name);
     writeln!(w, "o {name}")?;
     for q in &p.positions {
         writeln!(w, "v {} {} {}", q[0], q[1], q[2])?;

@@ -355,17 +355,7 @@ fn gltf_skin_mesh(asset: &GltfAsset) -> ObjMesh {
         mesh.face_texcoords = asset.source_triangles.iter().flatten().copied().collect();
         mesh.texcoord_indices = asset.source_triangles.clone();
     }
-    let name: String = asset
-        .mesh_node
-        .chars()
-        .map(|c| {
-            if c.is_whitespace() || c.is_control() {
-                '_'
-            } else {
-                c
-            }
-        })
-        .collect();
+    let name = crate::io::obj::object_name(&asset.mesh_node);
     if !name.is_empty() {
         mesh.statements.push(ObjStatement {
             before_face: 0,
