@@ -27,10 +27,13 @@ fn main() -> sinew::Result<()> {
     println!("| skin vertices | GPU frame off | GPU frame on (3 projections) | CPU frame off | CPU frame on |");
     println!("|---|---|---|---|---|");
     for arg in std::env::args().skip(1) {
-        let resolution: usize = arg.parse().map_err(|_| sinew::Error::Runtime(format!("not a size: {arg}")))?;
+        let resolution: usize = arg
+            .parse()
+            .map_err(|_| sinew::Error::Runtime(format!("not a size: {arg}")))?;
         let creature = Creature::try_new(resolution)?;
         let pose = creature.animation.sample(creature.body.skeleton.len(), 0.3);
-        let (on, _) = sinew::anchor::try_build_model(creature.body, creature.skin, creature.params)?;
+        let (on, _) =
+            sinew::anchor::try_build_model(creature.body, creature.skin, creature.params)?;
         let mut off = on.clone();
         off.params.volume_projections = 0;
         let input = on.frame_input(&pose);
@@ -49,7 +52,11 @@ fn main() -> sinew::Result<()> {
         }
         println!(
             "| {} | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms |",
-            on.vertex_count(), row[0], row[1], row[2], row[3]
+            on.vertex_count(),
+            row[0],
+            row[1],
+            row[2],
+            row[3]
         );
     }
     Ok(())

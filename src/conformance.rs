@@ -207,7 +207,7 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
             );
         }
 
-        // normals, of the CPU's relaxed positions.
+        // normals, of the CPU's relaxed (and, with the volume term, projected) positions.
         let mut normals_cpu = vec![[0.0f32; 4]; v];
         let skin = &model.skin;
         cpu::normals(

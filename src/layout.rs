@@ -116,7 +116,8 @@ pub struct VolumeParams {
     pub rest_volume: f32,
     /// Fraction of the volume error one projection removes.
     pub stiffness: f32,
-    /// Partial sums written by `volume_gradient` (one per workgroup of the dispatch grid).
+    /// Partial sums written by `volume_gradient`: one per workgroup of the engine's dispatch
+    /// grid (the engine sets it; the CPU twin sums however many blocks it has).
     pub partial_count: u32,
     pub vertex_count: u32,
 }

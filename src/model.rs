@@ -284,9 +284,8 @@ impl Model {
                 &skin.vertex_triangles,
             ),
             stiffness: params.volume_stiffness,
-            partial_count: skin
-                .vertex_count()
-                .div_ceil(crate::gpu::WORKGROUP_SIZE as usize) as u32,
+            // The GPU engine sets it from its dispatch grid; the CPU twin sums all its blocks.
+            partial_count: 0,
             vertex_count: skin.vertex_count() as u32,
         };
         let anchor_weights = crate::seams::seam_weights(

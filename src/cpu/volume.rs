@@ -80,7 +80,7 @@ pub fn volume_gradient(
     *partials = (0..positions.len().div_ceil(wg))
         .into_par_iter()
         .map(|block| {
-            let mut s = vec![[0.0f32; 2]; wg];
+            let mut s = [[0.0f32; 2]; WORKGROUP_SIZE as usize];
             for (lid, slot) in s.iter_mut().enumerate() {
                 let i = block * wg + lid;
                 if i < positions.len() {

@@ -22,7 +22,8 @@
 //!   get a bone on every joint too, so that the clip's ear motion is kept: with bones held
 //!   only by the skin their joints move (`skin.bones_by_weights`) and anchors blended across
 //!   the seams, the two faces of a thin ear no longer cross as it bends (the horse's Gallop
-//!   has as few crossings with four ear bones a side as with one).
+//!   has as few crossings with three ear bones a side as with one; the tip is too thin for
+//!   one inside the margin, and its skin goes to the bone before it).
 //! - **Stuffing**: one ellipsoid per spine joint, fitted to the skin that joint dominates and
 //!   named for its place between the limbs: rump, barrel, chest, neck, head (repeated names
 //!   numbered: neck_1, neck_2, ...; "trunk" up to a lone girdle).

@@ -429,10 +429,21 @@ impl Engine {
             }),
             U::UNIFORM,
         );
-        let gradient = empty("volume gradient", 16 * v, U::STORAGE);
+        // Off, the passes are never recorded: one-element stand-ins keep the bind groups valid
+        // without holding a skin-sized buffer.
+        let volume_on = model.params.volume_projections > 0;
+        let gradient = empty(
+            "volume gradient",
+            if volume_on { 16 * v } else { 16 },
+            U::STORAGE,
+        );
         let partials = empty(
             "volume partials",
-            8 * (grid.0 as u64 * grid.1 as u64),
+            if volume_on {
+                8 * (grid.0 as u64 * grid.1 as u64)
+            } else {
+                8
+            },
             U::STORAGE,
         );
         let lambda = empty("volume lambda", 16, U::STORAGE);
