@@ -31,15 +31,25 @@ pub const PANEL_HEIGHT: u32 = 480;
 /// The picture's file name in `--pictures DIR`.
 pub const PICTURE: &str = "compare_worst.png";
 
-/// What `sinew compare` was asked to do.
-#[derive(Clone, Debug)]
+/// What `sinew compare` was asked to do (its command-line arguments).
+#[derive(Clone, Debug, clap::Args)]
 pub struct CompareArgs {
+    /// The rigged glTF/GLB.
     pub model: PathBuf,
+    #[arg(long)]
     pub clip: String,
+    /// Frames k = 0..N at k/N of the clip's length.
+    #[arg(long, default_value_t = 8)]
     pub frames: usize,
+    /// Where to write the JSON report (none without it).
+    #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Draw LBS's worst frame with sinew | LBS | DQS side by side as DIR/compare_worst.png.
+    #[arg(long)]
     pub pictures: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    #[arg(long)]
     pub force: bool,
 }
 

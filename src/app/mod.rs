@@ -86,24 +86,7 @@ pub enum Command {
     },
     /// sinew against linear blend and dual-quaternion skinning on a rigged glTF clip: fits an
     /// anatomy, deforms frames k/N of the clip with all three, prints and reports the measures.
-    Compare {
-        model: PathBuf,
-        #[arg(long)]
-        clip: String,
-        /// Frames k = 0..N at k/N of the clip's length.
-        #[arg(long, default_value_t = 8)]
-        frames: usize,
-        /// Where to write the JSON report (none without it).
-        #[arg(long)]
-        report: Option<PathBuf>,
-        /// Draw LBS's worst frame with sinew | LBS | DQS side by side as DIR/compare_worst.png.
-        #[arg(long)]
-        pictures: Option<PathBuf>,
-        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-        backend: BackendChoice,
-        #[arg(long)]
-        force: bool,
-    },
+    Compare(compare::CompareArgs),
     /// Runs every pass on the CPU reference and on this machine's adapter and compares them.
     Conformance {
         rig: Option<PathBuf>,
@@ -184,24 +167,7 @@ pub fn run(cli: Cli) -> Result<()> {
             report,
             force,
         } => crate::bench::run(&sizes, iterations, report.as_deref(), force),
-        Command::Compare {
-            model,
-            clip,
-            frames,
-            report,
-            pictures,
-            backend,
-            force,
-        } => compare::run(&compare::CompareArgs {
-            model,
-            clip,
-            frames,
-            report,
-            pictures,
-            backend,
-            force,
-        })
-        .map(|_| ()),
+        Command::Compare(args) => compare::run(&args).map(|_| ()),
         Command::Conformance { rig, report, force } => {
             conformance::run(rig.as_deref(), report.as_deref(), force)
         }
