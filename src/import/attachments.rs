@@ -35,7 +35,7 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{Affine3A, DAffine3, DQuat, Quat, Vec3};
 
-use super::gltf::{check_accessor, GltfAsset};
+use super::gltf::{check_accessor, read_positions, GltfAsset};
 use crate::error::{Error, Result};
 
 /// An unskinned mesh that moves rigidly with a joint of the hierarchy.
@@ -243,27 +243,8 @@ fn read_mesh<'s>(
     for p in &surfaces {
         let loc = format!("{mesh_loc}.primitives[{}]", p.index());
         let reader = p.reader(get.clone());
-        let Some(pos) = p.get(&Semantic::Positions) else {
-            return Err(Error::input(&loc, "has no POSITION attribute"));
-        };
-        let ploc = format!("{loc}.attributes.POSITION");
-        check_accessor(&pos, &[Dimensions::Vec3], &[DataType::F32], &ploc)?;
-        let n = pos.count();
         let base = m.positions.len() as u32;
-        for (i, q) in reader
-            .read_positions()
-            .ok_or_else(|| unreadable(&ploc))?
-            .enumerate()
-        {
-            let q = Vec3::from(q);
-            if !q.is_finite() {
-                return Err(Error::input(
-                    &loc,
-                    format!("POSITION of vertex {i} is not finite: {q}"),
-                ));
-            }
-            m.positions.push(q);
-        }
+        let n = read_positions(p, get, &loc, &mut m.positions)?;
         if let Some(uv) = m.texcoords.as_mut() {
             let acc = p.get(&Semantic::TexCoords(0)).expect("all_uv");
             let uloc = format!("{loc}.attributes.TEXCOORD_0");

@@ -389,6 +389,41 @@ pub(super) fn check_accessor(
     Ok(())
 }
 
+/// Primitive `p`'s POSITION (at `loc`, `file: meshes[i].primitives[k]`), checked, read and
+/// appended to `out`, every coordinate finite; returns how many. The skinned mesh and the
+/// attachments (`super::attachments`) read theirs with it.
+pub(super) fn read_positions<'s>(
+    p: &::gltf::Primitive,
+    get: &(impl Fn(::gltf::Buffer) -> Option<&'s [u8]> + Clone),
+    loc: &str,
+    out: &mut Vec<Vec3>,
+) -> Result<usize> {
+    let Some(acc) = p.get(&Semantic::Positions) else {
+        return Err(Error::input(loc, "has no POSITION attribute"));
+    };
+    check_accessor(
+        &acc,
+        &[Dimensions::Vec3],
+        &[DataType::F32],
+        &format!("{loc}.attributes.POSITION"),
+    )?;
+    let read = p
+        .reader(get.clone())
+        .read_positions()
+        .ok_or_else(|| unreadable(loc, &acc))?;
+    for (i, q) in read.enumerate() {
+        let q = Vec3::from(q);
+        if !q.is_finite() {
+            return Err(Error::input(
+                loc,
+                format!("POSITION of vertex {i} is not finite: {q}"),
+            ));
+        }
+        out.push(q);
+    }
+    Ok(acc.count())
+}
+
 /// The skinned mesh's primitives, merged but not welded.
 struct Merged {
     positions: Vec<Vec3>,
@@ -444,32 +479,9 @@ fn read_primitives<'s>(
         let loc = format!("{mesh_loc}.primitives[{}]", p.index());
         let reader = p.reader(get.clone());
 
-        let Some(pos_acc) = p.get(&Semantic::Positions) else {
-            return Err(Error::input(&loc, "has no POSITION attribute"));
-        };
-        check_accessor(
-            &pos_acc,
-            &[Dimensions::Vec3],
-            &[DataType::F32],
-            &format!("{loc}.attributes.POSITION"),
-        )?;
-        let n = pos_acc.count();
         let base = m.positions.len();
         let first_triangle = m.triangles.len();
-        for (i, q) in reader
-            .read_positions()
-            .ok_or_else(|| unreadable(&loc, &pos_acc))?
-            .enumerate()
-        {
-            let q = Vec3::from(q);
-            if !q.is_finite() {
-                return Err(Error::input(
-                    &loc,
-                    format!("POSITION of vertex {i} is not finite: {q}"),
-                ));
-            }
-            m.positions.push(q);
-        }
+        let n = read_positions(p, get, &loc, &mut m.positions)?;
 
         // Every other per-vertex attribute must have one element per position.
         let same_count = |acc: &::gltf::Accessor, name: &str| -> Result<()> {
