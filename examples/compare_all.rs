@@ -4,7 +4,8 @@
 //!
 //! `WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe cargo run --release --example compare_all`
 //! (sinew on the GPU when there is one, else on the CPU reference; the two agree to 1e-5 of
-//! the extent). Reads `../shared/data`.
+//! the extent). Reads the assets directory (`sinew::assets`: `SINEW_ASSETS`, default
+//! `../shared/data`).
 
 use sinew::app::backend::BackendChoice;
 use sinew::compare::{compare_clip, fit_model, most_crossings, worst_frame, Method};
@@ -21,7 +22,7 @@ const CASES: [(&str, &str); 8] = [
 ];
 
 fn main() -> sinew::Result<()> {
-    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    let data = sinew::assets::dir();
     println!("| model / clip | anatomy (bones, stuffing, muscles) | worst-frame volume change sinew / LBS / DQS | most crossings beyond bind sinew / LBS / DQS | largest edge strain sinew / LBS | frames sinew strains more than LBS |");
     println!("|---|---|---|---|---|---|");
     for (model, clip) in CASES {

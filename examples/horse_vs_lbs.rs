@@ -12,8 +12,7 @@ fn main() -> sinew::Result<()> {
         Some("gpu") => BackendChoice::Gpu,
         _ => BackendChoice::Auto,
     };
-    let gltf =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
+    let gltf = sinew::assets::path("horse/Horse.gltf");
     for clip in ["Gallop", "Walk"] {
         let rows = sinew::compare::fit_and_compare(&gltf, clip, 8, backend)?;
         println!("{}", sinew::compare::table(clip, &rows));

@@ -16,6 +16,7 @@
 pub mod anchor;
 pub mod animation;
 pub mod app;
+pub mod assets;
 pub mod bench;
 pub mod body;
 pub mod compare;

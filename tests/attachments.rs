@@ -63,7 +63,7 @@ fn cube() -> (Vec<Vec3>, Vec<[u16; 3]>) {
 
 /// Writes the edited horse into `dir` (its cube in `cube.bin` beside it) and returns its path.
 fn horse_with_antler(dir: &Path) -> PathBuf {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
+    let src = sinew::assets::path("horse/Horse.gltf");
     let mut j: serde_json::Value = serde_json::from_slice(&std::fs::read(src).unwrap()).unwrap();
     let (corners, tris) = cube();
     let flat: Vec<[f32; 3]> = corners.iter().map(|c| c.to_array()).collect();
@@ -203,9 +203,7 @@ fn the_antler_is_read_at_the_bind_pose_and_the_crate_ignored() {
         vec!["node \"Crate\" (a mesh without a skin, under no joint) is not part of the character; ignored"]
     );
     // The skin itself is untouched by the extra nodes.
-    let plain =
-        load_gltf(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf"))
-            .unwrap();
+    let plain = load_gltf(&sinew::assets::path("horse/Horse.gltf")).unwrap();
     assert_eq!(plain.attachments.len(), 0);
     assert_eq!(asset.positions, plain.positions);
     let _ = std::fs::remove_dir_all(&dir);

@@ -27,7 +27,7 @@ fn data_dir() -> PathBuf {
 }
 
 fn horse_gltf() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf")
+    sinew::assets::path("horse/Horse.gltf")
 }
 
 /// An empty directory for one test.

@@ -302,9 +302,7 @@ fn antipodal_quaternions_give_the_same_skin() {
 /// The largest volume loss of LBS and DQS over frames k/8 of a clip (k = 0..8) of a data
 /// set, in per cent, and the bind pose's edge–triangle crossings.
 fn worst_losses(file: &str, clip: &str) -> (f64, f64, usize) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data")
-        .join(file);
+    let path = sinew::assets::path(file);
     let asset = sinew::import::load_gltf(&path).expect("the shared data sets");
     let skin = sinew::skin::Skin::new(&asset.positions, &asset.triangles);
     let rest = volume(&skin.positions, &skin.triangles);

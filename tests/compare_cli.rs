@@ -2,7 +2,7 @@
 //! independent recomputations of LBS and DQS, its JSON report, and the binary with its
 //! side-by-side picture and its refusals.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 use glam::Vec3;
@@ -11,7 +11,7 @@ use sinew::compare::{fit_model, run_comparison, worst_frame, CompareReport, Meth
 use sinew::import::{dqs, lbs};
 
 fn fox() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/fox/Fox.glb")
+    sinew::assets::path("fox/Fox.glb")
 }
 
 fn temp_dir(test: &str) -> PathBuf {

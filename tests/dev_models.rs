@@ -6,15 +6,13 @@
 //! human crossings, wolf Gallop and human strain) are printed with their figures and listed in
 //! `NOT_YET`, so that a change that fixes one shows up here and one that breaks another fails.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use sinew::app::backend::BackendChoice;
 use sinew::compare::{compare_clip, fit_model, most_crossings, worst_frame, CompareRow, Method};
 
 fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data")
-        .join(rel)
+    sinew::assets::path(rel)
 }
 
 const CASES: [(&str, &str); 8] = [

@@ -22,7 +22,7 @@ use sinew::rig::{self, Rig};
 use sinew::Error;
 
 fn horse_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf")
+    sinew::assets::path("horse/Horse.gltf")
 }
 
 fn temp_dir(name: &str) -> PathBuf {

@@ -4,16 +4,14 @@
 //! the joints that bend far, says why it left out any joint that moves skin, and does not
 //! depend on the armature's scale. The models are read from `../shared/data`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use glam::{Affine3A, Vec3, Vec4};
 use sinew::fit::fit_asset;
 use sinew::import::{self, ChannelTarget, GltfAsset};
 
 fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data")
-        .join(rel)
+    sinew::assets::path(rel)
 }
 
 const MODELS: [&str; 4] = [

@@ -493,7 +493,7 @@ proptest! {
 fn fitted_horse_rig() -> &'static Value {
     static RIG: OnceLock<Value> = OnceLock::new();
     RIG.get_or_init(|| {
-        let gltf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
+        let gltf = sinew::assets::path("horse/Horse.gltf");
         let gltf = std::fs::canonicalize(gltf).expect("the horse data");
         let dir = rig_dir("fit");
         let out = dir.join("horse.rig.json");

@@ -18,7 +18,7 @@ use sinew::import::{self, lbs, GltfAsset};
 use sinew::Error;
 
 fn horse_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse")
+    sinew::assets::path("horse")
 }
 
 fn horse() -> GltfAsset {

@@ -287,8 +287,7 @@ fn area_weights_compression_and_prestretch() {
 /// so that the anchoring is of the usual kind.
 #[test]
 fn real_horse_mesh() {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/horse.obj");
+    let path = sinew::assets::path("horse/horse.obj");
     let (models, _) = tobj::load_obj(
         &path,
         &tobj::LoadOptions {
@@ -339,8 +338,7 @@ fn real_horse_mesh() {
 /// 20 muscles), through frames of its own Gallop clip.
 #[test]
 fn fitted_horse_gallop() {
-    let gltf =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
+    let gltf = sinew::assets::path("horse/Horse.gltf");
     let dir = std::env::temp_dir().join(format!("sinew-conformance-horse-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rig_path = dir.join("horse.rig.json");

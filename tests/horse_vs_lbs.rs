@@ -9,8 +9,7 @@ use sinew::compare::{fit_and_compare, CompareRow};
 /// The horse fitted and compared over `frames` frames of its Gallop (GPU), and the frame where
 /// LBS loses the most volume.
 fn gallop(frames: usize) -> (Vec<CompareRow>, CompareRow) {
-    let gltf =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf");
+    let gltf = sinew::assets::path("horse/Horse.gltf");
     let rows = fit_and_compare(&gltf, "Gallop", frames, BackendChoice::Gpu)
         .expect("a GPU adapter (lavapipe: see README) and the horse data");
     let worst = rows

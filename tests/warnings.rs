@@ -3,11 +3,11 @@
 //! horse with a non-uniform scale on one ear joint (sinew's segments are rigid, so the loader
 //! says it keeps the joint's rotation and position but not its stretch).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 fn horse() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/Horse.gltf")
+    sinew::assets::path("horse/Horse.gltf")
 }
 
 /// The horse with node `Ear4.L` scaled by (1, 1.5, 1), written into a fresh directory.

@@ -16,8 +16,9 @@ use glam::Vec3;
 
 use crate::error::{Error, Result};
 
-/// Where the horse is looked for, in order: `$SINEW_HORSE`, `data/horse/horse.obj`, and the
-/// shared data folder beside the repository.
+/// Where the horse is looked for, in order: `$SINEW_HORSE`, `data/horse/horse.obj`, the
+/// shared data folder beside the working directory, and the assets directory
+/// (`crate::assets`: `$SINEW_ASSETS`, default the shared data folder beside the project).
 pub fn horse_path() -> Option<PathBuf> {
     let mut candidates: Vec<PathBuf> = Vec::new();
     if let Some(p) = std::env::var_os("SINEW_HORSE") {
@@ -25,7 +26,7 @@ pub fn horse_path() -> Option<PathBuf> {
     }
     candidates.push(PathBuf::from("data/horse/horse.obj"));
     candidates.push(PathBuf::from("../shared/data/horse/horse.obj"));
-    candidates.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/horse/horse.obj"));
+    candidates.push(crate::assets::path("horse/horse.obj"));
     candidates.into_iter().find(|p| p.is_file())
 }
 
