@@ -324,7 +324,7 @@ pub struct Fitted {
 /// Fits a rig to the glTF with `sinew fit`'s fitter (into a temporary directory, removed
 /// afterwards) and builds its model.
 pub fn fit_model(gltf: &std::path::Path, clip: &str) -> Result<Fitted> {
-    let gltf = std::fs::canonicalize(gltf).map_err(|e| Error::io(gltf, e))?;
+    let gltf = std::fs::canonicalize(gltf).map_err(|e| Error::read(gltf, e))?;
     let dir = TempDir::new("fit")?;
     let rig_path = dir.0.join("rig.json");
     let fit = crate::fit::fit_gltf(&gltf, Some(clip), &rig_path)?;

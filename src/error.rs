@@ -10,7 +10,14 @@ pub enum Error {
     #[error("{location}: {message}")]
     Input { location: String, message: String },
 
-    /// A file could not be read or written.
+    /// An input file (a rig, a glTF, an OBJ) is missing or cannot be read: bad input.
+    #[error("{path}: cannot read it ({source}); check the path and its permissions")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+
+    /// A file could not be written (or, past the inputs, read) while running.
     #[error("{path}: {source}")]
     Io {
         path: String,
@@ -53,10 +60,18 @@ impl Error {
         }
     }
 
+    /// An input file that cannot be read (missing, unreadable): exits 2, naming the path.
+    pub fn read(path: &Path, source: std::io::Error) -> Error {
+        Error::Read {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+
     /// The process exit status for this error (SPEC §7).
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Input { .. } => 2,
+            Error::Input { .. } | Error::Read { .. } => 2,
             _ => 1,
         }
     }

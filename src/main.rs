@@ -4,6 +4,8 @@
 use clap::Parser;
 
 fn main() {
+    // Before any thread or Vulkan instance exists (see the function's docs).
+    sinew::gpu::context::quiet_device_select_probe();
     let cli = sinew::app::Cli::parse();
     if let Err(e) = sinew::app::run(cli) {
         eprintln!("sinew: {e}");

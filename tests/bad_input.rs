@@ -112,9 +112,9 @@ fn obj_unreadable_file_names_it() {
     let not_a_file = dir.join("skin.obj");
     std::fs::create_dir_all(&not_a_file).unwrap();
     match load_obj(&not_a_file) {
-        Err(e @ Error::Io { .. }) => {
+        Err(e @ Error::Read { .. }) => {
             assert!(e.to_string().starts_with(p(&not_a_file)), "{e}");
-            assert_eq!(e.exit_code(), 1);
+            assert_eq!(e.exit_code(), 2);
         }
         other => panic!("{other:?}"),
     }
@@ -669,4 +669,69 @@ fn an_interrupted_write_leaves_the_old_file_whole() {
     let e = sinew::io::obj::write_obj(&path, &[Vec3::ZERO], &[], &mesh).unwrap_err();
     assert!(e.to_string().contains("3 vertices with 1 positions"), "{e}");
     assert_eq!(std::fs::read(&path).unwrap(), b"old contents\n");
+}
+
+// ---- missing inputs and backend noise (issue 13, point 5) ----
+
+/// A missing input file exits 2 naming the path, from every command that reads one.
+#[test]
+fn missing_input_files_exit_2_naming_the_path() {
+    let dir = temp_dir("missing-inputs");
+    let rig = dir.join("no-such-rig.json");
+    let gltf = dir.join("no-such-horse.gltf");
+    let out = dir.join("out");
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["deform", p(&rig), "--out", p(&out), "--backend", "cpu"],
+        vec!["anchor", p(&rig)],
+        vec!["conformance", p(&rig)],
+        vec!["fit", p(&gltf), "--out", p(&rig)],
+        vec!["compare", p(&gltf), "--clip", "Walk"],
+    ];
+    for args in cases {
+        let o = sinew(&args, &[]);
+        let missing = if args[0] == "fit" || args[0] == "compare" {
+            &gltf
+        } else {
+            &rig
+        };
+        assert_fails(&o, 2, p(missing));
+        assert!(!out.exists(), "{args:?} wrote output");
+    }
+}
+
+/// No command prints Mesa's device-select probe for a Wayland display
+/// ("XDG_RUNTIME_DIR is invalid or not set") where there is no Wayland session, while the
+/// adapter is still found (`sinew info` lists the llvmpipe adapter the environment pins).
+#[test]
+fn no_wayland_probe_noise_without_a_wayland_session() {
+    let dir = temp_dir("xdg-noise");
+    let run = |args: &[&str]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_sinew"));
+        c.args(args)
+            .env_remove("WAYLAND_DISPLAY")
+            .env_remove("NODEVICE_SELECT")
+            .env_remove("MESA_VK_DEVICE_SELECT")
+            .env_remove("XDG_RUNTIME_DIR");
+        c.output().expect("the sinew binary runs")
+    };
+    let info = run(&["info"]);
+    assert_eq!(info.status.code(), Some(0), "{}", stderr(&info));
+    assert!(stdout(&info).contains("adapters ("), "{}", stdout(&info));
+    let name = std::env::var("WGPU_ADAPTER_NAME").unwrap_or_default();
+    assert!(
+        stdout(&info).to_lowercase().contains(&name.to_lowercase()),
+        "the adapter {name:?} is still listed:\n{}",
+        stdout(&info)
+    );
+    let rig = example_rig("xdg-noise-rig", |_| {});
+    let out = dir.join("frames");
+    let deform = run(&["deform", p(&rig), "--out", p(&out), "--backend", "gpu"]);
+    assert_eq!(deform.status.code(), Some(0), "{}", stderr(&deform));
+    for o in [&info, &deform] {
+        assert!(
+            !stderr(o).contains("XDG_RUNTIME_DIR") && !stdout(o).contains("XDG_RUNTIME_DIR"),
+            "backend noise:\n{}",
+            stderr(o)
+        );
+    }
 }

@@ -568,9 +568,9 @@ fn errors_name_the_file_and_the_clips() {
     // A missing glTF.
     let out = temp_dir("errors").join("horse.json");
     let e = fit::fit_gltf(Path::new("no/such/Horse.gltf"), Some("Gallop"), &out).unwrap_err();
-    assert!(matches!(e, Error::Io { .. }), "{e:?}");
+    assert!(matches!(e, Error::Read { .. }), "{e:?}");
     assert!(e.to_string().contains("no/such/Horse.gltf"), "{e}");
-    assert_eq!(e.exit_code(), 1);
+    assert_eq!(e.exit_code(), 2, "a missing input is bad input (SPEC §7)");
     // A clip that does not exist: bad input, and the message lists the ones there are.
     let e = fit::fit_gltf(&horse_path(), Some("Canter"), &out).unwrap_err();
     assert!(matches!(e, Error::Input { .. }), "{e:?}");

@@ -212,7 +212,7 @@ fn clean<T>(r: sinew::Result<T>, file: &str) -> Result<Option<T>, TestCaseError>
         Err(e) => {
             let text = e.to_string();
             prop_assert!(
-                matches!(e, Error::Input { .. } | Error::Io { .. }),
+                matches!(e, Error::Input { .. } | Error::Read { .. }),
                 "not an input error: {e:?}"
             );
             prop_assert!(!text.trim().is_empty());

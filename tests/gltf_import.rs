@@ -451,9 +451,10 @@ fn input_error(name: &str, json: &serde_json::Value) -> String {
 }
 
 #[test]
-fn missing_file_is_an_io_error_naming_it() {
+fn missing_file_is_a_read_error_naming_it() {
     let e = import::load_gltf(Path::new("no/such/Horse.gltf")).unwrap_err();
-    assert!(matches!(e, Error::Io { .. }), "{e}");
+    assert!(matches!(e, Error::Read { .. }), "{e}");
+    assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("no/such/Horse.gltf"), "{e}");
 }
 

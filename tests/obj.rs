@@ -342,10 +342,10 @@ fn seams_are_welded_by_skin() {
 }
 
 #[test]
-fn missing_file_is_an_io_error_naming_it() {
+fn missing_file_is_a_read_error_naming_it() {
     let p = std::env::temp_dir().join("sinew-obj-definitely-missing.obj");
     match load_obj(&p) {
-        Err(e @ Error::Io { .. }) => {
+        Err(e @ Error::Read { .. }) => {
             assert!(e.to_string().starts_with(&p.display().to_string()), "{e}")
         }
         other => panic!("{other:?}"),

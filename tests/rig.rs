@@ -786,7 +786,7 @@ rejects!(
 rejects!(
     missing_mesh_bone_file,
     |v| v["bones"][2]["mesh"]["obj"] = json!("nowhere.obj"),
-    "nowhere.obj: No such file"
+    "nowhere.obj: cannot read it (No such file"
 );
 rejects!(
     empty_mesh_path,
@@ -903,10 +903,10 @@ fn not_a_rig_file_says_so() {
 }
 
 #[test]
-fn missing_rig_file_is_an_io_error() {
+fn missing_rig_file_is_a_read_error() {
     let p = std::env::temp_dir().join("sinew-rig-definitely-missing.json");
     match load_rig(&p) {
-        Err(e @ Error::Io { .. }) => {
+        Err(e @ Error::Read { .. }) => {
             assert!(e.to_string().starts_with(&p.display().to_string()), "{e}")
         }
         other => panic!("{other:?}"),

@@ -837,7 +837,7 @@ pub fn clip_fps(clip: &Clip) -> f32 {
 /// writes it.
 fn relative_reference(from: &Path, target: &Path) -> Result<String> {
     let from = from.canonicalize().map_err(|e| Error::io(from, e))?;
-    let to = target.canonicalize().map_err(|e| Error::io(target, e))?;
+    let to = target.canonicalize().map_err(|e| Error::read(target, e))?;
     let common = from
         .components()
         .zip(to.components())
@@ -899,7 +899,7 @@ mod tests {
         assert_eq!(relative_reference(&b, &b.join("h.gltf")).unwrap(), "h.gltf");
         assert!(matches!(
             relative_reference(&a, &b.join("none.gltf")),
-            Err(Error::Io { .. })
+            Err(Error::Read { .. })
         ));
         let _ = std::fs::remove_dir_all(&base);
     }

@@ -186,6 +186,25 @@ pub fn list_adapters() -> Vec<(wgpu::AdapterInfo, wgpu::Limits, wgpu::Features)>
         .collect()
 }
 
+/// Keeps Mesa's device-select layer from printing `error: XDG_RUNTIME_DIR is invalid or not set
+/// in the environment.` twice in every command where there is no Wayland session.
+///
+/// The message is libwayland-client's: `VK_LAYER_MESA_device_select`, an implicit Vulkan
+/// layer that reorders GPUs for programs that take the first one, calls `wl_display_connect`
+/// inside `vkEnumeratePhysicalDevices` whenever the program enabled the Wayland surface
+/// extension, which wgpu always does. sinew picks its adapter itself (`WGPU_ADAPTER_NAME`, or
+/// wgpu's default by power preference), so the layer has nothing to choose for it; without a
+/// Wayland display (`WAYLAND_DISPLAY` unset) its probe can only fail. There the layer is
+/// turned off for this process with its own switch, `NODEVICE_SELECT=1`, unless the user set
+/// `NODEVICE_SELECT` or asked the layer for a device (`MESA_VK_DEVICE_SELECT`). Call it at the
+/// start of `main`, before other threads exist.
+pub fn quiet_device_select_probe() {
+    let set = |k: &str| std::env::var_os(k).is_some_and(|v| !v.is_empty());
+    if !set("WAYLAND_DISPLAY") && !set("NODEVICE_SELECT") && !set("MESA_VK_DEVICE_SELECT") {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 fn instance(request: &AdapterRequest) -> wgpu::Instance {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     if let Some(b) = request.backends {

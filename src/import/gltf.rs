@@ -145,7 +145,7 @@ pub struct GltfAsset {
 /// Loads the skinned mesh, its joint hierarchy and every clip of a `.gltf` or `.glb` file.
 pub fn load_gltf(path: &Path) -> Result<GltfAsset> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
     let mut warnings = Vec::new();
 
     let raw = ::gltf::Gltf::from_slice_without_validation(&bytes)

@@ -99,11 +99,11 @@ struct RawFace {
     first_corner: usize,
 }
 
-/// Loads an OBJ file. Errors: `Error::Io` when the file cannot be read, `Error::Input` naming
+/// Loads an OBJ file. Errors: `Error::Read` when the file cannot be read, `Error::Input` naming
 /// `file:line` for malformed lines, bad or missing references and non-finite numbers, and the
 /// file alone when it has no faces.
 pub fn load_obj(path: &Path) -> Result<ObjMesh> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
     parse_obj(&bytes, &path.display().to_string())
 }
 

@@ -84,7 +84,7 @@ fn json_error(e: &serde_json::Error, file: &str, path: Option<&str>) -> Error {
 
 /// Loads, validates and builds a rig (see `rig::load_rig`).
 pub fn load_rig(path: &Path) -> Result<Rig> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
     let file = path.display().to_string();
     let source = parse_rig(&text, &file)?;
     build_rig(source, path)
