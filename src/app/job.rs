@@ -185,11 +185,7 @@ pub fn run(job: &Job) -> Result<RunReport> {
             Some(ctx) => Some(super::pictures::Pictures::new(
                 &ctx,
                 &job.out,
-                &model.rest_positions,
-                &carried
-                    .iter()
-                    .flat_map(|c| c.attachment.positions.iter().copied())
-                    .collect::<Vec<_>>(),
+                &super::pictures::clip_points(model, job.animation, job.frames.clone(), &carried),
             )?),
             None => None,
         }

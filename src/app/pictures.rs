@@ -4,14 +4,23 @@
 //! engine's own, drawing its output buffers in place; with the CPU backend, any adapter).
 //! Attachments (unskinned meshes carried by the joints) are drawn in both pictures, opaque, in
 //! the skin's colour.
+//!
+//! The camera is framed once, on the whole job ([`clip_points`]): every frame's skin and
+//! attachments fit, so a gallop's tail, hooves and head stay in the picture and the camera
+//! holds still while the body moves through it.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{Affine3A, Vec3};
 use image::RgbaImage;
 
+use crate::animation::Animation;
 use crate::error::Result;
 use crate::gpu::GpuContext;
+use crate::layout::SliceFrame;
+use crate::model::Model;
+use crate::output::attachments::{self as attached, Carried};
 use crate::render::{
     contact_sheet, write_gif, write_png, AnatomyMeshes, Camera, Renderer, SkinMesh,
 };
@@ -24,18 +33,11 @@ pub struct Pictures {
 }
 
 impl Pictures {
-    /// A renderer framed once on the rest skin and the attachments' rest positions
-    /// (`attached`), so the camera holds still through the animation.
-    pub fn new(
-        ctx: &GpuContext,
-        out: &Path,
-        rest: &[[f32; 4]],
-        attached: &[Vec3],
-    ) -> Result<Pictures> {
+    /// A renderer framed once on `points` (those of [`clip_points`]: every frame of the job),
+    /// so the camera holds still through the animation and nothing leaves the picture.
+    pub fn new(ctx: &GpuContext, out: &Path, points: &[Vec3]) -> Result<Pictures> {
         let mut renderer = Renderer::new(ctx, 640, 480)?;
-        let mut points: Vec<Vec3> = rest.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
-        points.extend_from_slice(attached);
-        renderer.frame_points(&points, Camera::THREE_QUARTER);
+        renderer.frame_points(points, Camera::THREE_QUARTER);
         Ok(Pictures {
             renderer,
             dir: out.join("pictures"),
@@ -90,4 +92,101 @@ impl Pictures {
         write_gif(&out.join("anatomy.gif"), &self.anatomy, fps)?;
         Ok(())
     }
+}
+
+/// At most this many skin points per frame go into the framing (besides the extremes).
+const POINTS_PER_FRAME: usize = 4096;
+
+/// How far the framing points are pushed out from each frame's centre, as a fraction of the
+/// rest skin's extent: the relaxed skin lies off its virtual anchors by the springs' smoothing
+/// and the volume term's inflation, a small fraction of that (below 1 % on the dev clips).
+const FRAMING_PAD: f32 = 0.02;
+
+/// Points that hold every frame of the job, for the camera: per frame `k` of `frames`, the
+/// skin's virtual anchors (slice frames and forward map on the CPU, as the engine computes
+/// them; cheap against the relaxation) — the extreme one along each axis and at most
+/// [`POINTS_PER_FRAME`] more, evenly picked — pushed out from the frame's centre by
+/// [`FRAMING_PAD`] of the extent, and every vertex of the attachments in that frame's pose.
+pub fn clip_points(
+    model: &Model,
+    animation: &Animation,
+    frames: Range<usize>,
+    carried: &[Carried],
+) -> Vec<Vec3> {
+    let rest: Vec<Vec3> = model
+        .rest_positions
+        .iter()
+        .map(|p| Vec3::new(p[0], p[1], p[2]))
+        .collect();
+    let extent = bounds(&rest).map_or(0.0, |(lo, hi)| (hi - lo).max_element());
+    let n = model.vertex_count();
+    let stride = n.div_ceil(POINTS_PER_FRAME).max(1);
+    let segments = model.body.skeleton.len();
+    let mut points = Vec::new();
+    let mut slice_frames = vec![SliceFrame::default(); model.packed.slices.len()];
+    let mut anchors = vec![[0.0f32; 4]; n];
+    for k in frames {
+        let input = model.frame_input(&animation.sample_frame(segments, k));
+        crate::cpu::slice_frames(
+            &input.segment_world,
+            &model.packed.muscles,
+            &model.packed.slices,
+            &mut slice_frames,
+        );
+        crate::cpu::forward_map(
+            &input.component_world,
+            &slice_frames,
+            &model.anchors,
+            &model.anchor_weights,
+            &model.blend_anchors,
+            &model.blend_weights,
+            &mut anchors,
+        );
+        let frame: Vec<Vec3> = anchors
+            .iter()
+            .map(|a| Vec3::new(a[0], a[1], a[2]))
+            .collect();
+        let Some((lo, hi)) = bounds(&frame) else {
+            continue;
+        };
+        let centre = (lo + hi) * 0.5;
+        let pad = |p: Vec3| p + (p - centre).normalize_or_zero() * (FRAMING_PAD * extent);
+        for axis in 0..3 {
+            for pick in [f32::min, f32::max] {
+                let best = frame
+                    .iter()
+                    .copied()
+                    .filter(|p| p.is_finite())
+                    .reduce(|a, b| {
+                        if pick(a[axis], b[axis]) == a[axis] {
+                            a
+                        } else {
+                            b
+                        }
+                    });
+                points.extend(best.map(pad));
+            }
+        }
+        points.extend(frame.iter().step_by(stride).copied().map(pad));
+        let world: Vec<Affine3A> = input.segment_world.iter().map(|w| w.to_affine()).collect();
+        for placed in attached::place_all(carried, &world) {
+            points.extend(placed.positions.iter().map(|p| Vec3::from(*p)));
+        }
+    }
+    if points.is_empty() {
+        points = rest;
+    }
+    points
+}
+
+/// The box of the finite points, `None` without any.
+fn bounds(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
+    points
+        .iter()
+        .copied()
+        .filter(|p| p.is_finite())
+        .fold(None, |acc, p| match acc {
+            None => Some((p, p)),
+            Some((lo, hi)) => Some((lo.min(p), hi.max(p))),
+        })
 }
