@@ -169,6 +169,7 @@ fn expected_bind_positions(path: &Path) -> Vec<DVec3> {
 
 #[test]
 fn the_antler_is_read_at_the_bind_pose_and_the_crate_ignored() {
+    sinew::require_assets!();
     let dir = temp("import");
     let path = horse_with_antler(&dir);
     let asset = load_gltf(&path).unwrap();
@@ -251,6 +252,7 @@ fn head_motion(asset: &GltfAsset, t: f32) -> DAffine3 {
 
 #[test]
 fn the_antler_moves_rigidly_with_the_head_in_the_obj_and_glb_frames() {
+    sinew::require_assets!();
     let dir = temp("deform");
     let path = horse_with_antler(&dir);
     let asset = load_gltf(&path).unwrap();
@@ -379,6 +381,7 @@ fn assert_rigid(bind: &[Vec3], now: &[Vec3]) {
 
 #[test]
 fn a_broken_attachment_mesh_is_an_error_naming_it() {
+    sinew::require_assets!();
     let dir = temp("broken");
     let path = horse_with_antler(&dir);
     let cube_mesh = 1; // the horse has one mesh; the cube is the next
@@ -553,6 +556,7 @@ fn obj_objects_after_the_skin_keep_their_texture_coordinates() {
 /// no joint (the climb ends), and an attachment whose only primitive is points is ignored.
 #[test]
 fn a_cycle_away_from_the_joints_and_a_point_cloud_are_ignored_with_warnings() {
+    sinew::require_assets!();
     let dir = temp("odd");
     let path = horse_with_antler(&dir);
     let mut j: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();

@@ -379,6 +379,7 @@ fn gltf_skin_error(test: &str, change: impl FnOnce(&mut Value), expected: &[&str
 
 #[test]
 fn gltf_missing_buffer() {
+    sinew::require_assets!();
     gltf_skin_error(
         "gltf-buffer",
         |g| g["buffers"][0]["uri"] = json!("Horse.bin"),
@@ -388,6 +389,7 @@ fn gltf_missing_buffer() {
 
 #[test]
 fn gltf_without_a_skin() {
+    sinew::require_assets!();
     gltf_skin_error(
         "gltf-noskin",
         |g| {
@@ -401,6 +403,7 @@ fn gltf_without_a_skin() {
 
 #[test]
 fn gltf_unsupported_feature_is_named() {
+    sinew::require_assets!();
     gltf_skin_error(
         "gltf-draco",
         |g| {

@@ -323,6 +323,7 @@ fn worst_losses(file: &str, clip: &str) -> (f64, f64, usize) {
 /// human's Walk (3.1 %, 0.9 %, and 152 edge–triangle crossings at bind).
 #[test]
 fn the_data_sets_lose_the_documented_volume() {
+    sinew::require_assets!();
     for (file, clip, lbs_loss, dqs_loss, bind_crossings) in [
         ("fox/Fox.glb", "Run", 8.8, 7.4, 0),
         ("wolf/Wolf.gltf", "Gallop", 10.5, 8.4, 0),

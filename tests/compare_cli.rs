@@ -37,6 +37,7 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 #[test]
 fn the_fox_comparison_agrees_with_lbs_and_dqs_recomputed() {
+    sinew::require_assets!();
     let fitted = fit_model(&fox(), "Run").expect("the fox data set fits");
     let (asset, model) = (&fitted.asset, &fitted.model);
     let c = run_comparison(asset, model, "Run", 4, BackendChoice::Cpu).unwrap();
@@ -141,6 +142,7 @@ fn drawn(img: &image::RgbaImage, x0: u32, x1: u32) -> usize {
 /// The binary with `--pictures` (needs an adapter: lavapipe, see README) and `--report`.
 #[test]
 fn sinew_compare_draws_the_three_deformers_side_by_side() {
+    sinew::require_assets!();
     let dir = temp_dir("pictures");
     let (report, pictures) = (dir.join("fox.json"), dir.join("pics"));
     let fox = fox();
@@ -203,6 +205,7 @@ fn sinew_compare_draws_the_three_deformers_side_by_side() {
 
 #[test]
 fn sinew_compare_names_bad_inputs() {
+    sinew::require_assets!();
     let dir = temp_dir("bad");
     let missing = dir.join("nothing.glb");
     let fox = fox();

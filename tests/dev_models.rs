@@ -48,6 +48,7 @@ fn worst_volume(rows: &[CompareRow], m: Method) -> f64 {
 
 #[test]
 fn sinew_keeps_volume_better_than_lbs_and_dqs_on_every_dev_clip() {
+    sinew::require_assets!();
     let mut failures = Vec::new();
     for (model, clip) in CASES {
         let fitted = fit_model(&data(model), clip).unwrap_or_else(|e| panic!("{model}: {e}"));

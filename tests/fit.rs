@@ -127,6 +127,7 @@ fn component_points(body: &Body, n: usize) -> Vec<(String, Vec<Vec3>)> {
 
 #[test]
 fn the_fitted_rig_loads_and_nothing_sticks_out() {
+    sinew::require_assets!();
     let (path, report) = gallop_fit();
     print!("{}", report.summary());
     println!(
@@ -381,6 +382,7 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
 
 #[test]
 fn the_rest_skeleton_is_the_gltf_bind_pose() {
+    sinew::require_assets!();
     let rig = loaded();
     let want = asset().skeleton().rest_world();
     let got = rig.body.skeleton.rest_world();
@@ -405,6 +407,7 @@ fn the_rest_skeleton_is_the_gltf_bind_pose() {
 
 #[test]
 fn the_animation_plays_the_gallop() {
+    sinew::require_assets!();
     let rig = loaded();
     let a = asset();
     let skeleton = a.skeleton();
@@ -447,6 +450,7 @@ fn the_animation_plays_the_gallop() {
 
 #[test]
 fn the_fitted_rig_anchors_the_whole_skin() {
+    sinew::require_assets!();
     let rig = loaded();
     let skin = rig.skin();
     let vertices = skin.vertex_count();
@@ -550,6 +554,7 @@ fn the_fitted_rig_anchors_the_whole_skin() {
 
 #[test]
 fn a_fit_without_a_clip_has_no_animation() {
+    sinew::require_assets!();
     let out = temp_dir("noclip").join("horse.json");
     let report = fit::fit_gltf(&horse_path(), None, &out).unwrap();
     assert_eq!((report.clip.as_deref(), report.fps), (None, None));
@@ -565,6 +570,7 @@ fn a_fit_without_a_clip_has_no_animation() {
 
 #[test]
 fn errors_name_the_file_and_the_clips() {
+    sinew::require_assets!();
     // A missing glTF.
     let out = temp_dir("errors").join("horse.json");
     let e = fit::fit_gltf(Path::new("no/such/Horse.gltf"), Some("Gallop"), &out).unwrap_err();
@@ -614,6 +620,7 @@ fn errors_name_the_file_and_the_clips() {
 
 #[test]
 fn a_textured_gltf_skin_keeps_its_seams() {
+    sinew::require_assets!();
     // The horse with a TEXCOORD_0 on every primitive (the x, y of its normals, read through a
     // strided view), so that welded vertices on hard edges carry several coordinates.
     let j = common::horse_with_normal_texcoords(

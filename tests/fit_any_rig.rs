@@ -23,6 +23,7 @@ const MODELS: [&str; 4] = [
 
 #[test]
 fn every_model_gets_bones_stuffing_and_muscles() {
+    sinew::require_assets!();
     for m in MODELS {
         let asset = import::load_gltf(&data(m)).unwrap();
         let (rig, report) = fit_asset(&asset).unwrap_or_else(|e| panic!("{m}: {e}"));
@@ -63,6 +64,7 @@ fn every_model_gets_bones_stuffing_and_muscles() {
 /// Muscles are named for the joint they cross; the joints that bend far must have them.
 #[test]
 fn muscles_cross_the_joints_that_bend_far() {
+    sinew::require_assets!();
     let cases: [(&str, &[&str]); 3] = [
         (
             "human/BaseCharacter.gltf",
@@ -175,6 +177,7 @@ fn scaled(asset: &GltfAsset, node: usize, s: f32) -> GltfAsset {
 
 #[test]
 fn the_armature_scale_is_baked_into_the_rest_pose() {
+    sinew::require_assets!();
     let fox = import::load_gltf(&data("fox/Fox.glb")).unwrap();
     let root = fox.joints.iter().position(|j| j.name == "root").unwrap();
     let extent = fox.skin().extent();

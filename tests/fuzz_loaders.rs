@@ -514,6 +514,7 @@ proptest! {
     /// deform finitely.
     #[test]
     fn structurally_mutated_fitted_rig(edits in proptest::collection::vec(json_edit(), 1..4)) {
+        sinew::require_assets!(Ok(()));
         let mut v = fitted_horse_rig().clone();
         for e in &edits {
             apply_json(&mut v, e);

@@ -102,6 +102,7 @@ fn micro(x: f32) -> i64 {
 
 #[test]
 fn horse_mesh_is_horse_obj() {
+    sinew::require_assets!();
     let t0 = Instant::now();
     let a = horse();
     let load_s = t0.elapsed().as_secs_f64();
@@ -176,6 +177,7 @@ fn horse_mesh_is_horse_obj() {
 
 #[test]
 fn hierarchy_matches_horse_skeleton_json() {
+    sinew::require_assets!();
     let a = horse();
     let text = std::fs::read_to_string(horse_dir().join("horse_skeleton.json")).unwrap();
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -280,6 +282,7 @@ fn rigid_bounds(a: &GltfAsset) -> Vec<f64> {
 
 #[test]
 fn bind_pose_reproduces_horse_obj() {
+    sinew::require_assets!();
     let (a, obj_v, _) = horse_in_obj_order();
     // At the bind locals (rebuilt from the inverse bind matrices through the hierarchy) every
     // joint matrix is the identity, and skinning gives back the mesh.
@@ -331,6 +334,7 @@ fn bind_pose_reproduces_horse_obj() {
 
 #[test]
 fn lbs_reproduces_the_gallop_and_walk_frames() {
+    sinew::require_assets!();
     let (a, rest_v, _) = horse_in_obj_order();
     let ext = extent(&rest_v);
     for clip in ["Gallop", "Walk"] {
@@ -354,6 +358,7 @@ fn lbs_reproduces_the_gallop_and_walk_frames() {
 
 #[test]
 fn fk_of_pose_at_reproduces_the_gltf_globals() {
+    sinew::require_assets!();
     let a = horse();
     let skeleton = a.skeleton();
     assert_eq!(skeleton.len(), a.joints.len());
@@ -460,6 +465,7 @@ fn missing_file_is_a_read_error_naming_it() {
 
 #[test]
 fn broken_files_give_errors_naming_the_item() {
+    sinew::require_assets!();
     let base = horse_json();
 
     let mut j = base.clone();
@@ -587,6 +593,7 @@ fn broken_files_give_errors_naming_the_item() {
 
 #[test]
 fn texcoords_follow_the_first_occurrence() {
+    sinew::require_assets!();
     // The horse has no TEXCOORD_0; give every primitive one that reads (x, y) of its normals
     // through a strided view over the normal data, so the expected values are known.
     let j = common::horse_with_normal_texcoords(horse_json());
@@ -664,6 +671,7 @@ fn base64_decode(s: &str) -> Vec<u8> {
 
 #[test]
 fn step_interpolation_holds_keys_in_a_loaded_clip() {
+    sinew::require_assets!();
     // Gallop with every sampler switched to STEP: between two keys, the pose is the earlier key's.
     let mut j = horse_json();
     for s in j["animations"][4]["samplers"].as_array_mut().unwrap() {

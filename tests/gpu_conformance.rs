@@ -287,6 +287,7 @@ fn area_weights_compression_and_prestretch() {
 /// so that the anchoring is of the usual kind.
 #[test]
 fn real_horse_mesh() {
+    sinew::require_assets!();
     let path = sinew::assets::path("horse/horse.obj");
     let (models, _) = tobj::load_obj(
         &path,
@@ -338,6 +339,7 @@ fn real_horse_mesh() {
 /// 20 muscles), through frames of its own Gallop clip.
 #[test]
 fn fitted_horse_gallop() {
+    sinew::require_assets!();
     let gltf = sinew::assets::path("horse/Horse.gltf");
     let dir = std::env::temp_dir().join(format!("sinew-conformance-horse-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -22,6 +22,7 @@ fn gallop(frames: usize) -> (Vec<CompareRow>, CompareRow) {
 
 #[test]
 fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
+    sinew::require_assets!();
     let (rows, worst) = gallop(8);
     println!("{}", sinew::compare::table("Gallop", &rows));
     // The reference poses' own figures (SOURCE.md): LBS loses up to ~8 % and self-intersects.
@@ -60,6 +61,7 @@ fn sinew_keeps_volume_better_than_lbs_on_the_gallop() {
 /// poses.
 #[test]
 fn sinew_beats_lbs_at_the_worst_frame_of_the_gallop_at_its_key_rate() {
+    sinew::require_assets!();
     let (_, worst) = gallop(18);
     println!(
         "worst LBS frame {} (t = {:.3} s): volume sinew {:.2} % LBS {:.2} % DQS {:.2} %, self-intersecting pairs sinew {} LBS {} DQS {}",

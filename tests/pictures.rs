@@ -39,6 +39,7 @@ fn subject(img: &RgbaImage, bg: [u8; 3]) -> Option<([u32; 4], usize)> {
 
 #[test]
 fn gallops_and_runs_stay_inside_every_picture() {
+    sinew::require_assets!();
     for (model, clip) in [
         ("horse/Horse.gltf", "Gallop"),
         ("wolf/Wolf.gltf", "Gallop"),

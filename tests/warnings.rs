@@ -44,6 +44,7 @@ fn sinew(args: &[&str]) -> (i32, String) {
 
 #[test]
 fn loader_warnings_are_printed_and_reported() {
+    sinew::require_assets!();
     let gltf = stretched_horse("cli");
     let dir = gltf.parent().unwrap();
     let asset = sinew::import::load_gltf(&gltf).unwrap();
