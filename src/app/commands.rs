@@ -53,6 +53,7 @@ pub fn demo(
         force,
         warnings: &[],
         attachments: &[],
+        gltf_surface: None,
     };
     let report = super::job::run(&job)?;
     print_summary(&report, &out);
@@ -107,6 +108,7 @@ pub fn deform(
         force,
         warnings: &warnings,
         attachments: &rig.attachments,
+        gltf_surface: rig.gltf_surface.as_ref(),
     };
     let report = super::job::run(&job)?;
     print_summary(&report, &out);

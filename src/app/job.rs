@@ -18,7 +18,8 @@ use crate::import::Attachment;
 use crate::io::obj::ObjMesh;
 use crate::model::Model;
 use crate::output::attachments::{self as attached, Carried, Placed};
-use crate::output::gltf_anim::{animated_meshes_glb, AnimatedMesh, BaseMesh, MorphFrame};
+use crate::output::gltf_anim::{animated_meshes_glb, AnimatedMesh, BaseMesh, MorphFrame, Part};
+use crate::output::surface::OutputSurface;
 use crate::output::write_atomic;
 use crate::stats::{frame_stats, volume, FrameStats};
 
@@ -47,6 +48,8 @@ pub struct Job<'a> {
     pub warnings: &'a [String],
     /// Unskinned meshes carried by the segments named after their joints (a glTF rig's).
     pub attachments: &'a [Attachment],
+    /// A glTF skin's layout and look for the glTF output (`None`: laid out from `mesh`).
+    pub gltf_surface: Option<&'a OutputSurface>,
 }
 
 /// One line of the report's `frames` (SPEC §7).
@@ -275,6 +278,7 @@ pub fn run(job: &Job) -> Result<RunReport> {
             &job.out.join("animation.glb"),
             model,
             job.mesh,
+            job.gltf_surface,
             &kept,
             (&carried, &kept_attached),
             job.animation.fps,
@@ -299,35 +303,60 @@ pub fn run(job: &Job) -> Result<RunReport> {
     Ok(report)
 }
 
-/// The morph-target animation of the kept frames, over the input skin's rest shape, and of the
-/// attachments' kept frames (per frame, one `Placed` per carried attachment) over theirs.
+/// The morph-target animation of the kept frames, over the input skin's rest shape laid out
+/// as `surface` says (a glTF skin's own primitives, seams, materials and colours; else the
+/// OBJ mesh's positions and UV seams), and of the attachments' kept frames (per frame, one
+/// `Placed` per carried attachment) over theirs.
+#[allow(clippy::too_many_arguments)]
 fn write_glb(
     path: &Path,
     model: &Model,
     mesh: &ObjMesh,
+    surface: Option<&OutputSurface>,
     frames: &[FramePositionsNormals],
     (carried, attached_frames): (&[Carried], &[Vec<Placed>]),
     fps: f32,
     force: bool,
 ) -> Result<()> {
-    let base_positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
+    let obj_surface;
+    let surface = match surface {
+        Some(s) => s,
+        None => {
+            obj_surface = OutputSurface::of_obj(mesh);
+            &obj_surface
+        }
+    };
+    let rest_positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
     let rest = crate::cpu::frame(
         model,
         &model.frame_input(&crate::body::Pose::rest(model.body.skeleton.len())),
         Some(0),
     );
-    let base_normals: Vec<[f32; 3]> = model
+    let rest_normals: Vec<[f32; 3]> = model
         .skin
         .source_to_vertex
         .iter()
         .map(|&v| xyz(&rest.normals[v as usize]).to_array())
         .collect();
-    let indices: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-    let morph: Vec<MorphFrame> = frames
+    let base_positions = surface.expand(&rest_positions);
+    let base_normals = surface.expand(&rest_normals);
+    let expanded: Vec<FramePositionsNormals> = frames
+        .iter()
+        .map(|(p, n)| (surface.expand(p), surface.expand(n)))
+        .collect();
+    let morph: Vec<MorphFrame> = expanded
         .iter()
         .map(|(p, n)| MorphFrame {
             positions: p,
             normals: n,
+        })
+        .collect();
+    let parts: Vec<Part> = surface
+        .parts
+        .iter()
+        .map(|p| Part {
+            indices: &p.indices,
+            material: p.material,
         })
         .collect();
     let mut meshes = vec![AnimatedMesh {
@@ -335,7 +364,10 @@ fn write_glb(
         base: BaseMesh {
             positions: &base_positions,
             normals: &base_normals,
-            indices: &indices,
+            indices: &[],
+            texcoords: surface.texcoords.as_deref(),
+            colors: surface.colors.as_deref(),
+            parts: &parts,
         },
         frames: morph,
     }];
@@ -350,11 +382,7 @@ fn write_glb(
     for (i, (c, (base, indices))) in carried.iter().zip(&bases).enumerate() {
         meshes.push(AnimatedMesh {
             name: &c.attachment.name,
-            base: BaseMesh {
-                positions: &base.positions,
-                normals: &base.normals,
-                indices,
-            },
+            base: BaseMesh::plain(&base.positions, &base.normals, indices),
             frames: attached_frames
                 .iter()
                 .map(|f| MorphFrame {
@@ -364,7 +392,8 @@ fn write_glb(
                 .collect(),
         });
     }
-    write_atomic(path, &animated_meshes_glb(&meshes, fps), force)
+    let look = Some(&surface.look).filter(|l| !l.materials.is_empty());
+    write_atomic(path, &animated_meshes_glb(&meshes, fps, look), force)
 }
 
 /// A progress bar on a terminal; hidden in pipes and files.

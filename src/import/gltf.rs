@@ -140,6 +140,8 @@ pub struct GltfAsset {
     /// Unskinned meshes under the joints, which move rigidly with them
     /// ([`super::attachments`]).
     pub attachments: Vec<super::attachments::Attachment>,
+    /// Materials, textures, images and vertex colours, for the glTF output.
+    pub appearance: super::appearance::Appearance,
 }
 
 /// Loads the skinned mesh, its joint hierarchy and every clip of a `.gltf` or `.glb` file.
@@ -168,6 +170,7 @@ pub fn load_gltf(path: &Path) -> Result<GltfAsset> {
         warnings.push(format!("extension {ext} (materials/textures only) ignored"));
     }
     root.extensions_required.clear();
+    let look = super::appearance::AppearanceJson::of(&root);
     let doc = ::gltf::Document::from_json(root).map_err(|e| validation_error(&file, e))?;
 
     let base = path.parent();
@@ -224,6 +227,8 @@ pub fn load_gltf(path: &Path) -> Result<GltfAsset> {
     }
 
     let merged = read_primitives(&mesh, &get, &mesh_loc, skin_nodes.len(), &mut warnings)?;
+    let appearance =
+        super::appearance::read_appearance(look, &doc, &mesh, &get, base, &mut warnings);
     let welded = weld(&merged);
     if welded.disagreements > 0 {
         warnings.push(format!(
@@ -304,6 +309,7 @@ pub fn load_gltf(path: &Path) -> Result<GltfAsset> {
         source_triangles: merged.triangles,
         primitives: merged.ranges,
         weld_disagreements: welded.disagreements,
+        appearance,
         joints,
         skin_joints,
         inverse_bind,

@@ -20,9 +20,12 @@
 //!   anatomical deformer is compared against, and a way to check an import end to end.
 //! - [`attachments`] reads the unskinned meshes under the joints (antlers, a hat, eyes), which
 //!   move rigidly with their joint.
+//! - [`appearance`] carries the skin's materials, textures, images and vertex colours
+//!   through to the glTF output.
 //! - [`dqs`] evaluates dual-quaternion skinning from the same joint matrices: the second
 //!   baseline, rigid blends without LBS's collapse under twists.
 
+pub mod appearance;
 pub mod attachments;
 pub mod clip;
 pub mod convert;

@@ -3,8 +3,15 @@
 //! animation whose `weights` channel switches exactly one target on per frame (STEP sampling).
 //! Further meshes (the attachments carried by the joints) are further nodes animated the same
 //! way, in step with the skin.
+//!
+//! A skin read from a glTF keeps its look ([`crate::import::appearance`]): one primitive per
+//! input primitive with its material, all sharing the vertex attributes (`POSITION`,
+//! `NORMAL`, `TEXCOORD_0`, `COLOR_0`) and the morph targets, and the input's materials,
+//! textures, samplers and images (embedded in the binary chunk) with their indices unchanged.
 
 use serde_json::json;
+
+use crate::import::appearance::{Appearance, ImageData};
 
 /// One deformed frame in the output (input-skin) vertex order.
 #[derive(Clone, Copy)]
@@ -18,7 +25,37 @@ pub struct MorphFrame<'a> {
 pub struct BaseMesh<'a> {
     pub positions: &'a [[f32; 3]],
     pub normals: &'a [[f32; 3]],
+    /// The triangles of a mesh with one primitive (used when `parts` is empty).
     pub indices: &'a [u32],
+    pub texcoords: Option<&'a [[f32; 2]]>,
+    pub colors: Option<&'a [[f32; 4]]>,
+    /// One primitive each, with its material (an index into the file's [`Appearance`]).
+    pub parts: &'a [Part<'a>],
+}
+
+impl<'a> BaseMesh<'a> {
+    /// A plain mesh: one primitive, no texture coordinates, colours or material.
+    pub fn plain(
+        positions: &'a [[f32; 3]],
+        normals: &'a [[f32; 3]],
+        indices: &'a [u32],
+    ) -> BaseMesh<'a> {
+        BaseMesh {
+            positions,
+            normals,
+            indices,
+            texcoords: None,
+            colors: None,
+            parts: &[],
+        }
+    }
+}
+
+/// One primitive of a [`BaseMesh`]: its triangles and its material.
+#[derive(Clone, Copy, Debug)]
+pub struct Part<'a> {
+    pub indices: &'a [u32],
+    pub material: Option<usize>,
 }
 
 struct Bin {
@@ -40,6 +77,14 @@ impl Bin {
         }
         self.views.push(view);
         self.views.len() - 1
+    }
+
+    /// A vertex attribute accessor of `width` floats per element (`VEC2`, `VEC4`).
+    fn floats(&mut self, v: &[f32], width: usize) -> usize {
+        let view = self.push(bytemuck::cast_slice(v), Some(34962));
+        let kind = if width == 2 { "VEC2" } else { "VEC4" };
+        self.accessors.push(json!({ "bufferView": view, "componentType": 5126, "count": v.len() / width, "type": kind }));
+        self.accessors.len() - 1
     }
 
     fn vec3(&mut self, v: &[[f32; 3]], with_bounds: bool) -> usize {
@@ -76,6 +121,7 @@ pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8
             frames: frames.to_vec(),
         }],
         fps,
+        None,
     )
 }
 
@@ -88,8 +134,13 @@ pub struct AnimatedMesh<'a> {
 
 /// Builds the `.glb` bytes of several meshes played together at `fps`: mesh `i` is node `i`
 /// (the skin first, then e.g. the attachments), each with one morph target per frame and its
-/// own `weights` channel, all channels sharing one key time and weight accessor.
-pub fn animated_meshes_glb(meshes: &[AnimatedMesh], fps: f32) -> Vec<u8> {
+/// own `weights` channel, all channels sharing one key time and weight accessor. `look`: the
+/// materials the meshes' parts refer to (their textures' images embedded).
+pub fn animated_meshes_glb(
+    meshes: &[AnimatedMesh],
+    fps: f32,
+    look: Option<&Appearance>,
+) -> Vec<u8> {
     let mut bin = Bin {
         data: Vec::new(),
         views: Vec::new(),
@@ -112,6 +163,9 @@ pub fn animated_meshes_glb(meshes: &[AnimatedMesh], fps: f32) -> Vec<u8> {
             .collect();
         animations = json!([{ "name": "deform", "samplers": samplers, "channels": channels }]);
     }
+    let images: Vec<serde_json::Value> = look
+        .map(|l| l.images.iter().map(|i| image_json(&mut bin, i)).collect())
+        .unwrap_or_default();
     while !bin.data.len().is_multiple_of(4) {
         bin.data.push(0);
     }
@@ -120,7 +174,7 @@ pub fn animated_meshes_glb(meshes: &[AnimatedMesh], fps: f32) -> Vec<u8> {
         .enumerate()
         .map(|(i, m)| json!({ "name": m.name, "mesh": i }))
         .collect();
-    let doc = json!({
+    let mut doc = json!({
         "asset": { "version": "2.0", "generator": "sinew" },
         "scene": 0,
         "scenes": [{ "nodes": (0..meshes.len()).collect::<Vec<_>>() }],
@@ -131,7 +185,47 @@ pub fn animated_meshes_glb(meshes: &[AnimatedMesh], fps: f32) -> Vec<u8> {
         "bufferViews": bin.views,
         "accessors": bin.accessors,
     });
+    if let Some(l) = look {
+        for (key, list) in [
+            ("materials", &l.materials),
+            ("textures", &l.textures),
+            ("samplers", &l.samplers),
+            ("images", &images),
+        ] {
+            if !list.is_empty() {
+                doc[key] = json!(list);
+            }
+        }
+        if !l.extensions_used.is_empty() {
+            doc["extensionsUsed"] = json!(l.extensions_used);
+        }
+    }
     glb_bytes(&doc, &bin.data)
+}
+
+/// An image: its bytes as a buffer view of the binary chunk (or its URI, when unread).
+fn image_json(bin: &mut Bin, image: &ImageData) -> serde_json::Value {
+    match image {
+        ImageData::Bytes {
+            name,
+            mime_type,
+            bytes,
+        } => {
+            let view = bin.push(bytes, None);
+            let mut j = json!({ "bufferView": view, "mimeType": mime_type });
+            if let Some(n) = name {
+                j["name"] = json!(n);
+            }
+            j
+        }
+        ImageData::Unread { name, uri } => {
+            let mut j = json!({ "uri": uri });
+            if let Some(n) = name {
+                j["name"] = json!(n);
+            }
+            j
+        }
+    }
 }
 
 /// A mesh's base attributes, indices and morph targets in `bin`, and its JSON. A mesh with
@@ -140,9 +234,6 @@ fn mesh_json(bin: &mut Bin, m: &AnimatedMesh, frame_count: usize) -> serde_json:
     let base = &m.base;
     let pos = bin.vec3(base.positions, true);
     let nrm = bin.vec3(base.normals, false);
-    let idx_view = bin.push(bytemuck::cast_slice(base.indices), Some(34963));
-    bin.accessors.push(json!({ "bufferView": idx_view, "componentType": 5125, "count": base.indices.len(), "type": "SCALAR" }));
-    let idx = bin.accessors.len() - 1;
     let delta = |v: &[[f32; 3]], b: &[[f32; 3]]| -> Vec<[f32; 3]> {
         v.iter()
             .zip(b)
@@ -165,14 +256,42 @@ fn mesh_json(bin: &mut Bin, m: &AnimatedMesh, frame_count: usize) -> serde_json:
         let n = bin.vec3(&dn, false);
         targets.push(json!({ "POSITION": p, "NORMAL": n }));
     }
-    let mut primitive =
-        json!({ "attributes": { "POSITION": pos, "NORMAL": nrm }, "indices": idx, "mode": 4 });
+    let mut attributes = json!({ "POSITION": pos, "NORMAL": nrm });
+    if let Some(uv) = base.texcoords {
+        attributes["TEXCOORD_0"] = json!(bin.floats(bytemuck::cast_slice(uv), 2));
+    }
+    if let Some(c) = base.colors {
+        attributes["COLOR_0"] = json!(bin.floats(bytemuck::cast_slice(c), 4));
+    }
+    let one = [Part {
+        indices: base.indices,
+        material: None,
+    }];
+    let parts = if base.parts.is_empty() {
+        &one[..]
+    } else {
+        base.parts
+    };
+    let primitives: Vec<serde_json::Value> = parts
+        .iter()
+        .map(|part| {
+            let view = bin.push(bytemuck::cast_slice(part.indices), Some(34963));
+            bin.accessors.push(json!({ "bufferView": view, "componentType": 5125, "count": part.indices.len(), "type": "SCALAR" }));
+            let mut primitive = json!({ "attributes": attributes, "indices": bin.accessors.len() - 1, "mode": 4 });
+            if let Some(m) = part.material {
+                primitive["material"] = json!(m);
+            }
+            if frame_count > 0 {
+                primitive["targets"] = json!(targets);
+            }
+            primitive
+        })
+        .collect();
     let mut mesh = json!({ "name": m.name });
     if frame_count > 0 {
-        primitive["targets"] = json!(targets);
         mesh["weights"] = json!(vec![0.0f32; frame_count]);
     }
-    mesh["primitives"] = json!([primitive]);
+    mesh["primitives"] = json!(primitives);
     mesh
 }
 
@@ -237,11 +356,7 @@ mod tests {
             },
         ];
         let bytes = animation_glb(
-            &BaseMesh {
-                positions: &base_p,
-                normals: &base_n,
-                indices: &[0, 1, 2],
-            },
+            &BaseMesh::plain(&base_p, &base_n, &[0, 1, 2]),
             &frames,
             24.0,
         );

@@ -3,6 +3,7 @@
 
 pub mod attachments;
 pub mod gltf_anim;
+pub mod surface;
 
 use std::path::Path;
 

@@ -213,10 +213,14 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         warnings.extend(asset.warnings.iter().map(|w| format!("{name}: {w}")));
     }
     warnings.extend(animation_warnings);
+    let gltf_surface = skin_gltf
+        .as_ref()
+        .map(|(_, a)| crate::output::surface::OutputSurface::of_gltf(a));
     let attachments = skin_gltf.map(|(_, a)| a.attachments).unwrap_or_default();
     Ok(Rig {
         warnings,
         attachments,
+        gltf_surface,
         params: SkinParams::from(&source.skin_params),
         bone_restriction,
         body,

@@ -54,6 +54,9 @@ pub struct Rig {
     /// The glTF skin's unskinned meshes under its joints, which move rigidly with them
     /// (`crate::import::attachments`); empty for an OBJ skin.
     pub attachments: Vec<crate::import::Attachment>,
+    /// A glTF skin's output layout and look (seams, materials, textures, vertex colours), for
+    /// the glTF output; `None` for an OBJ skin.
+    pub gltf_surface: Option<crate::output::surface::OutputSurface>,
 }
 
 impl Rig {
