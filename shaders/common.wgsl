@@ -69,6 +69,10 @@ struct VolumeParams {
     stiffness: f32,
     partial_count: u32,
     vertex_count: u32,
+    locality: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
 }
 
 struct RelaxParams {

@@ -1,4 +1,5 @@
-// volume_apply.wgsl: x_i += λ g_i, the volume projection's step (w kept). Twin of
+// volume_apply.wgsl: x_i += (λ w_i) g_i, the volume projection's step (w_i in gradient.w; the
+// position's w kept). Twin of
 // `cpu::volume::volume_apply`.
 
 @group(0) @binding(0) var<storage, read> gradient: array<vec4<f32>>;
@@ -14,6 +15,7 @@ fn main(
     let i = linear_index(wid, nwg, lid);
     if i < arrayLength(&gradient) {
         let x = positions[i];
-        positions[i] = vec4<f32>(x.xyz + gradient[i].xyz * lambda.x, x.w);
+        let g = gradient[i];
+        positions[i] = vec4<f32>(x.xyz + g.xyz * (lambda.x * g.w), x.w);
     }
 }

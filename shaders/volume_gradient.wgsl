@@ -1,15 +1,18 @@
 // volume_gradient.wgsl: per vertex the gradient of the enclosed volume, g_i = 1/6 Σ (b − a) × (c − a)
-// over its triangles in ascending order, and per workgroup the partial sums
-// [Σ (x_i − x_0) · g_i, Σ |g_i|²] reduced as a tree in shared memory (no atomics: a fixed order).
+// over its triangles in ascending order, with its share of the correction
+// w_i = min(1, |x_i − A_i| / locality) (1 without locality) in .w, and per workgroup the partial
+// sums [Σ (x_i − x_0) · g_i, Σ w_i |g_i|²] reduced as a tree in shared memory (no atomics: a
+// fixed order).
 // Twin of `cpu::volume::volume_gradient`; the math is in src/cpu/volume.rs.
 
 @group(0) @binding(0) var<uniform> params: VolumeParams;
 @group(0) @binding(1) var<storage, read> positions: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> triangles: array<u32>;
-@group(0) @binding(3) var<storage, read> triangle_offsets: array<u32>;
-@group(0) @binding(4) var<storage, read> vertex_triangles: array<u32>;
-@group(0) @binding(5) var<storage, read_write> gradient: array<vec4<f32>>;
-@group(0) @binding(6) var<storage, read_write> partials: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read> anchors: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> triangles: array<u32>;
+@group(0) @binding(4) var<storage, read> triangle_offsets: array<u32>;
+@group(0) @binding(5) var<storage, read> vertex_triangles: array<u32>;
+@group(0) @binding(6) var<storage, read_write> gradient: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> partials: array<vec2<f32>>;
 
 var<workgroup> sums: array<vec2<f32>, WORKGROUP_SIZE>;
 
@@ -32,8 +35,13 @@ fn main(
             n = n + cross(b - a, c - a);
         }
         let g = n * (1.0 / 6.0);
-        gradient[i] = vec4<f32>(g, 0.0);
-        s = vec2<f32>(dot(positions[i].xyz - positions[0].xyz, g), dot(g, g));
+        var w = 1.0;
+        if params.locality > 0.0 {
+            let d = positions[i].xyz - anchors[i].xyz;
+            w = min(sqrt(dot(d, d)) / params.locality, 1.0);
+        }
+        gradient[i] = vec4<f32>(g, w);
+        s = vec2<f32>(dot(positions[i].xyz - positions[0].xyz, g), w * dot(g, g));
     }
     sums[lid] = s;
     workgroupBarrier();

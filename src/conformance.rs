@@ -194,13 +194,14 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
             let skin = &model.skin;
             cpu::volume::project_volume(
                 &model.volume_params,
+                &anchors_cpu,
                 &skin.triangles,
                 &skin.triangle_offsets,
                 &skin.vertex_triangles,
                 model.params.volume_projections,
                 &mut positions_cpu,
             );
-            engine.run_volume(&relaxed)?;
+            engine.run_volume(&relaxed, &anchors_cpu)?;
             volume.add(
                 max_point_error(&positions_cpu, &engine.read_back()?.positions),
                 v,

@@ -120,8 +120,15 @@ pub struct VolumeParams {
     /// grid (the engine sets it; the CPU twin sums however many blocks it has).
     pub partial_count: u32,
     pub vertex_count: u32,
+    /// Where the correction goes (`cpu::volume`): a vertex takes it in proportion to
+    /// `min(1, |x − A| / locality)`, its distance from its virtual anchor; 0 = every vertex
+    /// alike (the plain projection).
+    pub locality: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
 }
-const _: () = assert!(std::mem::size_of::<VolumeParams>() == 16);
+const _: () = assert!(std::mem::size_of::<VolumeParams>() == 32);
 
 /// Uniform parameters of `relax`. WGSL twin: `struct RelaxParams`.
 #[repr(C)]

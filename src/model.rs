@@ -38,6 +38,9 @@ pub struct SkinParams {
     pub volume_projections: u32,
     /// The fraction of the volume error each projection removes, in (0, 1].
     pub volume_stiffness: f32,
+    /// Skin this far (skin units) or farther from its virtual anchor takes the full volume
+    /// correction, nearer skin less, skin on its anchor none (`cpu::volume`); 0: all alike.
+    pub volume_locality: f32,
 }
 
 impl Default for SkinParams {
@@ -56,6 +59,7 @@ impl Default for SkinParams {
             blend_band: 0.0,
             volume_projections: 0,
             volume_stiffness: 1.0,
+            volume_locality: 0.0,
         }
     }
 }
@@ -287,6 +291,10 @@ impl Model {
             // The GPU engine sets it from its dispatch grid; the CPU twin sums all its blocks.
             partial_count: 0,
             vertex_count: skin.vertex_count() as u32,
+            locality: params.volume_locality,
+            _pad0: 0.0,
+            _pad1: 0.0,
+            _pad2: 0.0,
         };
         let anchor_weights = crate::seams::seam_weights(
             &skin,

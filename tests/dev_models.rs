@@ -28,13 +28,12 @@ const CASES: [(&str, &str); 8] = [
 
 /// (model, clip, what does not hold yet): "crossings" (more than LBS at sinew's worst frame)
 /// or "strain" (a larger largest edge strain than LBS on some frame).
-const NOT_YET: [(&str, &str, &str); 7] = [
+const NOT_YET: [(&str, &str, &str); 6] = [
     ("wolf/Wolf.gltf", "Gallop", "crossings"),
     ("wolf/Wolf.gltf", "Gallop", "strain"),
     ("wolf/Wolf.gltf", "Walk", "crossings"),
     ("human/BaseCharacter.gltf", "Walk", "crossings"),
     ("human/BaseCharacter.gltf", "Walk", "strain"),
-    ("human/BaseCharacter.gltf", "Run", "crossings"),
     ("human/BaseCharacter.gltf", "Run", "strain"),
 ];
 

@@ -133,6 +133,10 @@ fn mirrors() -> Vec<Mirror> {
                 ("stiffness", offset_of!(VolumeParams, stiffness)),
                 ("partial_count", offset_of!(VolumeParams, partial_count)),
                 ("vertex_count", offset_of!(VolumeParams, vertex_count)),
+                ("locality", offset_of!(VolumeParams, locality)),
+                ("_pad0", offset_of!(VolumeParams, _pad0)),
+                ("_pad1", offset_of!(VolumeParams, _pad1)),
+                ("_pad2", offset_of!(VolumeParams, _pad2)),
             ],
         ),
         (
@@ -283,8 +287,8 @@ fn bindings_match_the_pipeline_table() {
         );
     }
     // slice_frames 4, forward_map 7, relax 5, residual 2, control 1, finalize 2, normals 5,
-    // volume_gradient 6, volume_lambda 1, volume_apply 2.
-    assert_eq!(arrays, 35, "bound arrays whose stride was checked");
+    // volume_gradient 7, volume_lambda 1, volume_apply 2.
+    assert_eq!(arrays, 36, "bound arrays whose stride was checked");
 }
 
 /// The workgroup size is one Rust constant, handed to every per-element shader as the

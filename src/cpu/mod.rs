@@ -62,6 +62,7 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
 
     volume::project_volume(
         &model.volume_params,
+        &anchors,
         &model.skin.triangles,
         &model.skin.triangle_offsets,
         &model.skin.vertex_triangles,

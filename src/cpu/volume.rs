@@ -22,14 +22,33 @@
 //! `x_0` (vertex 0) as the origin of the volume sum keeps a body far from the world origin
 //! from cancelling digits.
 //!
-//! Where the correction goes: the uniform weighting above moves skin where there is area,
-//! which is the flank, rump and thigh a folding hip collapses. Weighting it by the anatomy
-//! under the skin (muscles and stuffing 1, bones 0.25) or away from compressed edges was
-//! measured on the eight dev clips (horse, wolf, fox, human): the volume is restored either
-//! way, and neither weighting gave fewer self-intersections, so the plain projection is kept.
-//! It runs after the springs, so the pull-harder-than-push rule (`compress_ratio`) shapes the
-//! skin first and the projection then inflates that shape evenly; the springs do not undo it
-//! within the frame.
+//! Where the correction goes (`locality`, `skin_params.volume_locality`): with per-vertex
+//! weights `w_i` the least-squares step becomes
+//!
+//! ```text
+//! w_i   = min(1, |x_i − A_i| / locality)          (1 for every vertex when locality = 0)
+//! λ     = k (V0 − V(x)) / Σ_i w_i |g_i|²
+//! x_i  += λ w_i g_i
+//! ```
+//!
+//! `A_i` is the vertex's virtual anchor this frame. Skin that the anatomy carries rigidly
+//! (its springs at rest, `x = A` to rounding) gets no correction; skin that the springs had to
+//! move off its anchors — over a bending joint, a fold, a bulging muscle — takes it, in full
+//! from `locality` on. So the volume a folding hip loses comes back around the hip, not
+//! spread over the face and ears, and a pose that moves one leg leaves the far body where it
+//! was. Measured on the eight dev clips (`examples/compare_all.rs`, most edge–triangle
+//! crossings beyond the bind pose at the worst of 8 frames) at locality = 0.05 % of the
+//! extent against the plain projection: human Walk 244 → 222 and Run 139 → 110 (LBS 220 and
+//! 129), wolf Gallop 133 → 131, horse and fox unchanged (12–13, 3, 50, 15); 0.02 % and 0.1 %
+//! gave 225 on the human's Walk, 0.3 % and 1 % more crossings on the human and the horse.
+//! With only the horse's left hind leg posed, skin beyond 25 % of the extent from it moves by
+//! 0.06 % of the extent (0.52 % under the plain projection; `tests/volume.rs`). Also measured and not kept:
+//! weights from the anatomy under the skin (muscles and stuffing 1, bones 0.25), away from
+//! compressed edges, by convexity, by the open space in front of the skin at rest, and a
+//! constant normal offset (`w_i = 1/|g_i|`): none gave fewer crossings on every clip.
+//! The projection runs after the springs, so the pull-harder-than-push rule
+//! (`compress_ratio`) shapes the skin first and the projection then inflates that shape; the
+//! springs do not undo it within the frame.
 //!
 //! Sums are in a fixed order on both backends: per block of `WORKGROUP_SIZE` vertices a tree
 //! (the workgroup's shared-memory reduction), then the blocks in order by one thread; no float
@@ -57,10 +76,25 @@ pub fn gradient_vertex(
     scale(n, 1.0 / 6.0)
 }
 
-/// `volume_gradient`: every vertex's gradient (`w` = 0) and, per block of `WORKGROUP_SIZE`
-/// vertices, the partial sums `[Σ (x_i − x_0) · g_i, Σ |g_i|²]` reduced as a tree.
+/// A vertex's share of the correction: `min(1, |x − A| / locality)`, 1 without locality.
+#[inline]
+pub fn correction_weight(locality: f32, x: [f32; 4], anchor: [f32; 4]) -> f32 {
+    if locality > 0.0 {
+        let d = sub(xyz(x), xyz(anchor));
+        (dot(d, d).sqrt() / locality).min(1.0)
+    } else {
+        1.0
+    }
+}
+
+/// `volume_gradient`: every vertex's gradient with its weight in `w` and, per block of
+/// `WORKGROUP_SIZE` vertices, the partial sums `[Σ (x_i − x_0) · g_i, Σ w_i |g_i|²]` reduced
+/// as a tree.
+#[allow(clippy::too_many_arguments)] // the binding order of volume_gradient.wgsl
 pub fn volume_gradient(
+    params: &VolumeParams,
     positions: &[[f32; 4]],
+    anchors: &[[f32; 4]],
     triangles: &[[u32; 3]],
     offsets: &[u32],
     vertex_triangles: &[u32],
@@ -74,7 +108,8 @@ pub fn volume_gradient(
         .with_min_len(4096)
         .for_each(|(i, g)| {
             let v = gradient_vertex(positions, triangles, offsets, vertex_triangles, i);
-            *g = [v[0], v[1], v[2], 0.0];
+            let w = correction_weight(params.locality, positions[i], anchors[i]);
+            *g = [v[0], v[1], v[2], w];
         });
     let wg = WORKGROUP_SIZE as usize;
     *partials = (0..positions.len().div_ceil(wg))
@@ -85,7 +120,8 @@ pub fn volume_gradient(
                 let i = block * wg + lid;
                 if i < positions.len() {
                     let g = xyz(gradient[i]);
-                    *slot = [dot(sub(xyz(positions[i]), origin), g), dot(g, g)];
+                    let w = gradient[i][3];
+                    *slot = [dot(sub(xyz(positions[i]), origin), g), w * dot(g, g)];
                 }
             }
             let mut stride = wg / 2;
@@ -119,14 +155,14 @@ pub fn volume_lambda(params: &VolumeParams, partials: &[[f32; 2]]) -> [f32; 4] {
     [lambda, volume, sum[1], 0.0]
 }
 
-/// `volume_apply`: `x_i += λ g_i` (`w` kept).
+/// `volume_apply`: `x_i += (λ w_i) g_i` (the position's `w` kept).
 pub fn volume_apply(gradient: &[[f32; 4]], lambda: [f32; 4], positions: &mut [[f32; 4]]) {
     positions
         .par_iter_mut()
         .zip(gradient.par_iter())
         .with_min_len(4096)
         .for_each(|(x, g)| {
-            let p = add(xyz(*x), scale(xyz(*g), lambda[0]));
+            let p = add(xyz(*x), scale(xyz(*g), lambda[0] * g[3]));
             *x = [p[0], p[1], p[2], x[3]];
         });
 }
@@ -142,6 +178,8 @@ pub fn enclosed_volume(
     let mut gradient = vec![[0.0f32; 4]; positions.len()];
     let mut partials = Vec::new();
     volume_gradient(
+        &VolumeParams::default(),
+        positions,
         positions,
         triangles,
         offsets,
@@ -153,9 +191,11 @@ pub fn enclosed_volume(
 }
 
 /// `projections` volume projections of `x` in place: gradient, λ, apply, in that order each
-/// time.
+/// time. `anchors`: this frame's virtual anchors (for `params.locality`).
+#[allow(clippy::too_many_arguments)]
 pub fn project_volume(
     params: &VolumeParams,
+    anchors: &[[f32; 4]],
     triangles: &[[u32; 3]],
     offsets: &[u32],
     vertex_triangles: &[u32],
@@ -166,7 +206,9 @@ pub fn project_volume(
     let mut partials = Vec::new();
     for _ in 0..projections {
         volume_gradient(
+            params,
             x,
+            anchors,
             triangles,
             offsets,
             vertex_triangles,

@@ -92,6 +92,11 @@ pub const BONES_BY_WEIGHTS: f32 = 0.0;
 /// volume (`cpu::volume`). Three projections restore it to f32 rounding on every dev clip
 /// (horse, wolf, fox, human: from LBS-like losses of 3-11 % to below 0.01 %).
 pub const VOLUME_PROJECTIONS: u32 = 3;
+/// What the fit writes for `skin_params.volume_locality`, as a fraction of the skin's extent:
+/// the volume comes back where the springs moved skin off its anchors (a folding hip, a
+/// bending shoulder), not over skin the anatomy carries rigidly (`cpu::volume` has the
+/// measurements: fewer crossings on the human and the wolf, and local).
+pub const VOLUME_LOCALITY_FRACTION: f32 = 0.0005;
 /// Joint limits written for every segment, degrees.
 pub const LIMIT_DEG: f32 = 180.0;
 
@@ -569,6 +574,7 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
             anchor_stiffness: ANCHOR_STIFFNESS,
             blend_band: BLEND_BAND_FRACTION * extent,
             volume_projections: VOLUME_PROJECTIONS,
+            volume_locality: VOLUME_LOCALITY_FRACTION * extent,
             ..SkinParamsDef::default()
         },
         animation: None,

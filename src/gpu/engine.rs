@@ -454,6 +454,7 @@ impl Engine {
                 &[
                     &volume_params,
                     &positions,
+                    &anchors,
                     &triangles,
                     &triangle_offsets,
                     &vertex_triangles,
@@ -646,12 +647,16 @@ impl Engine {
         )
     }
 
-    /// The volume projection alone (`volume_projections` rounds), of the given positions, one
-    /// per vertex; the result is read back as the positions.
-    pub fn run_volume(&mut self, positions: &[[f32; 4]]) -> Result<()> {
+    /// The volume projection alone (`volume_projections` rounds), of the given positions with
+    /// the given virtual anchors (for the correction's weights), one each per vertex; the
+    /// result is read back as the positions.
+    pub fn run_volume(&mut self, positions: &[[f32; 4]], anchors: &[[f32; 4]]) -> Result<()> {
         self.check_vertex_array("positions", positions.len())?;
+        self.check_vertex_array("anchors", anchors.len())?;
         self.queue
             .write_buffer(&self.positions, 0, bytemuck::cast_slice(positions));
+        self.queue
+            .write_buffer(&self.anchors, 0, bytemuck::cast_slice(anchors));
         self.submit(
             Stages {
                 volume: true,

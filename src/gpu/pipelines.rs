@@ -81,10 +81,11 @@ pub const PIPELINES: [PipelineDecl; 10] = [
     pipeline!(finalize, [ReadOnly, ReadWrite]),
     // positions, triangles, triangle offsets, vertex triangles -> normals
     pipeline!(normals, [ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
-    // params, positions, triangles, triangle offsets, vertex triangles -> gradient, partials
+    // params, positions, anchors A, triangles, triangle offsets, vertex triangles -> gradient
+    // (and weights), partials
     pipeline!(
         volume_gradient,
-        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadWrite]
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadWrite]
     ),
     // params, partials -> lambda
     pipeline!(volume_lambda, [Uniform, ReadOnly, ReadWrite]),

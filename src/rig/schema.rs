@@ -220,6 +220,10 @@ pub struct SkinParamsDef {
     /// the volume error.
     pub volume_projections: u32,
     pub volume_stiffness: f32,
+    /// Extension (0, off, by default): the volume correction goes to skin in proportion to
+    /// its distance from its virtual anchor, in full from this distance on (`cpu::volume`);
+    /// skin that moves rigidly with the anatomy is left where it is.
+    pub volume_locality: f32,
 }
 
 impl Default for SkinParamsDef {
@@ -247,6 +251,7 @@ impl From<&SkinParams> for SkinParamsDef {
             blend_band: p.blend_band,
             volume_projections: p.volume_projections,
             volume_stiffness: p.volume_stiffness,
+            volume_locality: p.volume_locality,
         }
     }
 }
@@ -270,6 +275,7 @@ impl From<&SkinParamsDef> for SkinParams {
             blend_band: p.blend_band,
             volume_projections: p.volume_projections,
             volume_stiffness: p.volume_stiffness,
+            volume_locality: p.volume_locality,
         }
     }
 }

@@ -549,6 +549,15 @@ fn check_skin_params(p: &SkinParamsDef, at: &Locator) -> Result<()> {
             ),
         ));
     }
+    if !(p.volume_locality.is_finite() && p.volume_locality >= 0.0) {
+        return Err(at.err(
+            field("volume_locality"),
+            format!(
+                "{}; it must be a finite distance >= 0 (skin units; 0 spreads the volume correction over the whole skin)",
+                p.volume_locality
+            ),
+        ));
+    }
     if p.volume_projections > crate::cpu::volume::MAX_PROJECTIONS {
         return Err(at.err(
             field("volume_projections"),
