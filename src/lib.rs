@@ -39,5 +39,6 @@ pub mod seams;
 pub mod skin;
 pub mod stats;
 pub mod testgen;
+pub mod view;
 
 pub use error::{Error, Result};

@@ -106,6 +106,9 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// The deformation live in a window: orbit, zoom and pan with the mouse; space plays or
+    /// pauses, the arrows step, A shows the anatomy, B puts LBS and DQS beside sinew.
+    View(crate::view::ViewArgs),
     /// Adapters, backend, limits and features.
     Info,
 }
@@ -168,6 +171,7 @@ pub fn run(cli: Cli) -> Result<()> {
             force,
         } => crate::bench::run(&sizes, iterations, report.as_deref(), force),
         Command::Compare(args) => compare::run(&args).map(|_| ()),
+        Command::View(args) => crate::view::run(&args),
         Command::Conformance { rig, report, force } => {
             conformance::run(rig.as_deref(), report.as_deref(), force)
         }

@@ -113,6 +113,18 @@ pub fn clip_points(
     frames: Range<usize>,
     carried: &[Carried],
 ) -> Vec<Vec3> {
+    let segments = model.body.skeleton.len();
+    let poses = frames.map(|k| animation.sample_frame(segments, k));
+    clip_points_of(model, poses, carried)
+}
+
+/// [`clip_points`] of any sequence of poses (e.g. a glTF clip's, sampled by
+/// `compare::pose_for`).
+pub fn clip_points_of(
+    model: &Model,
+    poses: impl IntoIterator<Item = crate::body::Pose>,
+    carried: &[Carried],
+) -> Vec<Vec3> {
     let rest: Vec<Vec3> = model
         .rest_positions
         .iter()
@@ -121,12 +133,11 @@ pub fn clip_points(
     let extent = bounds(&rest).map_or(0.0, |(lo, hi)| (hi - lo).max_element());
     let n = model.vertex_count();
     let stride = n.div_ceil(POINTS_PER_FRAME).max(1);
-    let segments = model.body.skeleton.len();
     let mut points = Vec::new();
     let mut slice_frames = vec![SliceFrame::default(); model.packed.slices.len()];
     let mut anchors = vec![[0.0f32; 4]; n];
-    for k in frames {
-        let input = model.frame_input(&animation.sample_frame(segments, k));
+    for pose in poses {
+        let input = model.frame_input(&pose);
         crate::cpu::slice_frames(
             &input.segment_world,
             &model.packed.muscles,

@@ -91,7 +91,18 @@ impl GpuContext {
 
     /// Opens the adapter `request` asks for.
     pub fn with_request(request: &AdapterRequest) -> Result<GpuContext> {
-        let instance = instance(request);
+        GpuContext::open(&instance(request), request, None).map(|(ctx, _)| ctx)
+    }
+
+    /// Opens the adapter `request` asks for on `instance` (e.g. [`instance_with_display`], for
+    /// a window); with `surface`, that adapter must be able to present to it, and without a
+    /// name the default adapter is one that can. The adapter comes back too (a surface is
+    /// configured from its capabilities).
+    pub fn open(
+        instance: &wgpu::Instance,
+        request: &AdapterRequest,
+        surface: Option<&wgpu::Surface>,
+    ) -> Result<(GpuContext, wgpu::Adapter)> {
         let adapter = match &request.name {
             Some(name) => {
                 let wanted = name.to_lowercase();
@@ -106,17 +117,26 @@ impl GpuContext {
                 })?
             }
             None if std::env::var_os("WGPU_ADAPTER_NAME").is_none() => pollster::block_on(
-                wgpu::util::initialize_adapter_from_env_or_default(&instance, None),
+                wgpu::util::initialize_adapter_from_env_or_default(instance, surface),
             )
             .map_err(|e| Error::Gpu(format!("no GPU adapter ({e}); {ADAPTER_ADVICE}")))?,
             // The caller asked for the default adapter while the environment names one: do not
             // let wgpu read the variable behind our back.
-            None => pollster::block_on(
-                instance.request_adapter(&wgpu::RequestAdapterOptions::default()),
-            )
+            None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                compatible_surface: surface,
+                ..Default::default()
+            }))
             .map_err(|e| Error::Gpu(format!("no GPU adapter ({e}); {ADAPTER_ADVICE}")))?,
         };
         let info = adapter.get_info();
+        if let Some(surface) = surface {
+            if !adapter.is_surface_supported(surface) {
+                return Err(Error::Gpu(format!(
+                    "adapter {} cannot present to this window; pick another with WGPU_ADAPTER_NAME (see `sinew info`)",
+                    describe(&info)
+                )));
+            }
+        }
         let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sinew"),
@@ -134,12 +154,15 @@ impl GpuContext {
                 *l = Some(format!("{reason:?}: {message}"));
             }
         });
-        Ok(GpuContext {
-            device,
-            queue,
-            info,
-            lost,
-        })
+        Ok((
+            GpuContext {
+                device,
+                queue,
+                info,
+                lost,
+            },
+            adapter,
+        ))
     }
 
     /// Wraps a device and queue the caller owns (e.g. a renderer's), so that the engine's output
@@ -203,6 +226,19 @@ pub fn quiet_device_select_probe() {
     if !set("WAYLAND_DISPLAY") && !set("NODEVICE_SELECT") && !set("MESA_VK_DEVICE_SELECT") {
         std::env::set_var("NODEVICE_SELECT", "1");
     }
+}
+
+/// An instance connected to a windowing system's display (a winit event loop's
+/// `OwnedDisplayHandle`), for surfaces on its windows; backends as `request` says.
+pub fn instance_with_display(
+    request: &AdapterRequest,
+    display: Box<dyn wgpu::wgt::WgpuHasDisplayHandle>,
+) -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_with_display_handle_from_env(display);
+    if let Some(b) = request.backends {
+        desc.backends = b;
+    }
+    wgpu::Instance::new(desc)
 }
 
 fn instance(request: &AdapterRequest) -> wgpu::Instance {

@@ -15,6 +15,10 @@
 //! (uploaded), so the CPU backend renders the same pictures. [`AnatomyMeshes`] builds the
 //! anatomy's meshes for a pose; [`pictures`] writes PNGs, contact sheets and GIFs.
 //!
+//! A live view draws into a texture of its own instead (a window's surface texture:
+//! [`Renderer::with_format`] for the surface's format, [`Renderer::draw_skin_into`] and
+//! [`Renderer::draw_anatomy_into`], one viewport of it at a time), with nothing read back.
+//!
 //! lavapipe rasterizes on the CPU, so keep pictures modest ([`DEFAULT_WIDTH`] x
 //! [`DEFAULT_HEIGHT`], 4x multisampling by default; [`Renderer::with_samples`] with 1 sample
 //! when pixels are to be counted).
@@ -34,6 +38,7 @@ pub use anatomy::{uv_sphere, vertex_normals, AnatomyMeshes, Part, PartKind};
 pub use camera::{Camera, Shading};
 pub use pictures::{contact_sheet, encode_gif, encode_png, write_gif, write_png};
 
+pub use pipeline::{Readback, COLOR_FORMAT, READABLE_FORMATS};
 use pipeline::{DrawUniform, ErrorScope, Pass, Pipelines, Reusable, Target, SLOT_STRIDE};
 
 pub const DEFAULT_WIDTH: u32 = 640;
@@ -195,6 +200,26 @@ struct DrawList {
     translucent: Option<(std::ops::Range<u32>, u32)>,
 }
 
+/// Where a drawing goes: a texture of the caller's ([`Renderer::draw_skin_into`]), or a
+/// rectangle of it, in pixels, top-left origin.
+#[derive(Clone, Copy, Debug)]
+pub struct Destination<'a> {
+    /// The size of the renderer ([`Renderer::resize`]), in its format or one whose view
+    /// format it is (a non-sRGB surface viewed as sRGB), with `RENDER_ATTACHMENT` usage.
+    pub texture: &'a wgpu::Texture,
+    /// `[x, y, width, height]`; `None` = the whole texture. The camera takes its aspect ratio.
+    pub viewport: Option<[u32; 4]>,
+    /// Clear the whole texture to the background first; `false` keeps what earlier drawings
+    /// left (panels side by side: clear with the first only).
+    pub clear: bool,
+}
+
+/// What a pass draws into: the renderer's own target, or a caller's texture.
+enum Dest<'a> {
+    Own,
+    Caller(Destination<'a>),
+}
+
 #[derive(Clone, Copy, PartialEq)]
 enum Geometry {
     Skin,
@@ -276,34 +301,35 @@ impl Renderer {
         height: u32,
         samples: u32,
     ) -> Result<Renderer> {
+        Renderer::with_format(ctx, width, height, samples, COLOR_FORMAT)
+    }
+
+    /// As [`Renderer::with_samples`], drawing in `format`, one of [`READABLE_FORMATS`]: a
+    /// window surface's (viewed as sRGB, so that colours come out as in the pictures).
+    pub fn with_format(
+        ctx: &GpuContext,
+        width: u32,
+        height: u32,
+        samples: u32,
+        format: wgpu::TextureFormat,
+    ) -> Result<Renderer> {
+        if !READABLE_FORMATS.contains(&format) {
+            return Err(Error::input(
+                "render: format",
+                format!("{format:?}; use one of {READABLE_FORMATS:?}"),
+            ));
+        }
         if samples != 1 && samples != 4 {
             return Err(Error::input(
                 "render: samples",
                 format!("{samples} samples per pixel; use 1 or 4"),
             ));
         }
-        let max = ctx.device.limits().max_texture_dimension_2d;
-        for (name, v) in [("width", width), ("height", height)] {
-            if v == 0 {
-                return Err(Error::input(
-                    format!("render: {name}"),
-                    "must be at least 1 pixel",
-                ));
-            }
-            if v > max {
-                return Err(Error::Limit {
-                    what: format!("render target {name}"),
-                    needed: v as u64,
-                    limit: "max_texture_dimension_2d",
-                    available: max as u64,
-                    advice: "render a smaller picture".into(),
-                });
-            }
-        }
+        check_size(ctx, width, height)?;
         let device = ctx.device.clone();
         let scope = ErrorScope::push(&device);
-        let target = Target::new(&device, width, height, samples);
-        let pipelines = Pipelines::new(&device, samples);
+        let target = Target::new(&device, width, height, samples, format);
+        let pipelines = Pipelines::new(&device, samples, format);
         scope.pop("creating the render target and pipelines")?;
         use wgpu::BufferUsages as U;
         Ok(Renderer {
@@ -326,6 +352,31 @@ impl Renderer {
             palette: Palette::default(),
             device,
         })
+    }
+
+    /// Replaces the render target by one of `width` x `height` (a resized window); the
+    /// camera is kept.
+    pub fn resize(&mut self, width: u32, height: u32) -> Result<()> {
+        if (width, height) == (self.target.width, self.target.height) {
+            return Ok(());
+        }
+        check_size_limit(self.device.limits().max_texture_dimension_2d, width, height)?;
+        let scope = ErrorScope::push(&self.device);
+        let target = Target::new(
+            &self.device,
+            width,
+            height,
+            self.target.samples,
+            self.target.format,
+        );
+        scope.pop("resizing the render target")?;
+        self.target = target;
+        Ok(())
+    }
+
+    /// The colour format drawn in.
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.target.format
     }
 
     pub fn width(&self) -> u32 {
@@ -380,26 +431,94 @@ impl Renderer {
         self.render(skin.map(|s| (s, Pass::Translucent)), Some(anatomy))
     }
 
+    /// As [`Renderer::render_skin_with`] (`attached` may be empty), drawn into `dest` and
+    /// submitted; nothing is read back.
+    pub fn draw_skin_into(
+        &mut self,
+        dest: Destination,
+        skin: &SkinMesh,
+        attached: &AnatomyMeshes,
+    ) -> Result<()> {
+        self.draw(Dest::Caller(dest), Some((skin, Pass::Opaque)), Some(attached))
+    }
+
+    /// As [`Renderer::render_anatomy`], drawn into `dest` and submitted; nothing is read back.
+    pub fn draw_anatomy_into(
+        &mut self,
+        dest: Destination,
+        skin: Option<&SkinMesh>,
+        anatomy: &AnatomyMeshes,
+    ) -> Result<()> {
+        self.draw(
+            Dest::Caller(dest),
+            skin.map(|s| (s, Pass::Translucent)),
+            Some(anatomy),
+        )
+    }
+
     fn render(
         &mut self,
         skin: Option<(&SkinMesh, Pass)>,
         anatomy: Option<&AnatomyMeshes>,
     ) -> Result<RgbaImage> {
-        let scope = ErrorScope::push(&self.device);
-        let drawn = self.upload_and_draw(skin, anatomy);
-        // Pop the scope whether or not recording failed, so that scopes stay balanced.
-        let popped = scope.pop("drawing a picture");
-        drawn?;
-        popped?;
+        self.draw(Dest::Own, skin, anatomy)?;
         self.target.read(&self.device)
     }
 
-    /// Uploads the geometry and uniforms, records the pass and the copy out, and submits.
-    fn upload_and_draw(
+    fn draw(
         &mut self,
+        dest: Dest,
         skin: Option<(&SkinMesh, Pass)>,
         anatomy: Option<&AnatomyMeshes>,
     ) -> Result<()> {
+        let scope = ErrorScope::push(&self.device);
+        let drawn = self.upload_and_draw(dest, skin, anatomy);
+        // Pop the scope whether or not recording failed, so that scopes stay balanced.
+        let popped = scope.pop("drawing a picture");
+        drawn?;
+        popped
+    }
+
+    /// Uploads the geometry and uniforms, records the pass (and, into the own target, the copy
+    /// out), and submits.
+    fn upload_and_draw(
+        &mut self,
+        dest: Dest,
+        skin: Option<(&SkinMesh, Pass)>,
+        anatomy: Option<&AnatomyMeshes>,
+    ) -> Result<()> {
+        let (width, height) = (self.target.width, self.target.height);
+        let caller_view = match &dest {
+            Dest::Own => None,
+            Dest::Caller(d) => {
+                let size = d.texture.size();
+                if (size.width, size.height) != (width, height) {
+                    return Err(Error::input(
+                        "render: destination",
+                        format!(
+                            "{} x {} texture for a {width} x {height} renderer; resize it first",
+                            size.width, size.height
+                        ),
+                    ));
+                }
+                if let Some([x, y, w, h]) = d.viewport {
+                    if w == 0 || h == 0 || x + w > width || y + h > height {
+                        return Err(Error::input(
+                            "render: viewport",
+                            format!("{w} x {h} at ({x}, {y}) is not inside {width} x {height}"),
+                        ));
+                    }
+                }
+                Some(d.texture.create_view(&wgpu::TextureViewDescriptor {
+                    format: Some(self.target.format),
+                    ..Default::default()
+                }))
+            }
+        };
+        let (viewport, clear) = match &dest {
+            Dest::Own => (None, true),
+            Dest::Caller(d) => (d.viewport, d.clear),
+        };
         let mut list = DrawList {
             opaque: Vec::new(),
             translucent: None,
@@ -448,7 +567,11 @@ impl Renderer {
         if let Some(anatomy) = anatomy {
             self.upload_anatomy(anatomy, &mut list)?;
         }
-        self.write_uniforms();
+        let aspect = match viewport {
+            Some([_, _, w, h]) => w as f32 / h as f32,
+            None => self.aspect(),
+        };
+        self.write_uniforms(aspect);
 
         let mut encoder = self
             .device
@@ -457,11 +580,26 @@ impl Renderer {
             });
         {
             let bg = self.palette.background.map(|c| srgb_to_linear(c) as f64);
-            let (color_view, resolve_target) = self.target.attachment();
-            // Multisampled, only the resolved picture is kept.
-            let store = match resolve_target {
-                Some(_) => wgpu::StoreOp::Discard,
-                None => wgpu::StoreOp::Store,
+            let (color_view, resolve_target) = match (&caller_view, &self.target.msaa_view) {
+                (None, _) => self.target.attachment(),
+                (Some(view), Some(msaa)) => (msaa, Some(view)),
+                (Some(view), None) => (view, None),
+            };
+            // Multisampled, only the resolved picture is kept, unless a later panel loads it
+            // again (the resolve writes the whole texture from it).
+            let store = match (resolve_target, &caller_view) {
+                (Some(_), None) => wgpu::StoreOp::Discard,
+                _ => wgpu::StoreOp::Store,
+            };
+            let load = if clear {
+                wgpu::LoadOp::Clear(wgpu::Color {
+                    r: bg[0],
+                    g: bg[1],
+                    b: bg[2],
+                    a: 1.0,
+                })
+            } else {
+                wgpu::LoadOp::Load
             };
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("render"),
@@ -469,15 +607,7 @@ impl Renderer {
                     view: color_view,
                     depth_slice: None,
                     resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: bg[0],
-                            g: bg[1],
-                            b: bg[2],
-                            a: 1.0,
-                        }),
-                        store,
-                    },
+                    ops: wgpu::Operations { load, store },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &self.target.depth_view,
@@ -491,6 +621,9 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
+            if let Some([x, y, w, h]) = viewport {
+                pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+            }
             let skin_buffers = match skin_source {
                 Some(SkinVertices::Gpu { positions, normals }) => Some((positions, normals)),
                 Some(SkinVertices::Cpu { .. }) => {
@@ -534,7 +667,9 @@ impl Renderer {
                 pass.draw_indexed(range.clone(), 0, 0..1);
             }
         }
-        self.target.copy_out(&mut encoder);
+        if caller_view.is_none() {
+            self.target.copy_out(&mut encoder);
+        }
         self.queue.submit([encoder.finish()]);
         Ok(())
     }
@@ -598,11 +733,8 @@ impl Renderer {
     }
 
     /// The camera, light and colour of every slot.
-    fn write_uniforms(&self) {
-        let view_proj = self
-            .camera
-            .view_projection(self.aspect())
-            .to_cols_array_2d();
+    fn write_uniforms(&self, aspect: f32) {
+        let view_proj = self.camera.view_projection(aspect).to_cols_array_2d();
         let light = self.shading.light_world(&self.camera);
         let linear = |c: [u8; 3], a: f32| {
             [
@@ -641,4 +773,30 @@ impl Renderer {
             );
         }
     }
+}
+
+/// A picture size the device can hold: at least 1 pixel, at most `max_texture_dimension_2d`.
+fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<()> {
+    check_size_limit(ctx.device.limits().max_texture_dimension_2d, width, height)
+}
+
+fn check_size_limit(max: u32, width: u32, height: u32) -> Result<()> {
+    for (name, v) in [("width", width), ("height", height)] {
+        if v == 0 {
+            return Err(Error::input(
+                format!("render: {name}"),
+                "must be at least 1 pixel",
+            ));
+        }
+        if v > max {
+            return Err(Error::Limit {
+                what: format!("render target {name}"),
+                needed: v as u64,
+                limit: "max_texture_dimension_2d",
+                available: max as u64,
+                advice: "render a smaller picture".into(),
+            });
+        }
+    }
+    Ok(())
 }

@@ -12,6 +12,16 @@ pub const SHADED_WGSL: &str = include_str!("../../shaders/render/shaded.wgsl");
 /// The colour target: 8-bit sRGB, so shading and blending happen in linear colour and the
 /// bytes read back are ready for a PNG.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// The colour formats a renderer draws into and reads back: 8 bits per channel, RGBA or BGRA
+/// order (a window surface is often BGRA), sRGB-encoded or not. The shader writes linear
+/// colour; only the sRGB formats encode it as the pictures expect.
+pub const READABLE_FORMATS: [wgpu::TextureFormat; 4] = [
+    wgpu::TextureFormat::Rgba8UnormSrgb,
+    wgpu::TextureFormat::Rgba8Unorm,
+    wgpu::TextureFormat::Bgra8UnormSrgb,
+    wgpu::TextureFormat::Bgra8Unorm,
+];
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// One draw's uniforms. WGSL twin: `struct Draw` in `shaders/render/shaded.wgsl`.
@@ -65,7 +75,8 @@ pub struct Pipelines {
 }
 
 impl Pipelines {
-    pub fn new(device: &wgpu::Device, samples: u32) -> Pipelines {
+    /// Pipelines drawing `samples` per pixel into a `format` colour target.
+    pub fn new(device: &wgpu::Device, samples: u32, format: wgpu::TextureFormat) -> Pipelines {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("render shaded"),
             source: wgpu::ShaderSource::Wgsl(SHADED_WGSL.into()),
@@ -162,7 +173,7 @@ impl Pipelines {
                     entry_point: Some("fs_main"),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOR_FORMAT,
+                        format,
                         blend: Some(blend),
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
@@ -187,18 +198,24 @@ pub struct Target {
     pub width: u32,
     pub height: u32,
     pub samples: u32,
+    pub format: wgpu::TextureFormat,
     pub color: wgpu::Texture,
     pub color_view: wgpu::TextureView,
     /// The multisampled colour attachment (`None` with one sample: draw into `color`).
     pub msaa_view: Option<wgpu::TextureView>,
     pub depth_view: wgpu::TextureView,
-    pub readback: wgpu::Buffer,
-    /// Bytes per row in `readback`: `4 * width` rounded up to 256, as copies require.
-    pub padded_row: u32,
+    pub readback: Readback,
 }
 
 impl Target {
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Target {
+    /// `format` is one of [`READABLE_FORMATS`] (the caller checks).
+    pub fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        samples: u32,
+        format: wgpu::TextureFormat,
+    ) -> Target {
         let size = wgpu::Extent3d {
             width,
             height,
@@ -219,36 +236,29 @@ impl Target {
         let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
         let color = texture(
             "render color",
-            COLOR_FORMAT,
+            format,
             attachment | wgpu::TextureUsages::COPY_SRC,
             1,
         );
         let msaa = (samples > 1).then(|| {
             texture(
                 "render color (multisampled)",
-                COLOR_FORMAT,
+                format,
                 attachment,
                 samples,
             )
         });
         let depth = texture("render depth", DEPTH_FORMAT, attachment, samples);
-        let padded_row = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("render read-back"),
-            size: padded_row as u64 * height as u64,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         Target {
             width,
             height,
             samples,
+            format,
+            readback: Readback::new(device, width, height, format),
             color_view: color.create_view(&Default::default()),
             msaa_view: msaa.map(|t| t.create_view(&Default::default())),
             depth_view: depth.create_view(&Default::default()),
             color,
-            readback,
-            padded_row,
         }
     }
 
@@ -262,15 +272,60 @@ impl Target {
 
     /// Records the copy of the colour attachment into `readback`.
     pub fn copy_out(&self, encoder: &mut wgpu::CommandEncoder) {
+        self.readback.copy_from(encoder, &self.color);
+    }
+
+    /// Maps `readback` (after the submit that filled it) as a picture.
+    pub fn read(&self, device: &wgpu::Device) -> Result<image::RgbaImage> {
+        self.readback.read(device)
+    }
+}
+
+/// A mappable buffer that a `width` x `height` texture of one of [`READABLE_FORMATS`] is
+/// copied into and read back from as an RGBA picture (BGRA swizzled).
+pub struct Readback {
+    pub buffer: wgpu::Buffer,
+    pub width: u32,
+    pub height: u32,
+    pub format: wgpu::TextureFormat,
+    /// Bytes per row in `buffer`: `4 * width` rounded up to 256, as copies require.
+    pub padded_row: u32,
+}
+
+impl Readback {
+    pub fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+    ) -> Readback {
+        let padded_row = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("render read-back"),
+            size: padded_row as u64 * height as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Readback {
+            buffer,
+            width,
+            height,
+            format,
+            padded_row,
+        }
+    }
+
+    /// Records the copy of `texture` (this size and format, `COPY_SRC` usage) into the buffer.
+    pub fn copy_from(&self, encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture) {
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &self.color,
+                texture,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
+                buffer: &self.buffer,
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(self.padded_row),
@@ -285,9 +340,10 @@ impl Target {
         );
     }
 
-    /// Maps `readback` (after the submit that filled it) and strips the row padding.
+    /// Maps the buffer (after the submit that filled it), strips the row padding and puts the
+    /// channels in RGBA order.
     pub fn read(&self, device: &wgpu::Device) -> Result<image::RgbaImage> {
-        let slice = self.readback.slice(..);
+        let slice = self.buffer.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
@@ -311,7 +367,15 @@ impl Target {
                 pixels.extend_from_slice(&r[..row]);
             }
         }
-        self.readback.unmap();
+        self.buffer.unmap();
+        if matches!(
+            self.format,
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+        ) {
+            for p in pixels.chunks_exact_mut(4) {
+                p.swap(0, 2);
+            }
+        }
         image::RgbaImage::from_raw(self.width, self.height, pixels)
             .ok_or_else(|| Error::Runtime("render: read-back size mismatch".into()))
     }
