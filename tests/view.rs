@@ -72,6 +72,8 @@ fn screenshot(model: &Path, dir: &Path, frames: usize, keys: &str) -> RgbaImage 
     let out = view(
         model,
         &[
+            "--clip",
+            "Gallop",
             "--frames",
             &frames,
             "--keys",
@@ -81,11 +83,16 @@ fn screenshot(model: &Path, dir: &Path, frames: usize, keys: &str) -> RgbaImage 
             "--force",
         ],
     );
+    let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         out.status.success(),
-        "sinew view failed ({:?}): {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
+        "sinew view failed ({:?}): {stderr}",
+        out.status
+    );
+    // lavapipe's X11 surfaces can be copied from: the picture is the surface texture itself.
+    assert!(
+        stderr.contains("read from the window's surface texture"),
+        "{stderr}"
     );
     let img = image::open(&file)
         .unwrap_or_else(|e| panic!("{}: {e}", file.display()))
@@ -150,7 +157,7 @@ fn the_window_shows_the_skin_playing_and_the_anatomy_key_shows_bone_and_muscle()
     let skin = count(&first, is_skin);
     eprintln!("skin pixels: {skin} ({:.3} of the window)", skin as f64 / PIXELS);
     assert!(
-        skin as f64 > 0.04 * PIXELS,
+        skin as f64 > 0.1 * PIXELS,
         "the horse's skin should cover the window, {skin} skin pixels"
     );
     // The gallop moves the legs, head and tail: pixels that are skin in one frame only.
@@ -161,7 +168,7 @@ fn the_window_shows_the_skin_playing_and_the_anatomy_key_shows_bone_and_muscle()
         .count();
     eprintln!("pixels that changed between frame 1 and frame 8: {changed}");
     assert!(
-        changed as f64 > 0.004 * PIXELS,
+        changed as f64 > 0.05 * PIXELS,
         "the picture should change as the clip plays, {changed} pixels did"
     );
     let tissue = |img: &RgbaImage| (count(img, is_bone), count(img, is_muscle));
@@ -171,11 +178,11 @@ fn the_window_shows_the_skin_playing_and_the_anatomy_key_shows_bone_and_muscle()
         "bone, muscle pixels: anatomy view {bone}, {muscle}; skin view {skin_bone}, {skin_muscle}"
     );
     assert!(
-        muscle > 1000 && muscle > 20 * skin_muscle.max(1),
+        muscle > 2000 && muscle > 20 * skin_muscle.max(1),
         "the anatomy view should show muscle red the skin view lacks: {muscle} against {skin_muscle}"
     );
     assert!(
-        bone > 300 && bone > 5 * skin_bone.max(1),
+        bone > 400 && bone > 20 * skin_bone.max(1),
         "the anatomy view should show bone ivory the skin view lacks: {bone} against {skin_bone}"
     );
 }
@@ -189,7 +196,7 @@ fn the_baselines_key_puts_lbs_and_dqs_beside_sinew_and_says_when_there_are_none(
     eprintln!("skin pixels in the sinew | LBS | DQS panels: {panels:?}");
     for (k, n) in panels.iter().enumerate() {
         assert!(
-            *n as f64 > 0.01 * PIXELS,
+            *n as f64 > 0.012 * PIXELS,
             "panel {k} (sinew | LBS | DQS) should hold a horse, {n} skin pixels"
         );
     }

@@ -142,6 +142,15 @@ impl Gfx {
         })
     }
 
+    /// Where [`Gfx::frame`]'s pictures come from (see the module docs).
+    pub fn capture_source(&self) -> &'static str {
+        if self.copy_src {
+            "read from the window's surface texture"
+        } else {
+            "drawn again offscreen: this surface cannot be copied from"
+        }
+    }
+
     pub fn size(&self) -> [u32; 2] {
         [self.config.width, self.config.height]
     }

@@ -433,12 +433,13 @@ impl<'a> App<'a> {
             gfx::save(path, &image, self.args.force)?;
             self.saved = true;
             eprintln!(
-                "sinew: view: {} ({} x {}, frame {} of {})",
+                "sinew: view: {} ({} x {}, frame {} of {}, {})",
                 path.display(),
                 image.width(),
                 image.height(),
                 self.frame + 1,
-                self.scene.frames
+                self.scene.frames,
+                gfx.capture_source()
             );
         }
         if due {
