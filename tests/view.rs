@@ -10,7 +10,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use image::{Rgba, RgbaImage};
+use image::RgbaImage;
+
+mod common;
+
+use common::pixels::{count, is_bone, is_muscle, is_skin};
 
 const SIZE: &str = "480x360";
 const PIXELS: f64 = 480.0 * 360.0;
@@ -39,7 +43,10 @@ fn xvfb_run() -> PathBuf {
 
 /// The sinew binary with lavapipe pinned (unless the caller's environment pins an adapter).
 fn sinew_env(cmd: &mut Command) {
-    for (k, v) in [("WGPU_BACKEND", "vulkan"), ("WGPU_ADAPTER_NAME", "llvmpipe")] {
+    for (k, v) in [
+        ("WGPU_BACKEND", "vulkan"),
+        ("WGPU_ADAPTER_NAME", "llvmpipe"),
+    ] {
         if std::env::var_os(k).is_none() {
             cmd.env(k, v);
         }
@@ -49,10 +56,16 @@ fn sinew_env(cmd: &mut Command) {
 /// `sinew view MODEL --size 480x360 ARGS` under xvfb-run.
 fn view(model: &Path, args: &[&str]) -> Output {
     let mut cmd = Command::new(xvfb_run());
-    cmd.args(["-a", "-s", "-screen 0 1280x800x24", env!("CARGO_BIN_EXE_sinew"), "view"])
-        .arg(model)
-        .args(["--size", SIZE])
-        .args(args);
+    cmd.args([
+        "-a",
+        "-s",
+        "-screen 0 1280x800x24",
+        env!("CARGO_BIN_EXE_sinew"),
+        "view",
+    ])
+    .arg(model)
+    .args(["--size", SIZE])
+    .args(args);
     sinew_env(&mut cmd);
     let started = std::time::Instant::now();
     let out = cmd.output().expect("running xvfb-run");
@@ -101,45 +114,6 @@ fn screenshot(model: &Path, dir: &Path, frames: usize, keys: &str) -> RgbaImage 
     img
 }
 
-fn hsv(p: &Rgba<u8>) -> (f32, f32, f32) {
-    let [r, g, b] = [p[0], p[1], p[2]].map(|c| c as f32 / 255.0);
-    let (max, min) = (r.max(g).max(b), r.min(g).min(b));
-    let d = max - min;
-    let h = if d == 0.0 {
-        0.0
-    } else if max == r {
-        60.0 * ((g - b) / d).rem_euclid(6.0)
-    } else if max == g {
-        60.0 * ((b - r) / d + 2.0)
-    } else {
-        60.0 * ((r - g) / d + 4.0)
-    };
-    let s = if max == 0.0 { 0.0 } else { d / max };
-    (h, s, max)
-}
-
-/// The skin, lit or in shade: the palette's warm, weakly saturated hue (~25°).
-fn is_skin(p: &Rgba<u8>) -> bool {
-    let (h, s, v) = hsv(p);
-    (12.0..=40.0).contains(&h) && (0.08..=0.45).contains(&s) && v > 0.08
-}
-
-/// Muscle red, saturated (also under the translucent skin).
-fn is_muscle(p: &Rgba<u8>) -> bool {
-    let (h, s, _) = hsv(p);
-    (h <= 18.0 || h >= 345.0) && s > 0.25
-}
-
-/// Bone ivory: a yellowish hue, pale, bright (also under the skin).
-fn is_bone(p: &Rgba<u8>) -> bool {
-    let (h, s, v) = hsv(p);
-    (34.0..=62.0).contains(&h) && (0.06..=0.3).contains(&s) && v > 0.35
-}
-
-fn count(img: &RgbaImage, class: fn(&Rgba<u8>) -> bool) -> usize {
-    img.pixels().filter(|p| class(p)).count()
-}
-
 /// Skin pixels in the columns `[x0, x1)`.
 fn skin_in(img: &RgbaImage, x0: u32, x1: u32) -> usize {
     img.enumerate_pixels()
@@ -155,7 +129,10 @@ fn the_window_shows_the_skin_playing_and_the_anatomy_key_shows_bone_and_muscle()
     let anatomy = screenshot(&horse(), &dir, 1, "a");
 
     let skin = count(&first, is_skin);
-    eprintln!("skin pixels: {skin} ({:.3} of the window)", skin as f64 / PIXELS);
+    eprintln!(
+        "skin pixels: {skin} ({:.3} of the window)",
+        skin as f64 / PIXELS
+    );
     assert!(
         skin as f64 > 0.1 * PIXELS,
         "the horse's skin should cover the window, {skin} skin pixels"

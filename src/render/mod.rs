@@ -38,8 +38,8 @@ pub use anatomy::{uv_sphere, vertex_normals, AnatomyMeshes, Part, PartKind};
 pub use camera::{Camera, Shading};
 pub use pictures::{contact_sheet, encode_gif, encode_png, write_gif, write_png};
 
-pub use pipeline::{Readback, COLOR_FORMAT, READABLE_FORMATS};
 use pipeline::{DrawUniform, ErrorScope, Pass, Pipelines, Reusable, Target, SLOT_STRIDE};
+pub use pipeline::{Readback, COLOR_FORMAT, READABLE_FORMATS};
 
 pub const DEFAULT_WIDTH: u32 = 640;
 pub const DEFAULT_HEIGHT: u32 = 480;
@@ -439,7 +439,11 @@ impl Renderer {
         skin: &SkinMesh,
         attached: &AnatomyMeshes,
     ) -> Result<()> {
-        self.draw(Dest::Caller(dest), Some((skin, Pass::Opaque)), Some(attached))
+        self.draw(
+            Dest::Caller(dest),
+            Some((skin, Pass::Opaque)),
+            Some(attached),
+        )
     }
 
     /// As [`Renderer::render_anatomy`], drawn into `dest` and submitted; nothing is read back.

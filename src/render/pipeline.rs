@@ -240,14 +240,8 @@ impl Target {
             attachment | wgpu::TextureUsages::COPY_SRC,
             1,
         );
-        let msaa = (samples > 1).then(|| {
-            texture(
-                "render color (multisampled)",
-                format,
-                attachment,
-                samples,
-            )
-        });
+        let msaa = (samples > 1)
+            .then(|| texture("render color (multisampled)", format, attachment, samples));
         let depth = texture("render depth", DEPTH_FORMAT, attachment, samples);
         Target {
             width,

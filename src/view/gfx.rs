@@ -175,22 +175,22 @@ impl Gfx {
         overlay: &Prepared,
         capture: bool,
     ) -> Result<(Outcome, Option<image::RgbaImage>)> {
-        let texture = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
-                return Ok((Outcome::NotNow, None))
-            }
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                configure(&self.ctx.device, &self.surface, &self.config)?;
-                return Ok((Outcome::NotNow, None));
-            }
-            wgpu::CurrentSurfaceTexture::Validation => {
-                return Err(Error::Gpu(
+        let texture =
+            match self.surface.get_current_texture() {
+                wgpu::CurrentSurfaceTexture::Success(t)
+                | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+                wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+                    return Ok((Outcome::NotNow, None))
+                }
+                wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                    configure(&self.ctx.device, &self.surface, &self.config)?;
+                    return Ok((Outcome::NotNow, None));
+                }
+                wgpu::CurrentSurfaceTexture::Validation => return Err(Error::Gpu(
                     "view: the window's surface texture could not be acquired (validation error)"
                         .into(),
-                ))
-            }
-        };
+                )),
+            };
         self.draw(scene, panels, &texture.texture)?;
         self.overlay
             .paint(&self.ctx.device, &self.ctx.queue, &texture.texture, overlay)?;
@@ -239,8 +239,11 @@ impl Gfx {
         if let Some(baselines) = panels.baselines {
             for (k, b) in baselines.iter().enumerate() {
                 let mesh = SkinMesh::cpu(&b.positions, &b.normals, triangles);
-                self.renderer
-                    .draw_skin_into(dest(k as u32 + 1), &mesh, &AnatomyMeshes::default())?;
+                self.renderer.draw_skin_into(
+                    dest(k as u32 + 1),
+                    &mesh,
+                    &AnatomyMeshes::default(),
+                )?;
             }
         }
         Ok(())

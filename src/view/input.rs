@@ -61,7 +61,11 @@ impl Action {
             Key::Named(NamedKey::ArrowRight) => Some(Action::StepForward),
             Key::Named(NamedKey::ArrowLeft) => Some(Action::StepBack),
             Key::Named(NamedKey::Escape) => Some(Action::Quit),
-            Key::Character(s) => s.chars().next().filter(|c| *c != ' ').and_then(Action::from_char),
+            Key::Character(s) => s
+                .chars()
+                .next()
+                .filter(|c| *c != ' ')
+                .and_then(Action::from_char),
             _ => None,
         }
     }
@@ -151,8 +155,8 @@ impl Orbit {
     /// Dragging by `(dx, dy)` pixels turns the camera around the target.
     pub fn rotate(&mut self, dx: f32, dy: f32) {
         self.yaw -= dx * Orbit::TURN_PER_PIXEL;
-        self.pitch = (self.pitch + dy * Orbit::TURN_PER_PIXEL)
-            .clamp(-Orbit::MAX_PITCH, Orbit::MAX_PITCH);
+        self.pitch =
+            (self.pitch + dy * Orbit::TURN_PER_PIXEL).clamp(-Orbit::MAX_PITCH, Orbit::MAX_PITCH);
     }
 
     /// `notches` of the wheel (positive: closer).

@@ -63,7 +63,11 @@ pub struct Prepared {
 
 impl Overlay {
     /// An overlay for `window`, drawing into textures of `format` on `device`.
-    pub fn new(window: &Arc<Window>, device: &wgpu::Device, format: wgpu::TextureFormat) -> Overlay {
+    pub fn new(
+        window: &Arc<Window>,
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+    ) -> Overlay {
         let ctx = egui::Context::default();
         ctx.set_visuals(egui::Visuals::dark());
         // No fading in: a screenshot shows the text as it is, not half-way through appearing.

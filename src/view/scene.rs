@@ -184,9 +184,9 @@ impl Scene {
     /// Why this input has no LBS and DQS to show beside sinew; `None` when it has them.
     pub fn baselines_unavailable(&self) -> Option<&'static str> {
         match &self.source {
-            Source::Rig { .. } => Some(
-                "LBS | DQS: only for a glTF input (a rig file has no skin weights to blend)",
-            ),
+            Source::Rig { .. } => {
+                Some("LBS | DQS: only for a glTF input (a rig file has no skin weights to blend)")
+            }
             Source::Gltf { asset, .. } if asset.positions.len() != self.model.vertex_count() => {
                 Some("LBS | DQS: unavailable (the fitted skin is not the glTF's welded skin)")
             }

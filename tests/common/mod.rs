@@ -1,6 +1,8 @@
 //! Helpers shared by several test files (each test file is its own crate; include with
 //! `mod common;`).
 
+pub mod pixels;
+
 /// The horse's glTF JSON with a `TEXCOORD_0` on every primitive that reads the (x, y) of its
 /// normals through a strided view over the normal data, so that the expected coordinates are
 /// known and welded vertices on hard edges carry several of them.
