@@ -211,6 +211,19 @@ fn bad_input_and_no_display_are_clear_errors() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("no/such/horse.gltf"), "{stderr}");
 
+    // --clip is a glTF's: a rig plays its own animation (bad input, before any window).
+    let rig = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/rig/example.json");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sinew"));
+    cmd.arg("view").arg(&rig).args(["--clip", "Walk"]);
+    sinew_env(&mut cmd);
+    let out = cmd.output().expect("running sinew");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--clip") && stderr.contains("rig file"),
+        "{stderr}"
+    );
+
     // No display: say how to get one, no panic.
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_sinew"));
     cmd.arg("view")

@@ -80,7 +80,7 @@ pub fn parse_keys(keys: &str) -> crate::Result<Vec<Action>> {
                     "--keys",
                     format!(
                         "{c:?} is not a key of the view; use a (anatomy), b (sinew | LBS | DQS side by side), \
-                         space (play/pause), > and < (step), r (reset camera), h (overlay), q (quit)"
+                         space (play/pause), > and < (step), r (reset camera), h (key help), q (quit)"
                     ),
                 )
             })

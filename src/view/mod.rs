@@ -83,6 +83,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
     }
     // Bad input first (cheap), then the display (before the seconds a fit takes).
     scene::check_readable(&args.model)?;
+    scene::check_clip(&args.model, args.clip.as_deref())?;
     let event_loop = open_event_loop()?;
     let scene = Scene::load(&args.model, args.clip.as_deref())?;
     let scripted = args.frames.or(args.screenshot.as_ref().map(|_| 1));
@@ -293,7 +294,8 @@ impl<'a> App<'a> {
     fn advance(&mut self, now: Instant) {
         let frames = self.scene.frames.max(1);
         let dt = self.last.map_or(0.0, |l| (now - l).as_secs_f64());
-        if dt > 0.0 {
+        // Paused, frames come only with events: the gaps between them are no frame time.
+        if dt > 0.0 && (self.playing || self.scripted.is_some()) {
             // Smoothed over about ten frames, so the number can be read.
             let ms = 1e3 * dt;
             self.frame_ms = if self.frame_ms == 0.0 {

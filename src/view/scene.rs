@@ -64,18 +64,10 @@ impl Scene {
     /// unreadable file is `Error::Read`, naming it.
     pub fn load(path: &Path, clip: Option<&str>) -> Result<Scene> {
         check_readable(path)?;
+        check_clip(path, clip)?;
         if is_gltf(path) {
             Scene::load_gltf(path, clip)
         } else {
-            if clip.is_some() {
-                return Err(Error::input(
-                    "--clip",
-                    format!(
-                        "{} is a rig file, which plays its own animation; --clip picks a glTF's clip",
-                        path.display()
-                    ),
-                ));
-            }
             Scene::load_rig(path)
         }
     }
@@ -249,6 +241,20 @@ impl Scene {
     pub fn home_camera(points: &[Vec3], aspect: f32) -> Camera {
         Camera::framing_points(points, Camera::THREE_QUARTER, aspect)
     }
+}
+
+/// `--clip` picks a glTF's clip; a rig file plays its own animation.
+pub fn check_clip(path: &Path, clip: Option<&str>) -> Result<()> {
+    if clip.is_some() && !is_gltf(path) {
+        return Err(Error::input(
+            "--clip",
+            format!(
+                "{} is a rig file, which plays its own animation; --clip picks a glTF's clip",
+                path.display()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A missing or unreadable input is bad input naming the path (exit 2), before any work.
