@@ -360,7 +360,7 @@ impl Renderer {
         if (width, height) == (self.target.width, self.target.height) {
             return Ok(());
         }
-        check_size_limit(self.device.limits().max_texture_dimension_2d, width, height)?;
+        pipeline::check_size_limit(self.device.limits().max_texture_dimension_2d, width, height)?;
         let scope = ErrorScope::push(&self.device);
         let target = Target::new(
             &self.device,
@@ -781,26 +781,5 @@ impl Renderer {
 
 /// A picture size the device can hold: at least 1 pixel, at most `max_texture_dimension_2d`.
 fn check_size(ctx: &GpuContext, width: u32, height: u32) -> Result<()> {
-    check_size_limit(ctx.device.limits().max_texture_dimension_2d, width, height)
-}
-
-fn check_size_limit(max: u32, width: u32, height: u32) -> Result<()> {
-    for (name, v) in [("width", width), ("height", height)] {
-        if v == 0 {
-            return Err(Error::input(
-                format!("render: {name}"),
-                "must be at least 1 pixel",
-            ));
-        }
-        if v > max {
-            return Err(Error::Limit {
-                what: format!("render target {name}"),
-                needed: v as u64,
-                limit: "max_texture_dimension_2d",
-                available: max as u64,
-                advice: "render a smaller picture".into(),
-            });
-        }
-    }
-    Ok(())
+    pipeline::check_size_limit(ctx.device.limits().max_texture_dimension_2d, width, height)
 }

@@ -454,3 +454,25 @@ impl ErrorScope {
         }
     }
 }
+
+/// A picture size up to `max` (`max_texture_dimension_2d`): at least 1 pixel each way.
+pub fn check_size_limit(max: u32, width: u32, height: u32) -> Result<()> {
+    for (name, v) in [("width", width), ("height", height)] {
+        if v == 0 {
+            return Err(Error::input(
+                format!("render: {name}"),
+                "must be at least 1 pixel",
+            ));
+        }
+        if v > max {
+            return Err(Error::Limit {
+                what: format!("render target {name}"),
+                needed: v as u64,
+                limit: "max_texture_dimension_2d",
+                available: max as u64,
+                advice: "render a smaller picture".into(),
+            });
+        }
+    }
+    Ok(())
+}
