@@ -123,6 +123,7 @@ fn skin_in(img: &RgbaImage, x0: u32, x1: u32) -> usize {
 
 #[test]
 fn the_window_shows_the_skin_playing_and_the_anatomy_key_shows_bone_and_muscle() {
+    sinew::require_assets!();
     let dir = out_dir("horse");
     let first = screenshot(&horse(), &dir, 1, "");
     let later = screenshot(&horse(), &dir, 8, "");
@@ -166,6 +167,7 @@ fn the_window_shows_the_skin_playing_and_the_anatomy_key_shows_bone_and_muscle()
 
 #[test]
 fn the_baselines_key_puts_lbs_and_dqs_beside_sinew_and_says_when_there_are_none() {
+    sinew::require_assets!();
     let dir = out_dir("baselines");
     let img = screenshot(&horse(), &dir, 1, "b");
     let third = img.width() / 3;
@@ -201,6 +203,7 @@ fn the_baselines_key_puts_lbs_and_dqs_beside_sinew_and_says_when_there_are_none(
 
 #[test]
 fn bad_input_and_no_display_are_clear_errors() {
+    sinew::require_assets!();
     // A missing file: exit 2, naming it (no window needed to say so).
     let missing = Path::new("no/such/horse.gltf");
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_sinew"));
