@@ -108,7 +108,10 @@ macro_rules! require_assets {
         match $crate::assets::availability() {
             $crate::assets::Availability::Present => {}
             $crate::assets::Availability::Absent(why) => {
-                eprintln!("{}: {why}", module_path!());
+                // Straight to the process's stderr: the test harness captures `eprintln!`
+                // of passing tests, and this line is meant to be seen.
+                use ::std::io::Write as _;
+                let _ = writeln!(::std::io::stderr(), "{}: {why}", module_path!());
                 return $skipped;
             }
             $crate::assets::Availability::Missing(why) => panic!("{why}"),
