@@ -7,6 +7,7 @@
 // Every invocation reads `x` and writes only `x_out[i]`, so the engine ping-pongs two buffers,
 // one dispatch per iteration.
 
+// cpu::relax::SWITCH_BAND (tests/gpu_layout.rs compares the two).
 const SWITCH_BAND: f32 = 1e-3;
 
 @group(0) @binding(0) var<uniform> params: RelaxParams;

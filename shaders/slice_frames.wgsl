@@ -16,15 +16,19 @@ fn project_off(v: vec3<f32>, z: vec3<f32>) -> vec3<f32> {
 
 // A unit direction across the axis: `v` projected off `z` or, when that is degenerate, the
 // fallback segment's X axis projected off `z`, or its Y axis when X lies along `z`.
+// (cpu::slice_frames::ACROSS_EPS, ACROSS_FALLBACK_EPS; tests/gpu_layout.rs compares them.)
+const ACROSS_EPS: f32 = 1e-6;
+const ACROSS_FALLBACK_EPS: f32 = 1e-3;
+
 fn across(v: vec3<f32>, z: vec3<f32>, axis_length: f32, fallback: Affine) -> vec3<f32> {
     var p = project_off(v, z);
     var l = sqrt(dot(p, p));
-    if l > 1e-6 * axis_length {
+    if l > ACROSS_EPS * axis_length {
         return p * (1.0 / l);
     }
     p = project_off(affine_axis(fallback, 0u), z);
     l = sqrt(dot(p, p));
-    if l > 1e-3 {
+    if l > ACROSS_FALLBACK_EPS {
         return p * (1.0 / l);
     }
     p = project_off(affine_axis(fallback, 1u), z);

@@ -320,3 +320,59 @@ fn workgroup_size_is_the_override() {
     }
     assert!(sinew::gpu::WORKGROUP_SIZE.is_power_of_two());
 }
+
+/// The constants both twins write out (WGSL cannot import Rust's) are the same values: each
+/// named constant of the assembled shader, read from naga's module, against the Rust one, bit
+/// for bit.
+#[test]
+fn constants_of_both_twins_agree() {
+    use naga::Literal;
+    let cases: [(&str, &str, Literal); 5] = [
+        (
+            "forward_map",
+            "ANCHOR_MUSCLE_BIT",
+            Literal::U32(sinew::layout::ANCHOR_MUSCLE_BIT),
+        ),
+        (
+            "relax",
+            "COINCIDENT_EPS2",
+            Literal::F32(sinew::cpu::relax::COINCIDENT_EPS2),
+        ),
+        (
+            "relax",
+            "SWITCH_BAND",
+            Literal::F32(sinew::cpu::relax::SWITCH_BAND),
+        ),
+        (
+            "slice_frames",
+            "ACROSS_EPS",
+            Literal::F32(sinew::cpu::slice_frames::ACROSS_EPS),
+        ),
+        (
+            "slice_frames",
+            "ACROSS_FALLBACK_EPS",
+            Literal::F32(sinew::cpu::slice_frames::ACROSS_FALLBACK_EPS),
+        ),
+    ];
+    for (shader, name, want) in cases {
+        let decl = PIPELINES
+            .iter()
+            .find(|d| d.name == shader)
+            .unwrap_or_else(|| panic!("no pipeline {shader}"));
+        let module = parse(decl.name, decl.source);
+        let (_, constant) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("{shader}.wgsl has no constant {name}"));
+        let got = match module.global_expressions[constant.init] {
+            naga::Expression::Literal(l) => l,
+            ref other => panic!("{shader}.wgsl: {name} is not a literal: {other:?}"),
+        };
+        let same = match (got, want) {
+            (Literal::F32(a), Literal::F32(b)) => a.to_bits() == b.to_bits(),
+            (a, b) => a == b,
+        };
+        assert!(same, "{shader}.wgsl: {name} = {got:?}, Rust has {want:?}");
+    }
+}

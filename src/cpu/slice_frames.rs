@@ -5,6 +5,14 @@
 
 use crate::layout::{Affine34, MuscleGpu, SliceFrame, SliceGpu};
 
+/// `across`: below this length, relative to the muscle's axis, the projected direction is
+/// degenerate and the fallback segment's axes are used (WGSL twin: the same name in
+/// slice_frames.wgsl; `tests/gpu_layout.rs` compares the two).
+pub const ACROSS_EPS: f32 = 1e-6;
+/// `across`: below this length the fallback's unit X axis lies along the muscle's axis and its
+/// Y axis is used instead.
+pub const ACROSS_FALLBACK_EPS: f32 = 1e-3;
+
 type V3 = [f32; 3];
 
 #[inline]
@@ -48,12 +56,12 @@ fn project_off(v: V3, z: V3) -> V3 {
 fn across(v: V3, z: V3, axis_length: f32, fallback: &Affine34) -> V3 {
     let p = project_off(v, z);
     let l = dot(p, p).sqrt();
-    if l > 1e-6 * axis_length {
+    if l > ACROSS_EPS * axis_length {
         return scale(p, 1.0 / l);
     }
     let p = project_off(fallback.axis(0), z);
     let l = dot(p, p).sqrt();
-    if l > 1e-3 {
+    if l > ACROSS_FALLBACK_EPS {
         return scale(p, 1.0 / l);
     }
     let p = project_off(fallback.axis(1), z);
