@@ -111,15 +111,8 @@ fn check_inputs(args: &CompareArgs, picture: Option<&Path>) -> Result<()> {
         };
         return Err(Error::input(args.model.display().to_string(), what));
     }
-    if !args.force {
-        for p in args.report.iter().map(PathBuf::as_path).chain(picture) {
-            if p.exists() {
-                return Err(Error::input(
-                    p.display().to_string(),
-                    "already exists; pass --force to replace it",
-                ));
-            }
-        }
+    for p in args.report.iter().map(PathBuf::as_path).chain(picture) {
+        crate::output::refuse_existing(p, args.force)?;
     }
     Ok(())
 }

@@ -142,16 +142,9 @@ pub fn run(job: &Job) -> Result<RunReport> {
         .unwrap_or_else(|| job.out.join("report.json"));
     let frames_dir = job.out.join("frames");
     // Refuse before doing any work rather than half-way through.
-    if !job.force {
-        let first = frames_dir.join(format!("{:04}.obj", job.frames.start));
-        for p in [&report_path, &first, &job.out.join("animation.glb")] {
-            if p.exists() {
-                return Err(Error::input(
-                    p.display().to_string(),
-                    "already exists; pass --force to replace the outputs",
-                ));
-            }
-        }
+    let first = frames_dir.join(format!("{:04}.obj", job.frames.start));
+    for p in [&report_path, &first, &job.out.join("animation.glb")] {
+        crate::output::refuse_existing(p, job.force)?;
     }
 
     let model = job.model;
@@ -237,12 +230,7 @@ pub fn run(job: &Job) -> Result<RunReport> {
         match job.format {
             _ if job.format == OutputFormat::Obj || job.also_obj => {
                 let path = frames_dir.join(format!("{k:04}.obj"));
-                if !job.force && path.exists() {
-                    return Err(Error::input(
-                        path.display().to_string(),
-                        "already exists; pass --force to replace the outputs",
-                    ));
-                }
+                crate::output::refuse_existing(&path, job.force)?;
                 std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
                 attached::write_obj_frame(
                     &path, &positions, &normals, job.mesh, &carried, &placed,

@@ -128,12 +128,7 @@ pub fn run(cli: Cli) -> Result<()> {
             out,
             force,
         } => {
-            if out.exists() && !force {
-                return Err(crate::Error::input(
-                    out.display().to_string(),
-                    "already exists; pass --force to replace it",
-                ));
-            }
+            crate::output::refuse_existing(&out, force)?;
             let r = crate::fit::fit_gltf(&gltf, clip.as_deref(), &out)?;
             eprint!("{}", r.summary());
             Ok(())

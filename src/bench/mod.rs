@@ -245,12 +245,7 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
         return Err(Error::input("--iterations", "must be at least 1"));
     }
     if let Some(path) = report {
-        if !force && path.exists() {
-            return Err(Error::input(
-                path.display().to_string(),
-                "already exists; pass --force to replace it",
-            ));
-        }
+        crate::output::refuse_existing(path, force)?;
     }
     let load_before = loadavg();
     let threads = rayon::current_num_threads();

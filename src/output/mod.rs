@@ -9,16 +9,23 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
-/// Writes `bytes` to `path` whole or not at all (`io::write_bytes_atomically`: a temporary
-/// file in the same directory, then a rename), creating the directory. With
-/// `overwrite == false` an existing `path` is an error that names it.
-pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<()> {
-    if !overwrite && path.exists() {
+/// The one check every command makes before writing an output: unless `force`, an existing
+/// `path` is bad input that names it and says how to replace it.
+pub fn refuse_existing(path: &Path, force: bool) -> Result<()> {
+    if !force && path.exists() {
         return Err(Error::input(
             path.display().to_string(),
             "already exists; pass --force to replace it",
         ));
     }
+    Ok(())
+}
+
+/// Writes `bytes` to `path` whole or not at all (`io::write_bytes_atomically`: a temporary
+/// file in the same directory, then a rename), creating the directory. With
+/// `overwrite == false` an existing `path` is an error that names it.
+pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<()> {
+    refuse_existing(path, overwrite)?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }

@@ -74,12 +74,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         return Err(Error::input("--frames", "must be at least 1"));
     }
     if let Some(path) = &args.screenshot {
-        if path.exists() && !args.force {
-            return Err(Error::input(
-                path.display().to_string(),
-                "already exists; pass --force to replace it",
-            ));
-        }
+        crate::output::refuse_existing(path, args.force)?;
     }
     // Bad input first (cheap), then the display (before the seconds a fit takes).
     scene::check_readable(&args.model)?;
