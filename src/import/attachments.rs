@@ -35,7 +35,7 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{Affine3A, DAffine3, DQuat, Quat, Vec3};
 
-use super::gltf::{check_accessor, read_positions, GltfAsset};
+use super::gltf::{check_accessor, read_indices, read_positions, GltfAsset};
 use crate::error::{Error, Result};
 
 /// An unskinned mesh that moves rigidly with a joint of the hierarchy.
@@ -267,36 +267,6 @@ fn read_mesh<'s>(
             .extend(triangulate(p.mode(), &idx, &loc, warnings).map(|t| t.map(|i| i + base)));
     }
     Ok(m)
-}
-
-/// The primitive's indices (`0..n` when it has none), each checked against its `n` vertices.
-fn read_indices<'a, 's, F>(
-    p: &::gltf::Primitive,
-    reader: &::gltf::mesh::Reader<'a, 's, F>,
-    n: usize,
-    loc: &str,
-) -> Result<Vec<u32>>
-where
-    F: Clone + Fn(::gltf::Buffer<'a>) -> Option<&'s [u8]>,
-{
-    let Some(acc) = p.indices() else {
-        return Ok((0..n as u32).collect());
-    };
-    let iloc = format!("{loc}.indices");
-    let types = [DataType::U8, DataType::U16, DataType::U32];
-    check_accessor(&acc, &[Dimensions::Scalar], &types, &iloc)?;
-    let v: Vec<u32> = reader
-        .read_indices()
-        .ok_or_else(|| unreadable(&iloc))?
-        .into_u32()
-        .collect();
-    if let Some((k, &i)) = v.iter().enumerate().find(|&(_, &i)| i as usize >= n) {
-        return Err(Error::input(
-            &iloc,
-            format!("index {k} is {i}, past the {n} vertices"),
-        ));
-    }
-    Ok(v)
 }
 
 /// Triangles of a triangle list, strip or fan, one winding throughout.

@@ -349,6 +349,36 @@ fn validation_error(file: &str, e: ::gltf::Error) -> Error {
     }
 }
 
+/// The primitive's indices (`0..n` when it has none), each checked against its `n` vertices.
+pub(super) fn read_indices<'a, 's, F>(
+    p: &::gltf::Primitive,
+    reader: &::gltf::mesh::Reader<'a, 's, F>,
+    n: usize,
+    loc: &str,
+) -> Result<Vec<u32>>
+where
+    F: Clone + Fn(::gltf::Buffer<'a>) -> Option<&'s [u8]>,
+{
+    let Some(acc) = p.indices() else {
+        return Ok((0..n as u32).collect());
+    };
+    let iloc = format!("{loc}.indices");
+    let types = [DataType::U8, DataType::U16, DataType::U32];
+    check_accessor(&acc, &[Dimensions::Scalar], &types, &iloc)?;
+    let v: Vec<u32> = reader
+        .read_indices()
+        .ok_or_else(|| unreadable(&iloc, &acc))?
+        .into_u32()
+        .collect();
+    if let Some((k, &i)) = v.iter().enumerate().find(|&(_, &i)| i as usize >= n) {
+        return Err(Error::input(
+            &iloc,
+            format!("index {k} is {i}, past the {n} vertices"),
+        ));
+    }
+    Ok(v)
+}
+
 fn unreadable(loc: &str, acc: &::gltf::Accessor) -> Error {
     Error::input(
         loc,
@@ -597,30 +627,7 @@ fn read_primitives<'s>(
         m.influences.weights.extend(weights);
 
         // Triangles, whatever the topology they are stored in.
-        let idx: Vec<u32> = match p.indices() {
-            None => (0..n as u32).collect(),
-            Some(acc) => {
-                let iloc = format!("{loc}.indices");
-                check_accessor(
-                    &acc,
-                    &[Dimensions::Scalar],
-                    &[DataType::U8, DataType::U16, DataType::U32],
-                    &iloc,
-                )?;
-                let v: Vec<u32> = reader
-                    .read_indices()
-                    .ok_or_else(|| unreadable(&iloc, &acc))?
-                    .into_u32()
-                    .collect();
-                if let Some((k, &i)) = v.iter().enumerate().find(|&(_, &i)| i as usize >= n) {
-                    return Err(Error::input(
-                        &iloc,
-                        format!("index {k} is {i}, past the {n} vertices"),
-                    ));
-                }
-                v
-            }
-        };
+        let idx = read_indices(p, &reader, n, &loc)?;
         let b = base as u32;
         match p.mode() {
             Mode::Triangles => {
