@@ -12,7 +12,6 @@
 mod common;
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use serde_json::json;
 
@@ -77,20 +76,12 @@ fn the_output_glb_carries_uvs_materials_textures_and_colours() {
     let gltf_path = dir.join("horse.gltf");
     std::fs::write(&gltf_path, serde_json::to_vec(&j).unwrap()).unwrap();
 
-    let rig = dir.join("rig.json");
-    sinew::fit::fit_gltf(&gltf_path, Some("Gallop"), &rig).expect("the horse fits");
-    let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args([
-            "deform",
-            rig.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .args(["--format", "gltf", "--frames", "0..4", "--backend", "cpu"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = common::fit_and_deform(
+        &gltf_path,
+        "Gallop",
+        &dir,
+        &["--format", "gltf", "--frames", "0..4", "--backend", "cpu"],
+    );
 
     let (in_doc, in_buffers, _) = gltf::import(&gltf_path).unwrap();
     let input = primitives(

@@ -8,8 +8,9 @@
 //! GPU test: it needs an adapter (`WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe`) and fails
 //! without one.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::Command;
 
 use image::RgbaImage;
 use sinew::render::Palette;
@@ -51,21 +52,12 @@ fn gallops_and_runs_stay_inside_every_picture() {
 
 fn inside_every_picture(model: &str, clip: &str) {
     let dir = temp_dir(&format!("{}-{clip}", model.replace('/', "-")));
-    let rig = dir.join("rig.json");
-    sinew::fit::fit_gltf(&sinew::assets::path(model), Some(clip), &rig)
-        .unwrap_or_else(|e| panic!("{model} fits: {e}"));
-    let out = dir.join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_sinew"))
-        .args([
-            "deform",
-            rig.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .args(["--render", "--backend", "gpu"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = common::fit_and_deform(
+        &sinew::assets::path(model),
+        clip,
+        &dir,
+        &["--render", "--backend", "gpu"],
+    );
 
     let bg = Palette::default().background;
     let mut frames = 0;

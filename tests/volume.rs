@@ -334,12 +334,7 @@ fn on_the_horse_the_volume_term_stays_near_the_leg_that_moves() {
         .map(|v| rest[v])
         .collect();
     assert!(leg_skin.len() > 30, "{} leg vertices", leg_skin.len());
-    let lo = rest
-        .iter()
-        .fold(glam::Vec3::splat(f32::MAX), |a, b| a.min(*b));
-    let hi = rest
-        .iter()
-        .fold(glam::Vec3::splat(f32::MIN), |a, b| a.max(*b));
+    let (lo, hi) = sinew::skin::bounding_box(rest).unwrap();
     let extent = (hi - lo).max_element();
     let moved = |v: usize| {
         Vec3::new(

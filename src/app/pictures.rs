@@ -24,6 +24,7 @@ use crate::output::attachments::{self as attached, Carried};
 use crate::render::{
     contact_sheet, write_gif, write_png, AnatomyMeshes, Camera, Renderer, SkinMesh,
 };
+use crate::skin::bounding_box;
 
 pub struct Pictures {
     renderer: Renderer,
@@ -125,12 +126,8 @@ pub fn clip_points_of(
     poses: impl IntoIterator<Item = crate::body::Pose>,
     carried: &[Carried],
 ) -> Vec<Vec3> {
-    let rest: Vec<Vec3> = model
-        .rest_positions
-        .iter()
-        .map(|p| Vec3::new(p[0], p[1], p[2]))
-        .collect();
-    let extent = bounds(&rest).map_or(0.0, |(lo, hi)| (hi - lo).max_element());
+    let rest = &model.skin.positions;
+    let extent = bounding_box(rest).map_or(0.0, |(lo, hi)| (hi - lo).max_element());
     let n = model.vertex_count();
     let stride = n.div_ceil(POINTS_PER_FRAME).max(1);
     let mut points = Vec::new();
@@ -138,43 +135,26 @@ pub fn clip_points_of(
     let mut anchors = vec![[0.0f32; 4]; n];
     for pose in poses {
         let input = model.frame_input(&pose);
-        crate::cpu::slice_frames(
-            &input.segment_world,
-            &model.packed.muscles,
-            &model.packed.slices,
-            &mut slice_frames,
-        );
-        crate::cpu::forward_map(
-            &input.component_world,
-            &slice_frames,
-            &model.anchors,
-            &model.anchor_weights,
-            &model.blend_anchors,
-            &model.blend_weights,
-            &mut anchors,
-        );
+        crate::cpu::virtual_anchors(model, &input, &mut slice_frames, &mut anchors);
         let frame: Vec<Vec3> = anchors
             .iter()
             .map(|a| Vec3::new(a[0], a[1], a[2]))
+            .filter(|p| p.is_finite())
             .collect();
-        let Some((lo, hi)) = bounds(&frame) else {
+        let Some((lo, hi)) = bounding_box(&frame) else {
             continue;
         };
         let centre = (lo + hi) * 0.5;
         let pad = |p: Vec3| p + (p - centre).normalize_or_zero() * (FRAMING_PAD * extent);
         for axis in 0..3 {
             for pick in [f32::min, f32::max] {
-                let best = frame
-                    .iter()
-                    .copied()
-                    .filter(|p| p.is_finite())
-                    .reduce(|a, b| {
-                        if pick(a[axis], b[axis]) == a[axis] {
-                            a
-                        } else {
-                            b
-                        }
-                    });
+                let best = frame.iter().copied().reduce(|a, b| {
+                    if pick(a[axis], b[axis]) == a[axis] {
+                        a
+                    } else {
+                        b
+                    }
+                });
                 points.extend(best.map(pad));
             }
         }
@@ -185,19 +165,7 @@ pub fn clip_points_of(
         }
     }
     if points.is_empty() {
-        points = rest;
+        points = rest.clone();
     }
     points
-}
-
-/// The box of the finite points, `None` without any.
-fn bounds(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
-    points
-        .iter()
-        .copied()
-        .filter(|p| p.is_finite())
-        .fold(None, |acc, p| match acc {
-            None => Some((p, p)),
-            Some((lo, hi)) => Some((lo.min(p), hi.max(p))),
-        })
 }

@@ -29,23 +29,33 @@ pub struct FrameOutput {
     pub relax: RelaxOutcome,
 }
 
-/// One whole frame on the CPU: slice_frames, forward_map, relax (starting from `x = A`), normals.
-/// `iterations` overrides the model's schedule when given.
-pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> FrameOutput {
+/// The first two passes of a frame: slice_frames into `frames` (one per slice) and
+/// forward_map into `anchors` (the world-space virtual anchors, one per vertex).
+pub fn virtual_anchors(
+    model: &Model,
+    input: &FrameInput,
+    frames: &mut [SliceFrame],
+    anchors: &mut [[f32; 4]],
+) {
     let p = &model.packed;
-    let mut frames = vec![SliceFrame::default(); p.slices.len()];
-    slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames);
-
-    let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
+    slice_frames(&input.segment_world, &p.muscles, &p.slices, frames);
     forward_map(
         &input.component_world,
-        &frames,
+        frames,
         &model.anchors,
         &model.anchor_weights,
         &model.blend_anchors,
         &model.blend_weights,
-        &mut anchors,
+        anchors,
     );
+}
+
+/// One whole frame on the CPU: slice_frames, forward_map, relax (starting from `x = A`), normals.
+/// `iterations` overrides the model's schedule when given.
+pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> FrameOutput {
+    let mut frames = vec![SliceFrame::default(); model.packed.slices.len()];
+    let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
+    virtual_anchors(model, input, &mut frames, &mut anchors);
 
     let mut x = anchors.clone();
     let mut scratch = Vec::new();

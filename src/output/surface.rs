@@ -30,9 +30,12 @@ pub struct OutputSurface {
 
 impl OutputSurface {
     /// A glTF skin as its file lays it out: the merged (unwelded) vertices of its primitives,
-    /// their texture coordinates and colours, one part per primitive with its material.
-    pub fn of_gltf(asset: &GltfAsset) -> OutputSurface {
-        let look = &asset.appearance;
+    /// their texture coordinates and colours, one part per primitive with its material. The
+    /// asset's look moves into the surface (its images are not copied; the colours are the
+    /// surface's `colors`), leaving an empty one behind.
+    pub fn take_from_gltf(asset: &mut GltfAsset) -> OutputSurface {
+        let mut look = std::mem::take(&mut asset.appearance);
+        let colors = look.colors.take();
         let parts = asset
             .primitives
             .iter()
@@ -50,9 +53,9 @@ impl OutputSurface {
         OutputSurface {
             position_of: asset.source_to_vertex.clone(),
             texcoords: asset.source_texcoords.clone(),
-            colors: look.colors.clone(),
+            colors,
             parts,
-            look: look.clone(),
+            look,
         }
     }
 

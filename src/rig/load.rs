@@ -213,10 +213,16 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         warnings.extend(asset.warnings.iter().map(|w| format!("{name}: {w}")));
     }
     warnings.extend(animation_warnings);
-    let gltf_surface = skin_gltf
-        .as_ref()
-        .map(|(_, a)| crate::output::surface::OutputSurface::of_gltf(a));
-    let attachments = skin_gltf.map(|(_, a)| a.attachments).unwrap_or_default();
+    // The asset ends here: its look and attachments move into the rig (images uncopied).
+    let (gltf_surface, attachments) = match skin_gltf {
+        Some((_, mut a)) => (
+            Some(crate::output::surface::OutputSurface::take_from_gltf(
+                &mut a,
+            )),
+            a.attachments,
+        ),
+        None => (None, Vec::new()),
+    };
     Ok(Rig {
         warnings,
         attachments,

@@ -31,6 +31,34 @@ pub fn horse_with_normal_texcoords(mut j: serde_json::Value) -> serde_json::Valu
     j
 }
 
+/// Fits a rig to `gltf` for `clip` (as `sinew fit` does) as `dir/rig.json`, then runs the
+/// `sinew` binary's `deform` on it into `dir/out` with the extra `args`, which must succeed;
+/// returns `dir/out`.
+#[allow(dead_code)]
+pub fn fit_and_deform(
+    gltf: &std::path::Path,
+    clip: &str,
+    dir: &std::path::Path,
+    args: &[&str],
+) -> std::path::PathBuf {
+    let rig = dir.join("rig.json");
+    sinew::fit::fit_gltf(gltf, Some(clip), &rig)
+        .unwrap_or_else(|e| panic!("{} fits: {e}", gltf.display()));
+    let out = dir.join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_sinew"))
+        .args([
+            "deform",
+            rig.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
 /// Generalized winding number of a closed triangle mesh around `p`: 1 inside, 0 outside (the
 /// sum of the solid angles of its triangles, Van Oosterom & Strackee, over 4π, in f64). An
 /// inside test independent of the library's own.
