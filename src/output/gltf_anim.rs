@@ -205,27 +205,21 @@ pub fn animated_meshes_glb(
 
 /// An image: its bytes as a buffer view of the binary chunk (or its URI, when unread).
 fn image_json(bin: &mut Bin, image: &ImageData) -> serde_json::Value {
-    match image {
+    let (mut j, name) = match image {
         ImageData::Bytes {
             name,
             mime_type,
             bytes,
-        } => {
-            let view = bin.push(bytes, None);
-            let mut j = json!({ "bufferView": view, "mimeType": mime_type });
-            if let Some(n) = name {
-                j["name"] = json!(n);
-            }
-            j
-        }
-        ImageData::Unread { name, uri } => {
-            let mut j = json!({ "uri": uri });
-            if let Some(n) = name {
-                j["name"] = json!(n);
-            }
-            j
-        }
+        } => (
+            json!({ "bufferView": bin.push(bytes, None), "mimeType": mime_type }),
+            name,
+        ),
+        ImageData::Unread { name, uri } => (json!({ "uri": uri }), name),
+    };
+    if let Some(n) = name {
+        j["name"] = json!(n);
     }
+    j
 }
 
 /// A mesh's base attributes, indices and morph targets in `bin`, and its JSON. A mesh with
