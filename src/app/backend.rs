@@ -137,4 +137,25 @@ impl<'m> Deformer<'m> {
             }
         }
     }
+
+    /// Deforms every pose of `inputs` and brings the results to the CPU: on the GPU in as
+    /// few submits as the engine's read-back budget allows (`Engine::frames`), on the CPU one
+    /// after the other. The same frames as [`Deformer::frame`] per pose, without pass times.
+    pub fn frames(&mut self, inputs: &[FrameInput]) -> Result<Vec<Deformed>> {
+        match self {
+            Deformer::Cpu { .. } => inputs.iter().map(|i| self.frame(i)).collect(),
+            Deformer::Gpu { engine, .. } => Ok(engine
+                .frames(inputs)?
+                .into_iter()
+                .map(|f| Deformed {
+                    positions: f.result.positions,
+                    normals: f.result.normals,
+                    anchors: f.anchors,
+                    iterations: f.result.iterations,
+                    residual: f.result.residual,
+                    pass_ms: None,
+                })
+                .collect()),
+        }
+    }
 }

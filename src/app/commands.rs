@@ -54,6 +54,7 @@ pub fn demo(
         warnings: &[],
         attachments: &[],
         gltf_surface: None,
+        batch: 1,
     };
     let report = super::job::run(&job)?;
     print_summary(&report, &out);
@@ -77,21 +78,13 @@ fn print_summary(report: &super::job::RunReport, out: &Path) {
 }
 
 /// `sinew deform RIG`.
-#[allow(clippy::too_many_arguments)]
-pub fn deform(
-    rig_path: &Path,
-    frames: Option<&str>,
-    out: PathBuf,
-    format: OutputFormat,
-    render: bool,
-    report: Option<PathBuf>,
-    backend: BackendChoice,
-    force: bool,
-) -> Result<()> {
+pub fn deform(args: &super::DeformArgs) -> Result<()> {
+    let rig_path = args.rig.as_path();
+    let out = args.out.clone();
     let rig = load_rig(rig_path)?;
     let skin = rig.skin();
     let warnings = print_warnings(rig_path, &rig, &skin);
-    let range = parse_frames(frames, rig.animation.frame_count())?;
+    let range = parse_frames(args.frames.as_deref(), rig.animation.frame_count())?;
     let (model, anchoring) = rig.build_model_for(skin)?;
     let job = Job {
         model: &model,
@@ -100,14 +93,15 @@ pub fn deform(
         anchoring: &anchoring,
         frames: range,
         out: out.clone(),
-        format,
+        format: args.format,
         also_obj: false,
-        render,
-        report,
-        backend,
-        force,
+        render: args.render,
+        report: args.report.clone(),
+        backend: args.backend,
+        force: args.force,
         warnings: &warnings,
         attachments: &rig.attachments,
+        batch: args.batch as usize,
         gltf_surface: rig.gltf_surface.as_ref(),
     };
     let report = super::job::run(&job)?;

@@ -48,6 +48,8 @@ pub struct Job<'a> {
     pub warnings: &'a [String],
     /// Unskinned meshes carried by the segments named after their joints (a glTF rig's).
     pub attachments: &'a [Attachment],
+    /// Poses deformed per submit (`--batch`; 1: one frame at a time, with pass times).
+    pub batch: usize,
     /// A glTF skin's layout and look for the glTF output (`None`: laid out from `mesh`).
     pub gltf_surface: Option<&'a OutputSurface>,
 }
@@ -193,68 +195,85 @@ pub fn run(job: &Job) -> Result<RunReport> {
     let mut reports = Vec::new();
     let mut kept: Vec<FramePositionsNormals> = Vec::new();
     let mut kept_attached: Vec<Vec<Placed>> = Vec::new();
-    for k in job.frames.clone() {
-        let pose = job.animation.sample_frame(segments, k);
-        let input = model.frame_input(&pose);
-        let d = deformer.frame(&input)?;
-        let stats = frame_stats(model, rest_volume, &d.positions, &d.anchors);
-        let world: Vec<Affine3A> = input.segment_world.iter().map(|w| w.to_affine()).collect();
-        let placed = attached::place_all(&carried, &world);
-        if let Some(pictures) = pictures.as_mut() {
-            let mut frames = vec![crate::layout::SliceFrame::default(); model.packed.slices.len()];
-            crate::cpu::slice_frames(
-                &input.segment_world,
-                &model.packed.muscles,
-                &model.packed.slices,
-                &mut frames,
-            );
-            let anatomy = crate::render::AnatomyMeshes::from_frame(model, &input, &frames)?;
-            let skin = match deformer.gpu() {
-                Some((_, engine)) => crate::render::SkinMesh::engine(engine, &model.skin.triangles),
-                None => {
-                    crate::render::SkinMesh::cpu(&d.positions, &d.normals, &model.skin.triangles)
-                }
-            };
-            pictures.add(k, &skin, &anatomy, &attached::meshes(&carried, &placed))?;
-        }
-
-        // Back to the input file's vertex order: welded duplicates share a position.
-        let positions: Vec<Vec3> = source_to_vertex
+    let frame_list: Vec<usize> = job.frames.clone().collect();
+    for chunk in frame_list.chunks(job.batch.max(1)) {
+        let inputs: Vec<_> = chunk
             .iter()
-            .map(|&v| xyz(&d.positions[v as usize]))
+            .map(|&k| model.frame_input(&job.animation.sample_frame(segments, k)))
             .collect();
-        let normals: Vec<Vec3> = source_to_vertex
-            .iter()
-            .map(|&v| xyz(&d.normals[v as usize]))
-            .collect();
-        match job.format {
-            _ if job.format == OutputFormat::Obj || job.also_obj => {
-                let path = frames_dir.join(format!("{k:04}.obj"));
-                crate::output::refuse_existing(&path, job.force)?;
-                std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
-                attached::write_obj_frame(
-                    &path, &positions, &normals, job.mesh, &carried, &placed,
-                )?;
+        // One pose: `frame` (with its pass times, the skin drawn from the engine's buffers);
+        // more: all of them in one submit.
+        let batched = inputs.len() > 1;
+        let deformed = if batched {
+            deformer.frames(&inputs)?
+        } else {
+            vec![deformer.frame(&inputs[0])?]
+        };
+        for ((&k, input), d) in chunk.iter().zip(inputs).zip(deformed) {
+            let stats = frame_stats(model, rest_volume, &d.positions, &d.anchors);
+            let world: Vec<Affine3A> = input.segment_world.iter().map(|w| w.to_affine()).collect();
+            let placed = attached::place_all(&carried, &world);
+            if let Some(pictures) = pictures.as_mut() {
+                let mut frames =
+                    vec![crate::layout::SliceFrame::default(); model.packed.slices.len()];
+                crate::cpu::slice_frames(
+                    &input.segment_world,
+                    &model.packed.muscles,
+                    &model.packed.slices,
+                    &mut frames,
+                );
+                let anatomy = crate::render::AnatomyMeshes::from_frame(model, &input, &frames)?;
+                let skin = match deformer.gpu().filter(|_| !batched) {
+                    Some((_, engine)) => {
+                        crate::render::SkinMesh::engine(engine, &model.skin.triangles)
+                    }
+                    None => crate::render::SkinMesh::cpu(
+                        &d.positions,
+                        &d.normals,
+                        &model.skin.triangles,
+                    ),
+                };
+                pictures.add(k, &skin, &anatomy, &attached::meshes(&carried, &placed))?;
             }
-            _ => {}
+
+            // Back to the input file's vertex order: welded duplicates share a position.
+            let positions: Vec<Vec3> = source_to_vertex
+                .iter()
+                .map(|&v| xyz(&d.positions[v as usize]))
+                .collect();
+            let normals: Vec<Vec3> = source_to_vertex
+                .iter()
+                .map(|&v| xyz(&d.normals[v as usize]))
+                .collect();
+            match job.format {
+                _ if job.format == OutputFormat::Obj || job.also_obj => {
+                    let path = frames_dir.join(format!("{k:04}.obj"));
+                    crate::output::refuse_existing(&path, job.force)?;
+                    std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
+                    attached::write_obj_frame(
+                        &path, &positions, &normals, job.mesh, &carried, &placed,
+                    )?;
+                }
+                _ => {}
+            }
+            if job.format == OutputFormat::Gltf || job.render {
+                kept.push((
+                    positions.iter().map(|p| p.to_array()).collect(),
+                    normals.iter().map(|p| p.to_array()).collect(),
+                ));
+                kept_attached.push(placed);
+            }
+            reports.push(FrameReport {
+                frame: k,
+                time: job.animation.frame_time(k),
+                iterations: d.iterations,
+                residual: d.residual,
+                stats,
+                clamped_angles: input.clamps.len(),
+                pass_ms: d.pass_ms,
+            });
+            bar.inc(1);
         }
-        if job.format == OutputFormat::Gltf || job.render {
-            kept.push((
-                positions.iter().map(|p| p.to_array()).collect(),
-                normals.iter().map(|p| p.to_array()).collect(),
-            ));
-            kept_attached.push(placed);
-        }
-        reports.push(FrameReport {
-            frame: k,
-            time: job.animation.frame_time(k),
-            iterations: d.iterations,
-            residual: d.residual,
-            stats,
-            clamped_angles: input.clamps.len(),
-            pass_ms: d.pass_ms,
-        });
-        bar.inc(1);
     }
     bar.finish_and_clear();
 

@@ -46,26 +46,7 @@ pub enum Command {
         force: bool,
     },
     /// Deforms a rig's skin through its animation.
-    Deform {
-        rig: PathBuf,
-        /// Half-open frame range A..B (frames A to B-1).
-        #[arg(long)]
-        frames: Option<String>,
-        #[arg(long, default_value = "out/deform")]
-        out: PathBuf,
-        #[arg(long, value_enum, default_value_t = OutputFormat::Obj)]
-        format: OutputFormat,
-        /// Also render pictures (PNG per frame, a contact sheet and an animated GIF).
-        #[arg(long)]
-        render: bool,
-        /// Where to write the JSON report (default: DIR/report.json).
-        #[arg(long)]
-        report: Option<PathBuf>,
-        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-        backend: BackendChoice,
-        #[arg(long)]
-        force: bool,
-    },
+    Deform(DeformArgs),
     /// Anchoring only: per-component counts and distances, Newton failures.
     Anchor {
         rig: PathBuf,
@@ -113,6 +94,34 @@ pub enum Command {
     Info,
 }
 
+/// `sinew deform RIG`'s options.
+#[derive(clap::Args, Debug, Clone)]
+pub struct DeformArgs {
+    pub rig: PathBuf,
+    /// Half-open frame range A..B (frames A to B-1).
+    #[arg(long)]
+    pub frames: Option<String>,
+    #[arg(long, default_value = "out/deform")]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value_t = OutputFormat::Obj)]
+    pub format: OutputFormat,
+    /// Also render pictures (PNG per frame, a contact sheet and an animated GIF).
+    #[arg(long)]
+    pub render: bool,
+    /// Where to write the JSON report (default: DIR/report.json).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Poses deformed per GPU submit (1: one frame at a time, with per-pass GPU times in the
+    /// report; more: N poses recorded in one command buffer and read back in one mapping).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub batch: u32,
+    /// Replace existing output files.
+    #[arg(long)]
+    pub force: bool,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum OutputFormat {
     Obj,
@@ -140,25 +149,7 @@ pub fn run(cli: Cli) -> Result<()> {
             backend,
             force,
         } => commands::demo(out, frames, resolution, backend, force),
-        Command::Deform {
-            rig,
-            frames,
-            out,
-            format,
-            render,
-            report,
-            backend,
-            force,
-        } => commands::deform(
-            &rig,
-            frames.as_deref(),
-            out,
-            format,
-            render,
-            report,
-            backend,
-            force,
-        ),
+        Command::Deform(args) => commands::deform(&args),
         Command::Bench {
             sizes,
             iterations,

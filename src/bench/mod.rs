@@ -43,6 +43,9 @@ const MIN_REPEATS: u32 = 2;
 const MAX_REPEATS: u32 = 10;
 /// Repetitions of the small, fast measurements (B2, B3 at the paper's size).
 const SMALL_REPEATS: u32 = 30;
+/// Poses per submit of the batched paper-size frame (B3).
+const PAPER_BATCH: usize = 16;
+
 /// The paper's skin size (Schneider & Wilhelms' horse had about this many vertices).
 const PAPER_VERTICES: usize = 2_000;
 
@@ -141,6 +144,10 @@ pub struct FrameTimes {
     pub iterations: u32,
     pub frame_ms_gpu: Option<f64>,
     pub frame_ms_gpu_readback: Option<f64>,
+    /// Poses per submit of the batched figure (`Engine::frames`; 0: not measured).
+    pub batch_poses: usize,
+    /// A whole frame with read-back, per pose, when `batch_poses` poses go in one submit.
+    pub frame_ms_gpu_batched_readback: Option<f64>,
     pub frame_ms_cpu: f64,
 }
 
@@ -169,7 +176,8 @@ pub struct SizeReport {
     pub frame_ms_gpu: Option<f64>,
     pub frame_ms_gpu_readback: Option<f64>,
     pub frame_ms_cpu: Option<f64>,
-    /// `try_build_model` (anchoring and packing) on the creature; `null` for the horse.
+    /// `try_build_model` (anchoring and packing): the creature against its own anatomy, the
+    /// subdivided horse against the anatomy fitted inside `Horse.gltf` (`null` without it).
     pub anchoring_s: Option<f64>,
     pub build_s: f64,
 }
@@ -284,7 +292,14 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
         Some(c) => Some(overhead(c, &small_model)?),
         None => None,
     };
-    let paper = frame_times(ctx.as_ref(), &small_model, &small_input, 64, SMALL_REPEATS)?;
+    let paper = frame_times(
+        ctx.as_ref(),
+        &small_model,
+        &small_input,
+        64,
+        SMALL_REPEATS,
+        PAPER_BATCH,
+    )?;
     if let Some(o) = &overhead {
         eprintln!(
             "B2: {:.1} µs per dispatch ({} vertices), {:.1} µs per submit",
@@ -292,10 +307,12 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
         );
     }
     eprintln!(
-        "B3: paper-size frame ({} vertices, 64 iterations): GPU {} ms, with read-back {} ms, CPU {:.3} ms",
+        "B3: paper-size frame ({} vertices, 64 iterations): GPU {} ms, with read-back {} ms, {} ms per pose with read-back in batches of {}, CPU {:.3} ms",
         paper.vertices,
         fmt_opt(paper.frame_ms_gpu),
         fmt_opt(paper.frame_ms_gpu_readback),
+        fmt_opt(paper.frame_ms_gpu_batched_readback),
+        paper.batch_poses,
         paper.frame_ms_cpu
     );
 
@@ -308,14 +325,15 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
             None
         }
     };
+    let horse_anatomy = horse.as_deref().and_then(horse_anatomy);
     for (label, n) in &sizes {
         if let Some((p, t)) = &horse_mesh {
             rows.push(horse_row(
                 ctx.as_ref(),
                 label,
                 *n,
-                p,
-                t,
+                (p, t),
+                horse_anatomy.as_ref(),
                 iterations,
                 s.triad_gbs,
             )?);
@@ -397,13 +415,35 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
     Ok(())
 }
 
-/// The horse subdivided to about `n` vertices, relaxation only (see the module docs).
+/// The anatomy `sinew fit` builds inside the horse's glTF (`Horse.gltf` beside `horse.obj`,
+/// the same bind pose), fitted for the glTF's first clip; `None` (with a note) without it.
+fn horse_anatomy(obj: &Path) -> Option<Model> {
+    let gltf = obj.with_file_name("Horse.gltf");
+    let fitted = crate::import::gltf::load_gltf(&gltf).and_then(|asset| {
+        let clip = asset
+            .clips
+            .first()
+            .map(|c| c.name.clone())
+            .unwrap_or_default();
+        crate::compare::fit_model(&gltf, &clip)
+    });
+    match fitted {
+        Ok(f) => Some(f.model),
+        Err(e) => {
+            eprintln!("sinew bench: no anatomy for the horse rows' anchoring time ({e})");
+            None
+        }
+    }
+}
+
+/// The horse subdivided to about `n` vertices, relaxation only (see the module docs); its
+/// anchoring time against the anatomy fitted inside the horse's glTF, when there is one.
 fn horse_row(
     ctx: Option<&GpuContext>,
     label: &str,
     n: usize,
-    positions: &[glam::Vec3],
-    triangles: &[[u32; 3]],
+    (positions, triangles): (&[glam::Vec3], &[[u32; 3]]),
+    anatomy: Option<&Model>,
     iterations: u32,
     triad_gbs: f64,
 ) -> Result<SizeReport> {
@@ -415,12 +455,23 @@ fn horse_row(
     }
     let skin = Skin::new(&p, &t);
     drop((p, t));
+    let anchoring_s = match anatomy {
+        Some(fitted) => {
+            let built = Instant::now();
+            let anchored =
+                try_build_model(fitted.body.clone(), skin.clone(), fitted.params.clone())?;
+            drop(anchored);
+            Some(built.elapsed().as_secs_f64())
+        }
+        None => None,
+    };
     let model = relax_only_model(skin);
     let anchors = meshes::displaced_anchors(&model.skin.positions);
     let build_s = started.elapsed().as_secs_f64();
     let source = format!("horse, midpoint-subdivided {levels}x");
     let mut row = throughput_row(ctx, label, source, &model, &anchors, iterations, triad_gbs)?;
     row.build_s = build_s;
+    row.anchoring_s = anchoring_s;
     Ok(row)
 }
 
@@ -453,7 +504,7 @@ fn creature_row(
     row.anchoring_s = Some(anchoring_s);
     row.build_s = build_s;
     let repeats = repeats_for(model.vertex_count(), iterations).min(4);
-    let f = frame_times(ctx, &model, &input, iterations, repeats)?;
+    let f = frame_times(ctx, &model, &input, iterations, repeats, 0)?;
     row.frame_ms_gpu = f.frame_ms_gpu;
     row.frame_ms_gpu_readback = f.frame_ms_gpu_readback;
     row.frame_ms_cpu = Some(f.frame_ms_cpu);
@@ -577,16 +628,18 @@ fn gpu_relax_seconds(
     Ok(best)
 }
 
-/// B3: a whole frame, best of `repeats`, on the GPU (with and without read-back) and the CPU.
+/// B3: a whole frame, best of `repeats`, on the GPU (with and without read-back, and per pose
+/// in batches of `batch` poses per submit when `batch` > 0) and on the CPU.
 fn frame_times(
     ctx: Option<&GpuContext>,
     model: &Model,
     input: &FrameInput,
     iterations: u32,
     repeats: u32,
+    batch: usize,
 ) -> Result<FrameTimes> {
     let run = RelaxRun::exactly(iterations);
-    let (mut gpu, mut gpu_rb) = (None, None);
+    let (mut gpu, mut gpu_rb, mut gpu_batched) = (None, None, None);
     if let Some(c) = ctx {
         match Engine::new(c, model) {
             Ok(mut engine) => {
@@ -598,6 +651,11 @@ fn frame_times(
                     engine.frame_with(input, run)?;
                     engine.read_back().map(|_| ())
                 })?);
+                if batch > 0 {
+                    let poses = vec![input.clone(); batch];
+                    let ms = best_ms(repeats, || engine.frames_with(&poses, run).map(|_| ()))?;
+                    gpu_batched = Some(ms / batch as f64);
+                }
             }
             Err(Error::Limit { .. }) => {}
             Err(e) => return Err(e),
@@ -612,6 +670,8 @@ fn frame_times(
         iterations,
         frame_ms_gpu: gpu,
         frame_ms_gpu_readback: gpu_rb,
+        batch_poses: batch,
+        frame_ms_gpu_batched_readback: gpu_batched,
         frame_ms_cpu: cpu,
     })
 }

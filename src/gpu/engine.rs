@@ -31,6 +31,9 @@ use super::pipelines::{PipelineId, Pipelines};
 use super::schedule::{ControlGpu, RelaxRun, ARGS_SLOT_BYTES};
 use super::WORKGROUP_SIZE;
 
+mod batch;
+pub use batch::{BatchFrame, READBACK_BUDGET_BYTES};
+
 /// The buffer limits the engine checks before it creates anything.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BufferLimits {
@@ -66,6 +69,9 @@ pub struct EngineOptions {
     /// A smaller `max_compute_workgroups_per_dimension` than the device's, so that tests can
     /// reach the 2D dispatch grid with a small skin.
     pub max_workgroups_per_dimension: Option<u32>,
+    /// The most bytes one [`Engine::frames`] submit reads back (default
+    /// [`READBACK_BUDGET_BYTES`]); larger batches are split into several submits.
+    pub readback_budget_bytes: Option<u64>,
 }
 
 /// GPU time per pass of the last frame, in milliseconds (timestamp queries; absent without them).
@@ -199,6 +205,8 @@ pub struct Engine {
     staging: Option<wgpu::Buffer>,
     /// True when the last submit was a whole frame (so the timestamps describe one).
     last_was_frame: bool,
+    /// See [`EngineOptions::readback_budget_bytes`].
+    readback_budget: u64,
 }
 
 impl Engine {
@@ -531,6 +539,10 @@ impl Engine {
             normals_group,
             volume_groups,
             volume_projections: model.params.volume_projections,
+            readback_budget: options
+                .readback_budget_bytes
+                .unwrap_or(READBACK_BUDGET_BYTES)
+                .max(1),
             relax_params,
             timestamps,
             staging: None,
@@ -748,6 +760,26 @@ impl Engine {
     }
 
     fn upload_transforms(&mut self, input: &FrameInput) -> Result<()> {
+        self.check_transforms(input)?;
+        if !input.segment_world.is_empty() {
+            self.queue.write_buffer(
+                &self.segments,
+                0,
+                bytemuck::cast_slice(&input.segment_world),
+            );
+        }
+        if !input.component_world.is_empty() {
+            self.queue.write_buffer(
+                &self.components,
+                0,
+                bytemuck::cast_slice(&input.component_world),
+            );
+        }
+        Ok(())
+    }
+
+    /// One transform per segment and per rigid component, as the engine was built for.
+    fn check_transforms(&self, input: &FrameInput) -> Result<()> {
         if input.segment_world.len() != self.segment_count {
             return Err(Error::input(
                 "frame input: segment_world",
@@ -767,20 +799,6 @@ impl Engine {
                     self.component_count
                 ),
             ));
-        }
-        if !input.segment_world.is_empty() {
-            self.queue.write_buffer(
-                &self.segments,
-                0,
-                bytemuck::cast_slice(&input.segment_world),
-            );
-        }
-        if !input.component_world.is_empty() {
-            self.queue.write_buffer(
-                &self.components,
-                0,
-                bytemuck::cast_slice(&input.component_world),
-            );
         }
         Ok(())
     }
@@ -843,6 +861,26 @@ impl Engine {
                 label: Some("sinew frame"),
             });
         let timed = stages == Stages::ALL && self.timestamps.is_some();
+        self.record(&mut encoder, stages, &run, timed);
+        if timed {
+            let t = self.timestamps.as_ref().expect("timed implies timestamps");
+            encoder.resolve_query_set(&t.query_set, 0..2 * PASS_COUNT, &t.resolve, 0);
+        }
+        self.queue.submit([encoder.finish()]);
+        scope.pop("recording or submitting a frame")?;
+        self.last_was_frame = stages == Stages::ALL;
+        Ok(())
+    }
+
+    /// Records the chosen passes of one frame (the relaxation's arguments and control state
+    /// must be in place when they run). `timed`: with the timestamp queries.
+    fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        stages: Stages,
+        run: &RelaxRun,
+        timed: bool,
+    ) {
         let timestamp_writes = |k: u32| {
             self.timestamps
                 .as_ref()
@@ -857,7 +895,6 @@ impl Engine {
             label: Some(label),
             timestamp_writes: timestamp_writes(k),
         };
-
         if stages.slice_frames {
             let mut pass = encoder.begin_compute_pass(&pass_desc("slice_frames", 0));
             // No muscles: an empty pass (it still carries the timestamps).
@@ -885,7 +922,7 @@ impl Engine {
                 );
             }
             let mut pass = encoder.begin_compute_pass(&pass_desc("relax", 2));
-            self.record_relax(&mut pass, &run);
+            self.record_relax(&mut pass, run);
         }
         if stages.normals || stages.volume {
             let mut pass = encoder.begin_compute_pass(&pass_desc("normals", 3));
@@ -898,14 +935,6 @@ impl Engine {
                 pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
             }
         }
-        if timed {
-            let t = self.timestamps.as_ref().expect("timed implies timestamps");
-            encoder.resolve_query_set(&t.query_set, 0..2 * PASS_COUNT, &t.resolve, 0);
-        }
-        self.queue.submit([encoder.finish()]);
-        scope.pop("recording or submitting a frame")?;
-        self.last_was_frame = stages == Stages::ALL;
-        Ok(())
     }
 
     /// The volume projection's rounds on the output positions (`cpu::volume::project_volume`).
@@ -996,7 +1025,21 @@ impl Engine {
             offset += size;
         }
         self.queue.submit([encoder.finish()]);
-        let slice = staging.slice(0..total);
+        let whole = self.map_whole(staging)?;
+        let mut out = Vec::with_capacity(parts.len());
+        let mut at = 0usize;
+        for (_, size) in parts {
+            out.push(whole[at..at + *size as usize].to_vec());
+            at += *size as usize;
+        }
+        scope.pop("reading results back")?;
+        Ok(out)
+    }
+
+    /// Maps a `MAP_READ` buffer once its copies have run, and returns its bytes (unmapped
+    /// again afterwards).
+    fn map_whole(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>> {
+        let slice = buffer.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
@@ -1007,21 +1050,12 @@ impl Engine {
         rx.recv()
             .map_err(|_| Error::Gpu("the read-back mapping was dropped".into()))?
             .map_err(|e| Error::Gpu(format!("mapping the read-back buffer: {e}")))?;
-        let out = {
-            let view = slice
-                .get_mapped_range()
-                .map_err(|e| Error::Gpu(format!("reading the mapped buffer: {e}")))?;
-            let mut out = Vec::with_capacity(parts.len());
-            let mut at = 0usize;
-            for (_, size) in parts {
-                out.push(view[at..at + *size as usize].to_vec());
-                at += *size as usize;
-            }
-            out
-        };
-        staging.unmap();
-        scope.pop("reading results back")?;
-        Ok(out)
+        let bytes = slice
+            .get_mapped_range()
+            .map_err(|e| Error::Gpu(format!("reading the mapped buffer: {e}")))?
+            .to_vec();
+        buffer.unmap();
+        Ok(bytes)
     }
 
     /// The workgroup grid of the per-vertex passes (x, y).

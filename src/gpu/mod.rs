@@ -19,7 +19,9 @@ pub mod pipelines;
 pub mod schedule;
 
 pub use context::{AdapterRequest, AdapterSummary, GpuContext};
-pub use engine::{BufferLimits, Engine, EngineOptions, FrameResult, PassMs};
+pub use engine::{
+    BatchFrame, BufferLimits, Engine, EngineOptions, FrameResult, PassMs, READBACK_BUDGET_BYTES,
+};
 pub use schedule::RelaxRun;
 
 /// Invocations per workgroup of the per-vertex and per-slice passes. The shaders take it as the

@@ -1,0 +1,313 @@
+//! Prototype: a skin-skin contact post-pass on the CPU frames; crossings before/after.
+use glam::Vec3;
+use rayon::prelude::*;
+use sinew::compare::{fit_model, pose_for};
+
+const CASES: [(&str, &str); 8] = [
+    ("horse/Horse.gltf", "Gallop"),
+    ("horse/Horse.gltf", "Walk"),
+    ("wolf/Wolf.gltf", "Gallop"),
+    ("wolf/Wolf.gltf", "Walk"),
+    ("fox/Fox.glb", "Run"),
+    ("fox/Fox.glb", "Walk"),
+    ("human/BaseCharacter.gltf", "Walk"),
+    ("human/BaseCharacter.gltf", "Run"),
+];
+
+fn env(name: &str, d: f32) -> f32 {
+    std::env::var(name)
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(d)
+}
+
+struct Contact {
+    offsets: Vec<u32>,
+    tris: Vec<u32>,
+}
+
+fn dist_point_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    // closest point (Ericson)
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length();
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (p - (a + ab * v)).length();
+    }
+    let cp = p - c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (p - (a + ac * w)).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (p - (b + (c - b) * w)).length();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    (p - (a + ab * v + ac * w)).length()
+}
+
+fn build(model: &sinew::model::Model, radius: f32) -> Contact {
+    let skin = &model.skin;
+    let p = &skin.positions;
+    let t = &skin.triangles;
+    let lists: Vec<Vec<u32>> = (0..p.len())
+        .into_par_iter()
+        .map(|v| {
+            let mut near: Vec<u32> = vec![v as u32];
+            for e in skin.ring(v) {
+                near.push(skin.neighbours[e]);
+            }
+            let mut out = vec![];
+            for (ti, tri) in t.iter().enumerate() {
+                if tri.iter().any(|k| near.contains(k)) {
+                    continue;
+                }
+                let [a, b, c] = tri.map(|k| p[k as usize]);
+                let n = (b - a).cross(c - a);
+                if n.length() == 0.0 {
+                    continue;
+                }
+                let d0 = n.normalize().dot(p[v] - a);
+                if d0 <= 0.0 {
+                    continue;
+                }
+                if dist_point_triangle(p[v], a, b, c) < radius {
+                    out.push(ti as u32);
+                }
+            }
+            out
+        })
+        .collect();
+    let mut offsets = vec![0u32];
+    let mut tris = vec![];
+    for l in lists {
+        tris.extend(l);
+        offsets.push(tris.len() as u32);
+    }
+    Contact { offsets, tris }
+}
+
+fn contact_step(
+    c: &Contact,
+    tris: &[[u32; 3]],
+    x: &[Vec3],
+    thickness: f32,
+    depth: f32,
+    stiffness: f32,
+) -> (Vec<Vec3>, usize) {
+    let out: Vec<(Vec3, bool)> = (0..x.len())
+        .into_par_iter()
+        .map(|v| {
+            let mut best = 0.0f32;
+            let mut dir = Vec3::ZERO;
+            for &ti in &c.tris[c.offsets[v] as usize..c.offsets[v + 1] as usize] {
+                let [a, b, cc] = tris[ti as usize].map(|k| x[k as usize]);
+                let n = (b - a).cross(cc - a);
+                let len = n.length();
+                if len == 0.0 {
+                    continue;
+                }
+                let n = n / len;
+                let d = n.dot(x[v] - a);
+                if d >= thickness || d <= -depth {
+                    continue;
+                }
+                // barycentric of the projection
+                let q = x[v] - n * d;
+                let wa = (b - q).cross(cc - q).dot(n) / len;
+                let wb = (cc - q).cross(a - q).dot(n) / len;
+                let wc = 1.0 - wa - wb;
+                if wa < 0.0 || wb < 0.0 || wc < 0.0 {
+                    continue;
+                }
+                let pen = thickness - d;
+                if pen > best {
+                    best = pen;
+                    dir = n;
+                }
+            }
+            (x[v] + dir * (best * stiffness), best > 0.0)
+        })
+        .collect();
+    let hits = out.iter().filter(|o| o.1).count();
+    (out.into_iter().map(|o| o.0).collect(), hits)
+}
+
+fn strain_max(model: &sinew::model::Model, x: &[Vec3]) -> f64 {
+    let skin = &model.skin;
+    let mut max = 0.0f64;
+    for i in 0..skin.vertex_count() {
+        for e in skin.ring(i) {
+            let j = skin.neighbours[e] as usize;
+            if j > i && skin.rest_lengths[e] > 0.0 {
+                let s = ((x[i] - x[j]).length() as f64 / skin.rest_lengths[e] as f64 - 1.0).abs();
+                max = max.max(s);
+            }
+        }
+    }
+    max
+}
+
+fn main() -> sinew::Result<()> {
+    let data = sinew::assets::dir();
+    let rfrac = env("R", 0.02);
+    let tfrac = env("T", 0.001);
+    let dfrac = env("D", 0.02);
+    let iters = env("K", 8.0) as usize;
+    let stiff = env("S", 0.5);
+    let only = std::env::var("ONLY").unwrap_or_default();
+    for (model_path, clip) in CASES {
+        if !only.is_empty() && !model_path.contains(&only) {
+            continue;
+        }
+        let f = fit_model(&data.join(model_path), clip)?;
+        let model = &f.model;
+        let skin = &model.skin;
+        let (lo, hi) = skin.positions.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(l, h), p| (l.min(*p), h.max(*p)),
+        );
+        let extent = (hi - lo).max_element();
+        let t0 = std::time::Instant::now();
+        let c = build(model, rfrac * extent);
+        let build_s = t0.elapsed().as_secs_f32();
+        let rest_cross = sinew::quality::edge_triangle_crossings(&skin.positions, &skin.triangles);
+        let v0 = skin.volume(&skin.positions);
+        let dur = f.asset.clip_duration(clip)?;
+        let (mut wb, mut wa, mut wl, mut sb, mut sa, mut sl, mut vmax) =
+            (0, 0, 0, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for k in 0..8 {
+            let t = k as f32 / 8.0 * dur;
+            let input = model.frame_input(&pose_for(&f.asset, model, clip, t)?);
+            let out = sinew::cpu::frame(model, &input, None);
+            let mut x: Vec<Vec3> = out
+                .positions
+                .iter()
+                .map(|p| Vec3::new(p[0], p[1], p[2]))
+                .collect();
+            let before = sinew::quality::crossings_beyond(&rest_cross, &x, &skin.triangles);
+            if std::env::var("STAGES").is_ok() {
+                let a: Vec<Vec3> = out
+                    .anchors
+                    .iter()
+                    .map(|p| Vec3::new(p[0], p[1], p[2]))
+                    .collect();
+                let mut m2 = model.clone();
+                m2.params.volume_projections = 0;
+                let o2 = sinew::cpu::frame(&m2, &input, None);
+                let r: Vec<Vec3> = o2
+                    .positions
+                    .iter()
+                    .map(|p| Vec3::new(p[0], p[1], p[2]))
+                    .collect();
+                let lbs = sinew::import::lbs::skin_clip(&f.asset, clip, t)?;
+                println!("  frame {k}: anchors {} relaxed {} +volume {before} lbs {}  strain A {:.2} R {:.2} V {:.2} L {:.2}",
+                    sinew::quality::crossings_beyond(&rest_cross, &a, &skin.triangles),
+                    sinew::quality::crossings_beyond(&rest_cross, &r, &skin.triangles),
+                    sinew::quality::crossings_beyond(&rest_cross, &lbs, &skin.triangles),
+                    strain_max(model,&a), strain_max(model,&r), strain_max(model,&x), strain_max(model,&lbs));
+            }
+            let s_before = strain_max(model, &x);
+            if let Ok(every) = std::env::var("INTER") {
+                let every: u32 = every.parse().unwrap();
+                let anchors = out.anchors.clone();
+                let mut xs = anchors.clone();
+                let mut scr = Vec::new();
+                let mut done = 0;
+                while done < model.params.iterations {
+                    sinew::cpu::relax(
+                        &model.relax_params,
+                        &anchors,
+                        &model.spring_offsets,
+                        &model.springs,
+                        &mut xs,
+                        &mut scr,
+                        every,
+                        u32::MAX,
+                    );
+                    done += every;
+                    let xv: Vec<Vec3> = xs.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+                    let (nx, _) = contact_step(
+                        &c,
+                        &skin.triangles,
+                        &xv,
+                        tfrac * extent,
+                        dfrac * extent,
+                        stiff,
+                    );
+                    for (a, b) in xs.iter_mut().zip(&nx) {
+                        a[0] = b.x;
+                        a[1] = b.y;
+                        a[2] = b.z;
+                    }
+                }
+                if std::env::var("NOVOL").is_err() {
+                    sinew::cpu::volume::project_volume(
+                        &model.volume_params,
+                        &anchors,
+                        &skin.triangles,
+                        &skin.triangle_offsets,
+                        &skin.vertex_triangles,
+                        model.params.volume_projections,
+                        &mut xs,
+                    );
+                }
+                x = xs.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+            }
+            for _ in 0..iters {
+                let (nx, _h) = contact_step(
+                    &c,
+                    &skin.triangles,
+                    &x,
+                    tfrac * extent,
+                    dfrac * extent,
+                    stiff,
+                );
+                x = nx;
+            }
+            let after = sinew::quality::crossings_beyond(&rest_cross, &x, &skin.triangles);
+            let s_after = strain_max(model, &x);
+            let lbs = sinew::import::lbs::skin_clip(&f.asset, clip, t)?;
+            let lc = sinew::quality::crossings_beyond(&rest_cross, &lbs, &skin.triangles);
+            let vol = (skin.volume(&x) - v0) / v0;
+            wb = wb.max(before);
+            wa = wa.max(after);
+            wl = wl.max(lc);
+            sb = sb.max(s_before);
+            sa = sa.max(s_after);
+            sl = sl.max(strain_max(model, &lbs));
+            vmax = vmax.max(vol.abs());
+        }
+        println!(
+            "{model_path} {clip}: V {} list {} ({:.1}/v, {build_s:.1}s) crossings {wb} -> {wa} (LBS {wl}) strain {sb:.2} -> {sa:.2} (LBS {sl:.2}) |vol| {:.3} %",
+            skin.vertex_count(),
+            c.tris.len(),
+            c.tris.len() as f32 / skin.vertex_count() as f32,
+            100.0 * vmax
+        );
+    }
+    Ok(())
+}
