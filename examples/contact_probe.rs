@@ -1,4 +1,15 @@
-//! Prototype: a skin-skin contact post-pass on the CPU frames; crossings before/after.
+//! Measurement script (issue 12's contact term): on the dev clips, the CPU frames with a
+//! vertex–triangle contact post-pass (`K` steps; `R`, `T`, `D`, `S`: candidate radius,
+//! thickness, depth and stiffness as fractions of the extent; `INTER=n`: inside the
+//! relaxation every n iterations) and, with `PROX=h` and `G=g`, the prototype of the volume
+//! clearance and LBS blend that `cpu::volume` and `cpu::forward_map` now implement. Prints the
+//! most crossings beyond the bind pose before and after, and the largest edge strain.
+//! `K=8 R=0.08 D=0.03 S=1 INTER=8 cargo run --release --example contact_probe`
+#![allow(
+    clippy::needless_range_loop,
+    clippy::too_many_arguments,
+    clippy::type_complexity
+)]
 use glam::Vec3;
 use rayon::prelude::*;
 use sinew::compare::{fit_model, pose_for};
@@ -195,14 +206,47 @@ fn main() -> sinew::Result<()> {
         let c = build(model, rfrac * extent);
         let build_s = t0.elapsed().as_secs_f32();
         let rest_cross = sinew::quality::edge_triangle_crossings(&skin.positions, &skin.triangles);
+        let rest_near = two_ring_triangles(model);
         let v0 = skin.volume(&skin.positions);
         let dur = f.asset.clip_duration(clip)?;
+        let mut worse = 0;
         let (mut wb, mut wa, mut wl, mut sb, mut sa, mut sl, mut vmax) =
             (0, 0, 0, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for k in 0..8 {
             let t = k as f32 / 8.0 * dur;
             let input = model.frame_input(&pose_for(&f.asset, model, clip, t)?);
-            let out = sinew::cpu::frame(model, &input, None);
+            let mut out = sinew::cpu::frame(model, &input, None);
+            if let Ok(prox) = std::env::var("PROX") {
+                let prox: f32 = prox.parse().unwrap();
+                let g = env("G", 0.0);
+                let lbs = sinew::import::lbs::skin_clip(&f.asset, clip, t)?;
+                let mut anchors = out.anchors.clone();
+                for v in 0..anchors.len() {
+                    let wmax = f.asset.influences.of(v).map(|(_, w)| w).fold(0.0, f32::max);
+                    let gam = (g * (1.0 - wmax)).clamp(0.0, 1.0);
+                    for c in 0..3 {
+                        anchors[v][c] += gam * (lbs[v][c] - anchors[v][c]);
+                    }
+                }
+                let mut xs = anchors.clone();
+                let mut scr = Vec::new();
+                sinew::cpu::relax(
+                    &model.relax_params,
+                    &anchors,
+                    &model.spring_offsets,
+                    &model.springs,
+                    &mut xs,
+                    &mut scr,
+                    model.params.iterations,
+                    model.params.check_every,
+                );
+                if prox > 0.0 {
+                    for _ in 0..model.params.volume_projections {
+                        prox_project(model, &mut xs, &anchors, &rest_near, prox * extent);
+                    }
+                }
+                out.positions = xs;
+            }
             let mut x: Vec<Vec3> = out
                 .positions
                 .iter()
@@ -271,6 +315,8 @@ fn main() -> sinew::Result<()> {
                         &skin.triangles,
                         &skin.triangle_offsets,
                         &skin.vertex_triangles,
+                        &model.clearance_offsets,
+                        &model.clearance_triangles,
                         model.params.volume_projections,
                         &mut xs,
                     );
@@ -298,11 +344,15 @@ fn main() -> sinew::Result<()> {
             wl = wl.max(lc);
             sb = sb.max(s_before);
             sa = sa.max(s_after);
-            sl = sl.max(strain_max(model, &lbs));
+            let lstrain = strain_max(model, &lbs);
+            sl = sl.max(lstrain);
+            if s_after > lstrain {
+                worse += 1;
+            }
             vmax = vmax.max(vol.abs());
         }
         println!(
-            "{model_path} {clip}: V {} list {} ({:.1}/v, {build_s:.1}s) crossings {wb} -> {wa} (LBS {wl}) strain {sb:.2} -> {sa:.2} (LBS {sl:.2}) |vol| {:.3} %",
+            "{model_path} {clip}: V {} list {} ({:.1}/v, {build_s:.1}s) crossings {wb} -> {wa} (LBS {wl}) strain {sb:.2} -> {sa:.2} (LBS {sl:.2}) worse-frames {worse} |vol| {:.3} %",
             skin.vertex_count(),
             c.tris.len(),
             c.tris.len() as f32 / skin.vertex_count() as f32,
@@ -310,4 +360,95 @@ fn main() -> sinew::Result<()> {
         );
     }
     Ok(())
+}
+
+/// Per vertex, the vertices of its 2-ring, sorted (triangles touching them are excluded from proximity).
+fn two_ring_triangles(model: &sinew::model::Model) -> Vec<Vec<u32>> {
+    let skin = &model.skin;
+    (0..skin.vertex_count())
+        .map(|v| {
+            let mut ring = vec![v as u32];
+            for e in skin.ring(v) {
+                ring.push(skin.neighbours[e]);
+            }
+            let mut ring2 = ring.clone();
+            for &u in &ring {
+                for e in skin.ring(u as usize) {
+                    ring2.push(skin.neighbours[e]);
+                }
+            }
+            ring2.sort_unstable();
+            ring2.dedup();
+            ring2
+        })
+        .collect()
+}
+
+fn prox_project(
+    m: &sinew::model::Model,
+    x: &mut [[f32; 4]],
+    anc: &[[f32; 4]],
+    near: &[Vec<u32>],
+    h: f32,
+) {
+    let tri = &m.skin.triangles;
+    let n = x.len();
+    let loc = m.volume_params.locality;
+    let xv: Vec<Vec3> = x.iter().map(|a| Vec3::new(a[0], a[1], a[2])).collect();
+    let mode = std::env::var("PMODE").unwrap_or_default();
+    let res: Vec<([f32; 3], f32)> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let a = sinew::cpu::normals::area_vector(
+                x,
+                tri,
+                &m.skin.triangle_offsets,
+                &m.skin.vertex_triangles,
+                i,
+            );
+            let g = [a[0] / 6.0, a[1] / 6.0, a[2] / 6.0];
+            let nrm = Vec3::from(a).normalize_or_zero();
+            let mut best = f32::MAX;
+            for t in tri {
+                if t.iter().any(|k| near[i].binary_search(k).is_ok()) {
+                    continue;
+                }
+                let [p, q, r] = t.map(|k| xv[k as usize]);
+                let d = dist_point_triangle(xv[i], p, q, r);
+                if mode == "front" {
+                    let c = (p + q + r) / 3.0;
+                    if (c - xv[i]).dot(nrm) < 0.0 {
+                        continue;
+                    }
+                }
+                best = best.min(d);
+            }
+            let d = (xv[i] - Vec3::new(anc[i][0], anc[i][1], anc[i][2])).length();
+            let wl = if loc > 0.0 && mode != "noloc" {
+                (d / loc).min(1.0)
+            } else {
+                1.0
+            };
+            let wc = ((best - 0.5 * h) / h).clamp(0.0, 1.0);
+            (g, wl * wc)
+        })
+        .collect();
+    let o = xv[0];
+    let mut vol = 0.0f64;
+    let mut den = 0.0f64;
+    for i in 0..n {
+        let gi = Vec3::from(res[i].0);
+        vol += ((xv[i] - o).dot(gi)) as f64;
+        den += (res[i].1 * gi.length_squared()) as f64;
+    }
+    let vol = vol / 3.0;
+    if den <= 0.0 {
+        return;
+    }
+    let lam = (m.volume_params.rest_volume as f64 - vol) / den;
+    for i in 0..n {
+        for c in 0..3 {
+            x[i][c] += (lam * (res[i].1 * res[i].0[c]) as f64) as f32;
+        }
+    }
 }

@@ -50,6 +50,12 @@ struct SliceFrame {
 
 // A skin vertex's virtual anchor (Rust `VertexAnchor`): rigid parameters and component index,
 // or (s, t, u) and ANCHOR_MUSCLE_BIT | global index of the section's first slice.
+// One vertex's share of the skin's own LBS, weights times its blend (Rust `SkinInfluence`).
+struct SkinInfluence {
+    segments: vec4<u32>,
+    weights: vec4<f32>,
+}
+
 struct VertexAnchor {
     q: vec3<f32>,
     code: u32,
@@ -70,7 +76,7 @@ struct VolumeParams {
     partial_count: u32,
     vertex_count: u32,
     locality: f32,
-    _pad0: f32,
+    clearance: f32,
     _pad1: f32,
     _pad2: f32,
 }

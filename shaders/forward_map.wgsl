@@ -4,17 +4,24 @@
 // A rigid anchor is one affine map (segment world * component local) of the component's
 // parameters; a muscle anchor is the tri-affine map of its section, evaluated with this
 // frame's corners: bilinear in (s, t) on slices k and k+1, then linear in u. A vertex that
-// blends across a seam is carried by two anchors: A = A1 + beta (A2 - A1).
+// blends across a seam is carried by two anchors: A = A1 + beta (A2 - A1). With the model's
+// lbs_blend, A is then pulled toward the skin's own LBS: A + sum_k w_k (W_k x_k - A)
+// (cpu::forward_map::lbs_blended; `influences` holds one dummy entry when it is off).
 
 @group(0) @binding(0) var<storage, read> components: array<Affine>;
 @group(0) @binding(1) var<storage, read> frames: array<SliceFrame>;
 @group(0) @binding(2) var<storage, read> vertex_anchors: array<VertexAnchor>;
-@group(0) @binding(3) var<storage, read_write> anchors: array<vec4<f32>>;
 // Per-vertex anchor stiffness multipliers (seams.rs); written into A.w for relax.
-@group(0) @binding(4) var<storage, read> anchor_weights: array<f32>;
+@group(0) @binding(3) var<storage, read> anchor_weights: array<f32>;
 // The anchor each vertex blends toward across a seam, and its weight beta (0: none).
-@group(0) @binding(5) var<storage, read> blend_anchors: array<VertexAnchor>;
-@group(0) @binding(6) var<storage, read> blend_weights: array<f32>;
+@group(0) @binding(4) var<storage, read> blend_anchors: array<VertexAnchor>;
+@group(0) @binding(5) var<storage, read> blend_weights: array<f32>;
+// This frame's segment transforms, each vertex's LBS segments and blend-scaled weights, and
+// its rest position in each of those segments' rest frames (four per vertex).
+@group(0) @binding(6) var<storage, read> segments: array<Affine>;
+@group(0) @binding(7) var<storage, read> influences: array<SkinInfluence>;
+@group(0) @binding(8) var<storage, read> lbs_local: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read_write> anchors: array<vec4<f32>>;
 
 // Bilinear blend of slice k's four corners at (s, t), in the CPU twin's order of operations:
 // M + s dS + t dT + (s t) dST around the corners' mean M. The same map as the corner weights
@@ -46,6 +53,23 @@ fn anchor_point(anchor: VertexAnchor) -> vec3<f32> {
     return affine_point(components[index], q);
 }
 
+// The anchor a pulled toward the skin's own LBS, in slot order: twin of
+// cpu::forward_map::lbs_blended (exactly a when no slot has a weight).
+fn lbs_blended(influence: SkinInfluence, i: u32, a: vec3<f32>) -> vec3<f32> {
+    let w = influence.weights;
+    if w.x + w.y + w.z + w.w <= 0.0 {
+        return a;
+    }
+    var d = vec3<f32>(0.0);
+    for (var k = 0u; k < 4u; k++) {
+        if w[k] > 0.0 {
+            let q = affine_point(segments[influence.segments[k]], lbs_local[4u * i + k].xyz);
+            d = d + (q - a) * w[k];
+        }
+    }
+    return a + d;
+}
+
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn main(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -61,6 +85,9 @@ fn main(
     if beta > 0.0 {
         let p2 = anchor_point(blend_anchors[i]);
         p = p + (p2 - p) * beta;
+    }
+    if i < arrayLength(&influences) {
+        p = lbs_blended(influences[i], i, p);
     }
     anchors[i] = vec4<f32>(p, anchor_weights[i]);
 }

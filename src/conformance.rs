@@ -175,6 +175,9 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
             &model.anchor_weights,
             &model.blend_anchors,
             &model.blend_weights,
+            &input.segment_world,
+            &model.lbs_influences,
+            &model.lbs_local,
             &mut anchors_cpu,
         );
         engine.run_forward_map(input, Some(&frames_cpu))?;
@@ -198,6 +201,8 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
                 &skin.triangles,
                 &skin.triangle_offsets,
                 &skin.vertex_triangles,
+                &model.clearance_offsets,
+                &model.clearance_triangles,
                 model.params.volume_projections,
                 &mut positions_cpu,
             );

@@ -65,6 +65,18 @@ pub struct SliceFrame {
 }
 const _: () = assert!(std::mem::size_of::<SliceFrame>() == 112);
 
+/// One welded vertex's share of the skin's own linear blend skinning, for
+/// `skin_params.lbs_blend` (`cpu::forward_map::lbs_blended`): up to four segments and their
+/// weights, the weights already multiplied by the vertex's blend `γ` (all zero: the anatomy's
+/// anchor alone). WGSL twin: `struct SkinInfluence` (32 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct SkinInfluence {
+    pub segments: [u32; 4],
+    pub weights: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<SkinInfluence>() == 32);
+
 /// A skin vertex's virtual anchor. WGSL twin: `struct VertexAnchor` (vec3 + u32 = 16 bytes).
 ///
 /// Rigid: `q` are the component's parameters (unit-sphere or box), `code` the component index.
@@ -124,7 +136,9 @@ pub struct VolumeParams {
     /// `min(1, |x − A| / locality)`, its distance from its virtual anchor; 0 = every vertex
     /// alike (the plain projection).
     pub locality: f32,
-    pub _pad0: f32,
+    /// Clearance `h` (`cpu::volume`): a vertex takes `clamp((d − h/2) / h, 0, 1)` of its
+    /// share, `d` its distance to the nearest candidate triangle; 0 = off.
+    pub clearance: f32,
     pub _pad1: f32,
     pub _pad2: f32,
 }

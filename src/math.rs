@@ -142,6 +142,61 @@ impl SplitMix64 {
     }
 }
 
+/// Distance from `p` to the triangle `(a, b, c)` (its closest point by Voronoi region, as in
+/// Ericson, *Real-Time Collision Detection* §5.1.5), in the order of operations of
+/// `point_triangle_distance` in `volume_gradient.wgsl`. A degenerate triangle gives the
+/// distance to its nearest edge or corner.
+pub fn point_triangle_distance(p: [f32; 3], a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> f32 {
+    let sub = |u: [f32; 3], v: [f32; 3]| [u[0] - v[0], u[1] - v[1], u[2] - v[2]];
+    let dot = |u: [f32; 3], v: [f32; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    let len = |u: [f32; 3]| dot(u, u).sqrt();
+    let along =
+        |o: [f32; 3], e: [f32; 3], t: f32| [o[0] + e[0] * t, o[1] + e[1] * t, o[2] + e[2] * t];
+    let ab = sub(b, a);
+    let ac = sub(c, a);
+    let ap = sub(p, a);
+    let d1 = dot(ab, ap);
+    let d2 = dot(ac, ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return len(ap);
+    }
+    let bp = sub(p, b);
+    let d3 = dot(ab, bp);
+    let d4 = dot(ac, bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return len(bp);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return len(sub(p, along(a, ab, d1 / (d1 - d3))));
+    }
+    let cp = sub(p, c);
+    let d5 = dot(ab, cp);
+    let d6 = dot(ac, cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return len(cp);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return len(sub(p, along(a, ac, d2 / (d2 - d6))));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return len(sub(
+            p,
+            along(b, sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))),
+        ));
+    }
+    let denom = va + vb + vc;
+    if denom.is_nan() || denom <= 0.0 {
+        // Degenerate (zero area): the nearest of its corners.
+        return len(ap).min(len(bp)).min(len(cp));
+    }
+    let v = vb / denom;
+    let w = vc / denom;
+    len(sub(p, along(along(a, ab, v), ac, w)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -171,5 +226,34 @@ mod tests {
         let q = Vec3::from(m.point(p.into()));
         assert!((q - a.transform_point3(p)).length() < 1e-5);
         assert_eq!(m.to_affine(), a);
+    }
+
+    /// Against brute force: the smallest distance to a fine sampling of the triangle.
+    #[test]
+    fn point_triangle_distance_matches_sampling() {
+        let mut rng = SplitMix64(9);
+        for _ in 0..200 {
+            let mut r = || {
+                [
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                ]
+            };
+            let (p, a, b, c) = (r(), r(), r(), r());
+            let mut best = f32::MAX;
+            let n = 200;
+            for i in 0..=n {
+                for j in 0..=(n - i) {
+                    let (u, v) = (i as f32 / n as f32, j as f32 / n as f32);
+                    let q = [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * u + (c[k] - a[k]) * v);
+                    let d = [0, 1, 2].map(|k| p[k] - q[k]);
+                    best = best.min((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt());
+                }
+            }
+            let exact = point_triangle_distance(p, a, b, c);
+            assert!(exact <= best + 1e-5, "{exact} > sampled {best}");
+            assert!(best - exact < 0.02, "{exact} vs sampled {best}");
+        }
     }
 }

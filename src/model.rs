@@ -10,7 +10,8 @@ use glam::{Affine3A, Vec3};
 
 use crate::body::{Body, MuscleRest, Pose};
 use crate::layout::{
-    Affine34, MuscleGpu, RelaxParams, SliceFrame, SliceGpu, Spring, VertexAnchor, VolumeParams,
+    Affine34, MuscleGpu, RelaxParams, SkinInfluence, SliceFrame, SliceGpu, Spring, VertexAnchor,
+    VolumeParams,
 };
 use crate::math::v4;
 use crate::skin::{EdgeWeights, Skin};
@@ -41,6 +42,13 @@ pub struct SkinParams {
     /// Skin this far (skin units) or farther from its virtual anchor takes the full volume
     /// correction, nearer skin less, skin on its anchor none (`cpu::volume`); 0: all alike.
     pub volume_locality: f32,
+    /// Skin nearer than half this distance (skin units) to other, non-adjacent skin takes no
+    /// volume correction, skin farther than 1.5 times it the full one (`cpu::volume`): the
+    /// volume comes back where the skin has room, not pushed into the folds; 0: off.
+    pub volume_clearance: f32,
+    /// Anchors pulled toward the skin's own linear blend skinning by
+    /// `min(1, lbs_blend (1 − w_max))` (`Model::set_lbs_blend`; a glTF skin's weights); 0: off.
+    pub lbs_blend: f32,
 }
 
 impl Default for SkinParams {
@@ -60,6 +68,8 @@ impl Default for SkinParams {
             volume_projections: 0,
             volume_stiffness: 1.0,
             volume_locality: 0.0,
+            volume_clearance: 0.0,
+            lbs_blend: 0.0,
         }
     }
 }
@@ -212,6 +222,17 @@ pub struct Model {
     pub volume_params: VolumeParams,
     /// Rest positions as `vec4` (w = 1), the layout the passes use.
     pub rest_positions: Vec<[f32; 4]>,
+    /// The skin's own LBS that the anchors are pulled toward (`skin_params.lbs_blend`,
+    /// [`Model::set_lbs_blend`]): per welded vertex, its segments and blend-scaled weights;
+    /// empty when off.
+    pub lbs_influences: Vec<SkinInfluence>,
+    /// Per welded vertex, four points: its rest position in the rest frame of each of its
+    /// `lbs_influences` segments (`w` = 1; zero for an unused slot). Empty when off.
+    pub lbs_local: Vec<[f32; 4]>,
+    /// Per welded vertex, the triangles of other skin its volume clearance is measured
+    /// against (CSR, `skin::clearance`); empty when `params.volume_clearance` is 0.
+    pub clearance_offsets: Vec<u32>,
+    pub clearance_triangles: Vec<u32>,
 }
 
 impl Model {
@@ -280,7 +301,7 @@ impl Model {
             step_threshold: params.tolerance * skin.mean_edge_length(),
         };
         let rest_positions: Vec<[f32; 4]> = skin.positions.iter().map(|p| v4(*p, 1.0)).collect();
-        let volume_params = VolumeParams {
+        let mut volume_params = VolumeParams {
             rest_volume: crate::cpu::volume::enclosed_volume(
                 &rest_positions,
                 &skin.triangles,
@@ -292,10 +313,19 @@ impl Model {
             partial_count: 0,
             vertex_count: skin.vertex_count() as u32,
             locality: params.volume_locality,
-            _pad0: 0.0,
+            clearance: params.volume_clearance,
             _pad1: 0.0,
             _pad2: 0.0,
         };
+        let (clearance_offsets, clearance_triangles) =
+            if params.volume_clearance > 0.0 && params.volume_projections > 0 {
+                crate::skin::clearance::candidates(&skin, params.volume_clearance)
+            } else {
+                (Vec::new(), Vec::new())
+            };
+        if clearance_offsets.is_empty() {
+            volume_params.clearance = 0.0;
+        }
         let anchor_weights = crate::seams::seam_weights(
             &skin,
             &anchors,
@@ -318,6 +348,64 @@ impl Model {
             params,
             packed,
             anchors,
+            lbs_influences: Vec::new(),
+            lbs_local: Vec::new(),
+            clearance_offsets,
+            clearance_triangles,
+        }
+    }
+
+    /// Pulls every vertex's anchor toward the skin's own linear blend skinning by
+    /// `γ = min(1, blend (1 − w_max))`, `w_max` its largest skin weight: skin that the weights
+    /// share between joints (the folds over hips, shoulders, the neck) follows the joints the
+    /// way its author weighted it, skin owned by one joint keeps the anatomy's anchor (see
+    /// `cpu::forward_map::lbs_blended`). `influences[f]` lists file vertex `f`'s segments and
+    /// weights (any count; the four heaviest are kept and renormalised), in the order of
+    /// `skin.source_to_vertex`. `blend` 0 turns it off.
+    pub fn set_lbs_blend(&mut self, influences: &[Vec<(u32, f32)>], blend: f32) {
+        self.lbs_influences.clear();
+        self.lbs_local.clear();
+        if blend <= 0.0 || influences.len() != self.skin.source_to_vertex.len() {
+            return;
+        }
+        let rest = self.frame_input(&Pose::rest(self.body.skeleton.len()));
+        let rest_inverse: Vec<glam::Affine3A> = rest
+            .segment_world
+            .iter()
+            .map(|w| w.to_affine().inverse())
+            .collect();
+        let n = self.vertex_count();
+        let mut table = vec![SkinInfluence::default(); n];
+        let mut local = vec![[0.0f32; 4]; 4 * n];
+        for (f, list) in influences.iter().enumerate() {
+            let v = self.skin.source_to_vertex[f] as usize;
+            let mut list: Vec<(u32, f32)> = list
+                .iter()
+                .copied()
+                .filter(|&(s, w)| w > 0.0 && (s as usize) < rest_inverse.len())
+                .collect();
+            let total: f32 = list.iter().map(|e| e.1).sum();
+            if total <= 0.0 {
+                continue;
+            }
+            let w_max = list.iter().map(|e| e.1).fold(0.0f32, f32::max) / total;
+            let gamma = (blend * (1.0 - w_max)).clamp(0.0, 1.0);
+            list.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+            list.truncate(4);
+            let kept: f32 = list.iter().map(|e| e.1).sum();
+            let mut entry = SkinInfluence::default();
+            let x = self.skin.positions[v];
+            for (k, &(s, w)) in list.iter().enumerate() {
+                entry.segments[k] = s;
+                entry.weights[k] = gamma * w / kept;
+                let q = rest_inverse[s as usize].transform_point3(x);
+                local[4 * v + k] = [q.x, q.y, q.z, 1.0];
+            }
+            table[v] = entry;
+        }
+        if table.iter().any(|e| e.weights.iter().any(|&w| w > 0.0)) {
+            self.lbs_influences = table;
+            self.lbs_local = local;
         }
     }
 

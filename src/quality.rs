@@ -51,7 +51,7 @@ type Cell = (i64, i64, i64);
 const MAX_CELLS_PER_BOX: f64 = 4096.0;
 
 /// Triangle bounding boxes binned in a uniform grid.
-struct TriangleGrid {
+pub(crate) struct TriangleGrid {
     boxes: Vec<(DVec3, DVec3)>,
     cell: f64,
     cells: HashMap<Cell, Vec<u32>>,
@@ -64,7 +64,7 @@ fn overlap(a: (DVec3, DVec3), b: (DVec3, DVec3)) -> bool {
 }
 
 impl TriangleGrid {
-    fn new(p: &[DVec3], triangles: &[[u32; 3]]) -> TriangleGrid {
+    pub(crate) fn new(p: &[DVec3], triangles: &[[u32; 3]]) -> TriangleGrid {
         let boxes: Vec<(DVec3, DVec3)> = triangles
             .iter()
             .map(|t| {
@@ -116,7 +116,7 @@ impl TriangleGrid {
     }
 
     /// The triangles whose boxes overlap `[lo, hi]`, ascending, each once.
-    fn candidates(&self, lo: DVec3, hi: DVec3) -> Vec<u32> {
+    pub(crate) fn candidates(&self, lo: DVec3, hi: DVec3) -> Vec<u32> {
         let mut out = self.big.clone();
         match self.span(lo, hi) {
             Some((a, b)) => {

@@ -2,8 +2,8 @@
 //! t = k/8 x T): `sinew fit` builds muscles and stuffing, and sinew, on the GPU, keeps the
 //! enclosed volume better than both linear blend skinning and dual-quaternion skinning on its
 //! worst frame. Where sinew also has no more crossings beyond the bind pose than LBS, and no
-//! larger edge strain on any frame, that is held too; the cases where it does not yet (wolf and
-//! human crossings, wolf Gallop and human strain) are printed with their figures and listed in
+//! larger edge strain on any frame, that is held too; the cases where it does not yet (the wolf's
+//! crossings, one frame of the human's Walk strain) are printed with their figures and listed in
 //! `NOT_YET`, so that a change that fixes one shows up here and one that breaks another fails.
 
 use std::path::PathBuf;
@@ -28,13 +28,10 @@ const CASES: [(&str, &str); 8] = [
 
 /// (model, clip, what does not hold yet): "crossings" (more than LBS at sinew's worst frame)
 /// or "strain" (a larger largest edge strain than LBS on some frame).
-const NOT_YET: [(&str, &str, &str); 6] = [
+const NOT_YET: [(&str, &str, &str); 3] = [
     ("wolf/Wolf.gltf", "Gallop", "crossings"),
-    ("wolf/Wolf.gltf", "Gallop", "strain"),
     ("wolf/Wolf.gltf", "Walk", "crossings"),
-    ("human/BaseCharacter.gltf", "Walk", "crossings"),
     ("human/BaseCharacter.gltf", "Walk", "strain"),
-    ("human/BaseCharacter.gltf", "Run", "strain"),
 ];
 
 fn holds(model: &str, clip: &str, what: &str) -> bool {

@@ -814,6 +814,9 @@ fn zero_iterations_return_the_anchors() {
         &model.anchor_weights,
         &model.blend_anchors,
         &model.blend_weights,
+        &input.segment_world,
+        &model.lbs_influences,
+        &model.lbs_local,
         &mut want,
     );
     assert!(

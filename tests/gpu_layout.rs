@@ -134,7 +134,7 @@ fn mirrors() -> Vec<Mirror> {
                 ("partial_count", offset_of!(VolumeParams, partial_count)),
                 ("vertex_count", offset_of!(VolumeParams, vertex_count)),
                 ("locality", offset_of!(VolumeParams, locality)),
-                ("_pad0", offset_of!(VolumeParams, _pad0)),
+                ("clearance", offset_of!(VolumeParams, clearance)),
                 ("_pad1", offset_of!(VolumeParams, _pad1)),
                 ("_pad2", offset_of!(VolumeParams, _pad2)),
             ],

@@ -54,7 +54,7 @@ fn params_for(skin: &Skin, rest: &[[f32; 4]]) -> VolumeParams {
         partial_count: 0,
         vertex_count: skin.vertex_count() as u32,
         locality: 0.0,
-        _pad0: 0.0,
+        clearance: 0.0,
         _pad1: 0.0,
         _pad2: 0.0,
     }
@@ -79,6 +79,8 @@ fn project_local(
         &skin.triangles,
         &skin.triangle_offsets,
         &skin.vertex_triangles,
+        &[],
+        &[],
         projections,
         x,
     );

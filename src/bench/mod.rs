@@ -729,19 +729,9 @@ fn mid_stride_input(model: &Model, animation: &crate::animation::Animation) -> F
 
 /// The CPU's anchors `A` of a frame (slice frames, then the forward map).
 fn cpu_anchors(model: &Model, input: &FrameInput) -> Vec<[f32; 4]> {
-    let p = &model.packed;
-    let mut frames = vec![crate::layout::SliceFrame::default(); p.slices.len()];
-    crate::cpu::slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames);
+    let mut frames = vec![crate::layout::SliceFrame::default(); model.packed.slices.len()];
     let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
-    crate::cpu::forward_map(
-        &input.component_world,
-        &frames,
-        &model.anchors,
-        &model.anchor_weights,
-        &model.blend_anchors,
-        &model.blend_weights,
-        &mut anchors,
-    );
+    crate::cpu::virtual_anchors(model, input, &mut frames, &mut anchors);
     anchors
 }
 

@@ -2,10 +2,19 @@
 //! (SPEC §5.3). Rigid anchors are one affine map of the component's parameters; muscle anchors
 //! are the tri-affine map of their section with this frame's corners. A vertex that blends
 //! across a seam (`anchor`) is carried by two anchors: `A = A1 + β (A2 - A1)`.
+//!
+//! With `skin_params.lbs_blend` the anchor is then pulled toward the skin's own linear blend
+//! skinning ([`lbs_blended`]): `A' = A + Σ_k w_k (W_k x_k − A)`, where `W_k` is this frame's
+//! world transform of the vertex's k-th segment, `x_k` its rest position in that segment's
+//! rest frame, and the weights `w_k` sum to the vertex's blend `γ = min(1, blend (1 − w_max))`
+//! (`Model::set_lbs_blend`). So `A' = (1 − γ) A + γ LBS(x)`: skin that one joint owns keeps
+//! the anatomy's anchor; skin the author's weights share between joints (hips, shoulders, the
+//! neck) follows the joints as weighted, where anchors on separate rigid parts would pull it
+//! apart (edge strain) or through the skin of the next part (crossings).
 
 use rayon::prelude::*;
 
-use crate::layout::{Affine34, SliceFrame, VertexAnchor};
+use crate::layout::{Affine34, SkinInfluence, SliceFrame, VertexAnchor};
 
 use super::slice_frames::{add, scale, sub, xyz};
 
@@ -68,7 +77,32 @@ pub fn blended_anchor(
     }
 }
 
-/// All vertices; parallel, and each output depends only on its own inputs.
+/// The anchor `a` pulled toward the skin's own LBS: `a + Σ_k w_k (W_k x_k − a)` over the
+/// slots with a weight, in slot order (exactly `a` when no slot has one).
+#[inline]
+pub fn lbs_blended(
+    segments: &[Affine34],
+    influence: &SkinInfluence,
+    local: &[[f32; 4]],
+    a: [f32; 3],
+) -> [f32; 3] {
+    let w = influence.weights;
+    if w[0] + w[1] + w[2] + w[3] <= 0.0 {
+        return a;
+    }
+    let mut d = [0.0f32; 3];
+    for k in 0..4 {
+        if w[k] > 0.0 {
+            let q = segments[influence.segments[k] as usize].point(xyz(local[k]));
+            d = add(d, scale(sub(q, a), w[k]));
+        }
+    }
+    add(a, d)
+}
+
+/// All vertices; parallel, and each output depends only on its own inputs. `influences` and
+/// `lbs_local` are empty when the model does not blend toward LBS.
+#[allow(clippy::too_many_arguments)] // the binding order of forward_map.wgsl
 pub fn forward_map(
     components: &[Affine34],
     frames: &[SliceFrame],
@@ -76,19 +110,25 @@ pub fn forward_map(
     anchor_weights: &[f32],
     blend_anchors: &[VertexAnchor],
     blend_weights: &[f32],
+    segments: &[Affine34],
+    influences: &[SkinInfluence],
+    lbs_local: &[[f32; 4]],
     out: &mut [[f32; 4]],
 ) {
     out.par_iter_mut()
         .enumerate()
         .with_min_len(4096)
         .for_each(|(i, o)| {
-            let p = blended_anchor(
+            let mut p = blended_anchor(
                 components,
                 frames,
                 &anchors[i],
                 &blend_anchors[i],
                 blend_weights[i],
             );
+            if i < influences.len() {
+                p = lbs_blended(segments, &influences[i], &lbs_local[4 * i..4 * i + 4], p);
+            }
             *o = [p[0], p[1], p[2], anchor_weights[i]];
         });
 }

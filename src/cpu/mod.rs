@@ -46,6 +46,9 @@ pub fn virtual_anchors(
         &model.anchor_weights,
         &model.blend_anchors,
         &model.blend_weights,
+        &input.segment_world,
+        &model.lbs_influences,
+        &model.lbs_local,
         anchors,
     );
 }
@@ -76,6 +79,8 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
         &model.skin.triangles,
         &model.skin.triangle_offsets,
         &model.skin.vertex_triangles,
+        &model.clearance_offsets,
+        &model.clearance_triangles,
         model.params.volume_projections,
         &mut x,
     );

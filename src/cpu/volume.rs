@@ -87,6 +87,31 @@ pub fn correction_weight(locality: f32, x: [f32; 4], anchor: [f32; 4]) -> f32 {
     }
 }
 
+/// A vertex's clearance factor: `clamp((d − h/2) / h, 0, 1)`, `d` the distance from `x_i` to
+/// the nearest of its candidate triangles (`skin::clearance`), `h` = `clearance`; 1 without
+/// candidates or with `clearance` 0. The minimum is exact in any order.
+#[inline]
+pub fn clearance_weight(
+    clearance: f32,
+    positions: &[[f32; 4]],
+    triangles: &[[u32; 3]],
+    clearance_offsets: &[u32],
+    clearance_triangles: &[u32],
+    i: usize,
+) -> f32 {
+    if clearance <= 0.0 || i + 1 >= clearance_offsets.len() {
+        return 1.0;
+    }
+    let x = xyz(positions[i]);
+    let mut nearest = f32::MAX;
+    for &t in &clearance_triangles[clearance_offsets[i] as usize..clearance_offsets[i + 1] as usize]
+    {
+        let [a, b, c] = triangles[t as usize].map(|k| xyz(positions[k as usize]));
+        nearest = nearest.min(crate::math::point_triangle_distance(x, a, b, c));
+    }
+    ((nearest - 0.5 * clearance) / clearance).clamp(0.0, 1.0)
+}
+
 /// `volume_gradient`: every vertex's gradient with its weight in `w` and, per block of
 /// `WORKGROUP_SIZE` vertices, the partial sums `[Σ (x_i − x_0) · g_i, Σ w_i |g_i|²]` reduced
 /// as a tree.
@@ -98,6 +123,8 @@ pub fn volume_gradient(
     triangles: &[[u32; 3]],
     offsets: &[u32],
     vertex_triangles: &[u32],
+    clearance_offsets: &[u32],
+    clearance_triangles: &[u32],
     gradient: &mut [[f32; 4]],
     partials: &mut Vec<[f32; 2]>,
 ) {
@@ -108,7 +135,15 @@ pub fn volume_gradient(
         .with_min_len(4096)
         .for_each(|(i, g)| {
             let v = gradient_vertex(positions, triangles, offsets, vertex_triangles, i);
-            let w = correction_weight(params.locality, positions[i], anchors[i]);
+            let w = correction_weight(params.locality, positions[i], anchors[i])
+                * clearance_weight(
+                    params.clearance,
+                    positions,
+                    triangles,
+                    clearance_offsets,
+                    clearance_triangles,
+                    i,
+                );
             *g = [v[0], v[1], v[2], w];
         });
     let wg = WORKGROUP_SIZE as usize;
@@ -184,6 +219,8 @@ pub fn enclosed_volume(
         triangles,
         offsets,
         vertex_triangles,
+        &[],
+        &[],
         &mut gradient,
         &mut partials,
     );
@@ -199,6 +236,8 @@ pub fn project_volume(
     triangles: &[[u32; 3]],
     offsets: &[u32],
     vertex_triangles: &[u32],
+    clearance_offsets: &[u32],
+    clearance_triangles: &[u32],
     projections: u32,
     x: &mut [[f32; 4]],
 ) {
@@ -212,6 +251,8 @@ pub fn project_volume(
             triangles,
             offsets,
             vertex_triangles,
+            clearance_offsets,
+            clearance_triangles,
             &mut gradient,
             &mut partials,
         );

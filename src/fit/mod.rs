@@ -97,6 +97,20 @@ pub const VOLUME_PROJECTIONS: u32 = 3;
 /// bending shoulder), not over skin the anatomy carries rigidly (`cpu::volume` has the
 /// measurements: fewer crossings on the human and the wolf, and local).
 pub const VOLUME_LOCALITY_FRACTION: f32 = 0.0005;
+/// What the fit writes for `skin_params.volume_clearance`, as a fraction of the skin's
+/// extent: skin within 1 % of the extent of other skin takes no volume correction, from 3 %
+/// on the full one (`cpu::volume`). Measured with `LBS_BLEND` on the eight dev clips
+/// (`examples/compare_all.rs`, most crossings beyond the bind pose, sinew / LBS): 0.02 gave
+/// horse 5 / 26 and 2 / 6, wolf 90 / 87 and 10 / 9, fox 48 / 77 and 19 / 32, human 216 / 220
+/// and 92 / 129; 0.03 and 0.05 more on the wolf (98, 104), 0 (plain) 131 and 29.
+pub const VOLUME_CLEARANCE_FRACTION: f32 = 0.02;
+/// What the fit writes for `skin_params.lbs_blend` (`Model::set_lbs_blend`): skin whose
+/// weights are shared half and half between two joints goes halfway to the glTF's own LBS.
+/// It takes the largest edge strain below LBS's on the wolf's Gallop (1.16 -> 0.73, LBS 1.09)
+/// and the human's clips (1.30 -> 0.85 and 0.99 -> 0.78, LBS 0.95 and 0.98); 1.5 and 2 gave
+/// fewer crossings on the wolf (95, 84) but more on the horse and the human (228, 229 against
+/// LBS's 220) and, at 2, more strain than LBS on 6 of the human's 8 Walk frames.
+pub const LBS_BLEND: f32 = 1.0;
 /// Joint limits written for every segment, degrees.
 pub const LIMIT_DEG: f32 = 180.0;
 
@@ -575,6 +589,8 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
             blend_band: BLEND_BAND_FRACTION * extent,
             volume_projections: VOLUME_PROJECTIONS,
             volume_locality: VOLUME_LOCALITY_FRACTION * extent,
+            volume_clearance: VOLUME_CLEARANCE_FRACTION * extent,
+            lbs_blend: LBS_BLEND,
             ..SkinParamsDef::default()
         },
         animation: None,

@@ -320,6 +320,25 @@ impl Engine {
             bytemuck::cast_slice(&Model::padded(&model.blend_weights, 0.0f32)),
             storage_in,
         );
+        // One dummy entry each when the model does not blend toward LBS (the shader then
+        // skips every vertex past the first, and the first's weights are zero).
+        let lbs_influences = init(
+            "lbs influences",
+            bytemuck::cast_slice(&Model::padded(
+                &model.lbs_influences,
+                bytemuck::Zeroable::zeroed(),
+            )),
+            storage_in,
+        );
+        let lbs_local = init(
+            "lbs local points",
+            bytemuck::cast_slice(if model.lbs_local.is_empty() {
+                &[[0.0f32; 4]; 4][..]
+            } else {
+                &model.lbs_local[..]
+            }),
+            storage_in,
+        );
         let anchors = empty("anchors", 16 * v, U::STORAGE | U::COPY_SRC | U::COPY_DST);
         let positions = empty(
             "positions",
@@ -385,10 +404,13 @@ impl Engine {
                 &components,
                 &frames,
                 &vertex_anchors,
-                &anchors,
                 &anchor_weights,
                 &blend_anchors,
                 &blend_weights,
+                &segments,
+                &lbs_influences,
+                &lbs_local,
+                &anchors,
             ],
         );
         let side = |s: Side| match s {
@@ -455,6 +477,17 @@ impl Engine {
             U::STORAGE,
         );
         let lambda = empty("volume lambda", 16, U::STORAGE);
+        // One dummy entry each without clearance (volume_params.clearance is then 0).
+        let clearance_offsets = init(
+            "clearance offsets",
+            bytemuck::cast_slice(&Model::padded(&model.clearance_offsets, 0u32)),
+            storage_in,
+        );
+        let clearance_triangles = init(
+            "clearance triangles",
+            bytemuck::cast_slice(&Model::padded(&model.clearance_triangles, 0u32)),
+            storage_in,
+        );
         let volume_groups = [
             bind(
                 PipelineId::VolumeGradient,
@@ -466,6 +499,8 @@ impl Engine {
                     &triangles,
                     &triangle_offsets,
                     &vertex_triangles,
+                    &clearance_offsets,
+                    &clearance_triangles,
                     &gradient,
                     &partials,
                 ],
@@ -1151,6 +1186,17 @@ impl BufferPlan {
                 "ask for fewer relax iterations per frame".into(),
             ),
         ];
+        if !model.clearance_triangles.is_empty() {
+            items.push((format!("clearance triangles ({} entries)", model.clearance_triangles.len()), 4 * model.clearance_triangles.len() as u64, "lower skin_params.volume_clearance (fewer candidates), set it to 0, or use --backend cpu".into()));
+        }
+        if !model.lbs_influences.is_empty() {
+            items.push((
+                format!("LBS influences ({v} vertices x 32 bytes)"),
+                32 * v,
+                per_vertex_advice(32),
+            ));
+            items.push((format!("LBS local points ({v} vertices x 64 bytes)"), 64 * v, "set skin_params.lbs_blend to 0 for a skin this large, decimate or split it, or use --backend cpu".into()));
+        }
         items.sort_by_key(|i| std::cmp::Reverse(i.1));
         BufferPlan { items, frames }
     }
@@ -1268,9 +1314,51 @@ fn validate_model(model: &Model) -> Result<()> {
             ));
         }
     }
+    if model.volume_params.clearance > 0.0 {
+        csr(
+            "clearance_offsets",
+            &model.clearance_offsets,
+            model.clearance_triangles.len(),
+        )?;
+        if let Some(e) = model
+            .clearance_triangles
+            .iter()
+            .position(|&t| t as usize >= tri)
+        {
+            return Err(Error::input(
+                format!("model.clearance_triangles[{e}]"),
+                format!(
+                    "no triangle {} (there are {tri})",
+                    model.clearance_triangles[e]
+                ),
+            ));
+        }
+    }
+    let segments = model.body.skeleton.len();
+    if !model.lbs_influences.is_empty() {
+        if model.lbs_influences.len() != v || model.lbs_local.len() != 4 * v {
+            return Err(Error::input(
+                "model.lbs_influences",
+                format!(
+                    "{} influences and {} local points for {v} vertices (one and four each)",
+                    model.lbs_influences.len(),
+                    model.lbs_local.len()
+                ),
+            ));
+        }
+        if let Some(i) = model
+            .lbs_influences
+            .iter()
+            .position(|e| (0..4).any(|k| e.weights[k] > 0.0 && e.segments[k] as usize >= segments))
+        {
+            return Err(Error::input(
+                format!("model.lbs_influences[{i}]"),
+                format!("names a segment past the body's {segments}"),
+            ));
+        }
+    }
     let slices = &model.packed.slices;
     let muscles = &model.packed.muscles;
-    let segments = model.body.skeleton.len();
     let all_anchors = [
         ("model.anchors", &model.anchors),
         ("model.blend_anchors", &model.blend_anchors),

@@ -62,11 +62,14 @@ pub enum PipelineId {
 pub const PIPELINES: [PipelineDecl; 10] = [
     // segments, muscles, slices -> frames
     pipeline!(slice_frames, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
-    // components, frames, vertex anchors -> anchors A; anchor weights, blend anchors, blend
-    // weights
+    // components, frames, vertex anchors, anchor weights, blend anchors, blend weights,
+    // segments, LBS influences, LBS local points -> anchors A
     pipeline!(
         forward_map,
-        [ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadOnly, ReadOnly, ReadOnly]
+        [
+            ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly,
+            ReadOnly, ReadWrite
+        ]
     ),
     // params, anchors A, spring offsets, springs, x -> x_out
     pipeline!(
@@ -81,11 +84,14 @@ pub const PIPELINES: [PipelineDecl; 10] = [
     pipeline!(finalize, [ReadOnly, ReadWrite]),
     // positions, triangles, triangle offsets, vertex triangles -> normals
     pipeline!(normals, [ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
-    // params, positions, anchors A, triangles, triangle offsets, vertex triangles -> gradient
-    // (and weights), partials
+    // params, positions, anchors A, triangles, triangle offsets, vertex triangles, clearance
+    // offsets, clearance triangles -> gradient (and weights), partials
     pipeline!(
         volume_gradient,
-        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadWrite]
+        [
+            Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly,
+            ReadWrite, ReadWrite
+        ]
     ),
     // params, partials -> lambda
     pipeline!(volume_lambda, [Uniform, ReadOnly, ReadWrite]),

@@ -208,6 +208,9 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         _ => None,
     };
 
+    let skin_weights = skin_gltf
+        .as_ref()
+        .map(|(_, asset)| weights_by_segment(asset, &body));
     let mut warnings = Vec::new();
     if let Some((name, asset)) = &skin_gltf {
         warnings.extend(asset.warnings.iter().map(|w| format!("{name}: {w}")));
@@ -227,6 +230,7 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         warnings,
         attachments,
         gltf_surface,
+        skin_weights,
         params: SkinParams::from(&source.skin_params),
         bone_restriction,
         body,
@@ -436,6 +440,45 @@ fn bones_by_weights(asset: &GltfAsset, body: &Body, fraction: f32) -> BoneRestri
         })
         .collect();
     BoneRestriction::from_lists(&lists)
+}
+
+/// Per skin vertex, its glTF weights as `(segment, weight)`: each skin joint on the segment of
+/// its name or, when it has none, on the nearest ancestor joint's (a joint without a segment
+/// does not move relative to its parent: the loader refuses clips that move one); weights of
+/// joints with no segment at or above them are dropped.
+fn weights_by_segment(asset: &GltfAsset, body: &Body) -> Vec<Vec<(u32, f32)>> {
+    let segments = &body.skeleton.segments;
+    let segment_of_joint = |mut j: usize| -> Option<u32> {
+        loop {
+            let name = &asset.joints[j].name;
+            if let Some(s) = segments.iter().position(|s| &s.name == name) {
+                return Some(s as u32);
+            }
+            j = asset.joints[j].parent?;
+        }
+    };
+    let of_skin_joint: Vec<Option<u32>> = asset
+        .skin_joints
+        .iter()
+        .map(|&j| segment_of_joint(j))
+        .collect();
+    (0..asset.positions.len())
+        .map(|v| {
+            let mut shares: Vec<(u32, f32)> = Vec::new();
+            for (k, w) in asset.influences.of(v) {
+                if w.is_nan() || w <= 0.0 {
+                    continue;
+                }
+                if let Some(s) = of_skin_joint.get(k as usize).copied().flatten() {
+                    match shares.iter_mut().find(|e| e.0 == s) {
+                        Some(e) => e.1 += w,
+                        None => shares.push((s, w)),
+                    }
+                }
+            }
+            shares
+        })
+        .collect()
 }
 
 /// Most frames a glTF clip is sampled into (an hour at 24 fps is 86,400): past any real clip,

@@ -57,6 +57,10 @@ pub struct Rig {
     /// A glTF skin's output layout and look (seams, materials, textures, vertex colours), for
     /// the glTF output; `None` for an OBJ skin.
     pub gltf_surface: Option<crate::output::surface::OutputSurface>,
+    /// Per skin vertex (the file's order), a glTF skin's weights as `(segment, weight)`, each
+    /// joint counted on its own segment or, without one, its nearest ancestor's; for
+    /// `skin_params.lbs_blend`. `None` for an OBJ skin.
+    pub skin_weights: Option<Vec<Vec<(u32, f32)>>>,
 }
 
 impl Rig {
@@ -103,7 +107,16 @@ impl Rig {
                 .collect();
             BoneRestriction::from_lists(&lists)
         });
-        try_build_model_restricted(self.body.clone(), skin, self.params.clone(), bones.as_ref())
+        let (mut model, report) = try_build_model_restricted(
+            self.body.clone(),
+            skin,
+            self.params.clone(),
+            bones.as_ref(),
+        )?;
+        if let Some(weights) = &self.skin_weights {
+            model.set_lbs_blend(weights, self.params.lbs_blend);
+        }
+        Ok((model, report))
     }
 }
 

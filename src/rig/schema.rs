@@ -224,6 +224,14 @@ pub struct SkinParamsDef {
     /// its distance from its virtual anchor, in full from this distance on (`cpu::volume`);
     /// skin that moves rigidly with the anatomy is left where it is.
     pub volume_locality: f32,
+    /// Extension (0, off, by default): skin within half this distance of other skin takes no
+    /// volume correction, from 1.5 times it the full one (`cpu::volume`), so the volume does
+    /// not push folds into each other.
+    pub volume_clearance: f32,
+    /// Extension (0, off, by default; glTF skins only): each anchor is pulled toward the
+    /// skin's own linear blend skinning by `min(1, lbs_blend (1 - w_max))`, `w_max` the
+    /// vertex's largest weight (`cpu::forward_map`).
+    pub lbs_blend: f32,
 }
 
 impl Default for SkinParamsDef {
@@ -252,6 +260,8 @@ impl From<&SkinParams> for SkinParamsDef {
             volume_projections: p.volume_projections,
             volume_stiffness: p.volume_stiffness,
             volume_locality: p.volume_locality,
+            volume_clearance: p.volume_clearance,
+            lbs_blend: p.lbs_blend,
         }
     }
 }
@@ -276,6 +286,8 @@ impl From<&SkinParamsDef> for SkinParams {
             volume_projections: p.volume_projections,
             volume_stiffness: p.volume_stiffness,
             volume_locality: p.volume_locality,
+            volume_clearance: p.volume_clearance,
+            lbs_blend: p.lbs_blend,
         }
     }
 }

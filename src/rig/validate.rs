@@ -558,6 +558,24 @@ fn check_skin_params(p: &SkinParamsDef, at: &Locator) -> Result<()> {
             ),
         ));
     }
+    if !(p.volume_clearance.is_finite() && p.volume_clearance >= 0.0) {
+        return Err(at.err(
+            field("volume_clearance"),
+            format!(
+                "{}; it must be a finite distance >= 0 (skin units; 0 turns the clearance off)",
+                p.volume_clearance
+            ),
+        ));
+    }
+    if !(p.lbs_blend.is_finite() && p.lbs_blend >= 0.0) {
+        return Err(at.err(
+            field("lbs_blend"),
+            format!(
+                "{}; it must be a finite number >= 0 (0 off; 1 blends skin shared half and half between two joints halfway toward LBS)",
+                p.lbs_blend
+            ),
+        ));
+    }
     if p.volume_projections > crate::cpu::volume::MAX_PROJECTIONS {
         return Err(at.err(
             field("volume_projections"),

@@ -7,6 +7,7 @@
 //! fixed order, so sums associate the same way on CPU and GPU), the rest length of every edge,
 //! an edge weight `c_ij`, and the list of triangles around it for normals.
 
+pub mod clearance;
 pub mod implicit;
 
 use std::collections::HashMap;
