@@ -1,6 +1,6 @@
 // volume_gradient.wgsl: per vertex the gradient of the enclosed volume, g_i = 1/6 Σ (b − a) × (c − a)
 // over its triangles in ascending order, with its share of the correction
-// w_i = min(1, |x_i − A_i| / locality) (1 without locality) times the clearance factor
+// w_i = min(1, |x_i − A_i| / locality)² (1 without locality) times the clearance factor
 // clamp((d − h/2) / h, 0, 1) (d: distance to the nearest candidate triangle) in .w, and per workgroup the partial
 // sums [Σ (x_i − x_0) · g_i, Σ w_i |g_i|²] reduced as a tree in shared memory (no atomics: a
 // fixed order).
@@ -104,7 +104,8 @@ fn main(
         var w = 1.0;
         if params.locality > 0.0 {
             let d = positions[i].xyz - anchors[i].xyz;
-            w = min(sqrt(dot(d, d)) / params.locality, 1.0);
+            let r = min(sqrt(dot(d, d)) / params.locality, 1.0);
+            w = r * r;
         }
         w = w * clearance_weight(i);
         gradient[i] = vec4<f32>(g, w);

@@ -133,7 +133,7 @@ pub struct VolumeParams {
     pub partial_count: u32,
     pub vertex_count: u32,
     /// Where the correction goes (`cpu::volume`): a vertex takes it in proportion to
-    /// `min(1, |x − A| / locality)`, its distance from its virtual anchor; 0 = every vertex
+    /// `min(1, |x − A| / locality)²`, by its distance from its virtual anchor; 0 = every vertex
     /// alike (the plain projection).
     pub locality: f32,
     /// Clearance `h` (`cpu::volume`): a vertex takes `clamp((d − h/2) / h, 0, 1)` of its

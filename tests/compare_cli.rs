@@ -110,7 +110,19 @@ fn the_fox_comparison_agrees_with_lbs_and_dqs_recomputed() {
             }
         }
     }
-    assert_eq!(back.worst, report.worst);
+    // serde_json parses floats to within one unit in the last place, not always exactly.
+    let (bw, rw) = (back.worst.as_ref().unwrap(), report.worst.as_ref().unwrap());
+    for (x, y) in [
+        (&bw.sinew, &rw.sinew),
+        (&bw.lbs, &rw.lbs),
+        (&bw.dqs, &rw.dqs),
+    ] {
+        assert_eq!(
+            (x.volume_frame, x.crossings_frame, x.crossings),
+            (y.volume_frame, y.crossings_frame, y.crossings)
+        );
+        assert!(close(x.volume_change, y.volume_change, 1e-15));
+    }
     let w = report.worst.as_ref().unwrap();
     assert_eq!(w.lbs.volume_frame, worst.frame);
     assert_eq!((back.vertices, back.triangles), (290, 576));

@@ -10,7 +10,8 @@ use naga::valid::{Capabilities, ValidationFlags, Validator};
 use sinew::gpu::pipelines::{BindingKind, PIPELINES};
 use sinew::gpu::schedule::ControlGpu;
 use sinew::layout::{
-    Affine34, MuscleGpu, RelaxParams, SliceFrame, SliceGpu, Spring, VertexAnchor, VolumeParams,
+    Affine34, MuscleGpu, RelaxParams, SkinInfluence, SliceFrame, SliceGpu, Spring, VertexAnchor,
+    VolumeParams,
 };
 
 fn parse(name: &str, source: &str) -> naga::Module {
@@ -55,6 +56,14 @@ fn mirrors() -> Vec<Mirror> {
                 ("r0", offset_of!(Affine34, rows)),
                 ("r1", offset_of!(Affine34, rows) + 16),
                 ("r2", offset_of!(Affine34, rows) + 32),
+            ],
+        ),
+        (
+            "SkinInfluence",
+            size_of::<SkinInfluence>(),
+            vec![
+                ("segments", offset_of!(SkinInfluence, segments)),
+                ("weights", offset_of!(SkinInfluence, weights)),
             ],
         ),
         (
@@ -286,9 +295,9 @@ fn bindings_match_the_pipeline_table() {
             decl.name
         );
     }
-    // slice_frames 4, forward_map 7, relax 5, residual 2, control 1, finalize 2, normals 5,
-    // volume_gradient 7, volume_lambda 1, volume_apply 2.
-    assert_eq!(arrays, 36, "bound arrays whose stride was checked");
+    // slice_frames 4, forward_map 10, relax 5, residual 2, control 1, finalize 2, normals 5,
+    // volume_gradient 9, volume_lambda 1, volume_apply 2.
+    assert_eq!(arrays, 41, "bound arrays whose stride was checked");
 }
 
 /// The workgroup size is one Rust constant, handed to every per-element shader as the

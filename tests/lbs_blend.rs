@@ -17,7 +17,10 @@ fn fitted_horse() -> (
     sinew::model::Model,
 ) {
     let gltf = sinew::assets::path("horse/Horse.gltf");
-    let dir = std::env::temp_dir().join(format!("sinew-lbs-blend-{}", std::process::id()));
+    // One directory per call: the tests run in parallel.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("sinew-lbs-blend-{}-{call}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rig_path = dir.join("rig.json");
     sinew::fit::fit_gltf(&gltf, Some("Gallop"), &rig_path).unwrap();

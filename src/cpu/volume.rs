@@ -26,7 +26,8 @@
 //! weights `w_i` the least-squares step becomes
 //!
 //! ```text
-//! w_i   = min(1, |x_i − A_i| / locality)          (1 for every vertex when locality = 0)
+//! w_i   = min(1, |x_i − A_i| / locality)² · c_i     (1 for every vertex without either)
+//! c_i   = clamp((d_i − h/2) / h, 0, 1)             (the clearance factor; 1 when h = 0)
 //! λ     = k (V0 − V(x)) / Σ_i w_i |g_i|²
 //! x_i  += λ w_i g_i
 //! ```
@@ -49,6 +50,23 @@
 //! The projection runs after the springs, so the pull-harder-than-push rule
 //! (`compress_ratio`) shapes the skin first and the projection then inflates that shape; the
 //! springs do not undo it within the frame.
+//!
+//! The locality factor is squared: skin a little off its anchor (the springs' reach spreads a
+//! bend a few percent of `locality` along the body) takes almost nothing. With the fit's
+//! `lbs_blend` the linear factor moved one vertex of the horse's chest by 0.145 % of the extent
+//! when only a hind leg was posed (over the 0.1 % `tests/volume.rs` allows); squared, the far
+//! skin stays below it, and the dev clips' crossings change by at most 4 (wolf Gallop 90 → 94).
+//!
+//! The clearance factor `c_i` (`h` = `skin_params.volume_clearance`): `d_i` is the distance
+//! from `x_i` to the nearest of the vertex's candidate triangles of other skin
+//! (`skin::clearance`, found at the rest pose), on the positions of this projection. Skin that
+//! touches other skin (`d < h/2`) takes none of the correction, skin with `1.5 h` of room all
+//! of it. Without it the projection pushed sheets that already touch in a fold through each
+//! other: on the wolf's Gallop the springs left 101 crossings and the plain projection 131;
+//! with the fit's 2 % of the extent (and its `lbs_blend`) 94 against LBS's 87, the human's
+//! Walk 218 against 220 (`README.md` has the eight clips). It is a weight, not a push: skin
+//! that has already passed through other skin is not moved back (a vertex–triangle push was
+//! measured and made the coarse dev skins worse, `examples/contact_probe.rs`).
 //!
 //! Sums are in a fixed order on both backends: per block of `WORKGROUP_SIZE` vertices a tree
 //! (the workgroup's shared-memory reduction), then the blocks in order by one thread; no float
@@ -76,12 +94,13 @@ pub fn gradient_vertex(
     scale(n, 1.0 / 6.0)
 }
 
-/// A vertex's share of the correction: `min(1, |x − A| / locality)`, 1 without locality.
+/// A vertex's locality factor: `min(1, |x − A| / locality)²`, 1 without locality.
 #[inline]
 pub fn correction_weight(locality: f32, x: [f32; 4], anchor: [f32; 4]) -> f32 {
     if locality > 0.0 {
         let d = sub(xyz(x), xyz(anchor));
-        (dot(d, d).sqrt() / locality).min(1.0)
+        let r = (dot(d, d).sqrt() / locality).min(1.0);
+        r * r
     } else {
         1.0
     }

@@ -139,8 +139,18 @@ mod tests {
         let (offsets, list) = candidates(&skin, 0.05);
         for v in 0..8 {
             let mine = &list[offsets[v] as usize..offsets[v + 1] as usize];
-            let expected: &[u32] = if v < 4 { &[2, 3] } else { &[0, 1] };
-            assert_eq!(mine, expected, "vertex {v}");
+            // By brute force: the other sheet's triangles within the reach (4 x 0.05).
+            let other: &[u32] = if v < 4 { &[2, 3] } else { &[0, 1] };
+            let expected: Vec<u32> = other
+                .iter()
+                .copied()
+                .filter(|&t| {
+                    let [a, b, c] = triangles[t as usize].map(|k| positions[k as usize].to_array());
+                    crate::math::point_triangle_distance(positions[v].to_array(), a, b, c) < 0.2
+                })
+                .collect();
+            assert!(!expected.is_empty());
+            assert_eq!(mine, &expected[..], "vertex {v}");
         }
         let (_, none) = candidates(&skin, 0.02);
         assert!(none.is_empty(), "0.1 apart is beyond 4 x 0.02");
