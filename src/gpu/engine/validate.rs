@@ -1,0 +1,186 @@
+//! The model's indices checked before upload: every index a shader follows must be in range,
+//! so a model built by hand (or a bug upstream) is an error naming the entry.
+
+use crate::error::{Error, Result};
+use crate::model::Model;
+
+/// Every index the shaders follow must be in range: a model built by hand (or a bug upstream)
+/// must come back as an error naming the entry, not as a read of the wrong vertex.
+pub(super) fn validate_model(model: &Model) -> Result<()> {
+    let v = model.vertex_count();
+    if v == 0 {
+        return Err(Error::input(
+            "model.skin",
+            "the skin has no vertices; there is nothing to deform",
+        ));
+    }
+    if v > u32::MAX as usize / 2 {
+        return Err(Error::input(
+            "model.skin",
+            format!("{v} vertices do not fit 32-bit indices"),
+        ));
+    }
+    let csr = |name: &str, offsets: &[u32], len: usize| -> Result<()> {
+        if offsets.len() != v + 1
+            || offsets[0] != 0
+            || offsets[v] as usize != len
+            || offsets.windows(2).any(|w| w[0] > w[1])
+        {
+            return Err(Error::input(
+                format!("model.{name}"),
+                format!("not a CSR index of {v} vertices over {len} entries"),
+            ));
+        }
+        Ok(())
+    };
+    csr("spring_offsets", &model.spring_offsets, model.springs.len())?;
+    csr(
+        "skin.triangle_offsets",
+        &model.skin.triangle_offsets,
+        model.skin.vertex_triangles.len(),
+    )?;
+    if let Some(e) = model.springs.iter().position(|s| s.neighbour as usize >= v) {
+        return Err(Error::input(
+            format!("model.springs[{e}].neighbour"),
+            format!(
+                "{} is not a vertex (the skin has {v})",
+                model.springs[e].neighbour
+            ),
+        ));
+    }
+    if let Some(t) = model
+        .skin
+        .triangles
+        .iter()
+        .position(|t| t.iter().any(|&i| i as usize >= v))
+    {
+        return Err(Error::input(
+            format!("model.skin.triangles[{t}]"),
+            format!("{:?} names a vertex past {v}", model.skin.triangles[t]),
+        ));
+    }
+    let tri = model.skin.triangles.len();
+    if let Some(e) = model
+        .skin
+        .vertex_triangles
+        .iter()
+        .position(|&t| t as usize >= tri)
+    {
+        return Err(Error::input(
+            format!("model.skin.vertex_triangles[{e}]"),
+            format!(
+                "no triangle {} (there are {tri})",
+                model.skin.vertex_triangles[e]
+            ),
+        ));
+    }
+    for (what, len) in [
+        ("model.anchors", model.anchors.len()),
+        ("model.anchor_weights", model.anchor_weights.len()),
+        ("model.blend_anchors", model.blend_anchors.len()),
+        ("model.blend_weights", model.blend_weights.len()),
+    ] {
+        if len != v {
+            return Err(Error::input(
+                what,
+                format!("{len} entries for {v} vertices"),
+            ));
+        }
+    }
+    if model.volume_params.clearance > 0.0 {
+        csr(
+            "clearance_offsets",
+            &model.clearance_offsets,
+            model.clearance_triangles.len(),
+        )?;
+        if let Some(e) = model
+            .clearance_triangles
+            .iter()
+            .position(|&t| t as usize >= tri)
+        {
+            return Err(Error::input(
+                format!("model.clearance_triangles[{e}]"),
+                format!(
+                    "no triangle {} (there are {tri})",
+                    model.clearance_triangles[e]
+                ),
+            ));
+        }
+    }
+    let segments = model.body.skeleton.len();
+    if !model.lbs_influences.is_empty() {
+        if model.lbs_influences.len() != v || model.lbs_local.len() != 4 * v {
+            return Err(Error::input(
+                "model.lbs_influences",
+                format!(
+                    "{} influences and {} local points for {v} vertices (one and four each)",
+                    model.lbs_influences.len(),
+                    model.lbs_local.len()
+                ),
+            ));
+        }
+        if let Some(i) = model
+            .lbs_influences
+            .iter()
+            .position(|e| (0..4).any(|k| e.weights[k] > 0.0 && e.segments[k] as usize >= segments))
+        {
+            return Err(Error::input(
+                format!("model.lbs_influences[{i}]"),
+                format!("names a segment past the body's {segments}"),
+            ));
+        }
+    }
+    let slices = &model.packed.slices;
+    let muscles = &model.packed.muscles;
+    let all_anchors = [
+        ("model.anchors", &model.anchors),
+        ("model.blend_anchors", &model.blend_anchors),
+    ]
+    .into_iter()
+    .flat_map(|(name, list)| list.iter().enumerate().map(move |(i, a)| (name, i, a)));
+    for (name, i, a) in all_anchors {
+        let k = a.index() as usize;
+        let ok = if a.is_muscle() {
+            // A section is slices k and k+1 of one muscle.
+            k + 1 < slices.len() && slices[k].muscle == slices[k + 1].muscle
+        } else {
+            k < model.body.rigids.len()
+        };
+        if !ok {
+            let what = if a.is_muscle() {
+                "muscle section"
+            } else {
+                "rigid component"
+            };
+            return Err(Error::input(
+                format!("{name}[{i}]"),
+                format!("no {what} {k}"),
+            ));
+        }
+    }
+    for (i, m) in muscles.iter().enumerate() {
+        let bad_segment = m
+            .segments
+            .iter()
+            .chain([&m.fallback_segment])
+            .any(|&s| s as usize >= segments);
+        let bad_slices =
+            (m.slice_base + m.slice_count) as usize > slices.len() || m.slice_count < 2;
+        if bad_segment || bad_slices {
+            return Err(Error::input(
+                format!("model.packed.muscles[{i}]"),
+                "segment or slice range out of bounds",
+            ));
+        }
+    }
+    if let Some(s) = slices
+        .iter()
+        .position(|s| s.muscle as usize >= muscles.len())
+    {
+        return Err(Error::input(
+            format!("model.packed.slices[{s}].muscle"),
+            "no such muscle",
+        ));
+    }
+    Ok(())
+}
