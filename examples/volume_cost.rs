@@ -1,6 +1,8 @@
 //! The cost of the volume term (`skin_params.volume_projections`, `cpu::volume`): one whole
 //! frame of the built-in creature (64 relax iterations, as `sinew bench`'s frames) with the
-//! term off and with the creature's 3 projections, on the GPU (lavapipe here) and on the CPU
+//! term off, with the creature's 3 projections, and with those and the clearance of `sinew
+//! fit` (`skin_params.volume_clearance` 2 % of the extent; its candidate search, done once
+//! when the model is built, timed apart), on the GPU (lavapipe here) and on the CPU
 //! reference, best of 3 after a warm-up. For benches/RESULTS.md:
 //!
 //!     WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe cargo run --release --example volume_cost -- 20000 1000000
@@ -24,39 +26,55 @@ fn best_ms(mut f: impl FnMut()) -> f64 {
 fn main() -> sinew::Result<()> {
     let ctx = GpuContext::new()?;
     println!("adapter: {}", ctx.summary().name);
-    println!("| skin vertices | GPU frame off | GPU frame on (3 projections) | CPU frame off | CPU frame on |");
-    println!("|---|---|---|---|---|");
+    println!("| skin vertices | GPU frame off | GPU frame on (3 projections) | GPU on + clearance | CPU frame off | CPU frame on | CPU on + clearance | clearance candidates (build) |");
+    println!("|---|---|---|---|---|---|---|---|");
     for arg in std::env::args().skip(1) {
         let resolution: usize = arg
             .parse()
             .map_err(|_| sinew::Error::Runtime(format!("not a size: {arg}")))?;
         let creature = Creature::try_new(resolution)?;
         let pose = creature.animation.sample(creature.body.skeleton.len(), 0.3);
+        let mut clear_params = creature.params.clone();
+        clear_params.volume_clearance =
+            sinew::fit::VOLUME_CLEARANCE_FRACTION * creature.skin.extent();
+        let started = Instant::now();
+        let (clear, _) = sinew::anchor::try_build_model(
+            creature.body.clone(),
+            creature.skin.clone(),
+            clear_params,
+        )?;
+        let with_clearance_s = started.elapsed().as_secs_f64();
+        let started = Instant::now();
         let (on, _) =
             sinew::anchor::try_build_model(creature.body, creature.skin, creature.params)?;
+        let build_s = started.elapsed().as_secs_f64();
         let mut off = on.clone();
         off.params.volume_projections = 0;
         let input = on.frame_input(&pose);
         let mut row = Vec::new();
-        for model in [&off, &on] {
+        for model in [&off, &on, &clear] {
             let mut engine = Engine::new(&ctx, model)?;
             row.push(best_ms(|| {
                 engine.frame_with(&input, RelaxRun::exactly(64)).unwrap();
                 engine.wait().unwrap();
             }));
         }
-        for model in [&off, &on] {
+        for model in [&off, &on, &clear] {
             row.push(best_ms(|| {
                 std::hint::black_box(sinew::cpu::frame(model, &input, Some(64)));
             }));
         }
         println!(
-            "| {} | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms |",
+            "| {} | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {} entries (+{:.2} s) |",
             on.vertex_count(),
             row[0],
             row[1],
             row[2],
-            row[3]
+            row[3],
+            row[4],
+            row[5],
+            clear.clearance_triangles.len(),
+            with_clearance_s - build_s
         );
     }
     Ok(())

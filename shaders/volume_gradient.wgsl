@@ -1,7 +1,7 @@
 // volume_gradient.wgsl: per vertex the gradient of the enclosed volume, g_i = 1/6 Σ (b − a) × (c − a)
 // over its triangles in ascending order, with its share of the correction
 // w_i = min(1, |x_i − A_i| / locality)² (1 without locality) times the clearance factor
-// clamp((d − h/2) / h, 0, 1) (d: distance to the nearest candidate triangle) in .w, and per workgroup the partial
+// of volume_clearance.wgsl in .w, and per workgroup the partial
 // sums [Σ (x_i − x_0) · g_i, Σ w_i |g_i|²] reduced as a tree in shared memory (no atomics: a
 // fixed order).
 // Twin of `cpu::volume::volume_gradient`; the math is in src/cpu/volume.rs.
@@ -12,73 +12,11 @@
 @group(0) @binding(3) var<storage, read> triangles: array<u32>;
 @group(0) @binding(4) var<storage, read> triangle_offsets: array<u32>;
 @group(0) @binding(5) var<storage, read> vertex_triangles: array<u32>;
-// Per vertex, the triangles of other skin its clearance is measured against (CSR; one dummy
-// entry each when params.clearance is 0).
-@group(0) @binding(6) var<storage, read> clearance_offsets: array<u32>;
-@group(0) @binding(7) var<storage, read> clearance_triangles: array<u32>;
-@group(0) @binding(8) var<storage, read_write> gradient: array<vec4<f32>>;
-@group(0) @binding(9) var<storage, read_write> partials: array<vec2<f32>>;
-
-// Twin of math::point_triangle_distance (Ericson's closest point by Voronoi region).
-fn point_triangle_distance(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
-    let ab = b - a;
-    let ac = c - a;
-    let ap = p - a;
-    let d1 = dot(ab, ap);
-    let d2 = dot(ac, ap);
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return length(ap);
-    }
-    let bp = p - b;
-    let d3 = dot(ab, bp);
-    let d4 = dot(ac, bp);
-    if d3 >= 0.0 && d4 <= d3 {
-        return length(bp);
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return length(p - (a + ab * (d1 / (d1 - d3))));
-    }
-    let cp = p - c;
-    let d5 = dot(ab, cp);
-    let d6 = dot(ac, cp);
-    if d6 >= 0.0 && d5 <= d6 {
-        return length(cp);
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return length(p - (a + ac * (d2 / (d2 - d6))));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
-        return length(p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))));
-    }
-    let denom = va + vb + vc;
-    if !(denom > 0.0) {
-        return min(min(length(ap), length(bp)), length(cp));
-    }
-    let v = vb / denom;
-    let w = vc / denom;
-    return length(p - ((a + ab * v) + ac * w));
-}
-
-// Twin of cpu::volume::clearance_weight.
-fn clearance_weight(i: u32) -> f32 {
-    if params.clearance <= 0.0 {
-        return 1.0;
-    }
-    let x = positions[i].xyz;
-    var nearest = 3.4028235e38;
-    let end = clearance_offsets[i + 1u];
-    for (var e = clearance_offsets[i]; e < end; e++) {
-        let t = clearance_triangles[e];
-        let a = positions[triangles[3u * t]].xyz;
-        let b = positions[triangles[3u * t + 1u]].xyz;
-        let c = positions[triangles[3u * t + 2u]].xyz;
-        nearest = min(nearest, point_triangle_distance(x, a, b, c));
-    }
-    return clamp((nearest - 0.5 * params.clearance) / params.clearance, 0.0, 1.0);
-}
+// Per vertex, its clearance factor this frame (volume_clearance.wgsl; one dummy entry when
+// params.clearance is 0).
+@group(0) @binding(6) var<storage, read> clearance: array<f32>;
+@group(0) @binding(7) var<storage, read_write> gradient: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> partials: array<vec2<f32>>;
 
 var<workgroup> sums: array<vec2<f32>, WORKGROUP_SIZE>;
 
@@ -107,7 +45,9 @@ fn main(
             let r = min(sqrt(dot(d, d)) / params.locality, 1.0);
             w = r * r;
         }
-        w = w * clearance_weight(i);
+        if params.clearance > 0.0 {
+            w = w * clearance[i];
+        }
         gradient[i] = vec4<f32>(g, w);
         s = vec2<f32>(dot(positions[i].xyz - positions[0].xyz, g), w * dot(g, g));
     }

@@ -21,7 +21,7 @@ fn parse(name: &str, source: &str) -> naga::Module {
 
 #[test]
 fn every_assembled_shader_validates() {
-    assert_eq!(PIPELINES.len(), 10);
+    assert_eq!(PIPELINES.len(), 11);
     for decl in &PIPELINES {
         let module = parse(decl.name, decl.source);
         // No optional capabilities: the shaders must run on any adapter wgpu offers.
@@ -296,8 +296,8 @@ fn bindings_match_the_pipeline_table() {
         );
     }
     // slice_frames 4, forward_map 10, relax 5, residual 2, control 1, finalize 2, normals 5,
-    // volume_gradient 9, volume_lambda 1, volume_apply 2.
-    assert_eq!(arrays, 41, "bound arrays whose stride was checked");
+    // volume_gradient 8, volume_lambda 1, volume_apply 2, volume_clearance 5.
+    assert_eq!(arrays, 45, "bound arrays whose stride was checked");
 }
 
 /// The workgroup size is one Rust constant, handed to every per-element shader as the

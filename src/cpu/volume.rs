@@ -59,11 +59,13 @@
 //!
 //! The clearance factor `c_i` (`h` = `skin_params.volume_clearance`): `d_i` is the distance
 //! from `x_i` to the nearest of the vertex's candidate triangles of other skin
-//! (`skin::clearance`, found at the rest pose), on the positions of this projection. Skin that
+//! (`skin::clearance`, found at the rest pose), measured once per frame on the relaxed
+//! positions (`volume_clearance`, before the first projection; the projections move the skin
+//! by a fraction of `h`). Skin that
 //! touches other skin (`d < h/2`) takes none of the correction, skin with `1.5 h` of room all
 //! of it. Without it the projection pushed sheets that already touch in a fold through each
 //! other: on the wolf's Gallop the springs left 101 crossings and the plain projection 131;
-//! with the fit's 2 % of the extent (and its `lbs_blend`) 94 against LBS's 87, the human's
+//! with the fit's 2 % of the extent (and its `lbs_blend`) 96 against LBS's 87, the human's
 //! Walk 218 against 220 (`README.md` has the eight clips). It is a weight, not a push: skin
 //! that has already passed through other skin is not moved back (a vertex–triangle push was
 //! measured and made the coarse dev skins worse, `examples/contact_probe.rs`).
@@ -131,6 +133,32 @@ pub fn clearance_weight(
     ((nearest - 0.5 * clearance) / clearance).clamp(0.0, 1.0)
 }
 
+/// `volume_clearance`: every vertex's [`clearance_weight`] into `clearance`, once per frame on
+/// the relaxed positions (the projections move the skin too little to change it).
+pub fn volume_clearance(
+    params: &VolumeParams,
+    positions: &[[f32; 4]],
+    triangles: &[[u32; 3]],
+    clearance_offsets: &[u32],
+    clearance_triangles: &[u32],
+    clearance: &mut [f32],
+) {
+    clearance
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(1024)
+        .for_each(|(i, c)| {
+            *c = clearance_weight(
+                params.clearance,
+                positions,
+                triangles,
+                clearance_offsets,
+                clearance_triangles,
+                i,
+            );
+        });
+}
+
 /// `volume_gradient`: every vertex's gradient with its weight in `w` and, per block of
 /// `WORKGROUP_SIZE` vertices, the partial sums `[Σ (x_i − x_0) · g_i, Σ w_i |g_i|²]` reduced
 /// as a tree.
@@ -142,8 +170,7 @@ pub fn volume_gradient(
     triangles: &[[u32; 3]],
     offsets: &[u32],
     vertex_triangles: &[u32],
-    clearance_offsets: &[u32],
-    clearance_triangles: &[u32],
+    clearance: &[f32],
     gradient: &mut [[f32; 4]],
     partials: &mut Vec<[f32; 2]>,
 ) {
@@ -154,15 +181,10 @@ pub fn volume_gradient(
         .with_min_len(4096)
         .for_each(|(i, g)| {
             let v = gradient_vertex(positions, triangles, offsets, vertex_triangles, i);
-            let w = correction_weight(params.locality, positions[i], anchors[i])
-                * clearance_weight(
-                    params.clearance,
-                    positions,
-                    triangles,
-                    clearance_offsets,
-                    clearance_triangles,
-                    i,
-                );
+            let mut w = correction_weight(params.locality, positions[i], anchors[i]);
+            if params.clearance > 0.0 {
+                w *= clearance[i];
+            }
             *g = [v[0], v[1], v[2], w];
         });
     let wg = WORKGROUP_SIZE as usize;
@@ -239,7 +261,6 @@ pub fn enclosed_volume(
         offsets,
         vertex_triangles,
         &[],
-        &[],
         &mut gradient,
         &mut partials,
     );
@@ -262,6 +283,18 @@ pub fn project_volume(
 ) {
     let mut gradient = vec![[0.0f32; 4]; x.len()];
     let mut partials = Vec::new();
+    let mut clearance = Vec::new();
+    if projections > 0 && params.clearance > 0.0 {
+        clearance = vec![1.0f32; x.len()];
+        volume_clearance(
+            params,
+            x,
+            triangles,
+            clearance_offsets,
+            clearance_triangles,
+            &mut clearance,
+        );
+    }
     for _ in 0..projections {
         volume_gradient(
             params,
@@ -270,8 +303,7 @@ pub fn project_volume(
             triangles,
             offsets,
             vertex_triangles,
-            clearance_offsets,
-            clearance_triangles,
+            &clearance,
             &mut gradient,
             &mut partials,
         );

@@ -102,7 +102,8 @@ pub const VOLUME_LOCALITY_FRACTION: f32 = 0.0005;
 /// on the full one (`cpu::volume`). Measured with `LBS_BLEND` on the eight dev clips
 /// (`examples/compare_all.rs`, most crossings beyond the bind pose, sinew / LBS): 0.02 gave
 /// horse 5 / 26 and 2 / 6, wolf 90 / 87 and 10 / 9, fox 48 / 77 and 19 / 32, human 216 / 220
-/// and 92 / 129 (with the linear locality factor; squared, wolf Gallop 94 and human Walk 218);
+/// and 92 / 129 (with the linear locality factor and 256 candidates a vertex; with the squared factor and
+/// 64, `skin::clearance::MAX_CANDIDATES`, wolf Gallop 96 and human Walk 218);
 /// 0.03 and 0.05 more on the wolf (98, 104), 0 (plain) 131 and 29.
 pub const VOLUME_CLEARANCE_FRACTION: f32 = 0.02;
 /// What the fit writes for `skin_params.lbs_blend` (`Model::set_lbs_blend`): skin whose

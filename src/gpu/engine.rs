@@ -11,8 +11,9 @@
 //!    scratch buffer (the first reads `A` directly, since relaxation starts at `x = A`), each
 //!    check followed by `residual` and `control` (see [`super::schedule`]), then `finalize`,
 //!    which copies the scratch buffer into the output when an early stop left the result there,
-//! 4. when the model holds the skin's volume (`volume_projections` > 0), that many rounds of
-//!    `volume_gradient`, `volume_lambda` and `volume_apply` on the output (`cpu::volume`),
+//! 4. when the model holds the skin's volume (`volume_projections` > 0), `volume_clearance`
+//!    once when it has a clearance, then that many rounds of `volume_gradient`,
+//!    `volume_lambda` and `volume_apply` on the output (`cpu::volume`),
 //! 5. `normals` (its timestamps cover the volume rounds too).
 //!
 //! The positions and normals end in two fixed buffers (`VERTEX | STORAGE | COPY_SRC`,
@@ -175,9 +176,11 @@ pub struct Engine {
     control_group: wgpu::BindGroup,
     finalize_group: wgpu::BindGroup,
     normals_group: wgpu::BindGroup,
-    /// `volume_gradient`, `volume_lambda`, `volume_apply`, and how many rounds a frame runs.
-    volume_groups: [wgpu::BindGroup; 3],
+    /// `volume_gradient`, `volume_lambda`, `volume_apply`, `volume_clearance`, and how many rounds a frame runs.
+    volume_groups: [wgpu::BindGroup; 4],
     volume_projections: u32,
+    /// Whether the frame measures the skin's clearance before the projections.
+    volume_clearance: bool,
     /// Kept for rebuilding the control bind group when the arguments buffer grows.
     relax_params: wgpu::Buffer,
 
@@ -468,6 +471,12 @@ impl Engine {
             bytemuck::cast_slice(&Model::padded(&model.clearance_triangles, 0u32)),
             storage_in,
         );
+        let clearance_on = volume_on && model.volume_params.clearance > 0.0;
+        let clearance = empty(
+            "clearance factors",
+            if clearance_on { 4 * v } else { 4 },
+            U::STORAGE,
+        );
         let volume_groups = [
             bind(
                 PipelineId::VolumeGradient,
@@ -479,8 +488,7 @@ impl Engine {
                     &triangles,
                     &triangle_offsets,
                     &vertex_triangles,
-                    &clearance_offsets,
-                    &clearance_triangles,
+                    &clearance,
                     &gradient,
                     &partials,
                 ],
@@ -494,6 +502,18 @@ impl Engine {
                 PipelineId::VolumeApply,
                 "volume_apply",
                 &[&gradient, &lambda, &positions],
+            ),
+            bind(
+                PipelineId::VolumeClearance,
+                "volume_clearance",
+                &[
+                    &volume_params,
+                    &positions,
+                    &triangles,
+                    &clearance_offsets,
+                    &clearance_triangles,
+                    &clearance,
+                ],
             ),
         ];
         let normals_group = bind(
@@ -554,6 +574,7 @@ impl Engine {
             normals_group,
             volume_groups,
             volume_projections: model.params.volume_projections,
+            volume_clearance: clearance_on,
             readback_budget: options
                 .readback_budget_bytes
                 .unwrap_or(READBACK_BUDGET_BYTES)
@@ -883,6 +904,11 @@ impl Engine {
 
     /// The volume projection's rounds on the output positions (`cpu::volume::project_volume`).
     fn record_volume(&self, pass: &mut wgpu::ComputePass<'_>) {
+        if self.volume_projections > 0 && self.volume_clearance {
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeClearance));
+            pass.set_bind_group(0, &self.volume_groups[3], &[]);
+            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+        }
         for _ in 0..self.volume_projections {
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeGradient));
             pass.set_bind_group(0, &self.volume_groups[0], &[]);

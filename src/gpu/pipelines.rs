@@ -56,10 +56,11 @@ pub enum PipelineId {
     VolumeGradient = 7,
     VolumeLambda = 8,
     VolumeApply = 9,
+    VolumeClearance = 10,
 }
 
 /// The table. Binding order is the shader's `@binding(n)` order.
-pub const PIPELINES: [PipelineDecl; 10] = [
+pub const PIPELINES: [PipelineDecl; 11] = [
     // segments, muscles, slices -> frames
     pipeline!(slice_frames, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
     // components, frames, vertex anchors, anchor weights, blend anchors, blend weights,
@@ -85,18 +86,23 @@ pub const PIPELINES: [PipelineDecl; 10] = [
     // positions, triangles, triangle offsets, vertex triangles -> normals
     pipeline!(normals, [ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
     // params, positions, anchors A, triangles, triangle offsets, vertex triangles, clearance
-    // offsets, clearance triangles -> gradient (and weights), partials
+    // factors -> gradient (and weights), partials
     pipeline!(
         volume_gradient,
         [
-            Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly,
-            ReadWrite, ReadWrite
+            Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite,
+            ReadWrite
         ]
     ),
     // params, partials -> lambda
     pipeline!(volume_lambda, [Uniform, ReadOnly, ReadWrite]),
     // gradient, lambda -> positions
     pipeline!(volume_apply, [ReadOnly, ReadOnly, ReadWrite]),
+    // params, positions, triangles, clearance offsets, clearance triangles -> clearance factors
+    pipeline!(
+        volume_clearance,
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]
+    ),
 ];
 
 /// The built pipelines, indexed by [`PipelineId`].

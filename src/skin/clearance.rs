@@ -30,8 +30,10 @@ use crate::quality::TriangleGrid;
 pub const OWN_SKIN_RADII: f32 = 2.0;
 /// Rest distance, in clearances, within which other skin is a candidate.
 pub const REACH_RADII: f32 = 4.0;
-/// Most candidates a vertex keeps (the nearest at rest).
-pub const MAX_CANDIDATES: usize = 256;
+/// Most candidates a vertex keeps (the nearest at rest). Measured on the dev clips and the
+/// 20k creature (`examples/volume_cost.rs`, `examples/compare_all.rs`): 256 gave the wolf's
+/// Gallop 94 crossings and cost a 20k-vertex GPU frame 3x; 64 gives 96 and +9 %; 32 gives 99.
+pub const MAX_CANDIDATES: usize = 64;
 
 /// Per vertex, the candidate triangles as a CSR index `(offsets, triangles)`.
 pub fn candidates(skin: &Skin, clearance: f32) -> (Vec<u32>, Vec<u32>) {
