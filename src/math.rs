@@ -142,6 +142,26 @@ impl SplitMix64 {
     }
 }
 
+/// A `BinaryHeap` entry that pops the smallest distance first, then the smallest index, so
+/// that a Dijkstra search settles vertices in one deterministic order (`seams`,
+/// `skin::clearance`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Nearest(pub f32, pub u32);
+
+impl Eq for Nearest {}
+
+impl Ord for Nearest {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+impl PartialOrd for Nearest {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
 /// Distance from `p` to the triangle `(a, b, c)` (its closest point by Voronoi region, as in
 /// Ericson, *Real-Time Collision Detection* §5.1.5), in the order of operations of
 /// `point_triangle_distance` in `volume_gradient.wgsl`. A degenerate triangle gives the

@@ -11,7 +11,6 @@
 //! The multipliers ride to the GPU in the `.w` of the world-space anchors that `forward_map`
 //! writes, so `relax` reads them at no extra cost.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use crate::layout::VertexAnchor;
@@ -27,20 +26,7 @@ fn holder(a: &VertexAnchor, packed: &PackedMuscles, rigid_count: usize) -> usize
     }
 }
 
-#[derive(PartialEq)]
-struct Item(f32, u32);
-impl Eq for Item {}
-impl Ord for Item {
-    fn cmp(&self, o: &Self) -> Ordering {
-        // Min-heap on distance, then index, so the order of settling is deterministic.
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
-}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
+use crate::math::Nearest as Item;
 
 /// Per welded vertex, its anchor-stiffness multiplier. `band <= 0` gives all ones.
 pub fn seam_weights(

@@ -17,13 +17,13 @@
 //! Skin that is farther than that at rest and meets only in a pose (a hand on a thigh) is not
 //! seen; the lists are a CSR index like `vertex_triangles`.
 
-use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
 use glam::DVec3;
 use rayon::prelude::*;
 
 use super::Skin;
+use crate::math::Nearest;
 use crate::quality::TriangleGrid;
 
 /// Geodesic radius, in clearances, of a vertex's own skin.
@@ -39,7 +39,7 @@ pub const MAX_CANDIDATES: usize = 64;
 pub fn candidates(skin: &Skin, clearance: f32) -> (Vec<u32>, Vec<u32>) {
     let p: Vec<DVec3> = skin.positions.iter().map(|v| v.as_dvec3()).collect();
     let grid = TriangleGrid::new(&p, &skin.triangles);
-    let own = f64::from(OWN_SKIN_RADII * clearance);
+    let own = OWN_SKIN_RADII * clearance;
     let reach = f64::from(REACH_RADII * clearance);
     let lists: Vec<Vec<u32>> = (0..skin.vertex_count())
         .into_par_iter()
@@ -84,33 +84,20 @@ pub fn candidates(skin: &Skin, clearance: f32) -> (Vec<u32>, Vec<u32>) {
 
 /// The vertices within geodesic distance `radius` of `v` along the mesh edges (Dijkstra over
 /// the spring network), with their distances; always `v` itself.
-fn geodesic_ball(skin: &Skin, v: usize, radius: f64) -> HashMap<u32, f64> {
-    #[derive(PartialEq)]
-    struct Item(f64, u32);
-    impl Eq for Item {}
-    impl Ord for Item {
-        fn cmp(&self, o: &Self) -> Ordering {
-            o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-        }
-    }
-    impl PartialOrd for Item {
-        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-            Some(self.cmp(o))
-        }
-    }
-    let mut done: HashMap<u32, f64> = HashMap::new();
+fn geodesic_ball(skin: &Skin, v: usize, radius: f32) -> HashMap<u32, f32> {
+    let mut done: HashMap<u32, f32> = HashMap::new();
     let mut heap = BinaryHeap::new();
-    heap.push(Item(0.0, v as u32));
-    while let Some(Item(d, u)) = heap.pop() {
+    heap.push(Nearest(0.0, v as u32));
+    while let Some(Nearest(d, u)) = heap.pop() {
         if done.contains_key(&u) {
             continue;
         }
         done.insert(u, d);
         for e in skin.ring(u as usize) {
             let w = skin.neighbours[e];
-            let nd = d + f64::from(skin.rest_lengths[e]);
+            let nd = d + skin.rest_lengths[e];
             if nd < radius && !done.contains_key(&w) {
-                heap.push(Item(nd, w));
+                heap.push(Nearest(nd, w));
             }
         }
     }
