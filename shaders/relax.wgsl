@@ -1,6 +1,13 @@
 // relax.wgsl: one Jacobi iteration of the skin's springs (SPEC §5.4). Twin of
-// src/cpu/relax.rs (`relax_vertex`), statement for statement; the 1-ring is summed in CSR
-// order, which is the order the CPU sums it.
+// src/cpu/relax.rs (`relax_vertex`, `relax_block`), statement for statement; the 1-ring is
+// summed in CSR order, which is the order the CPU sums it.
+//
+// The springs are laid out slot-major in blocks of SPRING_LANES vertices
+// (`cpu::relax::SpringBlocks`): slot s of vertex i is at
+// springs[blocks[i / SPRING_LANES].x + s * SPRING_LANES + i % SPRING_LANES], so the
+// invocations of a block read consecutive springs and run the same number of slots. A vertex
+// with fewer springs than its block's most is padded with springs to itself of zero length and
+// stiffness, which add exactly nothing.
 //
 //   x_i' = ( k_a A_i + Σ_j w_ij (x_j + r_ij d_ij) ) / ( k_a + Σ_j w_ij )
 //
@@ -9,10 +16,13 @@
 
 // cpu::relax::SWITCH_BAND (tests/gpu_layout.rs compares the two).
 const SWITCH_BAND: f32 = 1e-3;
+// cpu::relax::LANES: vertices per spring block.
+const SPRING_LANES: u32 = 8u;
 
 @group(0) @binding(0) var<uniform> params: RelaxParams;
 @group(0) @binding(1) var<storage, read> anchors: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> spring_offsets: array<u32>;
+// Per block of SPRING_LANES vertices: its first spring and its number of slots.
+@group(0) @binding(2) var<storage, read> spring_blocks: array<vec2<u32>>;
 @group(0) @binding(3) var<storage, read> springs: array<Spring>;
 @group(0) @binding(4) var<storage, read> x: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> x_out: array<vec4<f32>>;
@@ -33,9 +43,10 @@ fn main(
     let ka = params.anchor_stiffness * anchors[i].w;
     var num = ai * ka;
     var den = ka;
-    let end = spring_offsets[i + 1u];
-    for (var e = spring_offsets[i]; e < end; e++) {
-        let spring = springs[e];
+    let block = spring_blocks[i / SPRING_LANES];
+    let lane = i % SPRING_LANES;
+    for (var s = 0u; s < block.y; s++) {
+        let spring = springs[block.x + s * SPRING_LANES + lane];
         let j = spring.neighbour;
         let xj = x[j].xyz;
         let diff = xi - xj;

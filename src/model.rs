@@ -44,7 +44,8 @@ pub struct SkinParams {
     pub volume_locality: f32,
     /// Skin nearer than half this distance (skin units) to other, non-adjacent skin takes no
     /// volume correction, skin farther than 1.5 times it the full one (`cpu::volume`): the
-    /// volume comes back where the skin has room, not pushed into the folds; 0: off.
+    /// volume comes back where the skin has room, not pushed into the folds; 0: off. Skins
+    /// above `skin::clearance::MAX_VERTICES` vertices get none.
     pub volume_clearance: f32,
     /// Anchors pulled toward the skin's own linear blend skinning by
     /// `min(1, lbs_blend (1 − w_max))` (`Model::set_lbs_blend`; a glTF skin's weights); 0: off.
@@ -317,12 +318,14 @@ impl Model {
             _pad1: 0.0,
             _pad2: 0.0,
         };
-        let (clearance_offsets, clearance_triangles) =
-            if params.volume_clearance > 0.0 && params.volume_projections > 0 {
-                crate::skin::clearance::candidates(&skin, params.volume_clearance)
-            } else {
-                (Vec::new(), Vec::new())
-            };
+        let (clearance_offsets, clearance_triangles) = if params.volume_clearance > 0.0
+            && params.volume_projections > 0
+            && skin.vertex_count() <= crate::skin::clearance::MAX_VERTICES
+        {
+            crate::skin::clearance::candidates(&skin, params.volume_clearance)
+        } else {
+            (Vec::new(), Vec::new())
+        };
         if clearance_offsets.is_empty() {
             volume_params.clearance = 0.0;
         }

@@ -336,7 +336,12 @@ fn workgroup_size_is_the_override() {
 #[test]
 fn constants_of_both_twins_agree() {
     use naga::Literal;
-    let cases: [(&str, &str, Literal); 5] = [
+    let cases: [(&str, &str, Literal); 6] = [
+        (
+            "relax",
+            "SPRING_LANES",
+            Literal::U32(sinew::cpu::relax::LANES as u32),
+        ),
         (
             "forward_map",
             "ANCHOR_MUSCLE_BIT",

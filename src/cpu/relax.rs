@@ -115,6 +115,40 @@ pub struct SpringBlocks {
 }
 
 impl SpringBlocks {
+    /// The layout `relax.wgsl` binds: per block `[first entry, slots]`, and the springs
+    /// slot-major (padding included), so that the lanes of a block read consecutive springs.
+    pub fn gpu_layout(&self) -> (Vec<[u32; 2]>, Vec<Spring>) {
+        let blocks = self
+            .start
+            .iter()
+            .zip(&self.slots)
+            .map(|(&s, &n)| [s, n])
+            .collect();
+        let springs = (0..self.neighbour.len())
+            .map(|e| Spring {
+                neighbour: self.neighbour[e],
+                rest_length: self.rest_length[e],
+                stiffness: self.stiffness[e],
+            })
+            .collect();
+        (blocks, springs)
+    }
+
+    /// How many entries (padding included) [`SpringBlocks::new`] lays out for `offsets`.
+    pub fn entries(offsets: &[u32]) -> usize {
+        let n = offsets.len().saturating_sub(1);
+        (0..n)
+            .step_by(LANES)
+            .map(|base| {
+                (base..(base + LANES).min(n))
+                    .map(|i| (offsets[i + 1] - offsets[i]) as usize)
+                    .max()
+                    .unwrap_or(0)
+                    * LANES
+            })
+            .sum()
+    }
+
     pub fn new(offsets: &[u32], springs: &[Spring]) -> SpringBlocks {
         let n = offsets.len().saturating_sub(1);
         let mut b = SpringBlocks::default();
@@ -387,6 +421,11 @@ mod tests {
                 &mut a,
             );
             relax_step_blocked(p, &anchors, &blocks, &x, &mut b);
+            assert_eq!(
+                SpringBlocks::entries(&model.spring_offsets),
+                blocks.gpu_layout().1.len(),
+                "the planned size is the laid-out size"
+            );
             for i in 0..n {
                 // Equal bits (a padding spring adds +0.0, which can only turn -0.0 into +0.0).
                 let same = a[i]

@@ -330,14 +330,18 @@ impl Engine {
         );
         let scratch = empty("relax scratch", 16 * v, U::STORAGE);
         let normals = empty("normals", 16 * v, U::STORAGE | U::VERTEX | U::COPY_SRC);
-        let spring_offsets = init(
-            "spring offsets",
-            bytemuck::cast_slice(&model.spring_offsets),
+        // The springs slot-major in blocks of `cpu::relax::LANES` vertices (relax.wgsl).
+        let (blocks, blocked) =
+            crate::cpu::relax::SpringBlocks::new(&model.spring_offsets, &model.springs)
+                .gpu_layout();
+        let spring_blocks = init(
+            "spring blocks",
+            bytemuck::cast_slice(&Model::padded(&blocks, [0u32; 2])),
             storage_in,
         );
         let springs = init(
             "springs",
-            bytemuck::cast_slice(&Model::padded(&model.springs, bytemuck::Zeroable::zeroed())),
+            bytemuck::cast_slice(&Model::padded(&blocked, bytemuck::Zeroable::zeroed())),
             storage_in,
         );
         let triangles = init(
@@ -410,7 +414,7 @@ impl Engine {
                     &[
                         &relax_params,
                         &anchors,
-                        &spring_offsets,
+                        &spring_blocks,
                         &springs,
                         side(src),
                         side(dst),

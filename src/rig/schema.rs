@@ -226,7 +226,8 @@ pub struct SkinParamsDef {
     pub volume_locality: f32,
     /// Extension (0, off, by default): skin within half this distance of other skin takes no
     /// volume correction, from 1.5 times it the full one (`cpu::volume`), so the volume does
-    /// not push folds into each other.
+    /// not push folds into each other. Ignored for skins above
+    /// `skin::clearance::MAX_VERTICES` (20,000) vertices.
     pub volume_clearance: f32,
     /// Extension (0, off, by default; glTF skins only): each anchor is pulled toward the
     /// skin's own linear blend skinning by `min(1, lbs_blend (1 - w_max))`, `w_max` the

@@ -30,6 +30,11 @@ use crate::quality::TriangleGrid;
 pub const OWN_SKIN_RADII: f32 = 2.0;
 /// Rest distance, in clearances, within which other skin is a candidate.
 pub const REACH_RADII: f32 = 4.0;
+/// Largest skin whose clearance is searched: the search visits every triangle within the
+/// reach of every vertex, which grows with the square of the resolution (1 ms on the dev
+/// models' 290–1,100 vertices, 8 s at 20k, minutes beyond). Larger skins get no clearance
+/// (`Model` leaves `volume_params.clearance` at 0); a per-frame spatial hash on the GPU would lift it.
+pub const MAX_VERTICES: usize = 20_000;
 /// Most candidates a vertex keeps (the nearest at rest). Measured on the dev clips and the
 /// 20k creature (`examples/volume_cost.rs`, `examples/compare_all.rs`): 256 gave the wolf's
 /// Gallop 94 crossings and cost a 20k-vertex GPU frame 3x; 64 gives 96 and +9 %; 32 gives 99.

@@ -3,6 +3,7 @@
 //! what to do instead of a validation error.
 
 use super::{RelaxRun, SliceFrame, VertexAnchor, ARGS_SLOT_BYTES};
+use crate::cpu::relax::{SpringBlocks, LANES};
 use crate::error::{Error, Result};
 use crate::model::Model;
 
@@ -44,18 +45,19 @@ impl BufferPlan {
         let per_vertex_advice = |bytes_per: u64| {
             format!("decimate or split the skin (each vertex needs {bytes_per} bytes here), use an adapter with larger storage bindings (`sinew info`), or --backend cpu")
         };
+        let blocked = SpringBlocks::entries(&model.spring_offsets);
         let frames =
             model.packed.slices.len().max(1) as u64 * std::mem::size_of::<SliceFrame>() as u64;
         let mut items = vec![
             (format!("skin positions ({v} vertices x 16 bytes)"), 16 * v, per_vertex_advice(16)),
             (format!("virtual anchors ({v} vertices x 16 bytes)"), v * std::mem::size_of::<VertexAnchor>() as u64, per_vertex_advice(16)),
-            (format!("spring offsets ({} entries)", v + 1), 4 * (v + 1), per_vertex_advice(4)),
+            (format!("spring blocks ({} blocks of {} vertices)", v.div_ceil(LANES as u64), LANES), 8 * v.div_ceil(LANES as u64).max(1), per_vertex_advice(1)),
             (format!("anchor weights ({v} vertices x 4 bytes)"), 4 * v.max(1), per_vertex_advice(4)),
             (format!("blend anchors ({v} vertices x 16 bytes)"), v * std::mem::size_of::<VertexAnchor>() as u64, per_vertex_advice(16)),
             (format!("blend weights ({v} vertices x 4 bytes)"), 4 * v.max(1), per_vertex_advice(4)),
             (
-                format!("springs ({} directed edges x 12 bytes)", model.springs.len()),
-                12 * model.springs.len().max(1) as u64,
+                format!("springs ({} directed edges, {blocked} slots with the padding of the blocks, x 12 bytes)", model.springs.len()),
+                12 * blocked.max(1) as u64,
                 "decimate or split the skin, use an adapter with larger storage bindings, or --backend cpu".into(),
             ),
             (
