@@ -41,16 +41,13 @@ pub struct CompareArgs {
     /// Frames k = 0..N at k/N of the clip's length.
     #[arg(long, default_value_t = 8)]
     pub frames: usize,
-    /// Where to write the JSON report (none without it).
-    #[arg(long)]
-    pub report: Option<PathBuf>,
     /// Draw LBS's worst frame with sinew | LBS | DQS side by side as DIR/compare_worst.png.
     #[arg(long)]
     pub pictures: Option<PathBuf>,
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub output: super::ReportArgs,
 }
 
 /// Runs `sinew compare`; returns the report (also written with `--report`).
@@ -80,14 +77,14 @@ pub fn run(args: &CompareArgs) -> Result<CompareReport> {
     );
     print!("{}", rows_text(&comparison));
     println!("{}", summary(&report));
-    if let Some(path) = &args.report {
+    if let Some(path) = &args.output.report {
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Error::Runtime(format!("report: {e}")))?;
-        write_atomic(path, text.as_bytes(), args.force)?;
+        write_atomic(path, text.as_bytes(), args.output.force)?;
     }
     if let (Some(path), Some(ctx), Some(worst)) = (&picture, &render_ctx, &comparison.lbs_worst) {
         let image = side_by_side(ctx, worst, &model.skin.triangles)?;
-        write_atomic(path, &encode_png(&image)?, args.force)?;
+        write_atomic(path, &encode_png(&image)?, args.output.force)?;
         eprintln!(
             "sinew: {}: frame {} (t = {:.3} s, LBS's largest volume change), left to right sinew | LBS | DQS",
             path.display(),
@@ -111,8 +108,14 @@ fn check_inputs(args: &CompareArgs, picture: Option<&Path>) -> Result<()> {
         };
         return Err(Error::input(args.model.display().to_string(), what));
     }
-    for p in args.report.iter().map(PathBuf::as_path).chain(picture) {
-        crate::output::refuse_existing(p, args.force)?;
+    for p in args
+        .output
+        .report
+        .iter()
+        .map(PathBuf::as_path)
+        .chain(picture)
+    {
+        crate::output::refuse_existing(p, args.output.force)?;
     }
     Ok(())
 }

@@ -50,10 +50,8 @@ pub enum Command {
     /// Anchoring only: per-component counts and distances, Newton failures.
     Anchor {
         rig: PathBuf,
-        #[arg(long)]
-        report: Option<PathBuf>,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        output: ReportArgs,
     },
     /// Builds an editable rig with an anatomy fitted inside a rigged glTF skin.
     Fit {
@@ -71,10 +69,8 @@ pub enum Command {
     /// Runs every pass on the CPU reference and on this machine's adapter and compares them.
     Conformance {
         rig: Option<PathBuf>,
-        #[arg(long)]
-        report: Option<PathBuf>,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        output: ReportArgs,
     },
     /// The benchmarks of SPEC §9.
     Bench {
@@ -82,16 +78,26 @@ pub enum Command {
         sizes: String,
         #[arg(long, default_value_t = 64)]
         iterations: u32,
-        #[arg(long)]
-        report: Option<PathBuf>,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        output: ReportArgs,
     },
     /// The deformation live in a window: orbit, zoom and pan with the mouse; space plays or
     /// pauses, the arrows step, A shows the anatomy, B puts LBS and DQS beside sinew.
     View(crate::view::ViewArgs),
     /// Adapters, backend, limits and features.
     Info,
+}
+
+/// `--report FILE` and `--force`, shared (flattened) by every command that writes a JSON report.
+#[derive(clap::Args, Debug, Clone, Default, PartialEq, Eq)]
+pub struct ReportArgs {
+    /// Where to write the JSON report (`deform`: DIR/report.json when not given; the others
+    /// write none without it).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Replace existing output files (without it, a file that exists is an error).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `sinew deform RIG`'s options.
@@ -108,18 +114,14 @@ pub struct DeformArgs {
     /// Also render pictures (PNG per frame, a contact sheet and an animated GIF).
     #[arg(long)]
     pub render: bool,
-    /// Where to write the JSON report (default: DIR/report.json).
-    #[arg(long)]
-    pub report: Option<PathBuf>,
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
     /// Poses deformed per GPU submit (1: one frame at a time, with per-pass GPU times in the
     /// report; more: N poses recorded in one command buffer and read back in one mapping).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub batch: u32,
-    /// Replace existing output files.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub output: ReportArgs,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -153,16 +155,15 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bench {
             sizes,
             iterations,
-            report,
-            force,
-        } => crate::bench::run(&sizes, iterations, report.as_deref(), force),
+            output,
+        } => crate::bench::run(&sizes, iterations, output.report.as_deref(), output.force),
         Command::Compare(args) => compare::run(&args).map(|_| ()),
         Command::View(args) => crate::view::run(&args),
-        Command::Conformance { rig, report, force } => {
-            conformance::run(rig.as_deref(), report.as_deref(), force)
+        Command::Conformance { rig, output } => {
+            conformance::run(rig.as_deref(), output.report.as_deref(), output.force)
         }
-        Command::Anchor { rig, report, force } => {
-            commands::anchor(&rig, report.as_deref(), force).map(|_| ())
+        Command::Anchor { rig, output } => {
+            commands::anchor(&rig, output.report.as_deref(), output.force).map(|_| ())
         }
     }
 }
