@@ -92,16 +92,16 @@ impl Engine {
         };
         let segment_bytes = 48 * self.segment_count as u64;
         let component_bytes = 48 * self.component_count as u64;
-        let segments: Vec<u8> = inputs
+        let segments: Vec<crate::layout::Affine34> = inputs
             .iter()
-            .flat_map(|i| bytemuck::cast_slice::<_, u8>(&i.segment_world).to_vec())
+            .flat_map(|i| i.segment_world.iter().copied())
             .collect();
-        let components: Vec<u8> = inputs
+        let components: Vec<crate::layout::Affine34> = inputs
             .iter()
-            .flat_map(|i| bytemuck::cast_slice::<_, u8>(&i.component_world).to_vec())
+            .flat_map(|i| i.component_world.iter().copied())
             .collect();
-        let segments = upload("batch segments", &segments);
-        let components = upload("batch components", &components);
+        let segments = upload("batch segments", bytemuck::cast_slice(&segments));
+        let components = upload("batch components", bytemuck::cast_slice(&components));
         let args = run.initial_args(self.grid);
         let args_bytes = std::mem::size_of_val(args.as_slice()) as u64;
         let args = upload("batch relax arguments", bytemuck::cast_slice(&args));
@@ -157,7 +157,7 @@ impl Engine {
         scope.pop("recording or submitting a batch of frames")?;
 
         let scope = ErrorScope::push(&self.device);
-        let bytes = self.map_whole(&readback)?;
+        let bytes = self.map_front(&readback, readback.size())?;
         scope.pop("reading a batch of frames back")?;
         Ok(bytes
             .chunks_exact(per_pose as usize)

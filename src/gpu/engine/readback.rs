@@ -114,7 +114,7 @@ impl Engine {
             offset += size;
         }
         self.queue.submit([encoder.finish()]);
-        let whole = self.map_whole(staging)?;
+        let whole = self.map_front(staging, total)?;
         let mut out = Vec::with_capacity(parts.len());
         let mut at = 0usize;
         for (_, size) in parts {
@@ -125,10 +125,11 @@ impl Engine {
         Ok(out)
     }
 
-    /// Maps a `MAP_READ` buffer once its copies have run, and returns its bytes (unmapped
-    /// again afterwards).
-    pub(super) fn map_whole(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>> {
-        let slice = buffer.slice(..);
+    /// Maps the first `size` bytes of a `MAP_READ` buffer once its copies have run, and
+    /// returns them (unmapped again afterwards). The staging buffer is reused and may be
+    /// larger than what one read-back fills.
+    pub(super) fn map_front(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        let slice = buffer.slice(0..size);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
