@@ -3,12 +3,16 @@
 //! the bind pose of sinew, LBS and DQS, and the largest edge strain of sinew and LBS.
 //!
 //! `WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe cargo run --release --example compare_all`
+//! (`OVERRIDE='{"anchor_stiffness": 1}'`: the fitted rigs with these `skin_params` replaced,
+//! `sinew::compare::fit_model_with`)
 //! (sinew on the GPU when there is one, else on the CPU reference; the two agree to 1e-5 of
 //! the extent). Reads the assets directory (`sinew::assets`: `SINEW_ASSETS`, default
 //! `../shared/data`).
 
 use sinew::app::backend::BackendChoice;
-use sinew::compare::{compare_clip, fit_model, most_crossings, worst_frame, Method};
+use sinew::compare::{
+    compare_clip, fit_model, fit_model_with, most_crossings, worst_frame, Method,
+};
 
 const CASES: [(&str, &str); 8] = [
     ("horse/Horse.gltf", "Gallop"),
@@ -26,7 +30,10 @@ fn main() -> sinew::Result<()> {
     println!("| model / clip | anatomy (bones, stuffing, muscles) | worst-frame volume change sinew / LBS / DQS | most crossings beyond bind sinew / LBS / DQS | largest edge strain sinew / LBS | frames sinew strains more than LBS |");
     println!("|---|---|---|---|---|---|");
     for (model, clip) in CASES {
-        let f = fit_model(&data.join(model), clip)?;
+        let f = match std::env::var("OVERRIDE") {
+            Ok(o) => fit_model_with(&data.join(model), clip, &o)?,
+            Err(_) => fit_model(&data.join(model), clip)?,
+        };
         let rows = compare_clip(&f.asset, &f.model, clip, 8, BackendChoice::Auto)?;
         let vol = Method::ALL.map(|m| 100.0 * worst_frame(&rows, m).unwrap().of(m).volume_change);
         let cross = Method::ALL.map(|m| most_crossings(&rows, m).unwrap().of(m).crossings);

@@ -208,6 +208,46 @@ fn sinew_compare_draws_the_three_deformers_side_by_side() {
         assert!(n > 30_000, "{} panel: {n} pixels drawn", m.name());
     }
 
+    // The volume term's correction at the same frame: recomputed here with the CPU reference
+    // (terms on and off), its largest as printed, and the picture blue to red.
+    let fitted = sinew::compare::fit_model(&fox, "Run").unwrap();
+    let worst_time = r.rows[worst].time;
+    let pose = sinew::compare::pose_for(&fitted.asset, &fitted.model, "Run", worst_time).unwrap();
+    let input = fitted.model.frame_input(&pose);
+    let on = sinew::cpu::frame(&fitted.model, &input, None).positions;
+    let mut plain = fitted.model.clone();
+    plain.params.volume_projections = 0;
+    let off = sinew::cpu::frame(&plain, &input, None).positions;
+    let largest = on
+        .iter()
+        .zip(&off)
+        .map(|(a, b)| Vec3::new(a[0] - b[0], a[1] - b[1], a[2] - b[2]).length())
+        .fold(0.0f32, f32::max);
+    assert!(largest > 0.0, "the fitted fox has a volume term");
+    let printed = err
+        .lines()
+        .find_map(|l| l.split("the largest: ").nth(1))
+        .and_then(|s| s.split(',').next())
+        .and_then(|s| s.parse::<f32>().ok())
+        .unwrap_or_else(|| panic!("no largest correction printed:\n{err}"));
+    assert!(
+        (printed / largest - 1.0).abs() < 1e-3,
+        "printed {printed}, recomputed {largest}"
+    );
+    let heat = image::open(pictures.join(sinew::app::compare::CORRECTION_PICTURE))
+        .unwrap()
+        .to_rgba8();
+    assert_eq!((heat.width(), heat.height()), (w, 480));
+    let (hot, cold) = heat.pixels().fold((0, 0), |(h, c), p| {
+        let [r, g, b, _] = p.0;
+        (
+            h + (r as u32 > b as u32 + 40 && r > g) as usize,
+            c + (b as u32 > r as u32 + 20) as usize,
+        )
+    });
+    println!("correction picture: {hot} red pixels, {cold} blue");
+    assert!(hot > 50 && cold > 1000, "{hot} red, {cold} blue");
+
     // Again without --force: refused before any work, naming the file; nothing changed.
     let before = std::fs::read(&report).unwrap();
     assert_fails(&sinew(&args), 2, report.to_str().unwrap());

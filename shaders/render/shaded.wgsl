@@ -4,7 +4,7 @@
 //
 // Vertex buffers are the engine's output layout: `vec4<f32>` positions (w = 1) and normals
 // (w = 0), stride 16, one per welded vertex; a renderer on the same device draws them as they
-// are. One `Draw` uniform per draw call (a dynamic offset into one buffer) carries the camera,
+// are. A heat picture (`flags.y`) reads a value in [0, 1] from each position's w instead. One `Draw` uniform per draw call (a dynamic offset into one buffer) carries the camera,
 // the light and the colour.
 
 // Rust twin: `render::pipeline::DrawUniform`.
@@ -17,6 +17,7 @@ struct Draw {
     // rgb: linear base colour; a: opacity.
     color: vec4<f32>,
     // x: 1 = light both faces (flip normals that face away from the eye), 0 = as given.
+    // y: 1 = colour each vertex by its position's w in [0, 1] (`heat`), not by `color.rgb`.
     flags: vec4<f32>,
 }
 
@@ -26,6 +27,20 @@ struct VertexOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
+    @location(2) heat: f32,
+}
+
+// Rust twin: `render::heat_color`. Blue (0), yellow (0.5), red (1), linear between, in
+// linear colour.
+fn heat_color(h: f32) -> vec3<f32> {
+    let t = clamp(h, 0.0, 1.0);
+    let cold = vec3<f32>(0.05, 0.15, 0.60);
+    let warm = vec3<f32>(0.90, 0.75, 0.10);
+    let hot = vec3<f32>(0.80, 0.03, 0.02);
+    if (t < 0.5) {
+        return mix(cold, warm, 2.0 * t);
+    }
+    return mix(warm, hot, 2.0 * t - 1.0);
 }
 
 @vertex
@@ -34,6 +49,7 @@ fn vs_main(@location(0) position: vec4<f32>, @location(1) normal: vec4<f32>) -> 
     out.clip = draw.view_proj * vec4<f32>(position.xyz, 1.0);
     out.world = position.xyz;
     out.normal = normal.xyz;
+    out.heat = position.w;
     return out;
 }
 
@@ -57,5 +73,9 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let ambient = draw.light.w;
     let lambert = max(dot(n, draw.light.xyz), 0.0);
     let shade = ambient + (1.0 - ambient) * lambert;
-    return vec4<f32>(draw.color.rgb * shade, draw.color.a);
+    var base = draw.color.rgb;
+    if (draw.flags.y > 0.5) {
+        base = heat_color(in.heat);
+    }
+    return vec4<f32>(base * shade, draw.color.a);
 }

@@ -8,7 +8,10 @@
 //! - `--pictures DIR`: `DIR/compare_worst.png`, the frame where LBS changes the volume most,
 //!   drawn three times side by side, left to right **sinew | LBS | DQS**, with one camera
 //!   framed on the union of the three skins' bounds (so their sizes compare), each panel
-//!   640 × 480 ([`PANEL_WIDTH`], [`PANEL_HEIGHT`]), separated by the contact sheet's gap.
+//!   640 × 480 ([`PANEL_WIDTH`], [`PANEL_HEIGHT`]), separated by the contact sheet's gap;
+//!   and `DIR/compare_correction.png`, sinew's skin at that frame coloured by how far the
+//!   volume term moved each vertex ([`correction_picture`]: blue none, yellow half, red the
+//!   largest, which is printed), with the same camera as sinew's panel.
 //!
 //! Existing outputs are refused before any work unless `--force` is given.
 
@@ -30,6 +33,8 @@ pub const PANEL_WIDTH: u32 = 640;
 pub const PANEL_HEIGHT: u32 = 480;
 /// The picture's file name in `--pictures DIR`.
 pub const PICTURE: &str = "compare_worst.png";
+/// The volume term's correction at the same frame, in `--pictures DIR`.
+pub const CORRECTION_PICTURE: &str = "compare_correction.png";
 
 /// What `sinew compare` was asked to do (its command-line arguments).
 #[derive(Clone, Debug, clap::Args)]
@@ -53,7 +58,9 @@ pub struct CompareArgs {
 /// Runs `sinew compare`; returns the report (also written with `--report`).
 pub fn run(args: &CompareArgs) -> Result<CompareReport> {
     let picture = args.pictures.as_ref().map(|d| d.join(PICTURE));
+    let correction = args.pictures.as_ref().map(|d| d.join(CORRECTION_PICTURE));
     check_inputs(args, picture.as_deref())?;
+    check_inputs(args, correction.as_deref())?;
     // Pictures need an adapter whatever the backend: find out before the work, not after.
     let render_ctx =
         match &picture {
@@ -90,6 +97,17 @@ pub fn run(args: &CompareArgs) -> Result<CompareReport> {
             path.display(),
             worst.frame,
             worst.time
+        );
+        let pose = crate::compare::pose_for(asset, model, &args.clip, worst.time)?;
+        let (image, largest) = correction_picture(ctx, model, &pose, worst)?;
+        let path = correction.as_ref().expect("with --pictures");
+        write_atomic(path, &encode_png(&image)?, args.output.force)?;
+        let extent = model.skin.extent();
+        eprintln!(
+            "sinew: {}: the volume term's correction at frame {} (blue none, red the largest: {largest:.3e}, {:.3} % of the extent)",
+            path.display(),
+            worst.frame,
+            100.0 * largest / extent.max(f32::MIN_POSITIVE)
         );
     }
     Ok(report)
@@ -169,6 +187,62 @@ fn summary(report: &CompareReport) -> String {
     )
 }
 
+/// Sinew's skin at `pose` (CPU reference) coloured by the size of the volume term's
+/// correction: per vertex `|x - x_off|`, `x_off` the same frame with `volume_projections` 0,
+/// divided by the largest (returned, in skin units; 0 when the rig has no volume term, and
+/// then the picture is all blue). The camera is [`side_by_side`]'s, framed on the three skins
+/// of `skins`, so the picture lies over sinew's panel.
+pub fn correction_picture(
+    ctx: &GpuContext,
+    model: &crate::model::Model,
+    pose: &crate::body::Pose,
+    skins: &FramePositions,
+) -> Result<(RgbaImage, f32)> {
+    let input = model.frame_input(pose);
+    let on = crate::cpu::frame(model, &input, None).positions;
+    let mut plain = model.clone();
+    plain.params.volume_projections = 0;
+    let off = crate::cpu::frame(&plain, &input, None).positions;
+    let size: Vec<f32> = on
+        .iter()
+        .zip(&off)
+        .map(|(a, b)| {
+            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        })
+        .collect();
+    let largest = size
+        .iter()
+        .copied()
+        .filter(|d| d.is_finite())
+        .fold(0.0f32, f32::max);
+    let scale = if largest > 0.0 { 1.0 / largest } else { 0.0 };
+    let p: Vec<[f32; 3]> = on.iter().map(|v| [v[0], v[1], v[2]]).collect();
+    let normals = vertex_normals(&p, &model.skin.triangles);
+    let heated: Vec<[f32; 4]> = p
+        .iter()
+        .zip(&size)
+        .map(|(v, d)| [v[0], v[1], v[2], d * scale])
+        .collect();
+    let mut renderer = Renderer::new(ctx, PANEL_WIDTH, PANEL_HEIGHT)?;
+    let (lo, hi) = union_box(skins);
+    renderer.frame_box(lo, hi, Camera::THREE_QUARTER);
+    let image = renderer.render_skin(&SkinMesh::heat(&heated, &normals, &model.skin.triangles))?;
+    Ok((image, largest))
+}
+
+/// The box around the three skins of a frame (their finite points).
+fn union_box(skins: &FramePositions) -> (Vec3, Vec3) {
+    let all = Method::ALL
+        .iter()
+        .flat_map(|&m| skins.of(m).iter().copied())
+        .filter(|p| p.is_finite());
+    all.fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), p| (lo.min(p), hi.max(p)),
+    )
+}
+
 /// The three skins of one frame side by side (sinew | LBS | DQS), one camera for all three.
 pub fn side_by_side(
     ctx: &GpuContext,
@@ -176,13 +250,7 @@ pub fn side_by_side(
     triangles: &[[u32; 3]],
 ) -> Result<RgbaImage> {
     let mut renderer = Renderer::new(ctx, PANEL_WIDTH, PANEL_HEIGHT)?;
-    let all: Vec<Vec3> = Method::ALL
-        .iter()
-        .flat_map(|&m| skins.of(m).iter().copied())
-        .filter(|p| p.is_finite())
-        .collect();
-    let lo = all.iter().fold(Vec3::splat(f32::MAX), |a, p| a.min(*p));
-    let hi = all.iter().fold(Vec3::splat(f32::MIN), |a, p| a.max(*p));
+    let (lo, hi) = union_box(skins);
     renderer.frame_box(lo, hi, Camera::THREE_QUARTER);
     let mut panels = Vec::with_capacity(3);
     for method in Method::ALL {

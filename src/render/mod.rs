@@ -97,6 +97,21 @@ pub fn srgb_to_linear(c: u8) -> f32 {
 }
 
 /// Linear intensity -> sRGB byte (clamped to [0, 1] first), as the sRGB target encodes it.
+/// The heat ramp of [`SkinMesh::heat`] pictures, in linear colour: blue at 0, yellow at 0.5,
+/// red at 1, linear between (clamped). WGSL twin: `heat_color` in `shaders/render/shaded.wgsl`.
+pub fn heat_color(h: f32) -> [f32; 3] {
+    const COLD: [f32; 3] = [0.05, 0.15, 0.60];
+    const WARM: [f32; 3] = [0.90, 0.75, 0.10];
+    const HOT: [f32; 3] = [0.80, 0.03, 0.02];
+    let t = h.clamp(0.0, 1.0);
+    let mix = |a: [f32; 3], b: [f32; 3], s: f32| std::array::from_fn(|k| a[k] + (b[k] - a[k]) * s);
+    if t < 0.5 {
+        mix(COLD, WARM, 2.0 * t)
+    } else {
+        mix(WARM, HOT, 2.0 * t - 1.0)
+    }
+}
+
 pub fn linear_to_srgb(c: f32) -> u8 {
     let c = c.clamp(0.0, 1.0);
     let s = if c <= 0.0031308 {
@@ -129,6 +144,10 @@ pub enum SkinVertices<'a> {
 pub struct SkinMesh<'a> {
     pub vertices: SkinVertices<'a>,
     pub triangles: &'a [[u32; 3]],
+    /// Colour each vertex by its position's w, a value in [0, 1] ([`heat_color`]: blue, yellow,
+    /// red), instead of the palette's skin colour. Meant for host positions
+    /// ([`SkinMesh::heat`]); the engine's buffers hold w = 1.
+    pub heat: bool,
 }
 
 impl<'a> SkinMesh<'a> {
@@ -140,6 +159,7 @@ impl<'a> SkinMesh<'a> {
         SkinMesh {
             vertices: SkinVertices::Gpu { positions, normals },
             triangles,
+            heat: false,
         }
     }
 
@@ -160,6 +180,20 @@ impl<'a> SkinMesh<'a> {
         SkinMesh {
             vertices: SkinVertices::Cpu { positions, normals },
             triangles,
+            heat: false,
+        }
+    }
+
+    /// Host positions drawn in heat colours: each position's w in [0, 1] picks its colour
+    /// ([`heat_color`]), e.g. the size of a correction divided by the largest.
+    pub fn heat(
+        positions: &'a [[f32; 4]],
+        normals: &'a [[f32; 4]],
+        triangles: &'a [[u32; 3]],
+    ) -> SkinMesh<'a> {
+        SkinMesh {
+            heat: true,
+            ..SkinMesh::cpu(positions, normals, triangles)
         }
     }
 
@@ -528,6 +562,7 @@ impl Renderer {
             translucent: None,
         };
         let mut skin_source: Option<SkinVertices> = None;
+        let heat = skin.is_some_and(|(mesh, _)| mesh.heat);
         if let Some((mesh, pass)) = skin {
             let count = mesh.vertex_count()?;
             if let Some((k, t)) = mesh
@@ -575,7 +610,7 @@ impl Renderer {
             Some([_, _, w, h]) => w as f32 / h as f32,
             None => self.aspect(),
         };
-        self.write_uniforms(aspect);
+        self.write_uniforms(aspect, heat);
 
         let mut encoder = self
             .device
@@ -737,7 +772,8 @@ impl Renderer {
     }
 
     /// The camera, light and colour of every slot.
-    fn write_uniforms(&self, aspect: f32) {
+    /// The uniforms of every slot; `heat`: the skin's are drawn in heat colours.
+    fn write_uniforms(&self, aspect: f32, heat: bool) {
         let view_proj = self.camera.view_projection(aspect).to_cols_array_2d();
         let light = self.shading.light_world(&self.camera);
         let linear = |c: [u8; 3], a: f32| {
@@ -761,6 +797,7 @@ impl Renderer {
             (slot_of(PartKind::Muscle), linear(p.muscle, 1.0), true),
         ];
         for (slot, color, two_sided) in slots {
+            let skin = slot == SLOT_SKIN || slot == SLOT_SKIN_TRANSLUCENT;
             let u = DrawUniform {
                 view_proj,
                 eye: self.camera.eye.extend(1.0).to_array(),
@@ -768,7 +805,12 @@ impl Renderer {
                     .extend(self.shading.ambient.clamp(0.0, 1.0))
                     .to_array(),
                 color,
-                flags: [if two_sided { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0],
+                flags: [
+                    if two_sided { 1.0 } else { 0.0 },
+                    if heat && skin { 1.0 } else { 0.0 },
+                    0.0,
+                    0.0,
+                ],
             };
             self.queue.write_buffer(
                 &self.pipelines.uniforms,
