@@ -88,6 +88,16 @@ struct RelaxParams {
     step_threshold: f32,
 }
 
+// One relax dispatch's vertices first_vertex..vertex_end, and the index in the whole
+// slot-major layout of its spring buffer's first spring (Rust `layout::RelaxChunk`; see
+// `gpu::engine::chunks`: springs past one storage binding).
+struct RelaxChunk {
+    first_vertex: u32,
+    vertex_end: u32,
+    spring_base: u32,
+    _pad: u32,
+}
+
 // The convergence state of one relaxation, on the GPU only (Rust `ControlGpu`). residual.wgsl
 // folds the largest step into `residual_bits`; control.wgsl reads it at every check, records
 // it, and once converged zeroes the indirect arguments of the dispatches that remain.

@@ -12,7 +12,10 @@
 //   x_i' = ( k_a A_i + Σ_j w_ij (x_j + r_ij d_ij) ) / ( k_a + Σ_j w_ij )
 //
 // Every invocation reads `x` and writes only `x_out[i]`, so the engine ping-pongs two buffers,
-// one dispatch per iteration.
+// one dispatch per iteration — one per chunk when the springs take more than one storage
+// binding (`gpu::engine::chunks`): the dispatch then covers vertices
+// chunk.first_vertex..chunk.vertex_end, and its `springs` buffer starts at spring
+// chunk.spring_base of the whole layout. One chunk: 0..vertex_count, base 0.
 
 // cpu::relax::SWITCH_BAND (tests/gpu_layout.rs compares the two).
 const SWITCH_BAND: f32 = 1e-3;
@@ -26,6 +29,7 @@ const SPRING_LANES: u32 = 8u;
 @group(0) @binding(3) var<storage, read> springs: array<Spring>;
 @group(0) @binding(4) var<storage, read> x: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> x_out: array<vec4<f32>>;
+@group(0) @binding(6) var<uniform> chunk: RelaxChunk;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn main(
@@ -33,8 +37,8 @@ fn main(
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = linear_index(wid, nwg, lid);
-    if i >= params.vertex_count {
+    let i = chunk.first_vertex + linear_index(wid, nwg, lid);
+    if i >= chunk.vertex_end {
         return;
     }
     let xi = x[i].xyz;
@@ -44,9 +48,10 @@ fn main(
     var num = ai * ka;
     var den = ka;
     let block = spring_blocks[i / SPRING_LANES];
+    let first = block.x - chunk.spring_base;
     let lane = i % SPRING_LANES;
     for (var s = 0u; s < block.y; s++) {
-        let spring = springs[block.x + s * SPRING_LANES + lane];
+        let spring = springs[first + s * SPRING_LANES + lane];
         let j = spring.neighbour;
         let xj = x[j].xyz;
         let diff = xi - xj;

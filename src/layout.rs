@@ -119,6 +119,20 @@ pub struct Spring {
 }
 const _: () = assert!(std::mem::size_of::<Spring>() == 12);
 
+/// Which vertices one relax dispatch relaxes, and where their springs start
+/// (`gpu::engine::chunks`: springs past one storage binding). WGSL twin: `struct RelaxChunk`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct RelaxChunk {
+    pub first_vertex: u32,
+    /// One past the chunk's last vertex.
+    pub vertex_end: u32,
+    /// The index, in the whole slot-major layout, of the chunk buffer's first spring.
+    pub spring_base: u32,
+    pub _pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<RelaxChunk>() == 16);
+
 /// Uniform parameters of the volume projection (`volume_gradient`, `volume_lambda`). WGSL
 /// twin: `struct VolumeParams`.
 #[repr(C)]

@@ -982,6 +982,58 @@ fn buffers_past_the_limits_are_refused() {
     assert!(engine.limits().max_storage_buffer_binding_size <= 1 << 27);
 }
 
+/// Springs past one storage binding (issue 14 point 3): with a binding limit that holds every
+/// other buffer but not the springs, they are split into several buffers, each iteration
+/// dispatches once per chunk, and every frame is the unchunked engine's bit for bit (also with
+/// an early stop, and with the 2D dispatch grid).
+#[test]
+fn springs_past_one_binding_are_split_and_change_nothing() {
+    let model = random_model(122, 3000, SkinParams::default());
+    let v = model.vertex_count() as u64;
+    let others = [
+        16 * v,
+        12 * model.skin.triangles.len() as u64,
+        4 * model.skin.vertex_triangles.len() as u64,
+        48 * model.body.rigids.len() as u64,
+    ];
+    let limit = others.into_iter().max().unwrap().next_multiple_of(256);
+    let spring_bytes = 12 * sinew::cpu::relax::SpringBlocks::entries(&model.spring_offsets) as u64;
+    assert!(
+        spring_bytes > 2 * limit,
+        "{spring_bytes} bytes of springs, limit {limit}"
+    );
+    let inputs = poses(&model, 122, 2);
+    for max_workgroups in [None, Some(8)] {
+        let options = |limits| EngineOptions {
+            limits,
+            max_workgroups_per_dimension: max_workgroups,
+            ..EngineOptions::default()
+        };
+        let mut whole = Engine::with_options(ctx(), &model, &options(None)).unwrap();
+        let small = BufferLimits {
+            max_storage_buffer_binding_size: limit,
+            max_buffer_size: 1 << 30,
+        };
+        let mut split = Engine::with_options(ctx(), &model, &options(Some(small))).unwrap();
+        assert_eq!(whole.spring_chunk_count(), 1);
+        let chunks = split.spring_chunk_count();
+        assert!(
+            chunks as u64 >= spring_bytes.div_ceil(limit),
+            "{chunks} chunks for {spring_bytes} bytes in bindings of {limit}"
+        );
+        for input in &inputs {
+            for run in [RelaxRun::exactly(9), whole.schedule()] {
+                whole.frame_with(input, run).unwrap();
+                split.frame_with(input, run).unwrap();
+                let (a, b) = (whole.read_back().unwrap(), split.read_back().unwrap());
+                assert_eq!(a.positions, b.positions, "{chunks} chunks, {run:?}");
+                assert_eq!((a.iterations, a.residual), (b.iterations, b.residual));
+            }
+        }
+        eprintln!("springs: {spring_bytes} bytes in {chunks} buffers of at most {limit}; frames equal bit for bit");
+    }
+}
+
 #[test]
 fn bad_inputs_are_errors_not_panics() {
     let model = random_model(131, 500, SkinParams::default());

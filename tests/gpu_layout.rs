@@ -10,8 +10,8 @@ use naga::valid::{Capabilities, ValidationFlags, Validator};
 use sinew::gpu::pipelines::{BindingKind, PIPELINES};
 use sinew::gpu::schedule::ControlGpu;
 use sinew::layout::{
-    Affine34, MuscleGpu, RelaxParams, SkinInfluence, SliceFrame, SliceGpu, Spring, VertexAnchor,
-    VolumeParams,
+    Affine34, MuscleGpu, RelaxChunk, RelaxParams, SkinInfluence, SliceFrame, SliceGpu, Spring,
+    VertexAnchor, VolumeParams,
 };
 
 fn parse(name: &str, source: &str) -> naga::Module {
@@ -132,6 +132,16 @@ fn mirrors() -> Vec<Mirror> {
                 ),
                 ("compress_ratio", offset_of!(RelaxParams, compress_ratio)),
                 ("step_threshold", offset_of!(RelaxParams, step_threshold)),
+            ],
+        ),
+        (
+            "RelaxChunk",
+            size_of::<RelaxChunk>(),
+            vec![
+                ("first_vertex", offset_of!(RelaxChunk, first_vertex)),
+                ("vertex_end", offset_of!(RelaxChunk, vertex_end)),
+                ("spring_base", offset_of!(RelaxChunk, spring_base)),
+                ("_pad", offset_of!(RelaxChunk, _pad)),
             ],
         ),
         (

@@ -33,6 +33,7 @@ use super::schedule::{ControlGpu, RelaxRun, ARGS_SLOT_BYTES};
 use super::WORKGROUP_SIZE;
 
 mod batch;
+mod chunks;
 mod plan;
 mod readback;
 mod validate;
@@ -157,6 +158,8 @@ pub struct Engine {
     /// Workgroup grid of the per-vertex passes and of slice_frames.
     grid: (u32, u32),
     slice_grid: (u32, u32),
+    /// Workgroup grid of one relax dispatch: the largest spring chunk's vertices.
+    relax_grid: (u32, u32),
     schedule: RelaxRun,
 
     segments: wgpu::Buffer,
@@ -171,7 +174,8 @@ pub struct Engine {
 
     slice_frames_group: wgpu::BindGroup,
     forward_map_group: wgpu::BindGroup,
-    relax_groups: Vec<wgpu::BindGroup>,
+    /// Per spring chunk ([`chunks`]), one bind group per entry of `RELAX_PAIRS`.
+    relax_groups: Vec<[wgpu::BindGroup; 4]>,
     residual_groups: Vec<wgpu::BindGroup>,
     control_group: wgpu::BindGroup,
     finalize_group: wgpu::BindGroup,
@@ -330,7 +334,8 @@ impl Engine {
         );
         let scratch = empty("relax scratch", 16 * v, U::STORAGE);
         let normals = empty("normals", 16 * v, U::STORAGE | U::VERTEX | U::COPY_SRC);
-        // The springs slot-major in blocks of `cpu::relax::LANES` vertices (relax.wgsl).
+        // The springs slot-major in blocks of `cpu::relax::LANES` vertices (relax.wgsl), in
+        // as many buffers as the binding limit asks for (`chunks`).
         let (blocks, blocked) =
             crate::cpu::relax::SpringBlocks::new(&model.spring_offsets, &model.springs)
                 .gpu_layout();
@@ -339,11 +344,37 @@ impl Engine {
             bytemuck::cast_slice(&Model::padded(&blocks, [0u32; 2])),
             storage_in,
         );
-        let springs = init(
-            "springs",
-            bytemuck::cast_slice(&Model::padded(&blocked, bytemuck::Zeroable::zeroed())),
-            storage_in,
-        );
+        let spring_limit = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        let spring_chunks = chunks::spring_chunks(&blocks, spring_limit)?;
+        let chunk_params: Vec<_> = spring_chunks
+            .iter()
+            .map(|c| chunks::chunk_params(&blocks, c, v as u32))
+            .collect();
+        let largest_chunk = chunk_params
+            .iter()
+            .map(|c| c.vertex_end.saturating_sub(c.first_vertex))
+            .max()
+            .unwrap_or(0);
+        let relax_grid = workgroup_grid(largest_chunk, max_workgroups, "skin vertices")?;
+        let springs: Vec<wgpu::Buffer> = spring_chunks
+            .iter()
+            .map(|c| {
+                init(
+                    "springs",
+                    bytemuck::cast_slice(&Model::padded(
+                        chunks::chunk_springs(&blocks, &blocked, c),
+                        bytemuck::Zeroable::zeroed(),
+                    )),
+                    storage_in,
+                )
+            })
+            .collect();
+        let chunk_uniforms: Vec<wgpu::Buffer> = chunk_params
+            .iter()
+            .map(|c| init("relax chunk", bytemuck::bytes_of(c), U::UNIFORM))
+            .collect();
         let triangles = init(
             "triangles",
             bytemuck::cast_slice(&Model::padded(&model.skin.triangles, [0u32; 3])),
@@ -405,21 +436,25 @@ impl Engine {
             Side::Output => &positions,
             Side::Scratch => &scratch,
         };
-        let relax_groups = RELAX_PAIRS
+        let relax_groups = springs
             .iter()
-            .map(|&(src, dst)| {
-                bind(
-                    PipelineId::Relax,
-                    "relax",
-                    &[
-                        &relax_params,
-                        &anchors,
-                        &spring_blocks,
-                        &springs,
-                        side(src),
-                        side(dst),
-                    ],
-                )
+            .zip(&chunk_uniforms)
+            .map(|(springs, chunk)| {
+                RELAX_PAIRS.map(|(src, dst)| {
+                    bind(
+                        PipelineId::Relax,
+                        "relax",
+                        &[
+                            &relax_params,
+                            &anchors,
+                            &spring_blocks,
+                            springs,
+                            side(src),
+                            side(dst),
+                            chunk,
+                        ],
+                    )
+                })
             })
             .collect();
         let residual_groups = RELAX_PAIRS
@@ -559,6 +594,7 @@ impl Engine {
             component_count: model.body.rigids.len(),
             grid,
             slice_grid,
+            relax_grid,
             schedule,
             segments,
             components,
@@ -603,6 +639,12 @@ impl Engine {
     /// The output normals: `vec4<f32>` (w = 0) per welded vertex, usable as a vertex buffer.
     pub fn normals_buffer(&self) -> &wgpu::Buffer {
         &self.normals
+    }
+
+    /// How many buffers the springs were split into ([`chunks`]: 1 unless they exceed one
+    /// storage binding); each relax iteration dispatches once per buffer.
+    pub fn spring_chunk_count(&self) -> usize {
+        self.relax_groups.len()
     }
 
     /// The limits this engine checked its buffers against.
@@ -814,7 +856,7 @@ impl Engine {
         super::context::check_lost(&self.lost)?;
         if stages.relax {
             self.ensure_args(&run)?;
-            let args = run.initial_args(self.grid);
+            let args = run.initial_args(self.grid, self.relax_grid);
             self.queue
                 .write_buffer(&self.args, 0, bytemuck::cast_slice(&args));
             self.queue.write_buffer(
@@ -939,8 +981,12 @@ impl Engine {
             };
             let pair = pair_index(src, dst);
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::Relax));
-            pass.set_bind_group(0, &self.relax_groups[pair], &[]);
-            pass.dispatch_workgroups_indirect(&self.args, run.relax_slot(it) * ARGS_SLOT_BYTES);
+            // One dispatch per spring chunk, all on the iteration's arguments (the chunks'
+            // vertices are disjoint, so they may run in any order).
+            for groups in &self.relax_groups {
+                pass.set_bind_group(0, &groups[pair], &[]);
+                pass.dispatch_workgroups_indirect(&self.args, run.relax_slot(it) * ARGS_SLOT_BYTES);
+            }
             if run.checks_after(it) {
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Residual));
                 pass.set_bind_group(0, &self.residual_groups[pair], &[]);

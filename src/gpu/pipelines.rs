@@ -72,10 +72,10 @@ pub const PIPELINES: [PipelineDecl; 11] = [
             ReadOnly, ReadWrite
         ]
     ),
-    // params, anchors A, spring offsets, springs, x -> x_out
+    // params, anchors A, spring blocks, springs (of the chunk), x -> x_out; the chunk
     pipeline!(
         relax,
-        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite, Uniform]
     ),
     // x_new, x_old -> control (atomic max of the step)
     pipeline!(residual, [ReadOnly, ReadOnly, ReadWrite]),

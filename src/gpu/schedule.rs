@@ -113,9 +113,14 @@ impl RelaxRun {
         (self.iterations - it).is_multiple_of(2)
     }
 
-    /// The initial arguments: every relax and residual dispatch over the whole grid, finalize off.
-    pub fn initial_args(&self, grid: (u32, u32)) -> Vec<[u32; 3]> {
+    /// The initial arguments: every residual dispatch over the whole vertex grid, every relax
+    /// dispatch over `relax_grid` (one spring chunk's vertices; the whole grid with one
+    /// chunk), finalize off.
+    pub fn initial_args(&self, grid: (u32, u32), relax_grid: (u32, u32)) -> Vec<[u32; 3]> {
         let mut args = vec![[grid.0, grid.1, 1]; self.slot_count() as usize];
+        for it in 1..=self.iterations {
+            args[self.relax_slot(it) as usize] = [relax_grid.0, relax_grid.1, 1];
+        }
         args[self.finalize_slot() as usize] = [0, 0, 0];
         args
     }

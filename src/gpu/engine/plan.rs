@@ -1,9 +1,10 @@
 //! Buffer planning: every buffer an engine binds is sized and checked against the device's
 //! limits before anything is created, so a skin too large fails with the buffer's name and
-//! what to do instead of a validation error.
+//! what to do instead of a validation error. The springs are not among them: they are split
+//! into as many buffers as the limits need (`super::chunks`).
 
 use super::{RelaxRun, SliceFrame, VertexAnchor, ARGS_SLOT_BYTES};
-use crate::cpu::relax::{SpringBlocks, LANES};
+use crate::cpu::relax::LANES;
 use crate::error::{Error, Result};
 use crate::model::Model;
 
@@ -45,7 +46,6 @@ impl BufferPlan {
         let per_vertex_advice = |bytes_per: u64| {
             format!("decimate or split the skin (each vertex needs {bytes_per} bytes here), use an adapter with larger storage bindings (`sinew info`), or --backend cpu")
         };
-        let blocked = SpringBlocks::entries(&model.spring_offsets);
         let frames =
             model.packed.slices.len().max(1) as u64 * std::mem::size_of::<SliceFrame>() as u64;
         let mut items = vec![
@@ -55,11 +55,6 @@ impl BufferPlan {
             (format!("anchor weights ({v} vertices x 4 bytes)"), 4 * v.max(1), per_vertex_advice(4)),
             (format!("blend anchors ({v} vertices x 16 bytes)"), v * std::mem::size_of::<VertexAnchor>() as u64, per_vertex_advice(16)),
             (format!("blend weights ({v} vertices x 4 bytes)"), 4 * v.max(1), per_vertex_advice(4)),
-            (
-                format!("springs ({} directed edges, {blocked} slots with the padding of the blocks, x 12 bytes)", model.springs.len()),
-                12 * blocked.max(1) as u64,
-                "decimate or split the skin, use an adapter with larger storage bindings, or --backend cpu".into(),
-            ),
             (
                 format!("triangles ({} x 12 bytes)", model.skin.triangles.len()),
                 12 * model.skin.triangles.len().max(1) as u64,
