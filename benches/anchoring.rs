@@ -217,7 +217,7 @@ fn bench(c: &mut Criterion) {
             a.report.far.worst_distance
         );
         group.bench_function(format!("{n}_vertices_100_components"), |b| {
-            b.iter(|| anchor_skin(&body, &packed, &frames, &points).expect("anchoring"))
+            b.iter(|| anchor_skin(&body, &packed, &frames, &points).expect("anchoring"));
         });
     }
     group.finish();

@@ -77,7 +77,7 @@ fn b0_stream(c: &mut Criterion) {
     g.bench_function("copy", |bench| bench.iter(|| stream::copy(&a, &mut cc)));
     g.throughput(Throughput::Bytes(24 * n as u64));
     g.bench_function("triad", |bench| {
-        bench.iter(|| stream::triad(&mut aa, &b, &cc, 3.0))
+        bench.iter(|| stream::triad(&mut aa, &b, &cc, 3.0));
     });
     g.finish();
 }
@@ -119,7 +119,7 @@ fn b1_relax(c: &mut Criterion) {
                     ITERATIONS,
                     u32::MAX,
                 )
-            })
+            });
         });
         if let Some(ctx) = &ctx {
             match Engine::new(ctx, &model) {
@@ -129,8 +129,8 @@ fn b1_relax(c: &mut Criterion) {
                             engine
                                 .run_relax(&anchors, RelaxRun::exactly(ITERATIONS))
                                 .expect("relax");
-                            engine.wait().expect("wait")
-                        })
+                            engine.wait().expect("wait");
+                        });
                     });
                 }
                 Err(e) => eprintln!("b1_relax: gpu/{v} skipped: {e}"),
@@ -167,8 +167,8 @@ fn b2_overhead(c: &mut Criterion) {
                     engine
                         .run_relax(&anchors, RelaxRun::exactly(n))
                         .expect("relax");
-                    engine.wait().expect("wait")
-                })
+                    engine.wait().expect("wait");
+                });
             },
         );
     }
@@ -179,7 +179,7 @@ fn b2_overhead(c: &mut Criterion) {
             ctx.device
                 .poll(wgpu::PollType::wait_indefinitely())
                 .expect("poll")
-        })
+        });
     });
     g.finish();
 }
@@ -196,18 +196,18 @@ fn b3_frame(c: &mut Criterion) {
         g.bench_function(format!("gpu_no_readback/{v}"), |bench| {
             bench.iter(|| {
                 engine.frame_with(&input, run).expect("frame");
-                engine.wait().expect("wait")
-            })
+                engine.wait().expect("wait");
+            });
         });
         g.bench_function(format!("gpu_readback/{v}"), |bench| {
             bench.iter(|| {
                 engine.frame_with(&input, run).expect("frame");
                 engine.read_back().expect("read back")
-            })
+            });
         });
     }
     g.bench_function(format!("cpu/{v}"), |bench| {
-        bench.iter(|| sinew::cpu::frame(&model, &input, Some(64)))
+        bench.iter(|| sinew::cpu::frame(&model, &input, Some(64)));
     });
     g.finish();
 }

@@ -14,16 +14,7 @@ use sinew::compare::{
     compare_clip, fit_model, fit_model_with, most_crossings, worst_frame, Method,
 };
 
-const CASES: [(&str, &str); 8] = [
-    ("horse/Horse.gltf", "Gallop"),
-    ("horse/Horse.gltf", "Walk"),
-    ("wolf/Wolf.gltf", "Gallop"),
-    ("wolf/Wolf.gltf", "Walk"),
-    ("fox/Fox.glb", "Run"),
-    ("fox/Fox.glb", "Walk"),
-    ("human/BaseCharacter.gltf", "Walk"),
-    ("human/BaseCharacter.gltf", "Run"),
-];
+use sinew::assets::DEV_CASES as CASES;
 
 fn main() -> sinew::Result<()> {
     let data = sinew::assets::dir();

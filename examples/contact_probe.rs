@@ -14,16 +14,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use sinew::compare::{fit_model, pose_for};
 
-const CASES: [(&str, &str); 8] = [
-    ("horse/Horse.gltf", "Gallop"),
-    ("horse/Horse.gltf", "Walk"),
-    ("wolf/Wolf.gltf", "Gallop"),
-    ("wolf/Wolf.gltf", "Walk"),
-    ("fox/Fox.glb", "Run"),
-    ("fox/Fox.glb", "Walk"),
-    ("human/BaseCharacter.gltf", "Walk"),
-    ("human/BaseCharacter.gltf", "Run"),
-];
+use sinew::assets::DEV_CASES as CASES;
 
 fn env(name: &str, d: f32) -> f32 {
     std::env::var(name)

@@ -115,10 +115,10 @@ fn main() -> sinew::Result<()> {
                 let e = groups.entry(key).or_default();
                 if which == 0 {
                     e.0 += 1;
-                    tot.0 += 1
+                    tot.0 += 1;
                 } else {
                     e.1 += 1;
-                    tot.1 += 1
+                    tot.1 += 1;
                 }
             }
         }

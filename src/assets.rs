@@ -28,6 +28,19 @@ pub const FILES: [&str; 8] = [
     "human/BaseCharacter.gltf",
 ];
 
+/// The dev clips every deformation measure is reported on (issues 11 and 12, the README's
+/// table): each model of the assets directory with the clips it is judged by.
+pub const DEV_CASES: [(&str, &str); 8] = [
+    ("horse/Horse.gltf", "Gallop"),
+    ("horse/Horse.gltf", "Walk"),
+    ("wolf/Wolf.gltf", "Gallop"),
+    ("wolf/Wolf.gltf", "Walk"),
+    ("fox/Fox.glb", "Run"),
+    ("fox/Fox.glb", "Walk"),
+    ("human/BaseCharacter.gltf", "Walk"),
+    ("human/BaseCharacter.gltf", "Run"),
+];
+
 /// Where each model comes from, with its licence (as each directory's `SOURCE.md` says).
 pub const DOWNLOAD: &str =
     "horse/Horse.gltf and wolf/Wolf.gltf: Quaternius, Ultimate Animated Animal Pack \

@@ -234,9 +234,9 @@ fn obj_objects(text: &str, name: &str) -> (Vec<Vec3>, Vec<Vec3>) {
             let c: Vec<f32> = v.split_whitespace().map(|x| x.parse().unwrap()).collect();
             let p = Vec3::new(c[0], c[1], c[2]);
             if inside {
-                ours.push(p)
+                ours.push(p);
             } else {
-                skin.push(p)
+                skin.push(p);
             }
         }
     }

@@ -565,7 +565,7 @@ fn resolution_out_of_range_is_an_error() {
     for r in [0usize, 10, sinew::creature::MAX_RESOLUTION + 1] {
         match Creature::try_new(r) {
             Err(sinew::Error::Input { location, .. }) => {
-                assert!(location.contains("resolution"), "{location}")
+                assert!(location.contains("resolution"), "{location}");
             }
             other => panic!(
                 "resolution {r}: expected an input error, got {:?}",

@@ -15,16 +15,7 @@ fn data(rel: &str) -> PathBuf {
     sinew::assets::path(rel)
 }
 
-const CASES: [(&str, &str); 8] = [
-    ("horse/Horse.gltf", "Gallop"),
-    ("horse/Horse.gltf", "Walk"),
-    ("wolf/Wolf.gltf", "Gallop"),
-    ("wolf/Wolf.gltf", "Walk"),
-    ("fox/Fox.glb", "Run"),
-    ("fox/Fox.glb", "Walk"),
-    ("human/BaseCharacter.gltf", "Walk"),
-    ("human/BaseCharacter.gltf", "Run"),
-];
+use sinew::assets::DEV_CASES as CASES;
 
 /// (model, clip, what does not hold yet): "crossings" (more than LBS at sinew's worst frame)
 /// or "strain" (a larger largest edge strain than LBS on some frame).

@@ -346,7 +346,7 @@ fn missing_file_is_a_read_error_naming_it() {
     let p = std::env::temp_dir().join("sinew-obj-definitely-missing.obj");
     match load_obj(&p) {
         Err(e @ Error::Read { .. }) => {
-            assert!(e.to_string().starts_with(&p.display().to_string()), "{e}")
+            assert!(e.to_string().starts_with(&p.display().to_string()), "{e}");
         }
         other => panic!("{other:?}"),
     }

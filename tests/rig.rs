@@ -907,7 +907,7 @@ fn missing_rig_file_is_a_read_error() {
     let p = std::env::temp_dir().join("sinew-rig-definitely-missing.json");
     match load_rig(&p) {
         Err(e @ Error::Read { .. }) => {
-            assert!(e.to_string().starts_with(&p.display().to_string()), "{e}")
+            assert!(e.to_string().starts_with(&p.display().to_string()), "{e}");
         }
         other => panic!("{other:?}"),
     }

@@ -30,57 +30,20 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// The built-in creature deformed through its trot; writes frames, a report and pictures.
-    Demo {
-        #[arg(long, default_value = "out/demo")]
-        out: PathBuf,
-        /// Number of frames (default: one trot cycle).
-        #[arg(long)]
-        frames: Option<usize>,
-        /// Approximate number of skin vertices of the generated creature.
-        #[arg(long, default_value_t = 20000)]
-        resolution: usize,
-        #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-        backend: BackendChoice,
-        /// Replace existing output files.
-        #[arg(long)]
-        force: bool,
-    },
+    Demo(DemoArgs),
     /// Deforms a rig's skin through its animation.
     Deform(DeformArgs),
     /// Anchoring only: per-component counts and distances, Newton failures.
-    Anchor {
-        rig: PathBuf,
-        #[command(flatten)]
-        output: ReportArgs,
-    },
+    Anchor(AnchorArgs),
     /// Builds an editable rig with an anatomy fitted inside a rigged glTF skin.
-    Fit {
-        gltf: PathBuf,
-        #[arg(long)]
-        clip: Option<String>,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
-    },
+    Fit(FitArgs),
     /// sinew against linear blend and dual-quaternion skinning on a rigged glTF clip: fits an
     /// anatomy, deforms frames k/N of the clip with all three, prints and reports the measures.
     Compare(compare::CompareArgs),
     /// Runs every pass on the CPU reference and on this machine's adapter and compares them.
-    Conformance {
-        rig: Option<PathBuf>,
-        #[command(flatten)]
-        output: ReportArgs,
-    },
+    Conformance(ConformanceArgs),
     /// The benchmarks of SPEC §9.
-    Bench {
-        #[arg(long, default_value = "64k,256k,1m")]
-        sizes: String,
-        #[arg(long, default_value_t = 64)]
-        iterations: u32,
-        #[command(flatten)]
-        output: ReportArgs,
-    },
+    Bench(BenchArgs),
     /// The deformation live in a window: orbit, zoom and pan with the mouse; space plays or
     /// pauses, the arrows step, A shows the anatomy, B puts LBS and DQS beside sinew.
     View(crate::view::ViewArgs),
@@ -98,6 +61,70 @@ pub struct ReportArgs {
     /// Replace existing output files (without it, a file that exists is an error).
     #[arg(long)]
     pub force: bool,
+}
+
+/// `sinew demo`'s options.
+#[derive(clap::Args, Debug, Clone)]
+pub struct DemoArgs {
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+    /// Number of frames (default: one trot cycle).
+    #[arg(long)]
+    pub frames: Option<usize>,
+    /// Approximate number of skin vertices of the generated creature.
+    #[arg(long, default_value_t = 20000)]
+    pub resolution: usize,
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Replace existing output files.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `sinew anchor RIG`'s options.
+#[derive(clap::Args, Debug, Clone)]
+pub struct AnchorArgs {
+    pub rig: PathBuf,
+    #[command(flatten)]
+    pub output: ReportArgs,
+}
+
+/// `sinew fit GLTF --out RIG`'s options.
+#[derive(clap::Args, Debug, Clone)]
+pub struct FitArgs {
+    /// The rigged glTF/GLB whose skin gets the anatomy.
+    pub gltf: PathBuf,
+    /// The clip the rig's animation is taken from (default: the first).
+    #[arg(long)]
+    pub clip: Option<String>,
+    /// The rig file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace the rig file if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `sinew conformance [RIG]`'s options.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ConformanceArgs {
+    /// A rig to check besides the built-in cases.
+    pub rig: Option<PathBuf>,
+    #[command(flatten)]
+    pub output: ReportArgs,
+}
+
+/// `sinew bench`'s options.
+#[derive(clap::Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Skin sizes, comma-separated (`k` and `m` suffixes).
+    #[arg(long, default_value = "64k,256k,1m")]
+    pub sizes: String,
+    /// Relax iterations per measured frame.
+    #[arg(long, default_value_t = 64)]
+    pub iterations: u32,
+    #[command(flatten)]
+    pub output: ReportArgs,
 }
 
 /// `sinew deform RIG`'s options.
@@ -133,37 +160,27 @@ pub enum OutputFormat {
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info => info::run(),
-        Command::Fit {
-            gltf,
-            clip,
-            out,
-            force,
-        } => {
-            crate::output::refuse_existing(&out, force)?;
-            let r = crate::fit::fit_gltf(&gltf, clip.as_deref(), &out)?;
+        Command::Fit(a) => {
+            crate::output::refuse_existing(&a.out, a.force)?;
+            let r = crate::fit::fit_gltf(&a.gltf, a.clip.as_deref(), &a.out)?;
             eprint!("{}", r.summary());
             Ok(())
         }
-        Command::Demo {
-            out,
-            frames,
-            resolution,
-            backend,
-            force,
-        } => commands::demo(out, frames, resolution, backend, force),
+        Command::Demo(a) => commands::demo(a.out, a.frames, a.resolution, a.backend, a.force),
         Command::Deform(args) => commands::deform(&args),
-        Command::Bench {
-            sizes,
-            iterations,
-            output,
-        } => crate::bench::run(&sizes, iterations, output.report.as_deref(), output.force),
+        Command::Bench(a) => crate::bench::run(
+            &a.sizes,
+            a.iterations,
+            a.output.report.as_deref(),
+            a.output.force,
+        ),
         Command::Compare(args) => compare::run(&args).map(|_| ()),
         Command::View(args) => crate::view::run(&args),
-        Command::Conformance { rig, output } => {
-            conformance::run(rig.as_deref(), output.report.as_deref(), output.force)
+        Command::Conformance(a) => {
+            conformance::run(a.rig.as_deref(), a.output.report.as_deref(), a.output.force)
         }
-        Command::Anchor { rig, output } => {
-            commands::anchor(&rig, output.report.as_deref(), output.force).map(|_| ())
+        Command::Anchor(a) => {
+            commands::anchor(&a.rig, a.output.report.as_deref(), a.output.force).map(|_| ())
         }
     }
 }

@@ -59,6 +59,45 @@ pub enum PipelineId {
     VolumeClearance = 10,
 }
 
+impl PipelineId {
+    /// Every id, in table order.
+    pub const ALL: [PipelineId; 11] = [
+        PipelineId::SliceFrames,
+        PipelineId::ForwardMap,
+        PipelineId::Relax,
+        PipelineId::Residual,
+        PipelineId::Control,
+        PipelineId::Finalize,
+        PipelineId::Normals,
+        PipelineId::VolumeGradient,
+        PipelineId::VolumeLambda,
+        PipelineId::VolumeApply,
+        PipelineId::VolumeClearance,
+    ];
+
+    /// The pass's name: its shader's stem and its row's name in [`PIPELINES`].
+    pub fn name(self) -> &'static str {
+        match self {
+            PipelineId::SliceFrames => "slice_frames",
+            PipelineId::ForwardMap => "forward_map",
+            PipelineId::Relax => "relax",
+            PipelineId::Residual => "residual",
+            PipelineId::Control => "control",
+            PipelineId::Finalize => "finalize",
+            PipelineId::Normals => "normals",
+            PipelineId::VolumeGradient => "volume_gradient",
+            PipelineId::VolumeLambda => "volume_lambda",
+            PipelineId::VolumeApply => "volume_apply",
+            PipelineId::VolumeClearance => "volume_clearance",
+        }
+    }
+
+    /// Its row of [`PIPELINES`].
+    pub fn decl(self) -> &'static PipelineDecl {
+        &PIPELINES[self as usize]
+    }
+}
+
 /// The table. Binding order is the shader's `@binding(n)` order.
 pub const PIPELINES: [PipelineDecl; 11] = [
     // segments, muscles, slices -> frames
@@ -188,6 +227,14 @@ impl Pipelines {
         label: &str,
         buffers: &[&wgpu::Buffer],
     ) -> wgpu::BindGroup {
+        assert_eq!(
+            buffers.len(),
+            id.decl().bindings.len(),
+            "{label}: {} buffers for the {} bindings of {}",
+            buffers.len(),
+            id.decl().bindings.len(),
+            id.name()
+        );
         let entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
             .enumerate()
@@ -216,5 +263,24 @@ fn shader_module(device: &wgpu::Device, decl: &PipelineDecl) -> wgpu::ShaderModu
         unsafe { device.create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked()) }
     } else {
         device.create_shader_module(desc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every id names its own row: the enum and the table cannot drift apart.
+    #[test]
+    fn pipeline_ids_index_their_own_rows() {
+        assert_eq!(PipelineId::ALL.len(), PIPELINES.len());
+        for (k, id) in PipelineId::ALL.into_iter().enumerate() {
+            assert_eq!(id as usize, k, "{id:?}");
+            assert_eq!(id.decl().name, id.name(), "{id:?}");
+        }
+        let mut names: Vec<&str> = PIPELINES.iter().map(|d| d.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), PIPELINES.len(), "a name twice in the table");
     }
 }

@@ -171,11 +171,11 @@ impl Clip {
             let local = &mut locals[ch.joint];
             match ch.target {
                 ChannelTarget::Translation => {
-                    local.translation = DVec3::new(v.x, v.y, v.z).as_vec3()
+                    local.translation = DVec3::new(v.x, v.y, v.z).as_vec3();
                 }
                 ChannelTarget::Scale => local.scale = DVec3::new(v.x, v.y, v.z).as_vec3(),
                 ChannelTarget::Rotation => {
-                    local.rotation = DQuat::from_xyzw(v.x, v.y, v.z, v.w).as_quat()
+                    local.rotation = DQuat::from_xyzw(v.x, v.y, v.z, v.w).as_quat();
                 }
             }
         }
