@@ -16,8 +16,13 @@ use crate::layout::{
 use crate::math::v4;
 use crate::skin::{EdgeWeights, Skin};
 
-/// The skin's mechanical parameters and the relaxation schedule (rig file `skin_params`).
-#[derive(Clone, Debug, PartialEq)]
+/// The skin's mechanical parameters and the relaxation schedule: the rig file's `skin_params`
+/// as read and written (every field optional there, defaulting to [`SkinParams::default`];
+/// unknown fields refused; `rig::validate` checks the ranges). The fields past `check_every`
+/// are extensions of the paper, each off at its default, so a rig without them behaves as the
+/// paper's method.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct SkinParams {
     pub anchor_stiffness: f32,
     pub edge_stiffness: f32,
@@ -45,10 +50,11 @@ pub struct SkinParams {
     /// Skin nearer than half this distance (skin units) to other, non-adjacent skin takes no
     /// volume correction, skin farther than 1.5 times it the full one (`cpu::volume`): the
     /// volume comes back where the skin has room, not pushed into the folds; 0: off. Skins
-    /// above `skin::clearance::MAX_VERTICES` vertices get none.
+    /// above `skin::clearance::MAX_VERTICES` (20,000) vertices get none.
     pub volume_clearance: f32,
     /// Anchors pulled toward the skin's own linear blend skinning by
-    /// `min(1, lbs_blend (1 − w_max))` (`Model::set_lbs_blend`; a glTF skin's weights); 0: off.
+    /// `min(1, lbs_blend (1 − w_max))`, `w_max` the vertex's largest weight
+    /// (`Model::set_lbs_blend`, `cpu::forward_map`; glTF skins only, from their weights); 0: off.
     pub lbs_blend: f32,
 }
 

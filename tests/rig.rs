@@ -353,10 +353,7 @@ fn the_spec_example_parses() {
     assert_eq!(rig.bones[1].mesh.as_ref().unwrap().obj, "skull.obj");
     assert_eq!(rig.muscles[0].scale.as_ref().unwrap().len(), 8);
     assert_eq!(rig.muscles[0].offset, None);
-    assert_eq!(
-        rig.skin_params,
-        sinew::rig::schema::SkinParamsDef::default()
-    );
+    assert_eq!(rig.skin_params, sinew::model::SkinParams::default());
     let key = &rig.animation.as_ref().unwrap().keys.as_ref().unwrap()[0];
     assert_eq!(key.angles_deg["thigh_l"], [10.0, 0.0, 0.0]);
     // And it fails validation on its first unknown name, with the path.

@@ -585,15 +585,15 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
         // An artist's mesh has well-shaped triangles, where Van Gelder's area weights model the
         // membrane better than uniform ones (on the horse's Gallop they cut self-intersecting
         // pairs at the worst frame from 52 to 38 at the same volume).
-        skin_params: SkinParamsDef {
-            edge_weights: crate::rig::schema::EdgeWeightsDef::Area,
+        skin_params: crate::model::SkinParams {
+            edge_weights: crate::skin::EdgeWeights::Area,
             anchor_stiffness: ANCHOR_STIFFNESS,
             blend_band: BLEND_BAND_FRACTION * extent,
             volume_projections: VOLUME_PROJECTIONS,
             volume_locality: VOLUME_LOCALITY_FRACTION * extent,
             volume_clearance: VOLUME_CLEARANCE_FRACTION * extent,
             lbs_blend: LBS_BLEND,
-            ..SkinParamsDef::default()
+            ..crate::model::SkinParams::default()
         },
         animation: None,
     };

@@ -18,7 +18,6 @@ use crate::error::{Error, Result};
 use crate::import::{load_gltf, GltfAsset};
 use crate::io::obj::{load_obj, ObjMesh, ObjStatement};
 use crate::math::{quat_from_euler_deg, v3};
-use crate::model::SkinParams;
 
 /// Parses rig-file text. `file` is what errors call it. Shape errors name the JSON path, the
 /// line and the column; syntax errors the line and column.
@@ -231,7 +230,7 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         attachments,
         gltf_surface,
         skin_weights,
-        params: SkinParams::from(&source.skin_params),
+        params: source.skin_params.clone(),
         bone_restriction,
         body,
         skin_mesh,

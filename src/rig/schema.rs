@@ -11,7 +11,6 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::model::SkinParams;
-use crate::skin::EdgeWeights;
 
 /// The whole rig file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,7 +29,7 @@ pub struct RigFile {
     #[serde(default)]
     pub muscles: Vec<MuscleDef>,
     #[serde(default)]
-    pub skin_params: SkinParamsDef,
+    pub skin_params: SkinParams,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub animation: Option<AnimationDef>,
 }
@@ -194,112 +193,6 @@ fn default_thickness_ratio() -> f32 {
 }
 fn default_volume_exponent() -> f32 {
     1.0
-}
-
-/// `skin_params`: every field defaults to `model::SkinParams::default()`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SkinParamsDef {
-    pub anchor_stiffness: f32,
-    pub edge_stiffness: f32,
-    pub compress_ratio: f32,
-    pub prestretch: f32,
-    pub edge_weights: EdgeWeightsDef,
-    pub iterations: u32,
-    pub tolerance: f32,
-    pub check_every: u32,
-    /// Extension (off by default): soften the anchors within this distance of a seam between
-    /// components (`seams`), down to `seam_stiffness` times `anchor_stiffness` at the seam.
-    pub seam_band: f32,
-    pub seam_stiffness: f32,
-    /// Extension (off by default): skin whose second-nearest component is less than this much
-    /// farther than its nearest follows a blend of the two (`anchor`).
-    pub blend_band: f32,
-    /// Extension (off by default): after relaxing, project the skin this many times onto its
-    /// rest enclosed volume (`cpu::volume`); each projection removes `volume_stiffness` of
-    /// the volume error.
-    pub volume_projections: u32,
-    pub volume_stiffness: f32,
-    /// Extension (0, off, by default): the volume correction goes to skin in proportion to
-    /// its distance from its virtual anchor, in full from this distance on (`cpu::volume`);
-    /// skin that moves rigidly with the anatomy is left where it is.
-    pub volume_locality: f32,
-    /// Extension (0, off, by default): skin within half this distance of other skin takes no
-    /// volume correction, from 1.5 times it the full one (`cpu::volume`), so the volume does
-    /// not push folds into each other. Ignored for skins above
-    /// `skin::clearance::MAX_VERTICES` (20,000) vertices.
-    pub volume_clearance: f32,
-    /// Extension (0, off, by default; glTF skins only): each anchor is pulled toward the
-    /// skin's own linear blend skinning by `min(1, lbs_blend (1 - w_max))`, `w_max` the
-    /// vertex's largest weight (`cpu::forward_map`).
-    pub lbs_blend: f32,
-}
-
-impl Default for SkinParamsDef {
-    fn default() -> Self {
-        SkinParamsDef::from(&SkinParams::default())
-    }
-}
-
-impl From<&SkinParams> for SkinParamsDef {
-    fn from(p: &SkinParams) -> Self {
-        SkinParamsDef {
-            anchor_stiffness: p.anchor_stiffness,
-            edge_stiffness: p.edge_stiffness,
-            compress_ratio: p.compress_ratio,
-            prestretch: p.prestretch,
-            edge_weights: match p.edge_weights {
-                EdgeWeights::Uniform => EdgeWeightsDef::Uniform,
-                EdgeWeights::Area => EdgeWeightsDef::Area,
-            },
-            iterations: p.iterations,
-            tolerance: p.tolerance,
-            check_every: p.check_every,
-            seam_band: p.seam_band,
-            seam_stiffness: p.seam_stiffness,
-            blend_band: p.blend_band,
-            volume_projections: p.volume_projections,
-            volume_stiffness: p.volume_stiffness,
-            volume_locality: p.volume_locality,
-            volume_clearance: p.volume_clearance,
-            lbs_blend: p.lbs_blend,
-        }
-    }
-}
-
-impl From<&SkinParamsDef> for SkinParams {
-    fn from(p: &SkinParamsDef) -> Self {
-        SkinParams {
-            anchor_stiffness: p.anchor_stiffness,
-            edge_stiffness: p.edge_stiffness,
-            compress_ratio: p.compress_ratio,
-            prestretch: p.prestretch,
-            edge_weights: match p.edge_weights {
-                EdgeWeightsDef::Uniform => EdgeWeights::Uniform,
-                EdgeWeightsDef::Area => EdgeWeights::Area,
-            },
-            iterations: p.iterations,
-            tolerance: p.tolerance,
-            check_every: p.check_every,
-            seam_band: p.seam_band,
-            seam_stiffness: p.seam_stiffness,
-            blend_band: p.blend_band,
-            volume_projections: p.volume_projections,
-            volume_stiffness: p.volume_stiffness,
-            volume_locality: p.volume_locality,
-            volume_clearance: p.volume_clearance,
-            lbs_blend: p.lbs_blend,
-        }
-    }
-}
-
-/// `"uniform"` or `"area"` (SPEC §5).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum EdgeWeightsDef {
-    #[default]
-    Uniform,
-    Area,
 }
 
 /// `"linear"` or `"smooth"` (Catmull-Rom; `"catmull-rom"` is read as a synonym).

@@ -482,7 +482,7 @@ fn check_muscles(rig: &RigFile, bone: &HashMap<String, usize>, at: &Locator) -> 
     Ok(())
 }
 
-fn check_skin_params(p: &SkinParamsDef, at: &Locator) -> Result<()> {
+fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     let field = |f: &str| format!("skin_params.{f}");
     if !(p.anchor_stiffness.is_finite() && p.anchor_stiffness > 0.0) {
         return Err(at.err(

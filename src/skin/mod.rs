@@ -14,8 +14,9 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 
-/// How springs are weighted (SPEC §5).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+/// How springs are weighted (SPEC §5); `"uniform"` or `"area"` in a rig file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum EdgeWeights {
     /// c_ij = 1.
     #[default]
