@@ -1034,6 +1034,33 @@ fn springs_past_one_binding_are_split_and_change_nothing() {
     }
 }
 
+/// A bad hand-built model is the same clear error on both backends (`Model::validate`), not a
+/// panic on the CPU.
+#[test]
+fn a_bad_model_is_the_same_error_on_the_cpu_and_the_gpu() {
+    use sinew::app::backend::{BackendChoice, Deformer};
+    let mut model = random_model(132, 500, SkinParams::default());
+    let v = model.vertex_count() as u32;
+    model.springs[5].neighbour = v + 3;
+    let cpu = Deformer::new(&model, BackendChoice::Cpu)
+        .err()
+        .expect("refused on the CPU");
+    let gpu = Deformer::new(&model, BackendChoice::Gpu)
+        .err()
+        .expect("refused on the GPU");
+    assert_eq!(cpu.to_string(), gpu.to_string());
+    assert!(
+        cpu.to_string().contains("model.springs[5].neighbour"),
+        "{cpu}"
+    );
+    let mut model = random_model(133, 500, SkinParams::default());
+    model.skin.triangles[7][1] = v;
+    let cpu = Deformer::new(&model, BackendChoice::Cpu)
+        .err()
+        .expect("refused on the CPU");
+    assert!(cpu.to_string().contains("model.skin.triangles[7]"), "{cpu}");
+}
+
 #[test]
 fn bad_inputs_are_errors_not_panics() {
     let model = random_model(131, 500, SkinParams::default());

@@ -48,7 +48,10 @@ impl<'m> Deformer<'m> {
     /// Opens the backend `choice` asks for. `auto` falls back to the CPU with a note on stderr.
     pub fn new(model: &'m Model, choice: BackendChoice) -> Result<Deformer<'m>> {
         match choice {
-            BackendChoice::Cpu => Ok(Deformer::Cpu { model }),
+            BackendChoice::Cpu => {
+                model.validate()?;
+                Ok(Deformer::Cpu { model })
+            }
             BackendChoice::Gpu => Self::open_gpu(model),
             BackendChoice::Auto => match GpuContext::new() {
                 Ok(ctx) => {
@@ -61,6 +64,7 @@ impl<'m> Deformer<'m> {
                 }
                 Err(e) => {
                     eprintln!("sinew: no GPU adapter ({e}); using the CPU reference");
+                    model.validate()?;
                     Ok(Deformer::Cpu { model })
                 }
             },

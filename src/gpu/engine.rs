@@ -36,11 +36,9 @@ mod batch;
 mod chunks;
 mod plan;
 mod readback;
-mod validate;
 pub use batch::{BatchFrame, READBACK_BUDGET_BYTES};
 pub use plan::BufferLimits;
 use plan::{check_binding, BufferPlan};
-use validate::validate_model;
 
 /// Options for [`Engine::with_options`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -212,7 +210,7 @@ impl Engine {
         if let Some(l) = options.limits {
             limits = limits.min(l);
         }
-        validate_model(model)?;
+        model.validate()?;
 
         let v = model.vertex_count() as u64;
         let schedule = RelaxRun::schedule(&model.params);

@@ -16,6 +16,8 @@ use crate::layout::{
 use crate::math::v4;
 use crate::skin::{EdgeWeights, Skin};
 
+mod validate;
+
 /// The skin's mechanical parameters and the relaxation schedule: the rig file's `skin_params`
 /// as read and written (every field optional there, defaulting to [`SkinParams::default`];
 /// unknown fields refused; `rig::validate` checks the ranges). The fields past `check_every`

@@ -1,12 +1,20 @@
-//! The model's indices checked before upload: every index a shader follows must be in range,
-//! so a model built by hand (or a bug upstream) is an error naming the entry.
+//! The model's indices checked before any frame, on either backend: every index a pass follows
+//! must be in range, so a model built by hand (or a bug upstream) is an error naming the entry
+//! — the same error from the CPU reference as from the GPU engine — rather than a panic on the
+//! CPU or a read of the wrong vertex on the GPU.
 
 use crate::error::{Error, Result};
 use crate::model::Model;
 
-/// Every index the shaders follow must be in range: a model built by hand (or a bug upstream)
-/// must come back as an error naming the entry, not as a read of the wrong vertex.
-pub(super) fn validate_model(model: &Model) -> Result<()> {
+impl Model {
+    /// Checks every index the frame's passes follow (see the module doc). `gpu::Engine` calls
+    /// it before uploading, `app::backend::Deformer` before a CPU frame.
+    pub fn validate(&self) -> Result<()> {
+        validate_model(self)
+    }
+}
+
+fn validate_model(model: &Model) -> Result<()> {
     let v = model.vertex_count();
     if v == 0 {
         return Err(Error::input(
