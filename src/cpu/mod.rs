@@ -8,6 +8,7 @@ pub mod forward_map;
 pub mod normals;
 pub mod relax;
 pub mod slice_frames;
+mod vec3;
 pub mod volume;
 
 pub use forward_map::forward_map;

@@ -22,7 +22,7 @@ use rayon::prelude::*;
 
 use crate::layout::{RelaxParams, Spring};
 
-use super::slice_frames::{add, dot, scale, sub, xyz};
+use super::vec3::{add, dot, scale, sub, xyz};
 
 /// Below this squared length two points are "the same place" and a spring has no direction.
 pub const COINCIDENT_EPS2: f32 = 1e-24;

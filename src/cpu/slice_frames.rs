@@ -13,36 +13,7 @@ pub const ACROSS_EPS: f32 = 1e-6;
 /// Y axis is used instead.
 pub const ACROSS_FALLBACK_EPS: f32 = 1e-3;
 
-type V3 = [f32; 3];
-
-#[inline]
-pub(crate) fn add(a: V3, b: V3) -> V3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-#[inline]
-pub(crate) fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-pub(crate) fn scale(a: V3, s: f32) -> V3 {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-#[inline]
-pub(crate) fn dot(a: V3, b: V3) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-pub(crate) fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-#[inline]
-pub(crate) fn xyz(a: [f32; 4]) -> V3 {
-    [a[0], a[1], a[2]]
-}
+use super::vec3::{add, cross, dot, scale, sub, xyz, V3};
 
 /// `v` with its component along unit `z` removed.
 #[inline]

@@ -76,7 +76,7 @@
 
 use rayon::prelude::*;
 
-use super::slice_frames::{add, dot, scale, sub, xyz};
+use super::vec3::{add, dot, scale, sub, xyz};
 use crate::gpu::WORKGROUP_SIZE;
 use crate::layout::VolumeParams;
 
