@@ -13,14 +13,14 @@
 
 use std::collections::BinaryHeap;
 
-use crate::layout::VertexAnchor;
-use crate::model::PackedMuscles;
+use crate::layout::{SliceGpu, VertexAnchor};
 use crate::skin::Skin;
 
-/// Which component holds an anchor: rigid components by index, muscles after them.
-fn holder(a: &VertexAnchor, packed: &PackedMuscles, rigid_count: usize) -> usize {
+/// Which component holds an anchor: rigid components by index, muscles after them (a muscle
+/// anchor names a slice; `slices` says whose).
+fn holder(a: &VertexAnchor, slices: &[SliceGpu], rigid_count: usize) -> usize {
     if a.is_muscle() {
-        rigid_count + packed.slices[a.index() as usize].muscle as usize
+        rigid_count + slices[a.index() as usize].muscle as usize
     } else {
         a.index() as usize
     }
@@ -32,7 +32,7 @@ use crate::math::Nearest as Item;
 pub fn seam_weights(
     skin: &Skin,
     anchors: &[VertexAnchor],
-    packed: &PackedMuscles,
+    slices: &[SliceGpu],
     rigid_count: usize,
     band: f32,
     floor: f32,
@@ -45,10 +45,10 @@ pub fn seam_weights(
     let mut dist = vec![f32::INFINITY; n];
     let mut heap = BinaryHeap::new();
     for i in 0..n {
-        let hi = holder(&anchors[i], packed, rigid_count);
+        let hi = holder(&anchors[i], slices, rigid_count);
         for e in skin.ring(i) {
             let j = skin.neighbours[e] as usize;
-            if holder(&anchors[j], packed, rigid_count) != hi {
+            if holder(&anchors[j], slices, rigid_count) != hi {
                 let d = 0.5 * skin.rest_lengths[e];
                 if d < dist[i] {
                     dist[i] = d;
@@ -110,12 +110,7 @@ mod tests {
         let anchors: Vec<VertexAnchor> = (0..p.len())
             .map(|i| VertexAnchor::rigid(if i % nx <= 10 { 0 } else { 1 }, [0.0; 3]))
             .collect();
-        let packed = PackedMuscles {
-            muscles: vec![],
-            slices: vec![],
-            rest: vec![],
-        };
-        let w = seam_weights(&skin, &anchors, &packed, 2, 4.0, 0.1);
+        let w = seam_weights(&skin, &anchors, &[], 2, 4.0, 0.1);
         for y in 0..ny {
             for x in 0..nx {
                 let d = if x <= 10 {
@@ -133,7 +128,7 @@ mod tests {
             }
         }
         assert_eq!(
-            seam_weights(&skin, &anchors, &packed, 2, 0.0, 0.1),
+            seam_weights(&skin, &anchors, &[], 2, 0.0, 0.1),
             vec![1.0; p.len()]
         );
     }

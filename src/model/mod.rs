@@ -340,7 +340,7 @@ impl Model {
         let anchor_weights = crate::seams::seam_weights(
             &skin,
             &anchors,
-            &packed,
+            &packed.slices,
             body.rigids.len(),
             params.seam_band,
             params.seam_stiffness,
