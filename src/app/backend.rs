@@ -32,7 +32,10 @@ pub struct Deformed {
 }
 
 /// A model bound to a backend. (One per run: the GPU variant's size does not matter.)
-#[allow(clippy::large_enum_variant)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "one per run: the GPU variant's size does not matter"
+)]
 pub enum Deformer<'m> {
     Cpu {
         model: &'m Model,

@@ -314,7 +314,10 @@ pub fn run(job: &Job) -> Result<RunReport> {
 /// as `surface` says (a glTF skin's own primitives, seams, materials and colours; else the
 /// OBJ mesh's positions and UV seams), and of the attachments' kept frames (per frame, one
 /// `Placed` per carried attachment) over theirs.
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the skin, its look, the frames and the attachments: each a different input"
+)]
 fn write_glb(
     path: &Path,
     model: &Model,

@@ -102,7 +102,10 @@ pub fn lbs_blended(
 
 /// All vertices; parallel, and each output depends only on its own inputs. `influences` and
 /// `lbs_local` are empty when the model does not blend toward LBS.
-#[allow(clippy::too_many_arguments)] // the binding order of forward_map.wgsl
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the binding order of forward_map.wgsl"
+)]
 pub fn forward_map(
     components: &[Affine34],
     frames: &[SliceFrame],

@@ -186,7 +186,6 @@ impl SpringBlocks {
 
 /// One Jacobi update of the block of vertices `base..base + out.len()`: [`relax_vertex`] for
 /// each, lanes side by side, the same operations in the same order.
-#[allow(clippy::needless_range_loop)] // lane loops over parallel arrays, for vectorization
 fn relax_block(
     params: &RelaxParams,
     anchors: &[[f32; 4]],
@@ -326,7 +325,10 @@ pub struct RelaxOutcome {
 
 /// Runs up to `iterations` Jacobi steps from `x` (which holds the start and receives the
 /// result), checking the step every `check_every` iterations and after the last one.
-#[allow(clippy::too_many_arguments)] // the binding order of relax.wgsl, as every twin
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the binding order of relax.wgsl, as every twin"
+)]
 pub fn relax(
     params: &RelaxParams,
     anchors: &[[f32; 4]],

@@ -162,7 +162,10 @@ pub fn volume_clearance(
 /// `volume_gradient`: every vertex's gradient with its weight in `w` and, per block of
 /// `WORKGROUP_SIZE` vertices, the partial sums `[Σ (x_i − x_0) · g_i, Σ w_i |g_i|²]` reduced
 /// as a tree.
-#[allow(clippy::too_many_arguments)] // the binding order of volume_gradient.wgsl
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the binding order of volume_gradient.wgsl"
+)]
 pub fn volume_gradient(
     params: &VolumeParams,
     positions: &[[f32; 4]],
@@ -269,7 +272,10 @@ pub fn enclosed_volume(
 
 /// `projections` volume projections of `x` in place: gradient, λ, apply, in that order each
 /// time. `anchors`: this frame's virtual anchors (for `params.locality`).
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the inputs of the three volume passes, in their binding order"
+)]
 pub fn project_volume(
     params: &VolumeParams,
     anchors: &[[f32; 4]],

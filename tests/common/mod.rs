@@ -1,5 +1,6 @@
 //! Helpers shared by several test files (each test file is its own crate; include with
-//! `mod common;`).
+//! `mod common;`). Items carry `#[allow(dead_code)]`, not `#[expect]`: each test crate uses
+//! some of them, so an expectation would go unfulfilled in the others.
 
 pub mod pixels;
 
