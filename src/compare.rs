@@ -324,24 +324,29 @@ pub struct Fitted {
 /// Fits a rig to the glTF with `sinew fit`'s fitter (into a temporary directory, removed
 /// afterwards) and builds its model.
 pub fn fit_model(gltf: &std::path::Path, clip: &str) -> Result<Fitted> {
-    fit_and_edit(gltf, clip, |_| Ok(()))
+    fit_and_edit(gltf, clip, None)
 }
 
-/// [`fit_model`], `edit` given the rig file's JSON before it is loaded.
+/// [`fit_model`], with `skin_params` fields replaced by `overrides` (the rig file rewritten
+/// before it is loaded) when given; without, the fitted file is loaded as written.
 fn fit_and_edit(
     gltf: &std::path::Path,
     clip: &str,
-    edit: impl FnOnce(&mut serde_json::Value) -> Result<()>,
+    overrides: Option<serde_json::Map<String, serde_json::Value>>,
 ) -> Result<Fitted> {
     let gltf = std::fs::canonicalize(gltf).map_err(|e| Error::read(gltf, e))?;
     let dir = TempDir::new("fit")?;
     let rig_path = dir.0.join("rig.json");
     let fit = crate::fit::fit_gltf(&gltf, Some(clip), &rig_path)?;
-    let text = std::fs::read_to_string(&rig_path).map_err(|e| Error::read(&rig_path, e))?;
-    let mut json: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| Error::Runtime(format!("the fitted rig: {e}")))?;
-    edit(&mut json)?;
-    crate::io::write_bytes_atomically(&rig_path, json.to_string().as_bytes())?;
+    if let Some(overrides) = overrides {
+        let text = std::fs::read_to_string(&rig_path).map_err(|e| Error::read(&rig_path, e))?;
+        let mut json: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| Error::Runtime(format!("the fitted rig: {e}")))?;
+        for (k, v) in overrides {
+            json["skin_params"][k] = v;
+        }
+        crate::io::write_bytes_atomically(&rig_path, json.to_string().as_bytes())?;
+    }
     let rig = crate::rig::load_rig(&rig_path)?;
     let (model, _) = rig.build_model()?;
     let asset = crate::import::gltf::load_gltf(&gltf)?;
@@ -360,12 +365,7 @@ pub fn fit_model_with(gltf: &std::path::Path, clip: &str, overrides: &str) -> Re
         .as_object()
         .ok_or_else(|| bad("not a JSON object of skin_params fields".into()))?
         .clone();
-    fit_and_edit(gltf, clip, move |rig| {
-        for (k, v) in extra {
-            rig["skin_params"][k] = v;
-        }
-        Ok(())
-    })
+    fit_and_edit(gltf, clip, Some(extra))
 }
 
 /// Fits a rig to the glTF ([`fit_model`]), deforms `clip` with it and compares each frame
