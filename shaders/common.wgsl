@@ -81,6 +81,14 @@ struct VolumeParams {
     _pad2: f32,
 }
 
+// Rust `layout::ContactParams`: the skin–skin contact's per-frame constants.
+struct ContactParams {
+    vertex_count: u32,
+    depth: f32,
+    stiffness: f32,
+    _pad: f32,
+}
+
 struct RelaxParams {
     vertex_count: u32,
     anchor_stiffness: f32,

@@ -33,6 +33,10 @@ pub const WHOLE_FRAME_BOUND: f64 = 1e-5;
 /// with one `λ` from two sums of the whole skin in a fixed order on both sides, so the two
 /// differ by the sums' rounding times the step.
 pub const VOLUME_BOUND: f64 = 1e-5;
+/// The contact steps (sinew's extension): each vertex's push is a function of its own
+/// candidates on the same positions and normals, so the two sides differ by the rounding of
+/// one push per step.
+pub const CONTACT_BOUND: f64 = 1e-5;
 /// Iterations of the relax and whole-frame comparisons.
 pub const RELAX_ITERATIONS: u32 = 64;
 
@@ -150,6 +154,7 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
     let mut normals = PassReport::new("normals", NORMALS_BOUND_RAD);
     let mut whole = PassReport::new("whole_frame", WHOLE_FRAME_BOUND * extent);
     let mut volume = PassReport::new("volume", VOLUME_BOUND * extent);
+    let mut contact = PassReport::new("contact", CONTACT_BOUND * extent);
     let mut schedule = Vec::with_capacity(inputs.len());
     let mut deterministic = true;
     let p = &model.packed;
@@ -213,6 +218,30 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
             );
         }
 
+        // The contact steps (when the model has them), of the CPU's projected positions; then
+        // the projections again on the CPU side, as a frame runs them.
+        if model.contact_steps() > 0 {
+            let before = positions_cpu.clone();
+            cpu::contact::resolve_contact(model, model.contact_steps(), &mut positions_cpu);
+            engine.run_contact(&before)?;
+            contact.add(
+                max_point_error(&positions_cpu, &engine.read_back()?.positions),
+                v,
+            );
+            let skin = &model.skin;
+            cpu::volume::project_volume(
+                &model.volume_params,
+                &anchors_cpu,
+                &skin.triangles,
+                &skin.triangle_offsets,
+                &skin.vertex_triangles,
+                &model.clearance_offsets,
+                &model.clearance_triangles,
+                model.params.volume_projections,
+                &mut positions_cpu,
+            );
+        }
+
         // normals, of the CPU's relaxed (and, with the volume term, projected) positions.
         let mut normals_cpu = vec![[0.0f32; 4]; v];
         let skin = &model.skin;
@@ -269,6 +298,9 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
     }
 
     let mut passes = vec![slice_frames, forward_map, relax, normals, whole];
+    if model.contact_steps() > 0 {
+        passes.insert(3, contact);
+    }
     if model.params.volume_projections > 0 {
         passes.insert(3, volume);
     }

@@ -158,6 +158,20 @@ pub struct VolumeParams {
 }
 const _: () = assert!(std::mem::size_of::<VolumeParams>() == 32);
 
+/// Uniform of `contact` (`cpu::contact`): the skin–skin contact's per-frame constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ContactParams {
+    pub vertex_count: u32,
+    /// How far behind a candidate triangle a vertex may be and still be pushed out (skin
+    /// units); deeper, it is taken to be on that side by right.
+    pub depth: f32,
+    /// Fraction of the penetration one step removes, in (0, 1].
+    pub stiffness: f32,
+    pub _pad: f32,
+}
+const _: () = assert!(std::mem::size_of::<ContactParams>() == 16);
+
 /// Uniform parameters of `relax`. WGSL twin: `struct RelaxParams`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]

@@ -19,8 +19,7 @@ use sinew::assets::DEV_CASES as CASES;
 
 /// (model, clip, what does not hold yet): "crossings" (more than LBS at sinew's worst frame)
 /// or "strain" (a larger largest edge strain than LBS on some frame).
-const NOT_YET: [(&str, &str, &str); 3] = [
-    ("wolf/Wolf.gltf", "Gallop", "crossings"),
+const NOT_YET: [(&str, &str, &str); 2] = [
     ("wolf/Wolf.gltf", "Walk", "crossings"),
     ("human/BaseCharacter.gltf", "Walk", "strain"),
 ];

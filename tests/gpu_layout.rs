@@ -10,8 +10,8 @@ use naga::valid::{Capabilities, ValidationFlags, Validator};
 use sinew::gpu::pipelines::{BindingKind, PIPELINES};
 use sinew::gpu::schedule::ControlGpu;
 use sinew::layout::{
-    Affine34, MuscleGpu, RelaxChunk, RelaxParams, SkinInfluence, SliceFrame, SliceGpu, Spring,
-    VertexAnchor, VolumeParams,
+    Affine34, ContactParams, MuscleGpu, RelaxChunk, RelaxParams, SkinInfluence, SliceFrame,
+    SliceGpu, Spring, VertexAnchor, VolumeParams,
 };
 
 fn parse(name: &str, source: &str) -> naga::Module {
@@ -21,7 +21,7 @@ fn parse(name: &str, source: &str) -> naga::Module {
 
 #[test]
 fn every_assembled_shader_validates() {
-    assert_eq!(PIPELINES.len(), 11);
+    assert_eq!(PIPELINES.len(), 12);
     for decl in &PIPELINES {
         let module = parse(decl.name, decl.source);
         // No optional capabilities: the shaders must run on any adapter wgpu offers.
@@ -156,6 +156,16 @@ fn mirrors() -> Vec<Mirror> {
                 ("clearance", offset_of!(VolumeParams, clearance)),
                 ("_pad1", offset_of!(VolumeParams, _pad1)),
                 ("_pad2", offset_of!(VolumeParams, _pad2)),
+            ],
+        ),
+        (
+            "ContactParams",
+            size_of::<ContactParams>(),
+            vec![
+                ("vertex_count", offset_of!(ContactParams, vertex_count)),
+                ("depth", offset_of!(ContactParams, depth)),
+                ("stiffness", offset_of!(ContactParams, stiffness)),
+                ("_pad", offset_of!(ContactParams, _pad)),
             ],
         ),
         (
@@ -306,8 +316,8 @@ fn bindings_match_the_pipeline_table() {
         );
     }
     // slice_frames 4, forward_map 10, relax 5, residual 2, control 1, finalize 2, normals 5,
-    // volume_gradient 8, volume_lambda 1, volume_apply 2, volume_clearance 5.
-    assert_eq!(arrays, 45, "bound arrays whose stride was checked");
+    // volume_gradient 8, volume_lambda 1, volume_apply 2, volume_clearance 5, contact 7.
+    assert_eq!(arrays, 52, "bound arrays whose stride was checked");
 }
 
 /// The workgroup size is one Rust constant, handed to every per-element shader as the

@@ -4,6 +4,7 @@
 //! where that pays; every output element depends only on the inputs, so results are the same
 //! for any thread count.
 
+pub mod contact;
 pub mod forward_map;
 pub mod normals;
 pub mod relax;
@@ -54,7 +55,8 @@ pub fn virtual_anchors(
     );
 }
 
-/// One whole frame on the CPU: slice_frames, forward_map, relax (starting from `x = A`), normals.
+/// One whole frame on the CPU: slice_frames, forward_map, relax (starting from `x = A`), the
+/// volume projections, the contact steps (then the projections again), normals.
 /// `iterations` overrides the model's schedule when given.
 pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> FrameOutput {
     let mut frames = vec![SliceFrame::default(); model.packed.slices.len()];
@@ -85,6 +87,21 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
         model.params.volume_projections,
         &mut x,
     );
+    let contact_steps = model.contact_steps();
+    if contact_steps > 0 {
+        contact::resolve_contact(model, contact_steps, &mut x);
+        volume::project_volume(
+            &model.volume_params,
+            &anchors,
+            &model.skin.triangles,
+            &model.skin.triangle_offsets,
+            &model.skin.vertex_triangles,
+            &model.clearance_offsets,
+            &model.clearance_triangles,
+            model.params.volume_projections,
+            &mut x,
+        );
+    }
 
     let mut n = vec![[0.0f32; 4]; model.vertex_count()];
     normals(

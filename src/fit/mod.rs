@@ -113,6 +113,18 @@ pub const VOLUME_CLEARANCE_FRACTION: f32 = 0.02;
 /// fewer crossings on the wolf (95, 84) but more on the horse and the human (228, 229 against
 /// LBS's 220) and, at 2, more strain than LBS on 6 of the human's 8 Walk frames.
 pub const LBS_BLEND: f32 = 1.0;
+/// What the fit writes for `skin_params.contact_steps` (`cpu::contact`).
+pub const CONTACT_STEPS: u32 = 2;
+/// What the fit writes for `skin_params.contact_thickness`, as a fraction of the skin's
+/// extent: skin that was farther apart at rest keeps 0.5 % of the extent between its sheets,
+/// skin within 5 % at rest keeps its side and its rest gap, candidates within 10 %
+/// (`skin::contact`). Measured on the eight dev clips (CPU reference, `examples/solve_probe.rs`,
+/// most crossings beyond the bind pose sinew / LBS at 8 frames): without contact horse 5 / 26
+/// and 2 / 6, wolf 96 / 87 and 10 / 9, fox 48 / 77 and 19 / 32, human 218 / 220 and 92 / 129;
+/// with it (2 steps) see the README table. Searching every triangle each frame instead of
+/// the rest candidates would do better still (wolf Gallop 59, human Walk 137): the per-frame
+/// spatial hash this term does not have yet.
+pub const CONTACT_THICKNESS_FRACTION: f32 = 0.005;
 /// Joint limits written for every segment, degrees.
 pub const LIMIT_DEG: f32 = 180.0;
 
@@ -593,6 +605,8 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
             volume_locality: VOLUME_LOCALITY_FRACTION * extent,
             volume_clearance: VOLUME_CLEARANCE_FRACTION * extent,
             lbs_blend: LBS_BLEND,
+            contact_steps: CONTACT_STEPS,
+            contact_thickness: CONTACT_THICKNESS_FRACTION * extent,
             ..crate::model::SkinParams::default()
         },
         animation: None,

@@ -14,7 +14,9 @@
 //! 4. when the model holds the skin's volume (`volume_projections` > 0), `volume_clearance`
 //!    once when it has a clearance, then that many rounds of `volume_gradient`,
 //!    `volume_lambda` and `volume_apply` on the output (`cpu::volume`),
-//! 5. `normals` (its timestamps cover the volume rounds too).
+//! 5. with skin–skin contact (`contact_steps` > 0), that many rounds of `normals`, `contact`
+//!    and `volume_apply` (the push added with λ = 1, `cpu::contact`), then step 4 again,
+//! 6. `normals` (its timestamps cover the volume and contact rounds too).
 //!
 //! The positions and normals end in two fixed buffers (`VERTEX | STORAGE | COPY_SRC`,
 //! `vec4<f32>` per welded vertex: `Float32x4`, stride 16) that a renderer on the same device
@@ -87,6 +89,7 @@ struct Stages {
     forward_map: bool,
     relax: bool,
     volume: bool,
+    contact: bool,
     normals: bool,
 }
 
@@ -96,6 +99,7 @@ impl Stages {
         forward_map: true,
         relax: true,
         volume: true,
+        contact: true,
         normals: true,
     };
     const NONE: Stages = Stages {
@@ -103,6 +107,7 @@ impl Stages {
         forward_map: false,
         relax: false,
         volume: false,
+        contact: false,
         normals: false,
     };
 }
@@ -183,6 +188,9 @@ pub struct Engine {
     volume_projections: u32,
     /// Whether the frame measures the skin's clearance before the projections.
     volume_clearance: bool,
+    /// `contact` and its `volume_apply` (λ = 1), and how many steps a frame runs.
+    contact_groups: [wgpu::BindGroup; 2],
+    contact_steps: u32,
     /// Kept for rebuilding the control bind group when the arguments buffer grows.
     relax_params: wgpu::Buffer,
 
@@ -553,6 +561,60 @@ impl Engine {
                 ],
             ),
         ];
+        // Contact: off, one-element stand-ins as for the volume term.
+        let contact_steps = model.contact_steps();
+        let contact_on = contact_steps > 0;
+        let contact_params = init(
+            "contact params",
+            bytemuck::bytes_of(&model.contact_params),
+            U::UNIFORM,
+        );
+        let contact_offsets = init(
+            "contact offsets",
+            bytemuck::cast_slice(&Model::padded(&model.contact_offsets, 0u32)),
+            storage_in,
+        );
+        let contact_entries = init(
+            "contact entries",
+            bytemuck::cast_slice(&Model::padded(&model.contact_entries, [0u32; 2])),
+            storage_in,
+        );
+        let contact_max_push = init(
+            "contact max push",
+            bytemuck::cast_slice(&Model::padded(&model.contact_max_push, 0.0f32)),
+            storage_in,
+        );
+        let contact_push = empty(
+            "contact push",
+            if contact_on { 16 * v } else { 16 },
+            U::STORAGE,
+        );
+        let unit_step = init(
+            "contact unit step",
+            bytemuck::cast_slice(&crate::cpu::contact::UNIT_STEP),
+            U::STORAGE,
+        );
+        let contact_groups = [
+            bind(
+                PipelineId::Contact,
+                "contact",
+                &[
+                    &contact_params,
+                    &positions,
+                    &normals,
+                    &triangles,
+                    &contact_offsets,
+                    &contact_entries,
+                    &contact_max_push,
+                    &contact_push,
+                ],
+            ),
+            bind(
+                PipelineId::VolumeApply,
+                "contact apply",
+                &[&contact_push, &unit_step, &positions],
+            ),
+        ];
         let normals_group = bind(
             PipelineId::Normals,
             "normals",
@@ -613,6 +675,8 @@ impl Engine {
             volume_groups,
             volume_projections: model.params.volume_projections,
             volume_clearance: clearance_on,
+            contact_groups,
+            contact_steps,
             readback_budget: options
                 .readback_budget_bytes
                 .unwrap_or(READBACK_BUDGET_BYTES)
@@ -752,6 +816,21 @@ impl Engine {
         self.submit(
             Stages {
                 volume: true,
+                ..Stages::NONE
+            },
+            RelaxRun::exactly(0),
+        )
+    }
+
+    /// The contact steps alone (`cpu::contact::resolve_contact`), of the given positions, into
+    /// the output buffer (read it back with [`Engine::read_back`]).
+    pub fn run_contact(&mut self, positions: &[[f32; 4]]) -> Result<()> {
+        self.check_vertex_array("positions", positions.len())?;
+        self.queue
+            .write_buffer(&self.positions, 0, bytemuck::cast_slice(positions));
+        self.submit(
+            Stages {
+                contact: true,
                 ..Stages::NONE
             },
             RelaxRun::exactly(0),
@@ -933,10 +1012,16 @@ impl Engine {
             let mut pass = encoder.begin_compute_pass(&pass_desc("relax", 2));
             self.record_relax(&mut pass, run);
         }
-        if stages.normals || stages.volume {
+        if stages.normals || stages.volume || stages.contact {
             let mut pass = encoder.begin_compute_pass(&pass_desc("normals", 3));
             if stages.volume {
                 self.record_volume(&mut pass);
+            }
+            if stages.contact && self.contact_steps > 0 {
+                self.record_contact(&mut pass);
+                if stages.volume {
+                    self.record_volume(&mut pass);
+                }
             }
             if stages.normals {
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Normals));
@@ -962,6 +1047,22 @@ impl Engine {
             pass.dispatch_workgroups(1, 1, 1);
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeApply));
             pass.set_bind_group(0, &self.volume_groups[2], &[]);
+            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+        }
+    }
+
+    /// The contact steps on the output positions (`cpu::contact::resolve_contact`): normals,
+    /// contact, volume_apply of the push with λ = 1, each step.
+    fn record_contact(&self, pass: &mut wgpu::ComputePass<'_>) {
+        for _ in 0..self.contact_steps {
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::Normals));
+            pass.set_bind_group(0, &self.normals_group, &[]);
+            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::Contact));
+            pass.set_bind_group(0, &self.contact_groups[0], &[]);
+            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+            pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeApply));
+            pass.set_bind_group(0, &self.contact_groups[1], &[]);
             pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
         }
     }

@@ -57,11 +57,12 @@ pub enum PipelineId {
     VolumeLambda = 8,
     VolumeApply = 9,
     VolumeClearance = 10,
+    Contact = 11,
 }
 
 impl PipelineId {
     /// Every id, in table order.
-    pub const ALL: [PipelineId; 11] = [
+    pub const ALL: [PipelineId; 12] = [
         PipelineId::SliceFrames,
         PipelineId::ForwardMap,
         PipelineId::Relax,
@@ -73,6 +74,7 @@ impl PipelineId {
         PipelineId::VolumeLambda,
         PipelineId::VolumeApply,
         PipelineId::VolumeClearance,
+        PipelineId::Contact,
     ];
 
     /// The pass's name: its shader's stem and its row's name in [`PIPELINES`].
@@ -89,6 +91,7 @@ impl PipelineId {
             PipelineId::VolumeLambda => "volume_lambda",
             PipelineId::VolumeApply => "volume_apply",
             PipelineId::VolumeClearance => "volume_clearance",
+            PipelineId::Contact => "contact",
         }
     }
 
@@ -99,7 +102,7 @@ impl PipelineId {
 }
 
 /// The table. Binding order is the shader's `@binding(n)` order.
-pub const PIPELINES: [PipelineDecl; 11] = [
+pub const PIPELINES: [PipelineDecl; 12] = [
     // segments, muscles, slices -> frames
     pipeline!(slice_frames, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
     // components, frames, vertex anchors, anchor weights, blend anchors, blend weights,
@@ -141,6 +144,11 @@ pub const PIPELINES: [PipelineDecl; 11] = [
     pipeline!(
         volume_clearance,
         [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]
+    ),
+    // params, positions, normals, triangles, contact offsets, contact entries, max push -> push
+    pipeline!(
+        contact,
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]
     ),
 ];
 

@@ -10,8 +10,8 @@ use glam::{Affine3A, Vec3};
 
 use crate::body::{Body, MuscleRest, Pose};
 use crate::layout::{
-    Affine34, MuscleGpu, RelaxParams, SkinInfluence, SliceFrame, SliceGpu, Spring, VertexAnchor,
-    VolumeParams,
+    Affine34, ContactParams, MuscleGpu, RelaxParams, SkinInfluence, SliceFrame, SliceGpu, Spring,
+    VertexAnchor, VolumeParams,
 };
 use crate::math::v4;
 use crate::skin::{EdgeWeights, Skin};
@@ -58,6 +58,15 @@ pub struct SkinParams {
     /// `min(1, lbs_blend (1 − w_max))`, `w_max` the vertex's largest weight
     /// (`Model::set_lbs_blend`, `cpu::forward_map`; glTF skins only, from their weights); 0: off.
     pub lbs_blend: f32,
+    /// Steps of skin–skin contact after the volume projections (`cpu::contact`): each pushes
+    /// skin out of the skin it is entering; 0 turns contact off. Skins above
+    /// `skin::contact::MAX_VERTICES` (20,000) vertices get none.
+    pub contact_steps: u32,
+    /// How close (skin units) two sheets of skin that were farther apart at rest may come;
+    /// sheets nearer at rest may close to their rest gap (`skin::contact`).
+    pub contact_thickness: f32,
+    /// The fraction of a penetration one contact step removes, in (0, 1].
+    pub contact_stiffness: f32,
 }
 
 impl Default for SkinParams {
@@ -79,6 +88,9 @@ impl Default for SkinParams {
             volume_locality: 0.0,
             volume_clearance: 0.0,
             lbs_blend: 0.0,
+            contact_steps: 0,
+            contact_thickness: 0.0,
+            contact_stiffness: 1.0,
         }
     }
 }
@@ -242,6 +254,14 @@ pub struct Model {
     /// against (CSR, `skin::clearance`); empty when `params.volume_clearance` is 0.
     pub clearance_offsets: Vec<u32>,
     pub clearance_triangles: Vec<u32>,
+    /// The contact's per-frame constants (used when `params.contact_steps > 0`).
+    pub contact_params: ContactParams,
+    /// Per welded vertex, its contact pairs (CSR, `skin::contact`: `[triangle, gap bits]`);
+    /// empty when contact is off.
+    pub contact_offsets: Vec<u32>,
+    pub contact_entries: Vec<[u32; 2]>,
+    /// Per welded vertex, the most one contact step moves it; empty when contact is off.
+    pub contact_max_push: Vec<f32>,
 }
 
 impl Model {
@@ -337,6 +357,21 @@ impl Model {
         if clearance_offsets.is_empty() {
             volume_params.clearance = 0.0;
         }
+        let contact_on = params.contact_steps > 0
+            && params.contact_thickness > 0.0
+            && skin.vertex_count() <= crate::skin::contact::MAX_VERTICES;
+        let (contact_offsets, contact_entries, contact_max_push) = if contact_on {
+            let (o, e) = crate::skin::contact::candidates(&skin, params.contact_thickness);
+            (o, e, crate::skin::contact::max_push(&skin))
+        } else {
+            (Vec::new(), Vec::new(), Vec::new())
+        };
+        let contact_params = ContactParams {
+            vertex_count: skin.vertex_count() as u32,
+            depth: crate::skin::contact::DEPTH_THICKNESSES * params.contact_thickness,
+            stiffness: params.contact_stiffness,
+            _pad: 0.0,
+        };
         let anchor_weights = crate::seams::seam_weights(
             &skin,
             &anchors,
@@ -363,6 +398,10 @@ impl Model {
             lbs_local: Vec::new(),
             clearance_offsets,
             clearance_triangles,
+            contact_params,
+            contact_offsets,
+            contact_entries,
+            contact_max_push,
         }
     }
 
@@ -417,6 +456,15 @@ impl Model {
         if table.iter().any(|e| e.weights.iter().any(|&w| w > 0.0)) {
             self.lbs_influences = table;
             self.lbs_local = local;
+        }
+    }
+
+    /// The contact steps a frame runs: `params.contact_steps`, 0 where the skin got no pairs.
+    pub fn contact_steps(&self) -> u32 {
+        if self.contact_offsets.is_empty() {
+            0
+        } else {
+            self.params.contact_steps
         }
     }
 

@@ -115,6 +115,32 @@ fn validate_model(model: &Model) -> Result<()> {
             ));
         }
     }
+    if !model.contact_offsets.is_empty() {
+        csr(
+            "contact_offsets",
+            &model.contact_offsets,
+            model.contact_entries.len(),
+        )?;
+        if model.contact_max_push.len() != v {
+            return Err(Error::input(
+                "model.contact_max_push",
+                format!("{} entries for {v} vertices", model.contact_max_push.len()),
+            ));
+        }
+        if let Some(e) = model
+            .contact_entries
+            .iter()
+            .position(|&[t, _]| t as usize >= tri)
+        {
+            return Err(Error::input(
+                format!("model.contact_entries[{e}]"),
+                format!(
+                    "no triangle {} (there are {tri})",
+                    model.contact_entries[e][0]
+                ),
+            ));
+        }
+    }
     let segments = model.body.skeleton.len();
     if !model.lbs_influences.is_empty() {
         if model.lbs_influences.len() != v || model.lbs_local.len() != 4 * v {

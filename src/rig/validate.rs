@@ -576,6 +576,34 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
             ),
         ));
     }
+    if !(p.contact_thickness.is_finite() && p.contact_thickness >= 0.0) {
+        return Err(at.err(
+            field("contact_thickness"),
+            format!(
+                "{}; it must be a finite distance >= 0 (skin units; 0 turns contact off)",
+                p.contact_thickness
+            ),
+        ));
+    }
+    if !(p.contact_stiffness > 0.0 && p.contact_stiffness <= 1.0) {
+        return Err(at.err(
+            field("contact_stiffness"),
+            format!(
+                "{}; it must be in (0, 1] (the fraction of a penetration one contact step removes)",
+                p.contact_stiffness
+            ),
+        ));
+    }
+    if p.contact_steps > crate::cpu::contact::MAX_STEPS {
+        return Err(at.err(
+            field("contact_steps"),
+            format!(
+                "{}; at most {} (each is three GPU passes; 0 turns contact off)",
+                p.contact_steps,
+                crate::cpu::contact::MAX_STEPS
+            ),
+        ));
+    }
     if p.volume_projections > crate::cpu::volume::MAX_PROJECTIONS {
         return Err(at.err(
             field("volume_projections"),

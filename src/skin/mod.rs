@@ -8,6 +8,7 @@
 //! an edge weight `c_ij`, and the list of triangles around it for normals.
 
 pub mod clearance;
+pub mod contact;
 pub mod implicit;
 
 use std::collections::HashMap;

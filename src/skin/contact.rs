@@ -1,0 +1,122 @@
+//! Which other skin each vertex may touch, and on which side: the candidates of the contact
+//! term (`skin_params.contact_*`, `cpu::contact`), found once at the rest pose.
+//!
+//! A vertex `v` and a triangle `t` of the skin that does not contain it are a candidate pair
+//! when `t` lies within `REACH_THICKNESSES × thickness` of `v` at rest (at most
+//! `MAX_CANDIDATES` a vertex, the nearest first, kept in ascending triangle order). Each pair
+//! remembers how close it may come, from the rest pose:
+//!
+//! - far apart at rest (farther than `MEMORY_THICKNESSES × thickness`): the two are on the
+//!   outsides of two parts of the body (a leg and the chest, a jaw and the neck); they keep
+//!   `thickness` between them;
+//! - near at rest and `v` in front of `t` (on the side its normal points to): the fold
+//!   between them may close to its rest gap and no further, `min(thickness, gap)`, so the
+//!   rest pose is a fixed point of the term;
+//! - near at rest and `v` behind `t`: the two sheets of a thin part (an ear, an eyelid), or
+//!   skin the author made to overlap. `v` belongs behind `t`; the pair is dropped.
+//!
+//! The neighbours of `v` are candidates too (only the triangles around `v` are not): a fold
+//! between neighbours is the commonest crossing on a coarse skin, and the per-frame test
+//! (the sheets must face each other, `cpu::contact`) keeps smooth skin from pushing itself.
+//! Skin that is farther than the reach at rest and meets only in a pose (a hand on a thigh)
+//! is not seen; a per-frame spatial hash on the GPU would lift that.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::Skin;
+use crate::quality::TriangleGrid;
+
+/// Rest distance, in thicknesses, within which a triangle is a vertex's candidate.
+pub const REACH_THICKNESSES: f32 = 20.0;
+/// Rest distance, in thicknesses, below which a pair keeps the side and gap it had at rest.
+pub const MEMORY_THICKNESSES: f32 = 10.0;
+/// How far behind a triangle, in thicknesses, a vertex is still pushed out (deeper, it is
+/// taken to be there by right): `ContactParams::depth`.
+pub const DEPTH_THICKNESSES: f32 = 4.0;
+/// The most one step moves a vertex, as a fraction of its shortest rest edge: a vertex pushed
+/// farther than its edges are long tears them (measured on the dev clips: 0.25 kept the
+/// human's largest edge strain within 2 % of what it was without contact; 0.5 and no limit
+/// stretched its fingers' edges to 2-6 times LBS's).
+pub const MAX_PUSH_EDGES: f32 = 0.25;
+/// Most candidates a vertex keeps (the nearest at rest).
+pub const MAX_CANDIDATES: usize = 64;
+/// Largest skin whose candidates are searched (as `clearance::MAX_VERTICES`, for the same
+/// reason: the rest search grows with the square of the resolution).
+pub const MAX_VERTICES: usize = super::clearance::MAX_VERTICES;
+
+/// Per vertex, the candidate pairs as a CSR index `(offsets, entries)`; each entry is
+/// `[triangle, gap.to_bits()]`, `gap` the closest the pair may come (skin units).
+pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let p: Vec<DVec3> = skin.positions.iter().map(|v| v.as_dvec3()).collect();
+    let grid = TriangleGrid::new(&p, &skin.triangles);
+    let reach = REACH_THICKNESSES * thickness;
+    let memory = MEMORY_THICKNESSES * thickness;
+    let lists: Vec<Vec<[u32; 2]>> = (0..skin.vertex_count())
+        .into_par_iter()
+        .map(|v| {
+            let x = skin.positions[v];
+            let r = f64::from(reach);
+            let mut found: Vec<(f32, u32, f32)> = grid
+                .candidates(p[v] - DVec3::splat(r), p[v] + DVec3::splat(r))
+                .into_iter()
+                .filter(|&t| !skin.triangles[t as usize].contains(&(v as u32)))
+                .filter_map(|t| {
+                    let [a, b, c] = skin.triangles[t as usize].map(|k| skin.positions[k as usize]);
+                    let gap = crate::math::point_triangle_distance(
+                        x.to_array(),
+                        a.to_array(),
+                        b.to_array(),
+                        c.to_array(),
+                    );
+                    if gap >= reach {
+                        return None;
+                    }
+                    if gap < memory {
+                        let n = (b - a).cross(c - a).normalize_or_zero();
+                        if n.dot(x - a) < 0.0 {
+                            return None;
+                        }
+                        Some((gap, t, thickness.min(gap)))
+                    } else {
+                        Some((gap, t, thickness))
+                    }
+                })
+                .collect();
+            found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            found.truncate(MAX_CANDIDATES);
+            let mut list: Vec<[u32; 2]> = found
+                .into_iter()
+                .map(|(_, t, g)| [t, g.to_bits()])
+                .collect();
+            list.sort_unstable_by_key(|e| e[0]);
+            list
+        })
+        .collect();
+    let mut offsets = Vec::with_capacity(lists.len() + 1);
+    offsets.push(0u32);
+    let mut entries = Vec::new();
+    for l in lists {
+        entries.extend(l);
+        offsets.push(entries.len() as u32);
+    }
+    (offsets, entries)
+}
+
+/// Per vertex, the most one contact step may move it: `MAX_PUSH_EDGES` of its shortest rest
+/// edge (0 for a vertex without edges).
+pub fn max_push(skin: &Skin) -> Vec<f32> {
+    (0..skin.vertex_count())
+        .map(|v| {
+            let shortest = skin
+                .ring(v)
+                .map(|e| skin.rest_lengths[e])
+                .fold(f32::INFINITY, f32::min);
+            if shortest.is_finite() {
+                MAX_PUSH_EDGES * shortest
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}

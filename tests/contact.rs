@@ -1,0 +1,154 @@
+//! Skin–skin contact (`cpu::contact`, `shaders/contact.wgsl`) against independent truth: the
+//! push of one vertex into one triangle worked out by hand (which pairs act, how far, along
+//! what), the rest pose as a fixed point on the fitted dev skins, and the GPU twin against
+//! the CPU on a posed fox that LBS folds through itself. The bar on the dev clips (crossings
+//! no more than LBS's) is in `tests/dev_models.rs`.
+
+use glam::Vec3;
+use sinew::compare::fit_model;
+use sinew::cpu::contact::{contact_vertex, resolve_contact};
+use sinew::layout::ContactParams;
+
+/// One triangle in the plane z = 0 (normal +z) and a vertex (index 3) near it.
+fn one_pair(p: [f32; 3], normal: [f32; 3], gap: f32, max_push: f32, stiffness: f32) -> [f32; 4] {
+    let positions = [
+        [0.0, 0.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0, 1.0],
+        [0.0, 1.0, 0.0, 1.0],
+        [p[0], p[1], p[2], 1.0],
+    ];
+    let normals = [
+        [0.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+        [normal[0], normal[1], normal[2], 0.0],
+    ];
+    let params = ContactParams {
+        vertex_count: 4,
+        depth: 0.2,
+        stiffness,
+        _pad: 0.0,
+    };
+    let offsets = [0, 0, 0, 0, 1];
+    let entries = [[0u32, gap.to_bits()]];
+    let max_push = [0.0, 0.0, 0.0, max_push];
+    contact_vertex(
+        &params,
+        &positions,
+        &normals,
+        &[[0, 1, 2]],
+        &offsets,
+        &entries,
+        &max_push,
+        3,
+    )
+}
+
+#[test]
+fn a_vertex_that_entered_a_facing_triangle_is_pushed_out_to_its_gap() {
+    let down = [0.0, 0.0, -1.0];
+    // 0.01 behind the triangle, allowed 0.05 in front: pushed 0.06 along +z.
+    let p = one_pair([0.2, 0.2, -0.01], down, 0.05, 1.0, 1.0);
+    assert!(
+        p[0] == 0.0 && p[1] == 0.0 && (p[2] - 0.06).abs() < 1e-7,
+        "{p:?}"
+    );
+    assert_eq!(p[3], 1.0, "the weight volume_apply reads");
+    // In front but closer than the gap: pushed to the gap.
+    let p = one_pair([0.2, 0.2, 0.02], down, 0.05, 1.0, 1.0);
+    assert!((p[2] - 0.03).abs() < 1e-7, "{p:?}");
+    // Half the penetration at stiffness 0.5; no more than max_push.
+    let p = one_pair([0.2, 0.2, -0.01], down, 0.05, 1.0, 0.5);
+    assert!((p[2] - 0.03).abs() < 1e-7, "{p:?}");
+    let p = one_pair([0.2, 0.2, -0.01], down, 0.05, 0.02, 1.0);
+    assert!((p[2] - 0.02).abs() < 1e-7, "{p:?}");
+}
+
+#[test]
+fn pairs_that_do_not_face_are_beside_or_are_deep_behind_do_not_act() {
+    let none = [0.0, 0.0, 0.0, 1.0];
+    // The vertex's sheet faces the same way as the triangle's (smooth skin, a neighbour).
+    assert_eq!(
+        one_pair([0.2, 0.2, -0.01], [0.0, 0.0, 1.0], 0.05, 1.0, 1.0),
+        none
+    );
+    // Beside the triangle, not over it.
+    assert_eq!(
+        one_pair([0.9, 0.9, -0.01], [0.0, 0.0, -1.0], 0.05, 1.0, 1.0),
+        none
+    );
+    // Deeper behind than depth (0.2): there by right.
+    assert_eq!(
+        one_pair([0.2, 0.2, -0.25], [0.0, 0.0, -1.0], 0.05, 1.0, 1.0),
+        none
+    );
+    // Farther in front than the gap.
+    assert_eq!(
+        one_pair([0.2, 0.2, 0.07], [0.0, 0.0, -1.0], 0.05, 1.0, 1.0),
+        none
+    );
+}
+
+fn as4(p: &[Vec3]) -> Vec<[f32; 4]> {
+    p.iter().map(|v| [v.x, v.y, v.z, 1.0]).collect()
+}
+
+fn max_move(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (Vec3::from_slice(&p[..3]) - Vec3::from_slice(&q[..3])).length())
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn the_rest_pose_is_a_fixed_point_on_the_fitted_skins() {
+    sinew::require_assets!();
+    for (model, clip) in [("fox/Fox.glb", "Run"), ("wolf/Wolf.gltf", "Walk")] {
+        let f = fit_model(&sinew::assets::path(model), clip).unwrap();
+        let m = &f.model;
+        assert!(
+            m.contact_steps() > 0 && !m.contact_entries.is_empty(),
+            "{model}"
+        );
+        let rest = as4(&m.skin.positions);
+        let mut x = rest.clone();
+        resolve_contact(m, m.contact_steps(), &mut x);
+        let moved = max_move(&rest, &x);
+        assert!(
+            moved <= 1e-6 * m.skin.extent(),
+            "{model}: the rest pose moved by {moved}"
+        );
+    }
+}
+
+#[test]
+fn the_gpu_contact_is_its_cpu_twin_on_a_folded_fox() {
+    sinew::require_assets!();
+    let f = fit_model(&sinew::assets::path("fox/Fox.glb"), "Run").unwrap();
+    let m = &f.model;
+    let extent = m.skin.extent();
+    let ctx =
+        sinew::gpu::GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
+    let mut engine = sinew::gpu::Engine::new(&ctx, m).unwrap();
+    let duration = f.asset.clip_duration("Run").unwrap();
+    let mut moved_most = 0.0f32;
+    for k in [2, 5] {
+        let t = k as f32 / 8.0 * duration;
+        // LBS folds the fox through itself: the contact has work to do.
+        let start = as4(&sinew::import::lbs::skin_clip(&f.asset, "Run", t).unwrap());
+        let mut cpu = start.clone();
+        resolve_contact(m, m.contact_steps(), &mut cpu);
+        engine.run_contact(&start).unwrap();
+        let gpu = engine.read_back().unwrap().positions;
+        let err = max_move(&cpu, &gpu);
+        assert!(
+            f64::from(err) <= sinew::conformance::CONTACT_BOUND * f64::from(extent),
+            "frame {k}: GPU and CPU differ by {err} (extent {extent})"
+        );
+        moved_most = moved_most.max(max_move(&start, &cpu));
+    }
+    assert!(
+        moved_most > 1e-3 * extent,
+        "the contact moved the LBS fox by only {moved_most}"
+    );
+}
