@@ -56,7 +56,8 @@ pub fn contact_vertex(
         let [a, b, c] = triangles[e[0] as usize].map(|k| xyz(positions[k as usize]));
         let m = cross(sub(b, a), sub(c, a));
         let len = dot(m, m).sqrt();
-        if !(len > 0.0) {
+        // The shader's `!(len > 0.0)`: degenerate and non-finite triangles are skipped.
+        if len.is_nan() || len <= 0.0 {
             continue;
         }
         let n = scale(m, 1.0 / len);
