@@ -3,7 +3,9 @@
 //! term off, with the creature's 3 projections, and with those and the clearance of `sinew
 //! fit` (`skin_params.volume_clearance` 2 % of the extent; its candidate search, done once
 //! when the model is built, timed apart), on the GPU (lavapipe here) and on the CPU
-//! reference, best of 3 after a warm-up. For benches/RESULTS.md:
+//! reference, best of 3 after a warm-up; and with the contact term of `sinew fit` on top
+//! (`skin_params.contact_steps` 2, `contact_thickness` 0.5 % of the extent; skins above
+//! 20,000 vertices get none). For benches/RESULTS.md:
 //!
 //!     WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe cargo run --release --example volume_cost -- 20000 1000000
 
@@ -26,8 +28,8 @@ fn best_ms(mut f: impl FnMut()) -> f64 {
 fn main() -> sinew::Result<()> {
     let ctx = GpuContext::new()?;
     println!("adapter: {}", ctx.summary().name);
-    println!("| skin vertices | GPU frame off | GPU frame on (3 projections) | GPU on + clearance | CPU frame off | CPU frame on | CPU on + clearance | clearance candidates (build) |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| skin vertices | GPU frame off | GPU frame on (3 projections) | GPU on + clearance | GPU + contact | CPU frame off | CPU frame on | CPU on + clearance | CPU + contact | clearance candidates (build) | contact pairs (build) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for arg in std::env::args().skip(1) {
         let resolution: usize = arg
             .parse()
@@ -44,6 +46,17 @@ fn main() -> sinew::Result<()> {
             clear_params,
         )?;
         let with_clearance_s = started.elapsed().as_secs_f64();
+        let mut contact_params = clear.params.clone();
+        contact_params.contact_steps = sinew::fit::CONTACT_STEPS;
+        contact_params.contact_thickness =
+            sinew::fit::CONTACT_THICKNESS_FRACTION * creature.skin.extent();
+        let started = Instant::now();
+        let (contact, _) = sinew::anchor::try_build_model(
+            creature.body.clone(),
+            creature.skin.clone(),
+            contact_params,
+        )?;
+        let with_contact_s = started.elapsed().as_secs_f64();
         let started = Instant::now();
         let (on, _) =
             sinew::anchor::try_build_model(creature.body, creature.skin, creature.params)?;
@@ -52,20 +65,20 @@ fn main() -> sinew::Result<()> {
         off.params.volume_projections = 0;
         let input = on.frame_input(&pose);
         let mut row = Vec::new();
-        for model in [&off, &on, &clear] {
+        for model in [&off, &on, &clear, &contact] {
             let mut engine = Engine::new(&ctx, model)?;
             row.push(best_ms(|| {
                 engine.frame_with(&input, RelaxRun::exactly(64)).unwrap();
                 engine.wait().unwrap();
             }));
         }
-        for model in [&off, &on, &clear] {
+        for model in [&off, &on, &clear, &contact] {
             row.push(best_ms(|| {
                 std::hint::black_box(sinew::cpu::frame(model, &input, Some(64)));
             }));
         }
         println!(
-            "| {} | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {} entries (+{:.2} s) |",
+            "| {} | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {} entries (+{:.2} s) | {} pairs (+{:.2} s) |",
             on.vertex_count(),
             row[0],
             row[1],
@@ -73,8 +86,12 @@ fn main() -> sinew::Result<()> {
             row[3],
             row[4],
             row[5],
+            row[6],
+            row[7],
             clear.clearance_triangles.len(),
-            with_clearance_s - build_s
+            with_clearance_s - build_s,
+            contact.contact_entries.len(),
+            with_contact_s - with_clearance_s
         );
     }
     Ok(())

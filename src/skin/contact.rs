@@ -15,9 +15,10 @@
 //! - near at rest and `v` behind `t`: the two sheets of a thin part (an ear, an eyelid), or
 //!   skin the author made to overlap. `v` belongs behind `t`; the pair is dropped.
 //!
-//! The neighbours of `v` are candidates too (only the triangles around `v` are not): a fold
-//! between neighbours is the commonest crossing on a coarse skin, and the per-frame test
-//! (the sheets must face each other, `cpu::contact`) keeps smooth skin from pushing itself.
+//! The neighbours of `v` are candidates too (only the triangles around `v` are not), unless
+//! they face the way `v` faces at rest (`SAME_FACING_COS`: smooth skin around it): a fold
+//! between neighbours is a common crossing on a coarse skin, and the per-frame test (the
+//! sheets must face each other, `cpu::contact`) keeps the rest from pushing itself.
 //! Skin that is farther than the reach at rest and meets only in a pose (a hand on a thigh)
 //! is not seen; a per-frame spatial hash on the GPU would lift that.
 
@@ -39,6 +40,13 @@ pub const DEPTH_THICKNESSES: f32 = 4.0;
 /// human's largest edge strain within 2 % of what it was without contact; 0.5 and no limit
 /// stretched its fingers' edges to 2-6 times LBS's).
 pub const MAX_PUSH_EDGES: f32 = 0.25;
+/// A triangle whose rest normal is within about 45° of the vertex's own (the cosine above
+/// this) is the vertex's own smooth skin, not skin it could meet: not a candidate. Without
+/// it, a fine skin's 64 nearest triangles are all its own neighbourhood (the 19k creature's
+/// lists were full of them). Measured on the dev clips (most crossings, frames with more
+/// strain than LBS): no filter wolf Gallop 82 and human Walk 211 with 2 frames; 0.9: 83 and 211
+/// with 2; 0.7: 84 and 211 with 1; 0.5: 86 and 216 with 1; 0: 91 (more than LBS's 87).
+pub const SAME_FACING_COS: f32 = 0.7;
 /// Most candidates a vertex keeps (the nearest at rest).
 pub const MAX_CANDIDATES: usize = 64;
 /// Largest skin whose candidates are searched (as `clearance::MAX_VERTICES`, for the same
@@ -51,6 +59,18 @@ pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
     let p: Vec<DVec3> = skin.positions.iter().map(|v| v.as_dvec3()).collect();
     let grid = TriangleGrid::new(&p, &skin.triangles);
     let reach = REACH_THICKNESSES * thickness;
+    let mut vertex_normal = vec![glam::Vec3::ZERO; skin.vertex_count()];
+    for t in &skin.triangles {
+        let [a, b, c] = t.map(|k| skin.positions[k as usize]);
+        let n = (b - a).cross(c - a);
+        for &k in t {
+            vertex_normal[k as usize] += n;
+        }
+    }
+    let vertex_normal: Vec<glam::Vec3> = vertex_normal
+        .iter()
+        .map(|n| n.normalize_or_zero())
+        .collect();
     let memory = MEMORY_THICKNESSES * thickness;
     let lists: Vec<Vec<[u32; 2]>> = (0..skin.vertex_count())
         .into_par_iter()
@@ -63,6 +83,11 @@ pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
                 .filter(|&t| !skin.triangles[t as usize].contains(&(v as u32)))
                 .filter_map(|t| {
                     let [a, b, c] = skin.triangles[t as usize].map(|k| skin.positions[k as usize]);
+                    if vertex_normal[v].dot((b - a).cross(c - a).normalize_or_zero())
+                        > SAME_FACING_COS
+                    {
+                        return None;
+                    }
                     let gap = crate::math::point_triangle_distance(
                         x.to_array(),
                         a.to_array(),
