@@ -228,6 +228,37 @@ fn main() -> sinew::Result<()> {
             Ok(o) => fit_model_with(&data.join(model), clip, &o)?,
             Err(_) => fit_model(&data.join(model), clip)?,
         };
+        if let Ok(spec) = std::env::var("FRAC") {
+            // FRAC='contact_thickness=0.01,contact_steps=3': lengths as fractions of the extent
+            // for names ending in thickness/band/clearance/locality, plain values otherwise.
+            let (lo, hi) = f.model.skin.positions.iter().fold(
+                (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+                |(l, h), p| (l.min(*p), h.max(*p)),
+            );
+            let e = (hi - lo).length();
+            let fields: Vec<String> = spec
+                .split(',')
+                .map(|kv| {
+                    let (k, v) = kv.split_once('=').unwrap();
+                    let v: f32 = v.parse().unwrap();
+                    let length = ["thickness", "band", "clearance", "locality"]
+                        .iter()
+                        .any(|s| k.ends_with(s));
+                    if length {
+                        format!("\"{k}\": {}", v * e)
+                    } else if k.ends_with("steps") || k.ends_with("projections") {
+                        format!("\"{k}\": {}", v as u32)
+                    } else {
+                        format!("\"{k}\": {v}")
+                    }
+                })
+                .collect();
+            f = fit_model_with(
+                &data.join(model),
+                clip,
+                &format!("{{{}}}", fields.join(", ")),
+            )?;
+        }
         if let Ok(frac) = std::env::var("SEAMFRAC") {
             let (lo, hi) = f.model.skin.positions.iter().fold(
                 (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),

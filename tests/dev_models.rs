@@ -19,10 +19,7 @@ use sinew::assets::DEV_CASES as CASES;
 
 /// (model, clip, what does not hold yet): "crossings" (more than LBS at sinew's worst frame)
 /// or "strain" (a larger largest edge strain than LBS on some frame).
-const NOT_YET: [(&str, &str, &str); 2] = [
-    ("wolf/Wolf.gltf", "Walk", "crossings"),
-    ("human/BaseCharacter.gltf", "Walk", "strain"),
-];
+const NOT_YET: [(&str, &str, &str); 0] = [];
 
 fn holds(model: &str, clip: &str, what: &str) -> bool {
     !NOT_YET.contains(&(model, clip, what))

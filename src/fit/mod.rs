@@ -113,6 +113,17 @@ pub const VOLUME_CLEARANCE_FRACTION: f32 = 0.02;
 /// fewer crossings on the wolf (95, 84) but more on the horse and the human (228, 229 against
 /// LBS's 220) and, at 2, more strain than LBS on 6 of the human's 8 Walk frames.
 pub const LBS_BLEND: f32 = 1.0;
+/// What the fit writes for `skin_params.lbs_blend_gap`, as a fraction of the skin's extent:
+/// skin within 5 % of the extent of other skin at rest goes toward the glTF's LBS by
+/// `1 − gap / (5 % of the extent)` at least (`Model::set_lbs_blend`). Measured on the eight dev
+/// clips with contact (CPU reference, `SINEW_TIGHT`-style sweep in `examples/solve_probe.rs`,
+/// most crossings sinew / LBS; frames with more strain than LBS): at 3 %, 4 %, 5 %, 6 %, 7 %
+/// every clip's crossings stay below LBS's (the wolf's Walk 8, 6, 4, 4, 6 against 9; its Gallop
+/// 72–80 against 87; the human's Walk 202–213 against 220, Run 75–96 against 129), while the
+/// human's Walk has one frame of more strain than LBS at 3, 4 and 6 % and none at 5 and 7 %:
+/// on that clip the strain bar holds at this value, not with a margin. Without it (contact
+/// on): the wolf's Walk 10 against 9 and one such human frame.
+pub const LBS_BLEND_GAP_FRACTION: f32 = 0.05;
 /// What the fit writes for `skin_params.contact_steps` (`cpu::contact`).
 pub const CONTACT_STEPS: u32 = 2;
 /// What the fit writes for `skin_params.contact_thickness`, as a fraction of the skin's
@@ -605,6 +616,7 @@ pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
             volume_locality: VOLUME_LOCALITY_FRACTION * extent,
             volume_clearance: VOLUME_CLEARANCE_FRACTION * extent,
             lbs_blend: LBS_BLEND,
+            lbs_blend_gap: LBS_BLEND_GAP_FRACTION * extent,
             contact_steps: CONTACT_STEPS,
             contact_thickness: CONTACT_THICKNESS_FRACTION * extent,
             ..crate::model::SkinParams::default()

@@ -58,6 +58,11 @@ pub struct SkinParams {
     /// `min(1, lbs_blend (1 − w_max))`, `w_max` the vertex's largest weight
     /// (`Model::set_lbs_blend`, `cpu::forward_map`; glTF skins only, from their weights); 0: off.
     pub lbs_blend: f32,
+    /// Skin nearer than this (skin units) at rest to other skin — not its own triangles' or
+    /// its neighbours', nor skin facing its way (`skin::contact::rest_gaps`) — goes toward the
+    /// glTF's LBS by at least `1 − gap / lbs_blend_gap` (with `lbs_blend` > 0; glTF skins of
+    /// at most `skin::contact::MAX_VERTICES` vertices); 0: off.
+    pub lbs_blend_gap: f32,
     /// Steps of skin–skin contact after the volume projections (`cpu::contact`): each pushes
     /// skin out of the skin it is entering; 0 turns contact off. Skins above
     /// `skin::contact::MAX_VERTICES` (20,000) vertices get none.
@@ -88,6 +93,7 @@ impl Default for SkinParams {
             volume_locality: 0.0,
             volume_clearance: 0.0,
             lbs_blend: 0.0,
+            lbs_blend_gap: 0.0,
             contact_steps: 0,
             contact_thickness: 0.0,
             contact_stiffness: 1.0,
@@ -425,6 +431,18 @@ impl Model {
             .map(|w| w.to_affine().inverse())
             .collect();
         let n = self.vertex_count();
+        // Skin that nearly touches other skin at rest follows the weights too: the anatomy
+        // moves it a little differently from its neighbours across the gap, and a gap that
+        // small folds shut (the wolf's ear bases, the human's armpits).
+        let gap = self.params.lbs_blend_gap;
+        let tight: Vec<f32> = if gap > 0.0 && n <= crate::skin::contact::MAX_VERTICES {
+            crate::skin::contact::rest_gaps(&self.skin, gap)
+                .into_iter()
+                .map(|d| (1.0 - d / gap).clamp(0.0, 1.0))
+                .collect()
+        } else {
+            vec![0.0; n]
+        };
         let mut table = vec![SkinInfluence::default(); n];
         let mut local = vec![[0.0f32; 4]; 4 * n];
         for (f, list) in influences.iter().enumerate() {
@@ -439,7 +457,7 @@ impl Model {
                 continue;
             }
             let w_max = list.iter().map(|e| e.1).fold(0.0f32, f32::max) / total;
-            let gamma = (blend * (1.0 - w_max)).clamp(0.0, 1.0);
+            let gamma = (blend * (1.0 - w_max)).clamp(0.0, 1.0).max(tight[v]);
             list.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
             list.truncate(4);
             let kept: f32 = list.iter().map(|e| e.1).sum();

@@ -576,6 +576,15 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
             ),
         ));
     }
+    if !(p.lbs_blend_gap.is_finite() && p.lbs_blend_gap >= 0.0) {
+        return Err(at.err(
+            field("lbs_blend_gap"),
+            format!(
+                "{}; it must be a finite distance >= 0 (skin units; 0 turns it off)",
+                p.lbs_blend_gap
+            ),
+        ));
+    }
     if !(p.contact_thickness.is_finite() && p.contact_thickness >= 0.0) {
         return Err(at.err(
             field("contact_thickness"),

@@ -128,6 +128,59 @@ pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
     (offsets, entries)
 }
 
+/// Unit area-weighted vertex normals of the rest skin.
+pub(crate) fn rest_normals(skin: &Skin) -> Vec<glam::Vec3> {
+    let mut normal = vec![glam::Vec3::ZERO; skin.vertex_count()];
+    for t in &skin.triangles {
+        let [a, b, c] = t.map(|k| skin.positions[k as usize]);
+        let n = (b - a).cross(c - a);
+        for &k in t {
+            normal[k as usize] += n;
+        }
+    }
+    normal.iter().map(|n| n.normalize_or_zero()).collect()
+}
+
+/// Per vertex, the rest distance to the nearest other skin within `reach` (`f32::INFINITY`
+/// where there is none): triangles that touch the vertex or its neighbours, and triangles
+/// that face its way (`SAME_FACING_COS`), are its own skin and do not count. Where this is
+/// small the skin nearly touches itself at rest — the base of an ear against the neck, an
+/// armpit — and any motion the glTF's weights did not make may fold it (`Model::set_lbs_blend`).
+pub fn rest_gaps(skin: &Skin, reach: f32) -> Vec<f32> {
+    let p: Vec<DVec3> = skin.positions.iter().map(|v| v.as_dvec3()).collect();
+    let grid = TriangleGrid::new(&p, &skin.triangles);
+    let normal = rest_normals(skin);
+    (0..skin.vertex_count())
+        .into_par_iter()
+        .map(|v| {
+            let mut own: Vec<u32> = vec![v as u32];
+            own.extend(skin.ring(v).map(|e| skin.neighbours[e]));
+            let x = skin.positions[v];
+            let r = f64::from(reach);
+            grid.candidates(p[v] - DVec3::splat(r), p[v] + DVec3::splat(r))
+                .into_iter()
+                .filter_map(|t| {
+                    let tri = skin.triangles[t as usize];
+                    if tri.iter().any(|k| own.contains(k)) {
+                        return None;
+                    }
+                    let [a, b, c] = tri.map(|k| skin.positions[k as usize]);
+                    if normal[v].dot((b - a).cross(c - a).normalize_or_zero()) > SAME_FACING_COS {
+                        return None;
+                    }
+                    let d = crate::math::point_triangle_distance(
+                        x.to_array(),
+                        a.to_array(),
+                        b.to_array(),
+                        c.to_array(),
+                    );
+                    (d < reach).then_some(d)
+                })
+                .fold(f32::INFINITY, f32::min)
+        })
+        .collect()
+}
+
 /// Per vertex, the most one contact step may move it: `MAX_PUSH_EDGES` of its shortest rest
 /// edge (0 for a vertex without edges).
 pub fn max_push(skin: &Skin) -> Vec<f32> {
