@@ -152,3 +152,46 @@ fn the_gpu_contact_is_its_cpu_twin_on_a_folded_fox() {
         "the contact moved the LBS fox by only {moved_most}"
     );
 }
+
+/// Two unit squares 0.1 apart, facing each other (the lower one's normal +z, the upper one's
+/// −z): each vertex's rest gap is the other sheet's 0.1; a sheet alone, or a reach below
+/// the gap, has none. Its pairs are the other sheet's two triangles with that gap remembered
+/// (min(thickness, 0.1)), never its own sheet's (they face its way).
+#[test]
+fn facing_sheets_are_each_others_gap_and_pairs() {
+    let square = |z: f32| {
+        [
+            Vec3::new(0.0, 0.0, z),
+            Vec3::new(1.0, 0.0, z),
+            Vec3::new(1.0, 1.0, z),
+            Vec3::new(0.0, 1.0, z),
+        ]
+    };
+    let mut positions = square(0.0).to_vec();
+    positions.extend(square(0.1));
+    let triangles = vec![[0, 1, 2], [0, 2, 3], [4, 6, 5], [4, 7, 6]];
+    let skin = sinew::skin::Skin::new(&positions, &triangles);
+    let gaps = sinew::skin::contact::rest_gaps(&skin, 1.0);
+    for (v, g) in gaps.iter().enumerate() {
+        assert!((g - 0.1).abs() < 1e-6, "vertex {v}: gap {g}");
+    }
+    assert!(sinew::skin::contact::rest_gaps(&skin, 0.05)
+        .iter()
+        .all(|g| g.is_infinite()));
+    let alone = sinew::skin::Skin::new(&square(0.0), &[[0, 1, 2], [0, 2, 3]]);
+    assert!(sinew::skin::contact::rest_gaps(&alone, 1.0)
+        .iter()
+        .all(|g| g.is_infinite()));
+
+    let thickness = 0.05; // reach 1.0, memory 0.5: the sheets are near, each in front of the other
+    let (offsets, entries) = sinew::skin::contact::candidates(&skin, thickness);
+    for v in 0..8 {
+        let mine = &entries[offsets[v] as usize..offsets[v + 1] as usize];
+        let other: [u32; 2] = if v < 4 { [2, 3] } else { [0, 1] };
+        let tris: Vec<u32> = mine.iter().map(|e| e[0]).collect();
+        assert_eq!(tris, other, "vertex {v}");
+        for e in mine {
+            assert_eq!(f32::from_bits(e[1]), thickness.min(0.1), "vertex {v}");
+        }
+    }
+}

@@ -47,7 +47,9 @@ fn a_full_blend_is_the_gltf_lbs_and_no_blend_is_the_anatomy() {
         "the fit turns the blend on"
     );
     let weights = rig.skin_weights.as_ref().expect("a glTF skin has weights");
+    // The weights' rule alone (the rest-gap rule is tested below).
     let mut full = fitted.clone();
+    full.params.lbs_blend_gap = 0.0;
     full.set_lbs_blend(weights, 1e6);
     let mut none = fitted.clone();
     none.set_lbs_blend(weights, 0.0);
@@ -88,11 +90,12 @@ fn a_full_blend_is_the_gltf_lbs_and_no_blend_is_the_anatomy() {
             worst <= 1e-4 * extent,
             "frame {k}: the full blend is {worst} from the glTF's LBS (extent {extent})"
         );
-        // The fitted blend lies between the two, vertex by vertex.
+        // The fitted blend (both rules) lies between the anatomy and the glTF's LBS, vertex by
+        // vertex.
         for v in 0..fitted.vertex_count() {
             let (a, b, c) = (
                 Vec3::from_slice(&a_none[v][..3]),
-                Vec3::from_slice(&a_full[v][..3]),
+                lbs[v],
                 Vec3::from_slice(&a_fit[v][..3]),
             );
             assert!(
@@ -101,6 +104,69 @@ fn a_full_blend_is_the_gltf_lbs_and_no_blend_is_the_anatomy() {
             );
         }
     }
+}
+
+/// Skin that nearly touches other skin at rest goes toward LBS by at least `1 − gap /
+/// lbs_blend_gap`: each vertex's blend (the sum of its scaled LBS weights) is the larger of the
+/// weights' rule and that, recomputed here by brute force over every triangle.
+#[test]
+fn skin_near_other_skin_at_rest_follows_lbs_by_its_gap() {
+    sinew::require_assets!();
+    let (_, rig, fitted) = fitted_horse();
+    let weights = rig.skin_weights.as_ref().unwrap();
+    let gap = fitted.params.lbs_blend_gap;
+    assert!(gap > 0.0, "the fit turns the gap rule on");
+    let skin = &fitted.skin;
+    let normals = {
+        let mut n = vec![Vec3::ZERO; skin.vertex_count()];
+        for t in &skin.triangles {
+            let [a, b, c] = t.map(|k| skin.positions[k as usize]);
+            for &k in t {
+                n[k as usize] += (b - a).cross(c - a);
+            }
+        }
+        n.into_iter()
+            .map(|n| n.normalize_or_zero())
+            .collect::<Vec<_>>()
+    };
+    let mut tight_vertices = 0;
+    for (f, list) in weights.iter().enumerate() {
+        let v = skin.source_to_vertex[f] as usize;
+        let mut own = vec![v as u32];
+        own.extend(skin.ring(v).map(|e| skin.neighbours[e]));
+        let mut nearest = f32::INFINITY;
+        for t in &skin.triangles {
+            if t.iter().any(|k| own.contains(k)) {
+                continue;
+            }
+            let [a, b, c] = t.map(|k| skin.positions[k as usize]);
+            let n = (b - a).cross(c - a).normalize_or_zero();
+            if normals[v].dot(n) > sinew::skin::contact::SAME_FACING_COS {
+                continue;
+            }
+            let x = skin.positions[v];
+            nearest = nearest.min(sinew::math::point_triangle_distance(
+                x.to_array(),
+                a.to_array(),
+                b.to_array(),
+                c.to_array(),
+            ));
+        }
+        let by_gap = (1.0 - nearest / gap).clamp(0.0, 1.0);
+        let total: f32 = list.iter().map(|e| e.1).sum();
+        let w_max = list.iter().map(|e| e.1).fold(0.0f32, f32::max) / total;
+        let by_weights = (fitted.params.lbs_blend * (1.0 - w_max)).clamp(0.0, 1.0);
+        let blend: f32 = fitted.lbs_influences[v].weights.iter().sum();
+        assert!(
+            (blend - by_weights.max(by_gap)).abs() < 1e-5,
+            "vertex {v}: blend {blend}, weights' rule {by_weights}, gap rule {by_gap}"
+        );
+        tight_vertices += usize::from(by_gap > by_weights);
+    }
+    assert!(
+        tight_vertices > 0,
+        "some of the horse's skin nearly touches itself"
+    );
 }
 
 #[test]
