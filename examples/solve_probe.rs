@@ -22,17 +22,9 @@ fn strain(model: &sinew::model::Model, x: &[Vec3]) -> f64 {
 }
 
 fn project(m: &sinew::model::Model, a: &[[f32; 4]], n: u32, x: &mut [[f32; 4]]) {
-    cpu::volume::project_volume(
-        &m.volume_params,
-        a,
-        &m.skin.triangles,
-        &m.skin.triangle_offsets,
-        &m.skin.vertex_triangles,
-        &m.clearance_offsets,
-        &m.clearance_triangles,
-        n,
-        x,
-    );
+    let mut m2 = m.clone();
+    m2.params.volume_projections = n;
+    cpu::volume::project_model_volume(&m2, a, x);
 }
 
 fn env(name: &str, d: f32) -> f32 {

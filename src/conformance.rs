@@ -199,18 +199,7 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
         // The volume projection (when the model has one), of the CPU's relaxed positions.
         if model.params.volume_projections > 0 {
             let relaxed = positions_cpu.clone();
-            let skin = &model.skin;
-            cpu::volume::project_volume(
-                &model.volume_params,
-                &anchors_cpu,
-                &skin.triangles,
-                &skin.triangle_offsets,
-                &skin.vertex_triangles,
-                &model.clearance_offsets,
-                &model.clearance_triangles,
-                model.params.volume_projections,
-                &mut positions_cpu,
-            );
+            cpu::volume::project_model_volume(model, &anchors_cpu, &mut positions_cpu);
             engine.run_volume(&relaxed, &anchors_cpu)?;
             volume.add(
                 max_point_error(&positions_cpu, &engine.read_back()?.positions),
@@ -228,18 +217,7 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
                 max_point_error(&positions_cpu, &engine.read_back()?.positions),
                 v,
             );
-            let skin = &model.skin;
-            cpu::volume::project_volume(
-                &model.volume_params,
-                &anchors_cpu,
-                &skin.triangles,
-                &skin.triangle_offsets,
-                &skin.vertex_triangles,
-                &model.clearance_offsets,
-                &model.clearance_triangles,
-                model.params.volume_projections,
-                &mut positions_cpu,
-            );
+            cpu::volume::project_model_volume(model, &anchors_cpu, &mut positions_cpu);
         }
 
         // normals, of the CPU's relaxed (and, with the volume term, projected) positions.

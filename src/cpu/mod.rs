@@ -76,31 +76,11 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
         model.params.check_every,
     );
 
-    volume::project_volume(
-        &model.volume_params,
-        &anchors,
-        &model.skin.triangles,
-        &model.skin.triangle_offsets,
-        &model.skin.vertex_triangles,
-        &model.clearance_offsets,
-        &model.clearance_triangles,
-        model.params.volume_projections,
-        &mut x,
-    );
+    volume::project_model_volume(model, &anchors, &mut x);
     let contact_steps = model.contact_steps();
     if contact_steps > 0 {
         contact::resolve_contact(model, contact_steps, &mut x);
-        volume::project_volume(
-            &model.volume_params,
-            &anchors,
-            &model.skin.triangles,
-            &model.skin.triangle_offsets,
-            &model.skin.vertex_triangles,
-            &model.clearance_offsets,
-            &model.clearance_triangles,
-            model.params.volume_projections,
-            &mut x,
-        );
+        volume::project_model_volume(model, &anchors, &mut x);
     }
 
     let mut n = vec![[0.0f32; 4]; model.vertex_count()];

@@ -317,3 +317,20 @@ pub fn project_volume(
         volume_apply(&gradient, lambda, x);
     }
 }
+
+/// The model's own volume projections of `x` in place (`params.volume_projections` of them,
+/// none when it has the term off): [`project_volume`] with the model's arrays.
+pub fn project_model_volume(model: &crate::model::Model, anchors: &[[f32; 4]], x: &mut [[f32; 4]]) {
+    let skin = &model.skin;
+    project_volume(
+        &model.volume_params,
+        anchors,
+        &skin.triangles,
+        &skin.triangle_offsets,
+        &skin.vertex_triangles,
+        &model.clearance_offsets,
+        &model.clearance_triangles,
+        model.params.volume_projections,
+        x,
+    );
+}
