@@ -165,6 +165,7 @@ impl Pipelines {
         let mut layouts = Vec::with_capacity(PIPELINES.len());
         let mut pipelines = Vec::with_capacity(PIPELINES.len());
         for decl in &PIPELINES {
+            let min_sizes = min_binding_sizes(decl)?;
             let entries: Vec<wgpu::BindGroupLayoutEntry> = decl
                 .bindings
                 .iter()
@@ -183,7 +184,7 @@ impl Pipelines {
                             }
                         },
                         has_dynamic_offset: false,
-                        min_binding_size: None,
+                        min_binding_size: std::num::NonZeroU64::new(min_sizes[i]),
                     },
                     count: None,
                 })
@@ -259,6 +260,42 @@ impl Pipelines {
     }
 }
 
+/// Per binding of `decl`, the smallest buffer it may be bound to, read from the shader itself
+/// (naga's layout of its WGSL): a uniform or a storage struct its whole size, a runtime-sized
+/// array one element. The layouts state it, so a buffer too small for its binding is refused
+/// when the bind group is made, not read out of bounds by the pass.
+pub fn min_binding_sizes(decl: &PipelineDecl) -> Result<Vec<u64>> {
+    let module = naga::front::wgsl::parse_str(decl.source).map_err(|e| {
+        Error::Gpu(format!(
+            "{}.wgsl: {}",
+            decl.name,
+            e.emit_to_string(decl.source)
+        ))
+    })?;
+    let mut layouter = naga::proc::Layouter::default();
+    layouter
+        .update(module.to_ctx())
+        .map_err(|e| Error::Gpu(format!("{}.wgsl: layout: {e}", decl.name)))?;
+    let mut sizes = vec![0u64; decl.bindings.len()];
+    for (_, var) in module.global_variables.iter() {
+        let Some(binding) = &var.binding else {
+            continue;
+        };
+        let size = match module.types[var.ty].inner {
+            naga::TypeInner::Array {
+                stride,
+                size: naga::ArraySize::Dynamic,
+                ..
+            } => u64::from(stride),
+            _ => u64::from(layouter[var.ty].size),
+        };
+        if let Some(s) = sizes.get_mut(binding.binding as usize) {
+            *s = size;
+        }
+    }
+    Ok(sizes)
+}
+
 /// One shader module; the only place that chooses checked or trusted compilation.
 fn shader_module(device: &wgpu::Device, decl: &PipelineDecl) -> wgpu::ShaderModule {
     let desc = wgpu::ShaderModuleDescriptor {
@@ -277,6 +314,36 @@ fn shader_module(device: &wgpu::Device, decl: &PipelineDecl) -> wgpu::ShaderModu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every binding states a minimum size, and it is the Rust type's: the uniforms' structs,
+    /// one element of each array (the strides themselves are checked in `tests/gpu_layout.rs`).
+    #[test]
+    fn every_binding_states_its_minimum_size() {
+        use crate::layout::{ContactParams, RelaxChunk, RelaxParams, VolumeParams};
+        for decl in &PIPELINES {
+            let sizes = min_binding_sizes(decl).unwrap();
+            assert!(sizes.iter().all(|&s| s > 0), "{}: {sizes:?}", decl.name);
+        }
+        let size_of = std::mem::size_of::<RelaxParams>() as u64;
+        assert_eq!(
+            min_binding_sizes(PipelineId::Relax.decl()).unwrap()[0],
+            size_of
+        );
+        let chunk = std::mem::size_of::<RelaxChunk>() as u64;
+        assert_eq!(
+            min_binding_sizes(PipelineId::Relax.decl()).unwrap()[6],
+            chunk
+        );
+        let volume = std::mem::size_of::<VolumeParams>() as u64;
+        assert_eq!(
+            min_binding_sizes(PipelineId::VolumeLambda.decl()).unwrap()[0],
+            volume
+        );
+        let contact = min_binding_sizes(PipelineId::Contact.decl()).unwrap();
+        assert_eq!(contact[0], std::mem::size_of::<ContactParams>() as u64);
+        // positions, normals: vec4; triangles, offsets: u32; entries: vec2<u32>; max push: f32.
+        assert_eq!(&contact[1..], &[16, 16, 4, 4, 8, 4, 16]);
+    }
 
     /// Every id names its own row: the enum and the table cannot drift apart.
     #[test]
