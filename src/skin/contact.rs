@@ -36,9 +36,9 @@ pub const MEMORY_THICKNESSES: f32 = 10.0;
 /// taken to be there by right): `ContactParams::depth`.
 pub const DEPTH_THICKNESSES: f32 = 4.0;
 /// The most one step moves a vertex, as a fraction of its shortest rest edge: a vertex pushed
-/// farther than its edges are long tears them (measured on the dev clips: 0.25 kept the
-/// human's largest edge strain within 2 % of what it was without contact; 0.5 and no limit
-/// stretched its fingers' edges to 2-6 times LBS's).
+/// farther than its edges are long tears them. Measured on the dev clips (a probe that searched
+/// every triangle, `examples/solve_probe.rs`): without a limit the human's largest edge strain
+/// reached 6.1 (LBS 0.95), at half an edge 1.06, at a quarter 0.94.
 pub const MAX_PUSH_EDGES: f32 = 0.25;
 /// A triangle whose rest normal is within about 45° of the vertex's own (the cosine above
 /// this) is the vertex's own smooth skin, not skin it could meet: not a candidate. Without
