@@ -120,18 +120,7 @@ fn contact_step(
 }
 
 fn strain_max(model: &sinew::model::Model, x: &[Vec3]) -> f64 {
-    let skin = &model.skin;
-    let mut max = 0.0f64;
-    for i in 0..skin.vertex_count() {
-        for e in skin.ring(i) {
-            let j = skin.neighbours[e] as usize;
-            if j > i && skin.rest_lengths[e] > 0.0 {
-                let s = ((x[i] - x[j]).length() as f64 / skin.rest_lengths[e] as f64 - 1.0).abs();
-                max = max.max(s);
-            }
-        }
-    }
-    max
+    sinew::compare::edge_strain(&model.skin, x).1
 }
 
 fn main() -> sinew::Result<()> {

@@ -7,18 +7,7 @@ use sinew::compare::{fit_model, fit_model_with, pose_for};
 use sinew::cpu;
 
 fn strain(model: &sinew::model::Model, x: &[Vec3]) -> f64 {
-    let skin = &model.skin;
-    let mut max = 0.0f64;
-    for i in 0..skin.vertex_count() {
-        for e in skin.ring(i) {
-            let j = skin.neighbours[e] as usize;
-            if j > i && skin.rest_lengths[e] > 0.0 {
-                let s = ((x[i] - x[j]).length() as f64 / skin.rest_lengths[e] as f64 - 1.0).abs();
-                max = max.max(s);
-            }
-        }
-    }
-    max
+    sinew::compare::edge_strain(&model.skin, x).1
 }
 
 fn project(m: &sinew::model::Model, a: &[[f32; 4]], n: u32, x: &mut [[f32; 4]]) {

@@ -108,8 +108,9 @@ struct BindPose {
     crossings: Vec<Crossing>,
 }
 
-fn measures(model: &Model, bind: &BindPose, x: &[Vec3]) -> Measures {
-    let skin = &model.skin;
+/// The mean and largest edge strain `|l / r − 1|` of the skin at `x`, over its undirected
+/// edges of non-zero rest length (what [`Measures`] reports).
+pub fn edge_strain(skin: &crate::skin::Skin, x: &[Vec3]) -> (f64, f64) {
     let (mut sum, mut max, mut n) = (0.0f64, 0.0f64, 0usize);
     for i in 0..skin.vertex_count() {
         for e in skin.ring(i) {
@@ -122,12 +123,18 @@ fn measures(model: &Model, bind: &BindPose, x: &[Vec3]) -> Measures {
             }
         }
     }
+    (sum / n.max(1) as f64, max)
+}
+
+fn measures(model: &Model, bind: &BindPose, x: &[Vec3]) -> Measures {
+    let skin = &model.skin;
+    let (strain_mean, strain_max) = edge_strain(skin, x);
     Measures {
         volume_change: (skin.volume(x) - bind.volume) / bind.volume,
         crossings: crate::quality::crossings_beyond(&bind.crossings, x, &skin.triangles),
         self_intersections: crate::quality::self_intersecting_pairs(x, &skin.triangles),
-        strain_mean: sum / n.max(1) as f64,
-        strain_max: max,
+        strain_mean,
+        strain_max,
     }
 }
 

@@ -211,7 +211,7 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
         // the projections again on the CPU side, as a frame runs them.
         if model.contact_steps() > 0 {
             let before = positions_cpu.clone();
-            cpu::contact::resolve_contact(model, model.contact_steps(), &mut positions_cpu);
+            cpu::contact::resolve_contact(model, &mut positions_cpu);
             engine.run_contact(&before)?;
             contact.add(
                 max_point_error(&positions_cpu, &engine.read_back()?.positions),

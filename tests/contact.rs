@@ -112,7 +112,7 @@ fn the_rest_pose_is_a_fixed_point_on_the_fitted_skins() {
         );
         let rest = as4(&m.skin.positions);
         let mut x = rest.clone();
-        resolve_contact(m, m.contact_steps(), &mut x);
+        resolve_contact(m, &mut x);
         let moved = max_move(&rest, &x);
         assert!(
             moved <= 1e-6 * m.skin.extent(),
@@ -137,7 +137,7 @@ fn the_gpu_contact_is_its_cpu_twin_on_a_folded_fox() {
         // LBS folds the fox through itself: the contact has work to do.
         let start = as4(&sinew::import::lbs::skin_clip(&f.asset, "Run", t).unwrap());
         let mut cpu = start.clone();
-        resolve_contact(m, m.contact_steps(), &mut cpu);
+        resolve_contact(m, &mut cpu);
         engine.run_contact(&start).unwrap();
         let gpu = engine.read_back().unwrap().positions;
         let err = max_move(&cpu, &gpu);

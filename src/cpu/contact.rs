@@ -114,13 +114,13 @@ pub fn contact(
 /// The λ that makes `volume_apply` add a contact push as it is (`x += (1 · 1) · push`).
 pub const UNIT_STEP: [f32; 4] = [1.0, 0.0, 0.0, 0.0];
 
-/// `steps` contact steps of `x` in place: normals, contact, volume_apply, in that order each
-/// time (the model's frame then projects the volume again).
-pub fn resolve_contact(model: &crate::model::Model, steps: u32, x: &mut [[f32; 4]]) {
+/// The model's contact steps (`Model::contact_steps`) of `x` in place: normals, contact,
+/// volume_apply, in that order each time (the model's frame then projects the volume again).
+pub fn resolve_contact(model: &crate::model::Model, x: &mut [[f32; 4]]) {
     let skin = &model.skin;
     let mut normals = vec![[0.0f32; 4]; x.len()];
     let mut push = vec![[0.0f32; 4]; x.len()];
-    for _ in 0..steps {
+    for _ in 0..model.contact_steps() {
         super::normals(
             x,
             &skin.triangles,

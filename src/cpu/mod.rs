@@ -77,9 +77,8 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
     );
 
     volume::project_model_volume(model, &anchors, &mut x);
-    let contact_steps = model.contact_steps();
-    if contact_steps > 0 {
-        contact::resolve_contact(model, contact_steps, &mut x);
+    if model.contact_steps() > 0 {
+        contact::resolve_contact(model, &mut x);
         volume::project_model_volume(model, &anchors, &mut x);
     }
 

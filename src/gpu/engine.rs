@@ -1024,9 +1024,7 @@ impl Engine {
                 }
             }
             if stages.normals {
-                pass.set_pipeline(self.pipelines.pipeline(PipelineId::Normals));
-                pass.set_bind_group(0, &self.normals_group, &[]);
-                pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+                self.record_normals(&mut pass);
             }
         }
     }
@@ -1051,13 +1049,18 @@ impl Engine {
         }
     }
 
+    /// `normals` of the output positions.
+    fn record_normals(&self, pass: &mut wgpu::ComputePass<'_>) {
+        pass.set_pipeline(self.pipelines.pipeline(PipelineId::Normals));
+        pass.set_bind_group(0, &self.normals_group, &[]);
+        pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+    }
+
     /// The contact steps on the output positions (`cpu::contact::resolve_contact`): normals,
     /// contact, volume_apply of the push with λ = 1, each step.
     fn record_contact(&self, pass: &mut wgpu::ComputePass<'_>) {
         for _ in 0..self.contact_steps {
-            pass.set_pipeline(self.pipelines.pipeline(PipelineId::Normals));
-            pass.set_bind_group(0, &self.normals_group, &[]);
-            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+            self.record_normals(pass);
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::Contact));
             pass.set_bind_group(0, &self.contact_groups[0], &[]);
             pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);

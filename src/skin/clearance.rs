@@ -77,14 +77,7 @@ pub fn candidates(skin: &Skin, clearance: f32) -> (Vec<u32>, Vec<u32>) {
             list
         })
         .collect();
-    let mut offsets = Vec::with_capacity(lists.len() + 1);
-    offsets.push(0u32);
-    let mut triangles = Vec::new();
-    for l in lists {
-        triangles.extend(l);
-        offsets.push(triangles.len() as u32);
-    }
-    (offsets, triangles)
+    super::csr(lists)
 }
 
 /// The vertices within geodesic distance `radius` of `v` along the mesh edges (Dijkstra over

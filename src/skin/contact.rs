@@ -56,56 +56,23 @@ pub const MAX_VERTICES: usize = super::clearance::MAX_VERTICES;
 /// Per vertex, the candidate pairs as a CSR index `(offsets, entries)`; each entry is
 /// `[triangle, gap.to_bits()]`, `gap` the closest the pair may come (skin units).
 pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
-    let p: Vec<DVec3> = skin.positions.iter().map(|v| v.as_dvec3()).collect();
-    let grid = TriangleGrid::new(&p, &skin.triangles);
+    let near = NearSkin::new(skin);
     let reach = REACH_THICKNESSES * thickness;
-    let mut vertex_normal = vec![glam::Vec3::ZERO; skin.vertex_count()];
-    for t in &skin.triangles {
-        let [a, b, c] = t.map(|k| skin.positions[k as usize]);
-        let n = (b - a).cross(c - a);
-        for &k in t {
-            vertex_normal[k as usize] += n;
-        }
-    }
-    let vertex_normal: Vec<glam::Vec3> = vertex_normal
-        .iter()
-        .map(|n| n.normalize_or_zero())
-        .collect();
     let memory = MEMORY_THICKNESSES * thickness;
     let lists: Vec<Vec<[u32; 2]>> = (0..skin.vertex_count())
         .into_par_iter()
         .map(|v| {
             let x = skin.positions[v];
-            let r = f64::from(reach);
-            let mut found: Vec<(f32, u32, f32)> = grid
-                .candidates(p[v] - DVec3::splat(r), p[v] + DVec3::splat(r))
-                .into_iter()
-                .filter(|&t| !skin.triangles[t as usize].contains(&(v as u32)))
-                .filter_map(|t| {
+            let mut found: Vec<(f32, u32, f32)> = near
+                .other_skin(v, &[v as u32], reach)
+                .filter_map(|(t, gap)| {
+                    if gap >= memory {
+                        return Some((gap, t, thickness));
+                    }
+                    // Near at rest: the side it is on is its side.
                     let [a, b, c] = skin.triangles[t as usize].map(|k| skin.positions[k as usize]);
-                    if vertex_normal[v].dot((b - a).cross(c - a).normalize_or_zero())
-                        > SAME_FACING_COS
-                    {
-                        return None;
-                    }
-                    let gap = crate::math::point_triangle_distance(
-                        x.to_array(),
-                        a.to_array(),
-                        b.to_array(),
-                        c.to_array(),
-                    );
-                    if gap >= reach {
-                        return None;
-                    }
-                    if gap < memory {
-                        let n = (b - a).cross(c - a).normalize_or_zero();
-                        if n.dot(x - a) < 0.0 {
-                            return None;
-                        }
-                        Some((gap, t, thickness.min(gap)))
-                    } else {
-                        Some((gap, t, thickness))
-                    }
+                    let n = (b - a).cross(c - a).normalize_or_zero();
+                    (n.dot(x - a) >= 0.0).then_some((gap, t, thickness.min(gap)))
                 })
                 .collect();
             found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -118,27 +85,69 @@ pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
             list
         })
         .collect();
-    let mut offsets = Vec::with_capacity(lists.len() + 1);
-    offsets.push(0u32);
-    let mut entries = Vec::new();
-    for l in lists {
-        entries.extend(l);
-        offsets.push(entries.len() as u32);
-    }
-    (offsets, entries)
+    super::csr(lists)
 }
 
-/// Unit area-weighted vertex normals of the rest skin.
-pub(crate) fn rest_normals(skin: &Skin) -> Vec<glam::Vec3> {
-    let mut normal = vec![glam::Vec3::ZERO; skin.vertex_count()];
-    for t in &skin.triangles {
-        let [a, b, c] = t.map(|k| skin.positions[k as usize]);
-        let n = (b - a).cross(c - a);
-        for &k in t {
-            normal[k as usize] += n;
+/// The rest skin's triangle grid and vertex normals, for finding the other skin near a vertex.
+struct NearSkin<'a> {
+    skin: &'a Skin,
+    grid: TriangleGrid,
+    /// Unit area-weighted vertex normals of the rest skin.
+    normals: Vec<glam::Vec3>,
+}
+
+impl<'a> NearSkin<'a> {
+    fn new(skin: &'a Skin) -> NearSkin<'a> {
+        let p: Vec<DVec3> = skin.positions.iter().map(|v| v.as_dvec3()).collect();
+        let mut normals = vec![glam::Vec3::ZERO; skin.vertex_count()];
+        for t in &skin.triangles {
+            let [a, b, c] = t.map(|k| skin.positions[k as usize]);
+            let n = (b - a).cross(c - a);
+            for &k in t {
+                normals[k as usize] += n;
+            }
+        }
+        NearSkin {
+            skin,
+            grid: TriangleGrid::new(&p, &skin.triangles),
+            normals: normals.iter().map(|n| n.normalize_or_zero()).collect(),
         }
     }
-    normal.iter().map(|n| n.normalize_or_zero()).collect()
+
+    /// The triangles within `reach` of vertex `v` at rest, with their distances, that are not
+    /// its own skin: none of their corners in `own`, and not facing `v`'s way
+    /// (`SAME_FACING_COS`).
+    fn other_skin<'s>(
+        &'s self,
+        v: usize,
+        own: &'s [u32],
+        reach: f32,
+    ) -> impl Iterator<Item = (u32, f32)> + 's {
+        let skin = self.skin;
+        let x = skin.positions[v];
+        let r = DVec3::splat(f64::from(reach));
+        let at = x.as_dvec3();
+        self.grid
+            .candidates(at - r, at + r)
+            .into_iter()
+            .filter_map(move |t| {
+                let tri = skin.triangles[t as usize];
+                if tri.iter().any(|k| own.contains(k)) {
+                    return None;
+                }
+                let [a, b, c] = tri.map(|k| skin.positions[k as usize]);
+                if self.normals[v].dot((b - a).cross(c - a).normalize_or_zero()) > SAME_FACING_COS {
+                    return None;
+                }
+                let d = crate::math::point_triangle_distance(
+                    x.to_array(),
+                    a.to_array(),
+                    b.to_array(),
+                    c.to_array(),
+                );
+                (d < reach).then_some((t, d))
+            })
+    }
 }
 
 /// Per vertex, the rest distance to the nearest other skin within `reach` (`f32::INFINITY`
@@ -147,35 +156,14 @@ pub(crate) fn rest_normals(skin: &Skin) -> Vec<glam::Vec3> {
 /// small the skin nearly touches itself at rest — the base of an ear against the neck, an
 /// armpit — and any motion the glTF's weights did not make may fold it (`Model::set_lbs_blend`).
 pub fn rest_gaps(skin: &Skin, reach: f32) -> Vec<f32> {
-    let p: Vec<DVec3> = skin.positions.iter().map(|v| v.as_dvec3()).collect();
-    let grid = TriangleGrid::new(&p, &skin.triangles);
-    let normal = rest_normals(skin);
+    let near = NearSkin::new(skin);
     (0..skin.vertex_count())
         .into_par_iter()
         .map(|v| {
             let mut own: Vec<u32> = vec![v as u32];
             own.extend(skin.ring(v).map(|e| skin.neighbours[e]));
-            let x = skin.positions[v];
-            let r = f64::from(reach);
-            grid.candidates(p[v] - DVec3::splat(r), p[v] + DVec3::splat(r))
-                .into_iter()
-                .filter_map(|t| {
-                    let tri = skin.triangles[t as usize];
-                    if tri.iter().any(|k| own.contains(k)) {
-                        return None;
-                    }
-                    let [a, b, c] = tri.map(|k| skin.positions[k as usize]);
-                    if normal[v].dot((b - a).cross(c - a).normalize_or_zero()) > SAME_FACING_COS {
-                        return None;
-                    }
-                    let d = crate::math::point_triangle_distance(
-                        x.to_array(),
-                        a.to_array(),
-                        b.to_array(),
-                        c.to_array(),
-                    );
-                    (d < reach).then_some(d)
-                })
+            near.other_skin(v, &own, reach)
+                .map(|(_, d)| d)
                 .fold(f32::INFINITY, f32::min)
         })
         .collect()

@@ -63,6 +63,19 @@ pub struct Skin {
     pub warnings: SkinWarnings,
 }
 
+/// Per-vertex lists flattened into a CSR index `(offsets, items)`: vertex `i`'s items are
+/// `items[offsets[i]..offsets[i + 1]]`.
+pub(crate) fn csr<T>(lists: Vec<Vec<T>>) -> (Vec<u32>, Vec<T>) {
+    let mut offsets = Vec::with_capacity(lists.len() + 1);
+    offsets.push(0u32);
+    let mut items = Vec::new();
+    for l in lists {
+        items.extend(l);
+        offsets.push(items.len() as u32);
+    }
+    (offsets, items)
+}
+
 impl Skin {
     /// Builds the spring network from input vertices and triangles (indices into `positions`).
     /// Indices must be in range (the loaders check this and name the line).
