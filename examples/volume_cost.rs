@@ -3,9 +3,10 @@
 //! term off, with the creature's 3 projections, and with those and the clearance of `sinew
 //! fit` (`skin_params.volume_clearance` 2 % of the extent; its candidate search, done once
 //! when the model is built, timed apart), on the GPU (lavapipe here) and on the CPU
-//! reference, best of 3 after a warm-up; and with the contact term of `sinew fit` on top
-//! (`skin_params.contact_steps` 2, `contact_thickness` 0.5 % of the extent; skins above
-//! 20,000 vertices get none). For benches/RESULTS.md:
+//! reference, best of 3 after a warm-up; and with the creature's contact term on top (as
+//! `sinew fit` writes it: `skin_params.contact_steps` 2, `contact_thickness` 0.5 % of the
+//! extent; skins above `skin::contact::MAX_VERTICES` get none, and the clearance stops at
+//! `skin::clearance::MAX_VERTICES`). For benches/RESULTS.md:
 //!
 //!     WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe cargo run --release --example volume_cost -- 20000 1000000
 
@@ -36,7 +37,10 @@ fn main() -> sinew::Result<()> {
             .map_err(|_| sinew::Error::Runtime(format!("not a size: {arg}")))?;
         let creature = Creature::try_new(resolution)?;
         let pose = creature.animation.sample(creature.body.skeleton.len(), 0.3);
-        let mut clear_params = creature.params.clone();
+        // The creature's own contact (on by default) is the last column; the others go without.
+        let mut base = creature.params.clone();
+        base.contact_steps = 0;
+        let mut clear_params = base.clone();
         clear_params.volume_clearance =
             sinew::fit::VOLUME_CLEARANCE_FRACTION * creature.skin.extent();
         let started = Instant::now();
@@ -47,9 +51,7 @@ fn main() -> sinew::Result<()> {
         )?;
         let with_clearance_s = started.elapsed().as_secs_f64();
         let mut contact_params = clear.params.clone();
-        contact_params.contact_steps = sinew::fit::CONTACT_STEPS;
-        contact_params.contact_thickness =
-            sinew::fit::CONTACT_THICKNESS_FRACTION * creature.skin.extent();
+        contact_params.contact_steps = creature.params.contact_steps;
         let started = Instant::now();
         let (contact, _) = sinew::anchor::try_build_model(
             creature.body.clone(),
@@ -58,8 +60,7 @@ fn main() -> sinew::Result<()> {
         )?;
         let with_contact_s = started.elapsed().as_secs_f64();
         let started = Instant::now();
-        let (on, _) =
-            sinew::anchor::try_build_model(creature.body, creature.skin, creature.params)?;
+        let (on, _) = sinew::anchor::try_build_model(creature.body, creature.skin, base)?;
         let build_s = started.elapsed().as_secs_f64();
         let mut off = on.clone();
         off.params.volume_projections = 0;

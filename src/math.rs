@@ -144,7 +144,7 @@ impl SplitMix64 {
 
 /// A `BinaryHeap` entry that pops the smallest distance first, then the smallest index, so
 /// that a Dijkstra search settles vertices in one deterministic order (`seams`,
-/// `skin::clearance`).
+/// `skin::clearance`) and a best-first walk opens the nearest box first (`anchor::bvh`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Nearest(pub f32, pub u32);
 

@@ -195,3 +195,100 @@ fn facing_sheets_are_each_others_gap_and_pairs() {
         }
     }
 }
+
+/// The candidate pairs and rest gaps (found through the skin's BVH, whose nodes are skipped
+/// by their normal cones) are those of the plain definition read over every triangle: not
+/// containing the vertex (gaps: nor its neighbours), not facing its way at rest, within the
+/// reach; near at rest only in front; the 64 nearest, equal distances by triangle. On the
+/// creature's 1,000-vertex skin, with a thickness a thirtieth of its height.
+#[test]
+fn the_pairs_and_gaps_are_the_brute_force_definition() {
+    use sinew::skin::contact::{
+        candidates, rest_gaps, MAX_CANDIDATES, MEMORY_THICKNESSES, REACH_THICKNESSES,
+        SAME_FACING_COS,
+    };
+    let skin = sinew::creature::Creature::new(1_000).skin;
+    let (lo, hi) = skin.positions.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    let thickness = (hi - lo).y / 30.0;
+    let (reach, memory) = (
+        REACH_THICKNESSES * thickness,
+        MEMORY_THICKNESSES * thickness,
+    );
+    let mut vertex_normals = vec![Vec3::ZERO; skin.vertex_count()];
+    let tri_normal = |t: &[u32; 3]| {
+        let [a, b, c] = t.map(|k| skin.positions[k as usize]);
+        (b - a).cross(c - a)
+    };
+    for t in &skin.triangles {
+        for &k in t {
+            vertex_normals[k as usize] += tri_normal(t);
+        }
+    }
+    let (offsets, entries) = candidates(&skin, thickness);
+    let gap_reach = 2.0 * thickness;
+    let gaps = rest_gaps(&skin, gap_reach);
+    let mut full_lists = 0;
+    for v in 0..skin.vertex_count() {
+        let x = skin.positions[v];
+        let normal = vertex_normals[v].normalize_or_zero();
+        let ring: Vec<u32> = skin
+            .ring(v)
+            .map(|e| skin.neighbours[e])
+            .chain([v as u32])
+            .collect();
+        let other = |t: &[u32; 3], own: &[u32]| {
+            !t.iter().any(|k| own.contains(k))
+                && normal.dot(tri_normal(t).normalize_or_zero()) <= SAME_FACING_COS
+        };
+        let distance = |t: &[u32; 3]| {
+            let [a, b, c] = t.map(|k| skin.positions[k as usize].to_array());
+            sinew::math::point_triangle_distance(x.to_array(), a, b, c)
+        };
+        let mut want: Vec<(f32, u32)> = skin
+            .triangles
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| other(t, &[v as u32]))
+            .map(|(i, t)| (distance(t), i as u32))
+            .filter(|&(d, i)| {
+                let t = skin.triangles[i as usize];
+                let a = skin.positions[t[0] as usize];
+                let in_front = tri_normal(&t).normalize_or_zero().dot(x - a) >= 0.0;
+                d < reach && (d >= memory || in_front)
+            })
+            .collect();
+        want.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        want.truncate(MAX_CANDIDATES);
+        full_lists += usize::from(want.len() == MAX_CANDIDATES);
+        let mut want: Vec<[u32; 2]> = want
+            .into_iter()
+            .map(|(d, t)| {
+                let gap = if d >= memory {
+                    thickness
+                } else {
+                    thickness.min(d)
+                };
+                [t, gap.to_bits()]
+            })
+            .collect();
+        want.sort_unstable_by_key(|e| e[0]);
+        let got = &entries[offsets[v] as usize..offsets[v + 1] as usize];
+        assert_eq!(got, &want[..], "vertex {v}");
+
+        let gap = skin
+            .triangles
+            .iter()
+            .filter(|t| other(t, &ring))
+            .map(distance)
+            .filter(|&d| d < gap_reach)
+            .fold(f32::INFINITY, f32::min);
+        assert_eq!(gaps[v], gap, "vertex {v}");
+    }
+    // The lists are cut at 64 for some vertices and some vertices are near other skin, so
+    // both the truncation and the gaps were exercised.
+    assert!(full_lists > 0, "no list was full");
+    assert!(gaps.iter().any(|g| g.is_finite()), "no vertex had a gap");
+}

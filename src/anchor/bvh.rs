@@ -12,6 +12,8 @@
 
 use glam::Vec3;
 
+use crate::math::Nearest;
+
 /// The nearest point of triangle `abc` to `p` (Ericson, *Real-Time Collision Detection* 5.1.5).
 /// Degenerate triangles (zero area) fall back to the nearest of their edges.
 pub fn closest_point_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
@@ -101,6 +103,9 @@ struct Node {
     index: u32,
     /// Triangles in a leaf; 0 for an interior node.
     count: u32,
+    /// The node's triangles are `first..first + len` in leaf order (leaf or interior).
+    first: u32,
+    len: u32,
 }
 
 /// Triangles stored in tree order, with the tree.
@@ -222,6 +227,91 @@ impl TriangleBvh {
         .filter(|h| h.distance <= max_distance)
     }
 
+    /// How many nodes the tree has (`0..node_count()` are the nodes `k_nearest` asks about).
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The input indices of the triangles under node `i`.
+    pub fn node_triangles(&self, i: usize) -> &[u32] {
+        let n = &self.nodes[i];
+        &self.original[n.first as usize..(n.first + n.len) as usize]
+    }
+
+    /// The `k` nearest triangles closer than `reach` to `p` that `distance` admits, as
+    /// `(distance, input index)`, nearest first and equal distances by index: exactly the first
+    /// `k` of what sorting every admitted triangle would give, found without visiting the rest.
+    /// `distance(t)` is the distance of input triangle `t` to `p`, `None` where `t` does not
+    /// count; it must not be below the true distance (boxes are pruned by it). `skip(i)` may
+    /// say that no triangle under node `i` is admitted, so the walk does not go there.
+    pub fn k_nearest(
+        &self,
+        p: Vec3,
+        k: usize,
+        reach: f32,
+        skip: impl Fn(usize) -> bool,
+        mut distance: impl FnMut(u32) -> Option<f32>,
+    ) -> Vec<(f32, u32)> {
+        let mut best: Vec<(f32, u32)> = Vec::with_capacity(k + 1);
+        if self.nodes.is_empty() || k == 0 {
+            return best;
+        }
+        let key = |a: &(f32, u32), b: &(f32, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        // A box is opened while it may hold a triangle nearer than the bound: the reach until
+        // `k` are found, then the k-th distance (ties included: a lower index may displace it).
+        let bound2 = |best: &Vec<(f32, u32)>| {
+            let d = if best.len() == k {
+                best[k - 1].0
+            } else {
+                reach
+            };
+            d * d / BOX_SLACK
+        };
+        // Nearest box first (best-first): once the nearest box left is beyond the bound, so
+        // is every other, and the walk stops.
+        let mut open = std::collections::BinaryHeap::new();
+        let root = &self.nodes[0];
+        open.push(Nearest(
+            box_distance_squared(p, root.lo, root.hi) * BOX_SLACK,
+            0,
+        ));
+        while let Some(Nearest(nd2, ni)) = open.pop() {
+            if nd2 > bound2(&best) {
+                break;
+            }
+            if skip(ni as usize) {
+                continue;
+            }
+            let node = &self.nodes[ni as usize];
+            if node.count > 0 {
+                let start = node.index as usize;
+                for &t in &self.original[start..start + node.count as usize] {
+                    let Some(d) = distance(t) else { continue };
+                    let hit = (d, t);
+                    let admitted = if best.len() == k {
+                        key(&hit, &best[k - 1]).is_lt()
+                    } else {
+                        d < reach
+                    };
+                    if admitted {
+                        let at = best.partition_point(|b| key(b, &hit).is_lt());
+                        best.insert(at, hit);
+                        best.truncate(k);
+                    }
+                }
+                continue;
+            }
+            let bound = bound2(&best);
+            for child in [ni + 1, node.index] {
+                let d2 = self.child_distance(p, child);
+                if d2 <= bound {
+                    open.push(Nearest(d2, child));
+                }
+            }
+        }
+        best
+    }
+
     #[inline]
     fn child_distance(&self, p: Vec3, i: u32) -> f32 {
         let n = &self.nodes[i as usize];
@@ -254,6 +344,8 @@ fn build(
         hi,
         index: first as u32,
         count: order.len() as u32,
+        first: first as u32,
+        len: order.len() as u32,
     });
     if order.len() <= LEAF_SIZE {
         return me;
@@ -424,5 +516,50 @@ mod tests {
             );
         }
         assert!(TriangleBvh::new(&v, &[]).nearest(Vec3::ZERO).is_none());
+    }
+
+    /// `k_nearest` is the first `k` of the brute-force sort of every admitted triangle, with a
+    /// filter that drops some triangles and a node skip that is exact (skips a node only when
+    /// the filter drops all of it).
+    #[test]
+    fn k_nearest_is_the_sorted_brute_force() {
+        let mut rng = SplitMix64(9);
+        let (v, t) = mesh(&mut rng);
+        let bvh = TriangleBvh::new(&v, &t);
+        let dist = |p: Vec3, i: u32| {
+            let [a, b, c] = t[i as usize].map(|k| v[k as usize]);
+            (closest_point_on_triangle(p, a, b, c) - p).length()
+        };
+        // Drop the triangles whose first corner is above the equator; a node goes when all do.
+        let dropped = |i: u32| v[t[i as usize][0] as usize].y > 0.0;
+        let all_dropped: Vec<bool> = (0..bvh.node_count())
+            .map(|n| bvh.node_triangles(n).iter().all(|&i| dropped(i)))
+            .collect();
+        assert_eq!(bvh.node_triangles(0).len(), t.len());
+        let mut skipped_some = false;
+        for q in 0..400 {
+            let p = rng.in_unit_ball() * 2.5;
+            let (k, reach) = ([1, 5, 64, 5000][q % 4], [0.3, 1.0, f32::INFINITY][q % 3]);
+            let mut brute: Vec<(f32, u32)> = (0..t.len() as u32)
+                .filter(|&i| !dropped(i))
+                .map(|i| (dist(p, i), i))
+                .filter(|h| h.0 < reach)
+                .collect();
+            brute.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            brute.truncate(k);
+            let found = bvh.k_nearest(
+                p,
+                k,
+                reach,
+                |n| all_dropped[n],
+                |i| (!dropped(i)).then(|| dist(p, i)),
+            );
+            assert_eq!(found, brute, "k {k}, reach {reach} at {p}");
+            skipped_some |= all_dropped.iter().any(|&d| d);
+        }
+        assert!(skipped_some);
+        assert!(TriangleBvh::new(&v, &[])
+            .k_nearest(Vec3::ZERO, 3, 1.0, |_| false, |_| Some(0.0))
+            .is_empty());
     }
 }

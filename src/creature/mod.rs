@@ -66,23 +66,24 @@ impl Creature {
         let (vertices, triangles, cell) = skin::polygonize(&shape, resolution)?;
         let skin = Skin::new(&vertices, &triangles);
         let animation = trot::trot(&body.skeleton);
+        let params = params(skin.extent());
         Ok(Creature {
             body,
             skin,
             animation,
-            params: params(),
+            params,
             cell,
         })
     }
 }
 
-/// Skin parameters for the creature: the defaults of the rig file (64 Jacobi iterations,
+/// Skin parameters for the creature whose skin is `extent` across (its box's diagonal): the defaults of the rig file (64 Jacobi iterations,
 /// compress ratio 0.5, no prestretch, so the rest skin is a fixed point), with uniform edge
 /// weights. Area weights are a poor fit for a marching-tetrahedra mesh: its triangles range from
 /// slivers to fat ones, and area over rest length squared spreads over four orders of magnitude,
 /// so a few very short edges would take most of the weight and leave the typical spring weaker
 /// than its anchor.
-pub fn params() -> SkinParams {
+pub fn params(extent: f32) -> SkinParams {
     SkinParams {
         edge_weights: EdgeWeights::Uniform,
         // Compressed skin pushes back weakly (the paper's "pull harder than push"): where a
@@ -97,6 +98,10 @@ pub fn params() -> SkinParams {
         // to pull leg skin toward the trunk's lumps.
         blend_band: 0.05,
         volume_projections: crate::fit::VOLUME_PROJECTIONS,
+        // Skin–skin contact as a fitted rig has it (`skin::contact`): the legs' skin against
+        // the belly's and the neck's against the chest's as the creature trots.
+        contact_steps: crate::fit::CONTACT_STEPS,
+        contact_thickness: crate::fit::CONTACT_THICKNESS_FRACTION * extent,
         ..SkinParams::default()
     }
 }

@@ -65,7 +65,7 @@ pub struct SkinParams {
     pub lbs_blend_gap: f32,
     /// Steps of skin–skin contact after the volume projections (`cpu::contact`): each pushes
     /// skin out of the skin it is entering; 0 turns contact off. Skins above
-    /// `skin::contact::MAX_VERTICES` (20,000) vertices get none.
+    /// `skin::contact::MAX_VERTICES` (150,000) vertices get none.
     pub contact_steps: u32,
     /// How close (skin units) two sheets of skin that were farther apart at rest may come;
     /// sheets nearer at rest may close to their rest gap (`skin::contact`).

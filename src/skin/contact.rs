@@ -21,12 +21,17 @@
 //! sheets must face each other, `cpu::contact`) keeps the rest from pushing itself.
 //! Skin that is farther than the reach at rest and meets only in a pose (a hand on a thigh)
 //! is not seen; a per-frame spatial hash on the GPU would lift that.
+//!
+//! The search walks a bounding-volume hierarchy of the rest skin nearest box first
+//! (`anchor::bvh::TriangleBvh::k_nearest`), skipping every node whose triangles all face the
+//! vertex's way (their normal cone, `NearSkin`): the result is the brute-force definition above,
+//! exactly (`tests/contact.rs`).
 
-use glam::DVec3;
+use glam::Vec3;
 use rayon::prelude::*;
 
 use super::Skin;
-use crate::quality::TriangleGrid;
+use crate::anchor::bvh::TriangleBvh;
 
 /// Rest distance, in thicknesses, within which a triangle is a vertex's candidate.
 pub const REACH_THICKNESSES: f32 = 20.0;
@@ -49,9 +54,12 @@ pub const MAX_PUSH_EDGES: f32 = 0.25;
 pub const SAME_FACING_COS: f32 = 0.7;
 /// Most candidates a vertex keeps (the nearest at rest).
 pub const MAX_CANDIDATES: usize = 64;
-/// Largest skin whose candidates are searched (as `clearance::MAX_VERTICES`, for the same
-/// reason: the rest search grows with the square of the resolution).
-pub const MAX_VERTICES: usize = super::clearance::MAX_VERTICES;
+/// Largest skin whose candidates are searched. The search (`NearSkin`) takes 1.2 s on the 20k
+/// creature and 13 s at 100k on two cores (`examples/contact_search.rs`), growing a little
+/// faster than the square root of the resolution per vertex; at this size it is about half a
+/// minute and the pairs (`MAX_CANDIDATES` a vertex, 8 bytes each) take 77 MiB, under the
+/// 128 MiB storage binding of lavapipe and many GPUs. Larger skins get no contact.
+pub const MAX_VERTICES: usize = 150_000;
 
 /// Per vertex, the candidate pairs as a CSR index `(offsets, entries)`; each entry is
 /// `[triangle, gap.to_bits()]`, `gap` the closest the pair may come (skin units).
@@ -63,23 +71,24 @@ pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
         .into_par_iter()
         .map(|v| {
             let x = skin.positions[v];
-            let mut found: Vec<(f32, u32, f32)> = near
-                .other_skin(v, &[v as u32], reach)
-                .filter_map(|(t, gap)| {
-                    if gap >= memory {
-                        return Some((gap, t, thickness));
-                    }
-                    // Near at rest: the side it is on is its side.
-                    let [a, b, c] = skin.triangles[t as usize].map(|k| skin.positions[k as usize]);
-                    let n = (b - a).cross(c - a).normalize_or_zero();
-                    (n.dot(x - a) >= 0.0).then_some((gap, t, thickness.min(gap)))
-                })
-                .collect();
-            found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            found.truncate(MAX_CANDIDATES);
+            // Near at rest, the side a vertex is on is its side: behind, the pair is dropped.
+            let in_front = |t: u32| {
+                let [a, b, c] = skin.triangles[t as usize].map(|k| skin.positions[k as usize]);
+                (b - a).cross(c - a).normalize_or_zero().dot(x - a) >= 0.0
+            };
+            let found = near.other_skin(v, &[v as u32], reach, MAX_CANDIDATES, |t, gap| {
+                gap >= memory || in_front(t)
+            });
             let mut list: Vec<[u32; 2]> = found
                 .into_iter()
-                .map(|(_, t, g)| [t, g.to_bits()])
+                .map(|(gap, t)| {
+                    let allowed = if gap >= memory {
+                        thickness
+                    } else {
+                        thickness.min(gap)
+                    };
+                    [t, allowed.to_bits()]
+                })
                 .collect();
             list.sort_unstable_by_key(|e| e[0]);
             list
@@ -88,65 +97,113 @@ pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
     super::csr(lists)
 }
 
-/// The rest skin's triangle grid and vertex normals, for finding the other skin near a vertex.
+/// The rest skin in a bounding-volume hierarchy whose every node knows the cone of its
+/// triangles' normals, and the rest vertex normals: for finding the other skin near a vertex.
+///
+/// The cones are what makes the search scale. Most triangles near a vertex are its own smooth
+/// skin, which `SAME_FACING_COS` leaves out; a node whose normals all lie within that angle of
+/// the vertex's normal (the angle to the cone's axis plus the cone's half-angle) holds none of
+/// the other skin and is not entered, so a query reads the few nodes of its own sheet and the
+/// triangles of the others instead of every triangle within the reach (which grows with the
+/// resolution: 6.8 s for the 19k creature's pairs with a grid, quadratic beyond).
 struct NearSkin<'a> {
     skin: &'a Skin,
-    grid: TriangleGrid,
+    bvh: TriangleBvh,
+    /// Per node: the unit axis of its triangles' rest normals, and the cosine and sine of the
+    /// widest angle between that axis and one of them (no axis where a triangle has no normal).
+    cones: Vec<Option<(Vec3, f32, f32)>>,
+    /// Unit rest normal of every triangle (zero for a degenerate one).
+    triangle_normals: Vec<Vec3>,
     /// Unit area-weighted vertex normals of the rest skin.
-    normals: Vec<glam::Vec3>,
+    normals: Vec<Vec3>,
 }
 
 impl<'a> NearSkin<'a> {
     fn new(skin: &'a Skin) -> NearSkin<'a> {
-        let p: Vec<DVec3> = skin.positions.iter().map(|v| v.as_dvec3()).collect();
-        let mut normals = vec![glam::Vec3::ZERO; skin.vertex_count()];
+        let mut normals = vec![Vec3::ZERO; skin.vertex_count()];
+        let mut triangle_normals = Vec::with_capacity(skin.triangles.len());
         for t in &skin.triangles {
             let [a, b, c] = t.map(|k| skin.positions[k as usize]);
             let n = (b - a).cross(c - a);
             for &k in t {
                 normals[k as usize] += n;
             }
+            triangle_normals.push(n.normalize_or_zero());
         }
+        let bvh = TriangleBvh::new(&skin.positions, &skin.triangles);
+        let cones = (0..bvh.node_count())
+            .into_par_iter()
+            .map(|node| {
+                let members = bvh.node_triangles(node);
+                let normal = |t: &u32| triangle_normals[*t as usize];
+                let axis = members.iter().map(normal).sum::<Vec3>().normalize_or_zero();
+                if axis == Vec3::ZERO || members.iter().any(|t| normal(t) == Vec3::ZERO) {
+                    return None;
+                }
+                let cos = members
+                    .iter()
+                    .map(|t| axis.dot(normal(t)).clamp(-1.0, 1.0))
+                    .fold(1.0f32, f32::min);
+                Some((axis, cos, (1.0 - cos * cos).max(0.0).sqrt()))
+            })
+            .collect();
         NearSkin {
             skin,
-            grid: TriangleGrid::new(&p, &skin.triangles),
+            bvh,
+            cones,
+            triangle_normals,
             normals: normals.iter().map(|n| n.normalize_or_zero()).collect(),
         }
     }
 
-    /// The triangles within `reach` of vertex `v` at rest, with their distances, that are not
-    /// its own skin: none of their corners in `own`, and not facing `v`'s way
-    /// (`SAME_FACING_COS`).
-    fn other_skin<'s>(
-        &'s self,
+    /// Whether every triangle under `node` faces within `SAME_FACING_COS` of `normal` (so none
+    /// is other skin), with room for rounding: the angle from `normal` to each is at most the
+    /// angle α to the cone's axis plus the cone's half-angle θ, and cos(α + θ) = cos α cos θ −
+    /// sin α sin θ while α + θ < π (both cosines positive make that so).
+    fn all_same_facing(&self, node: usize, normal: Vec3) -> bool {
+        let Some((axis, cos_t, sin_t)) = self.cones[node] else {
+            return false;
+        };
+        if normal == Vec3::ZERO {
+            return false;
+        }
+        let cos_a = normal.dot(axis).clamp(-1.0, 1.0);
+        let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
+        cos_a > 0.0 && cos_t > 0.0 && cos_a * cos_t - sin_a * sin_t > SAME_FACING_COS + 1e-4
+    }
+
+    /// The `k` nearest triangles within `reach` of vertex `v` at rest that are not its own skin
+    /// (none of their corners in `own`, and not facing `v`'s way, `SAME_FACING_COS`) and that
+    /// `keep(triangle, distance)` accepts, as `(distance, triangle)`, nearest first and equal
+    /// distances by triangle: the first `k` of sorting every such triangle.
+    fn other_skin(
+        &self,
         v: usize,
-        own: &'s [u32],
+        own: &[u32],
         reach: f32,
-    ) -> impl Iterator<Item = (u32, f32)> + 's {
+        k: usize,
+        keep: impl Fn(u32, f32) -> bool,
+    ) -> Vec<(f32, u32)> {
         let skin = self.skin;
         let x = skin.positions[v];
-        let r = DVec3::splat(f64::from(reach));
-        let at = x.as_dvec3();
-        self.grid
-            .candidates(at - r, at + r)
-            .into_iter()
-            .filter_map(move |t| {
+        let normal = self.normals[v];
+        self.bvh.k_nearest(
+            x,
+            k,
+            reach,
+            |node| self.all_same_facing(node, normal),
+            |t| {
                 let tri = skin.triangles[t as usize];
-                if tri.iter().any(|k| own.contains(k)) {
+                if tri.iter().any(|k| own.contains(k))
+                    || normal.dot(self.triangle_normals[t as usize]) > SAME_FACING_COS
+                {
                     return None;
                 }
-                let [a, b, c] = tri.map(|k| skin.positions[k as usize]);
-                if self.normals[v].dot((b - a).cross(c - a).normalize_or_zero()) > SAME_FACING_COS {
-                    return None;
-                }
-                let d = crate::math::point_triangle_distance(
-                    x.to_array(),
-                    a.to_array(),
-                    b.to_array(),
-                    c.to_array(),
-                );
-                (d < reach).then_some((t, d))
-            })
+                let [a, b, c] = tri.map(|k| skin.positions[k as usize].to_array());
+                let d = crate::math::point_triangle_distance(x.to_array(), a, b, c);
+                keep(t, d).then_some(d)
+            },
+        )
     }
 }
 
@@ -162,9 +219,9 @@ pub fn rest_gaps(skin: &Skin, reach: f32) -> Vec<f32> {
         .map(|v| {
             let mut own: Vec<u32> = vec![v as u32];
             own.extend(skin.ring(v).map(|e| skin.neighbours[e]));
-            near.other_skin(v, &own, reach)
-                .map(|(_, d)| d)
-                .fold(f32::INFINITY, f32::min)
+            near.other_skin(v, &own, reach, 1, |_, _| true)
+                .first()
+                .map_or(f32::INFINITY, |&(d, _)| d)
         })
         .collect()
 }

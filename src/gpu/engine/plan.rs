@@ -74,6 +74,9 @@ impl BufferPlan {
         if !model.clearance_triangles.is_empty() {
             items.push((format!("clearance triangles ({} entries)", model.clearance_triangles.len()), 4 * model.clearance_triangles.len() as u64, "lower skin_params.volume_clearance (fewer candidates), set it to 0, or use --backend cpu".into()));
         }
+        if !model.contact_entries.is_empty() {
+            items.push((format!("contact pairs ({} entries x 8 bytes)", model.contact_entries.len()), 8 * model.contact_entries.len() as u64, "set skin_params.contact_steps to 0 for a skin this large, decimate it, or use --backend cpu".into()));
+        }
         if !model.lbs_influences.is_empty() {
             items.push((
                 format!("LBS influences ({v} vertices x 32 bytes)"),
