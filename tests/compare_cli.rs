@@ -208,8 +208,8 @@ fn sinew_compare_draws_the_three_deformers_side_by_side() {
         assert!(n > 30_000, "{} panel: {n} pixels drawn", m.name());
     }
 
-    // The volume term's correction at the same frame: recomputed here with the CPU reference
-    // (terms on and off), its largest as printed, and the picture blue to red.
+    // The volume and contact terms' correction at the same frame: recomputed here with the CPU
+    // reference (terms on and off), its largest as printed, and the picture blue to red.
     let fitted = sinew::compare::fit_model(&fox, "Run").unwrap();
     let worst_time = r.rows[worst].time;
     let pose = sinew::compare::pose_for(&fitted.asset, &fitted.model, "Run", worst_time).unwrap();
@@ -217,6 +217,7 @@ fn sinew_compare_draws_the_three_deformers_side_by_side() {
     let on = sinew::cpu::frame(&fitted.model, &input, None).positions;
     let mut plain = fitted.model.clone();
     plain.params.volume_projections = 0;
+    plain.params.contact_steps = 0;
     let off = sinew::cpu::frame(&plain, &input, None).positions;
     let largest = on
         .iter()

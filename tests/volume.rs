@@ -277,9 +277,9 @@ fn locality_confines_the_correction_to_skin_off_its_anchors() {
 /// The locality the issue asks for (12, point 5), on the fitted horse: only its left hind leg
 /// (BackShoulder.L .. BackLowerLeg.L, the IK foot IKBackLeg.L and its hoof FFB.L) takes the
 /// gallop's pose of frame 2 (the frame where LBS loses most), everything else stays at rest.
-/// With the volume term on (the fit's 3 projections, with its locality), skin farther than 25 %
-/// of the extent from that leg's skin moves by less than 0.1 % of the extent compared with the
-/// term off; the leg's own skin does move (the term is on there). CPU reference; the GPU twin
+/// With the volume and contact terms on (the fit's 3 projections, with its locality, and its 2
+/// contact steps), skin farther than 25 % of the extent from that leg's skin moves by less than
+/// 0.1 % of the extent compared with both off; the leg's own skin does move (the term is on there). CPU reference; the GPU twin
 /// is held to it by tests/gpu_conformance.rs.
 #[test]
 fn on_the_horse_the_volume_term_stays_near_the_leg_that_moves() {
@@ -288,6 +288,7 @@ fn on_the_horse_the_volume_term_stays_near_the_leg_that_moves() {
     let fitted = sinew::compare::fit_model(&gltf, "Gallop").unwrap();
     let model = &fitted.model;
     assert!(model.params.volume_projections > 0 && model.params.volume_locality > 0.0);
+    assert!(model.contact_steps() > 0, "the fit turns contact on");
     let t = 2.0 / 8.0 * fitted.asset.clip_duration("Gallop").unwrap();
     let clip = sinew::compare::pose_for(&fitted.asset, model, "Gallop", t).unwrap();
     let leg = [
@@ -313,6 +314,7 @@ fn on_the_horse_the_volume_term_stays_near_the_leg_that_moves() {
     let on = sinew::cpu::frame(model, &input, None).positions;
     let mut off_model = model.clone();
     off_model.params.volume_projections = 0;
+    off_model.params.contact_steps = 0;
     let off = sinew::cpu::frame(&off_model, &input, None).positions;
 
     // The leg's skin: vertices the artist weighted mostly to the leg's joints.
@@ -367,7 +369,7 @@ fn on_the_horse_the_volume_term_stays_near_the_leg_that_moves() {
     );
     assert!(
         near_worst > 1e-3 * extent,
-        "the term moved the leg's skin by {near_worst} only"
+        "the terms moved the leg's skin by {near_worst} only"
     );
     println!(
         "far skin (beyond 25 % of the extent {extent:.2}) moved at most {:.5} % of the extent; near the leg {:.3} %",

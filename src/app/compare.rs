@@ -10,7 +10,7 @@
 //!   framed on the union of the three skins' bounds (so their sizes compare), each panel
 //!   640 × 480 ([`PANEL_WIDTH`], [`PANEL_HEIGHT`]), separated by the contact sheet's gap;
 //!   and `DIR/compare_correction.png`, sinew's skin at that frame coloured by how far the
-//!   volume term moved each vertex ([`correction_picture`]: blue none, yellow half, red the
+//!   volume and contact terms moved each vertex ([`correction_picture`]: blue none, yellow half, red the
 //!   largest, which is printed), with the same camera as sinew's panel.
 //!
 //! Existing outputs are refused before any work unless `--force` is given.
@@ -33,7 +33,7 @@ pub const PANEL_WIDTH: u32 = 640;
 pub const PANEL_HEIGHT: u32 = 480;
 /// The picture's file name in `--pictures DIR`.
 pub const PICTURE: &str = "compare_worst.png";
-/// The volume term's correction at the same frame, in `--pictures DIR`.
+/// The volume and contact terms' correction at the same frame, in `--pictures DIR`.
 pub const CORRECTION_PICTURE: &str = "compare_correction.png";
 
 /// What `sinew compare` was asked to do (its command-line arguments).
@@ -104,7 +104,7 @@ pub fn run(args: &CompareArgs) -> Result<CompareReport> {
         write_atomic(path, &encode_png(&image)?, args.output.force)?;
         let extent = model.skin.extent();
         eprintln!(
-            "sinew: {}: the volume term's correction at frame {} (blue none, red the largest: {largest:.3e}, {:.3} % of the extent)",
+            "sinew: {}: the volume and contact terms' correction at frame {} (blue none, red the largest: {largest:.3e}, {:.3} % of the extent)",
             path.display(),
             worst.frame,
             100.0 * largest / extent.max(f32::MIN_POSITIVE)
@@ -187,9 +187,10 @@ fn summary(report: &CompareReport) -> String {
     )
 }
 
-/// Sinew's skin at `pose` (CPU reference) coloured by the size of the volume term's
-/// correction: per vertex `|x - x_off|`, `x_off` the same frame with `volume_projections` 0,
-/// divided by the largest (returned, in skin units; 0 when the rig has no volume term, and
+/// Sinew's skin at `pose` (CPU reference) coloured by the size of the volume and contact
+/// terms' correction: per vertex `|x - x_off|`, `x_off` the same frame with
+/// `volume_projections` and `contact_steps` 0, divided by the largest (returned, in skin
+/// units; 0 when the rig has neither term, and
 /// then the picture is all blue). The camera is [`side_by_side`]'s, framed on the three skins
 /// of `skins`, so the picture lies over sinew's panel.
 pub fn correction_picture(
@@ -202,6 +203,7 @@ pub fn correction_picture(
     let on = crate::cpu::frame(model, &input, None).positions;
     let mut plain = model.clone();
     plain.params.volume_projections = 0;
+    plain.params.contact_steps = 0;
     let off = crate::cpu::frame(&plain, &input, None).positions;
     let size: Vec<f32> = on
         .iter()
