@@ -8,14 +8,14 @@
 // Triangles are a flat `array<u32>`, three indices per triangle (Rust `[[u32; 3]]`).
 
 // An affine map as three rows of a 3x4 matrix (Rust `Affine34`).
-struct Affine {
+struct Affine34 {
     r0: vec4<f32>,
     r1: vec4<f32>,
     r2: vec4<f32>,
 }
 
 // Static description of one muscle (Rust `MuscleGpu`).
-struct Muscle {
+struct MuscleGpu {
     origin1: vec4<f32>,
     origin2: vec4<f32>,
     insertion1: vec4<f32>,
@@ -32,7 +32,7 @@ struct Muscle {
 
 // Static per-slice data (Rust `SliceGpu`): offset_u = (offset in the slice frame, u_k),
 // rest_twist_end = (a0, b0, twist in radians, 1.0 for an end slice).
-struct Slice {
+struct SliceGpu {
     offset_u: vec4<f32>,
     rest_twist_end: vec4<f32>,
     muscle: u32,
@@ -109,7 +109,7 @@ struct RelaxChunk {
 // The convergence state of one relaxation, on the GPU only (Rust `ControlGpu`). residual.wgsl
 // folds the largest step into `residual_bits`; control.wgsl reads it at every check, records
 // it, and once converged zeroes the indirect arguments of the dispatches that remain.
-struct Control {
+struct ControlGpu {
     residual_bits: atomic<u32>,
     iterations: u32,
     residual: f32,
@@ -134,13 +134,13 @@ const COINCIDENT_EPS2: f32 = 1e-24;
 override WORKGROUP_SIZE: u32 = 64u;
 
 // `dot(row, vec4(p, 1))` per row: the same expression as `Affine34::point` on the CPU.
-fn affine_point(a: Affine, p: vec3<f32>) -> vec3<f32> {
+fn affine_point(a: Affine34, p: vec3<f32>) -> vec3<f32> {
     let h = vec4<f32>(p, 1.0);
     return vec3<f32>(dot(a.r0, h), dot(a.r1, h), dot(a.r2, h));
 }
 
 // Column `c` of the linear part: the image of local axis c (`Affine34::axis`).
-fn affine_axis(a: Affine, c: u32) -> vec3<f32> {
+fn affine_axis(a: Affine34, c: u32) -> vec3<f32> {
     return vec3<f32>(a.r0[c], a.r1[c], a.r2[c]);
 }
 

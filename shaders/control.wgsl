@@ -11,7 +11,7 @@
 // check c at slot total_iterations + c, finalize at slot total_iterations + check_count.
 
 @group(0) @binding(0) var<uniform> params: RelaxParams;
-@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(1) var<storage, read_write> control: ControlGpu;
 @group(0) @binding(2) var<storage, read_write> args: array<u32>;
 
 fn set_args(slot: u32, x: u32, y: u32, z: u32) {

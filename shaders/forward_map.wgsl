@@ -8,7 +8,7 @@
 // lbs_blend, A is then pulled toward the skin's own LBS: A + sum_k w_k (W_k x_k - A)
 // (cpu::forward_map::lbs_blended; `influences` holds one dummy entry when it is off).
 
-@group(0) @binding(0) var<storage, read> components: array<Affine>;
+@group(0) @binding(0) var<storage, read> components: array<Affine34>;
 @group(0) @binding(1) var<storage, read> frames: array<SliceFrame>;
 @group(0) @binding(2) var<storage, read> vertex_anchors: array<VertexAnchor>;
 // Per-vertex anchor stiffness multipliers (seams.rs); written into A.w for relax.
@@ -18,7 +18,7 @@
 @group(0) @binding(5) var<storage, read> blend_weights: array<f32>;
 // This frame's segment transforms, each vertex's LBS segments and blend-scaled weights, and
 // its rest position in each of those segments' rest frames (four per vertex).
-@group(0) @binding(6) var<storage, read> segments: array<Affine>;
+@group(0) @binding(6) var<storage, read> segments: array<Affine34>;
 @group(0) @binding(7) var<storage, read> influences: array<SkinInfluence>;
 @group(0) @binding(8) var<storage, read> lbs_local: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> anchors: array<vec4<f32>>;

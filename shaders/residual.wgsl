@@ -8,7 +8,7 @@
 
 @group(0) @binding(0) var<storage, read> x_new: array<vec4<f32>>;
 @group(0) @binding(1) var<storage, read> x_old: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read_write> control: Control;
+@group(0) @binding(2) var<storage, read_write> control: ControlGpu;
 
 var<workgroup> partial: array<f32, WORKGROUP_SIZE>;
 

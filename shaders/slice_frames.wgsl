@@ -4,9 +4,9 @@
 // Each slice recomputes its muscle's axis from the four attachment points, so slices are
 // independent; then its frame (X_k, Y_k, Z), center, volume-preserving radii and corners.
 
-@group(0) @binding(0) var<storage, read> segments: array<Affine>;
-@group(0) @binding(1) var<storage, read> muscles: array<Muscle>;
-@group(0) @binding(2) var<storage, read> slices: array<Slice>;
+@group(0) @binding(0) var<storage, read> segments: array<Affine34>;
+@group(0) @binding(1) var<storage, read> muscles: array<MuscleGpu>;
+@group(0) @binding(2) var<storage, read> slices: array<SliceGpu>;
 @group(0) @binding(3) var<storage, read_write> frames: array<SliceFrame>;
 
 // `v` with its component along unit `z` removed.
@@ -20,7 +20,7 @@ fn project_off(v: vec3<f32>, z: vec3<f32>) -> vec3<f32> {
 const ACROSS_EPS: f32 = 1e-6;
 const ACROSS_FALLBACK_EPS: f32 = 1e-3;
 
-fn across(v: vec3<f32>, z: vec3<f32>, axis_length: f32, fallback: Affine) -> vec3<f32> {
+fn across(v: vec3<f32>, z: vec3<f32>, axis_length: f32, fallback: Affine34) -> vec3<f32> {
     var p = project_off(v, z);
     var l = sqrt(dot(p, p));
     if l > ACROSS_EPS * axis_length {

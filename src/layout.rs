@@ -12,7 +12,7 @@ pub use crate::math::Affine34;
 /// Marks a muscle anchor in `VertexAnchor::code`; the low bits are then a global slice index.
 pub const ANCHOR_MUSCLE_BIT: u32 = 0x8000_0000;
 
-/// Static description of one muscle for `slice_frames`. WGSL twin: `struct Muscle`.
+/// Static description of one muscle for `slice_frames`. WGSL twin: `struct MuscleGpu`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct MuscleGpu {
@@ -36,7 +36,7 @@ pub struct MuscleGpu {
 }
 const _: () = assert!(std::mem::size_of::<MuscleGpu>() == 112);
 
-/// Static per-slice data. WGSL twin: `struct Slice`.
+/// Static per-slice data. WGSL twin: `struct SliceGpu`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct SliceGpu {
@@ -183,3 +183,30 @@ pub struct RelaxParams {
     pub step_threshold: f32,
 }
 const _: () = assert!(std::mem::size_of::<RelaxParams>() == 16);
+
+/// GPU-side state of one relaxation. WGSL twin: `struct ControlGpu`; written by
+/// `residual.wgsl` and `control.wgsl` only (`gpu::schedule`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable, Default)]
+pub struct ControlGpu {
+    /// Largest step of the current check, as `f32` bits (`atomicMax` by residual.wgsl).
+    pub residual_bits: u32,
+    /// Iterations run, as of the last check.
+    pub iterations: u32,
+    /// The largest step at the last check.
+    pub residual: f32,
+    /// 1 once the step fell below the threshold.
+    pub converged: u32,
+    /// Checks done so far.
+    pub checks: u32,
+    /// The schedule: iterations requested, check interval, whether to stop early, checks.
+    pub total_iterations: u32,
+    pub check_every: u32,
+    pub early_stop: u32,
+    pub check_count: u32,
+    /// Workgroup grid of the per-vertex passes, for arming the finalize dispatch.
+    pub workgroups_x: u32,
+    pub workgroups_y: u32,
+    pub _pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<ControlGpu>() == 48);

@@ -7,7 +7,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Affine3A, EulerRot, Mat3, Quat, Vec3};
 
-/// An affine map as three rows of a 3x4 matrix. WGSL twin: `struct Affine` in `common.wgsl`.
+/// An affine map as three rows of a 3x4 matrix. WGSL twin: `struct Affine34` in `common.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct Affine34 {

@@ -46,146 +46,105 @@ fn every_assembled_shader_validates() {
 /// A WGSL struct, its Rust twin's size, and [(WGSL member, Rust offset)].
 type Mirror = (&'static str, usize, Vec<(&'static str, usize)>);
 
+/// The mirror of Rust struct `T`: the WGSL struct has `T`'s name (its last path segment), so a
+/// struct renamed on one side only fails `mirror_structs_match_naga_layout`.
+fn mirror<T>(members: Vec<(&'static str, usize)>) -> Mirror {
+    let name = std::any::type_name::<T>().rsplit("::").next().unwrap();
+    (name, size_of::<T>(), members)
+}
+
 /// Every mirror struct.
 fn mirrors() -> Vec<Mirror> {
     vec![
-        (
-            "Affine",
-            size_of::<Affine34>(),
-            vec![
-                ("r0", offset_of!(Affine34, rows)),
-                ("r1", offset_of!(Affine34, rows) + 16),
-                ("r2", offset_of!(Affine34, rows) + 32),
-            ],
-        ),
-        (
-            "SkinInfluence",
-            size_of::<SkinInfluence>(),
-            vec![
-                ("segments", offset_of!(SkinInfluence, segments)),
-                ("weights", offset_of!(SkinInfluence, weights)),
-            ],
-        ),
-        (
-            "Muscle",
-            size_of::<MuscleGpu>(),
-            vec![
-                ("origin1", offset_of!(MuscleGpu, origin1)),
-                ("origin2", offset_of!(MuscleGpu, origin2)),
-                ("insertion1", offset_of!(MuscleGpu, insertion1)),
-                ("insertion2", offset_of!(MuscleGpu, insertion2)),
-                ("segments", offset_of!(MuscleGpu, segments)),
-                ("slice_base", offset_of!(MuscleGpu, slice_base)),
-                ("slice_count", offset_of!(MuscleGpu, slice_count)),
-                ("fallback_segment", offset_of!(MuscleGpu, fallback_segment)),
-                ("_pad0", offset_of!(MuscleGpu, _pad0)),
-                ("rest_length", offset_of!(MuscleGpu, rest_length)),
-                ("volume_exponent", offset_of!(MuscleGpu, volume_exponent)),
-                ("_pad1", offset_of!(MuscleGpu, _pad1)),
-            ],
-        ),
-        (
-            "Slice",
-            size_of::<SliceGpu>(),
-            vec![
-                ("offset_u", offset_of!(SliceGpu, offset_u)),
-                ("rest_twist_end", offset_of!(SliceGpu, rest_twist_end)),
-                ("muscle", offset_of!(SliceGpu, muscle)),
-                ("_pad", offset_of!(SliceGpu, _pad)),
-            ],
-        ),
-        (
-            "SliceFrame",
-            size_of::<SliceFrame>(),
-            vec![
-                ("center", offset_of!(SliceFrame, center)),
-                ("x_axis", offset_of!(SliceFrame, x_axis)),
-                ("y_axis", offset_of!(SliceFrame, y_axis)),
-                ("corners", offset_of!(SliceFrame, corners)),
-            ],
-        ),
-        (
-            "VertexAnchor",
-            size_of::<VertexAnchor>(),
-            vec![
-                ("q", offset_of!(VertexAnchor, q)),
-                ("code", offset_of!(VertexAnchor, code)),
-            ],
-        ),
-        (
-            "Spring",
-            size_of::<Spring>(),
-            vec![
-                ("neighbour", offset_of!(Spring, neighbour)),
-                ("rest_length", offset_of!(Spring, rest_length)),
-                ("stiffness", offset_of!(Spring, stiffness)),
-            ],
-        ),
-        (
-            "RelaxParams",
-            size_of::<RelaxParams>(),
-            vec![
-                ("vertex_count", offset_of!(RelaxParams, vertex_count)),
-                (
-                    "anchor_stiffness",
-                    offset_of!(RelaxParams, anchor_stiffness),
-                ),
-                ("compress_ratio", offset_of!(RelaxParams, compress_ratio)),
-                ("step_threshold", offset_of!(RelaxParams, step_threshold)),
-            ],
-        ),
-        (
-            "RelaxChunk",
-            size_of::<RelaxChunk>(),
-            vec![
-                ("first_vertex", offset_of!(RelaxChunk, first_vertex)),
-                ("vertex_end", offset_of!(RelaxChunk, vertex_end)),
-                ("spring_base", offset_of!(RelaxChunk, spring_base)),
-                ("_pad", offset_of!(RelaxChunk, _pad)),
-            ],
-        ),
-        (
-            "VolumeParams",
-            size_of::<VolumeParams>(),
-            vec![
-                ("rest_volume", offset_of!(VolumeParams, rest_volume)),
-                ("stiffness", offset_of!(VolumeParams, stiffness)),
-                ("partial_count", offset_of!(VolumeParams, partial_count)),
-                ("vertex_count", offset_of!(VolumeParams, vertex_count)),
-                ("locality", offset_of!(VolumeParams, locality)),
-                ("clearance", offset_of!(VolumeParams, clearance)),
-                ("_pad1", offset_of!(VolumeParams, _pad1)),
-                ("_pad2", offset_of!(VolumeParams, _pad2)),
-            ],
-        ),
-        (
-            "ContactParams",
-            size_of::<ContactParams>(),
-            vec![
-                ("vertex_count", offset_of!(ContactParams, vertex_count)),
-                ("depth", offset_of!(ContactParams, depth)),
-                ("stiffness", offset_of!(ContactParams, stiffness)),
-                ("_pad", offset_of!(ContactParams, _pad)),
-            ],
-        ),
-        (
-            "Control",
-            size_of::<ControlGpu>(),
-            vec![
-                ("residual_bits", offset_of!(ControlGpu, residual_bits)),
-                ("iterations", offset_of!(ControlGpu, iterations)),
-                ("residual", offset_of!(ControlGpu, residual)),
-                ("converged", offset_of!(ControlGpu, converged)),
-                ("checks", offset_of!(ControlGpu, checks)),
-                ("total_iterations", offset_of!(ControlGpu, total_iterations)),
-                ("check_every", offset_of!(ControlGpu, check_every)),
-                ("early_stop", offset_of!(ControlGpu, early_stop)),
-                ("check_count", offset_of!(ControlGpu, check_count)),
-                ("workgroups_x", offset_of!(ControlGpu, workgroups_x)),
-                ("workgroups_y", offset_of!(ControlGpu, workgroups_y)),
-                ("_pad", offset_of!(ControlGpu, _pad)),
-            ],
-        ),
+        mirror::<Affine34>(vec![
+            ("r0", offset_of!(Affine34, rows)),
+            ("r1", offset_of!(Affine34, rows) + 16),
+            ("r2", offset_of!(Affine34, rows) + 32),
+        ]),
+        mirror::<SkinInfluence>(vec![
+            ("segments", offset_of!(SkinInfluence, segments)),
+            ("weights", offset_of!(SkinInfluence, weights)),
+        ]),
+        mirror::<MuscleGpu>(vec![
+            ("origin1", offset_of!(MuscleGpu, origin1)),
+            ("origin2", offset_of!(MuscleGpu, origin2)),
+            ("insertion1", offset_of!(MuscleGpu, insertion1)),
+            ("insertion2", offset_of!(MuscleGpu, insertion2)),
+            ("segments", offset_of!(MuscleGpu, segments)),
+            ("slice_base", offset_of!(MuscleGpu, slice_base)),
+            ("slice_count", offset_of!(MuscleGpu, slice_count)),
+            ("fallback_segment", offset_of!(MuscleGpu, fallback_segment)),
+            ("_pad0", offset_of!(MuscleGpu, _pad0)),
+            ("rest_length", offset_of!(MuscleGpu, rest_length)),
+            ("volume_exponent", offset_of!(MuscleGpu, volume_exponent)),
+            ("_pad1", offset_of!(MuscleGpu, _pad1)),
+        ]),
+        mirror::<SliceGpu>(vec![
+            ("offset_u", offset_of!(SliceGpu, offset_u)),
+            ("rest_twist_end", offset_of!(SliceGpu, rest_twist_end)),
+            ("muscle", offset_of!(SliceGpu, muscle)),
+            ("_pad", offset_of!(SliceGpu, _pad)),
+        ]),
+        mirror::<SliceFrame>(vec![
+            ("center", offset_of!(SliceFrame, center)),
+            ("x_axis", offset_of!(SliceFrame, x_axis)),
+            ("y_axis", offset_of!(SliceFrame, y_axis)),
+            ("corners", offset_of!(SliceFrame, corners)),
+        ]),
+        mirror::<VertexAnchor>(vec![
+            ("q", offset_of!(VertexAnchor, q)),
+            ("code", offset_of!(VertexAnchor, code)),
+        ]),
+        mirror::<Spring>(vec![
+            ("neighbour", offset_of!(Spring, neighbour)),
+            ("rest_length", offset_of!(Spring, rest_length)),
+            ("stiffness", offset_of!(Spring, stiffness)),
+        ]),
+        mirror::<RelaxParams>(vec![
+            ("vertex_count", offset_of!(RelaxParams, vertex_count)),
+            (
+                "anchor_stiffness",
+                offset_of!(RelaxParams, anchor_stiffness),
+            ),
+            ("compress_ratio", offset_of!(RelaxParams, compress_ratio)),
+            ("step_threshold", offset_of!(RelaxParams, step_threshold)),
+        ]),
+        mirror::<RelaxChunk>(vec![
+            ("first_vertex", offset_of!(RelaxChunk, first_vertex)),
+            ("vertex_end", offset_of!(RelaxChunk, vertex_end)),
+            ("spring_base", offset_of!(RelaxChunk, spring_base)),
+            ("_pad", offset_of!(RelaxChunk, _pad)),
+        ]),
+        mirror::<VolumeParams>(vec![
+            ("rest_volume", offset_of!(VolumeParams, rest_volume)),
+            ("stiffness", offset_of!(VolumeParams, stiffness)),
+            ("partial_count", offset_of!(VolumeParams, partial_count)),
+            ("vertex_count", offset_of!(VolumeParams, vertex_count)),
+            ("locality", offset_of!(VolumeParams, locality)),
+            ("clearance", offset_of!(VolumeParams, clearance)),
+            ("_pad1", offset_of!(VolumeParams, _pad1)),
+            ("_pad2", offset_of!(VolumeParams, _pad2)),
+        ]),
+        mirror::<ContactParams>(vec![
+            ("vertex_count", offset_of!(ContactParams, vertex_count)),
+            ("depth", offset_of!(ContactParams, depth)),
+            ("stiffness", offset_of!(ContactParams, stiffness)),
+            ("_pad", offset_of!(ContactParams, _pad)),
+        ]),
+        mirror::<ControlGpu>(vec![
+            ("residual_bits", offset_of!(ControlGpu, residual_bits)),
+            ("iterations", offset_of!(ControlGpu, iterations)),
+            ("residual", offset_of!(ControlGpu, residual)),
+            ("converged", offset_of!(ControlGpu, converged)),
+            ("checks", offset_of!(ControlGpu, checks)),
+            ("total_iterations", offset_of!(ControlGpu, total_iterations)),
+            ("check_every", offset_of!(ControlGpu, check_every)),
+            ("early_stop", offset_of!(ControlGpu, early_stop)),
+            ("check_count", offset_of!(ControlGpu, check_count)),
+            ("workgroups_x", offset_of!(ControlGpu, workgroups_x)),
+            ("workgroups_y", offset_of!(ControlGpu, workgroups_y)),
+            ("_pad", offset_of!(ControlGpu, _pad)),
+        ]),
     ]
 }
 
@@ -224,6 +183,16 @@ fn mirror_structs_match_naga_layout() {
             reflected, expected,
             "{name}: members (name, offset) differ between WGSL and Rust"
         );
+    }
+    // Every struct common.wgsl declares is one of them: none without a Rust twin.
+    let mirrored: Vec<&str> = mirrors().iter().map(|m| m.0).collect();
+    for (_, ty) in module.types.iter() {
+        if let (Some(n), naga::TypeInner::Struct { .. }) = (&ty.name, &ty.inner) {
+            assert!(
+                mirrored.contains(&n.as_str()),
+                "common.wgsl's struct {n} has no Rust mirror here"
+            );
+        }
     }
     // Every shader sees the same layout (common.wgsl is their prefix, but check what they compile).
     for decl in &PIPELINES {

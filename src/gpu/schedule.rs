@@ -11,33 +11,8 @@
 //! relax iteration `it` (1-based) at slot `it - 1`, the residual of check `c` at slot
 //! `iterations + c`, and the finalize copy at slot `iterations + checks`.
 
-use bytemuck::{Pod, Zeroable};
-
-/// GPU-side state of one relaxation. WGSL twin: `struct Control` in `common.wgsl`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable, Default)]
-pub struct ControlGpu {
-    /// Largest step of the current check, as `f32` bits (`atomicMax` by residual.wgsl).
-    pub residual_bits: u32,
-    /// Iterations run, as of the last check.
-    pub iterations: u32,
-    /// The largest step at the last check.
-    pub residual: f32,
-    /// 1 once the step fell below the threshold.
-    pub converged: u32,
-    /// Checks done so far.
-    pub checks: u32,
-    /// The schedule: iterations requested, check interval, whether to stop early, checks.
-    pub total_iterations: u32,
-    pub check_every: u32,
-    pub early_stop: u32,
-    pub check_count: u32,
-    /// Workgroup grid of the per-vertex passes, for arming the finalize dispatch.
-    pub workgroups_x: u32,
-    pub workgroups_y: u32,
-    pub _pad: u32,
-}
-const _: () = assert!(std::mem::size_of::<ControlGpu>() == 48);
+/// GPU-side state of one relaxation (a mirror struct, so it lives in `layout`).
+pub use crate::layout::ControlGpu;
 
 /// Bytes of one indirect dispatch's arguments.
 pub const ARGS_SLOT_BYTES: u64 = 12;
