@@ -23,22 +23,24 @@
 //! can bind directly; [`Engine::read_back`] is a separate, optional step. The `run_*` methods
 //! run one pass alone from given inputs, for the conformance suite.
 
-use wgpu::util::DeviceExt;
-
 use crate::error::{Error, Result};
-use crate::layout::{Affine34, SliceFrame, VertexAnchor};
+use crate::layout::{SliceFrame, VertexAnchor};
 use crate::model::{FrameInput, Model};
 
 use super::context::GpuContext;
 use super::pipelines::{PipelineId, Pipelines};
-use super::schedule::{ControlGpu, RelaxRun, ARGS_SLOT_BYTES};
+use super::schedule::{RelaxRun, ARGS_SLOT_BYTES};
 use super::WORKGROUP_SIZE;
 
 mod batch;
+mod buffers;
 mod chunks;
+mod groups;
 mod plan;
 mod readback;
 pub use batch::{BatchFrame, READBACK_BUDGET_BYTES};
+use buffers::Buffers;
+use groups::{pair_index, BindGroups, Side};
 pub use plan::BufferLimits;
 use plan::{check_binding, BufferPlan};
 
@@ -112,29 +114,6 @@ impl Stages {
     };
 }
 
-/// Where a relax dispatch reads `x` from or writes it to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Side {
-    Anchors,
-    Output,
-    Scratch,
-}
-
-/// The four (source, destination) pairs a relaxation uses; one bind group each.
-const RELAX_PAIRS: [(Side, Side); 4] = [
-    (Side::Anchors, Side::Output),
-    (Side::Anchors, Side::Scratch),
-    (Side::Output, Side::Scratch),
-    (Side::Scratch, Side::Output),
-];
-
-fn pair_index(src: Side, dst: Side) -> usize {
-    RELAX_PAIRS
-        .iter()
-        .position(|&p| p == (src, dst))
-        .expect("relax only ping-pongs between the listed pairs")
-}
-
 /// Timestamp queries, two per pass (begin, end), when the device has them.
 struct Timestamps {
     query_set: wgpu::QuerySet,
@@ -165,34 +144,14 @@ pub struct Engine {
     relax_grid: (u32, u32),
     schedule: RelaxRun,
 
-    segments: wgpu::Buffer,
-    components: wgpu::Buffer,
-    frames: wgpu::Buffer,
-    anchors: wgpu::Buffer,
-    positions: wgpu::Buffer,
-    normals: wgpu::Buffer,
-    control: wgpu::Buffer,
-    args: wgpu::Buffer,
     args_slots: u64,
-
-    slice_frames_group: wgpu::BindGroup,
-    forward_map_group: wgpu::BindGroup,
-    /// Per spring chunk ([`chunks`]), one bind group per entry of `RELAX_PAIRS`.
-    relax_groups: Vec<[wgpu::BindGroup; 4]>,
-    residual_groups: Vec<wgpu::BindGroup>,
-    control_group: wgpu::BindGroup,
-    finalize_group: wgpu::BindGroup,
-    normals_group: wgpu::BindGroup,
-    /// `volume_gradient`, `volume_lambda`, `volume_apply`, `volume_clearance`, and how many rounds a frame runs.
-    volume_groups: [wgpu::BindGroup; 4],
+    /// How many volume rounds a frame runs, and whether it measures the clearance first.
     volume_projections: u32,
-    /// Whether the frame measures the skin's clearance before the projections.
     volume_clearance: bool,
-    /// `contact` and its `volume_apply` (λ = 1), and how many steps a frame runs.
-    contact_groups: [wgpu::BindGroup; 2],
+    /// How many contact steps a frame runs.
     contact_steps: u32,
-    /// Kept for rebuilding the control bind group when the arguments buffer grows.
-    relax_params: wgpu::Buffer,
+    buffers: Buffers,
+    groups: BindGroups,
 
     timestamps: Option<Timestamps>,
     staging: Option<wgpu::Buffer>,
@@ -237,407 +196,21 @@ impl Engine {
         let device = ctx.device.clone();
         let scope = ErrorScope::push(&device);
         let pipelines = Pipelines::new(&device)?;
-
-        use wgpu::BufferUsages as U;
-        let init = |label: &str, contents: &[u8], usage: U| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
-        };
-        let empty = |label: &str, size: u64, usage: U| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-
-        let storage_in = U::STORAGE | U::COPY_DST;
-        let segments = init(
-            "segments",
-            bytemuck::cast_slice(&Model::padded(
-                &vec![Affine34::IDENTITY; model.body.skeleton.len()],
-                Affine34::IDENTITY,
-            )),
-            storage_in,
-        );
-        let components = init(
-            "components",
-            bytemuck::cast_slice(&Model::padded(
-                &vec![Affine34::IDENTITY; model.body.rigids.len()],
-                Affine34::IDENTITY,
-            )),
-            storage_in,
-        );
-        let muscles = init(
-            "muscles",
-            bytemuck::cast_slice(&Model::padded(
-                &model.packed.muscles,
-                bytemuck::Zeroable::zeroed(),
-            )),
-            storage_in,
-        );
-        let slices = init(
-            "slices",
-            bytemuck::cast_slice(&Model::padded(
-                &model.packed.slices,
-                bytemuck::Zeroable::zeroed(),
-            )),
-            storage_in,
-        );
-        let frames = empty(
-            "slice frames",
-            plan.frames,
-            U::STORAGE | U::COPY_SRC | U::COPY_DST,
-        );
-        let vertex_anchors = init(
-            "vertex anchors",
-            bytemuck::cast_slice(&model.anchors),
-            storage_in,
-        );
-        let anchor_weights = init(
-            "anchor weights",
-            bytemuck::cast_slice(&Model::padded(&model.anchor_weights, 1.0f32)),
-            storage_in,
-        );
-        let blend_anchors = init(
-            "blend anchors",
-            bytemuck::cast_slice(&model.blend_anchors),
-            storage_in,
-        );
-        let blend_weights = init(
-            "blend weights",
-            bytemuck::cast_slice(&Model::padded(&model.blend_weights, 0.0f32)),
-            storage_in,
-        );
-        // One dummy entry each when the model does not blend toward LBS (the shader then
-        // skips every vertex past the first, and the first's weights are zero).
-        let lbs_influences = init(
-            "lbs influences",
-            bytemuck::cast_slice(&Model::padded(
-                &model.lbs_influences,
-                bytemuck::Zeroable::zeroed(),
-            )),
-            storage_in,
-        );
-        let lbs_local = init(
-            "lbs local points",
-            bytemuck::cast_slice(if model.lbs_local.is_empty() {
-                &[[0.0f32; 4]; 4][..]
-            } else {
-                &model.lbs_local[..]
-            }),
-            storage_in,
-        );
-        let anchors = empty("anchors", 16 * v, U::STORAGE | U::COPY_SRC | U::COPY_DST);
-        let positions = empty(
-            "positions",
-            16 * v,
-            U::STORAGE | U::VERTEX | U::COPY_SRC | U::COPY_DST,
-        );
-        let scratch = empty("relax scratch", 16 * v, U::STORAGE);
-        let normals = empty("normals", 16 * v, U::STORAGE | U::VERTEX | U::COPY_SRC);
-        // The springs slot-major in blocks of `cpu::relax::LANES` vertices (relax.wgsl), in
-        // as many buffers as the binding limit asks for (`chunks`).
-        let (blocks, blocked) =
-            crate::cpu::relax::SpringBlocks::new(&model.spring_offsets, &model.springs)
-                .gpu_layout();
-        let spring_blocks = init(
-            "spring blocks",
-            bytemuck::cast_slice(&Model::padded(&blocks, [0u32; 2])),
-            storage_in,
-        );
-        let spring_limit = limits
-            .max_storage_buffer_binding_size
-            .min(limits.max_buffer_size);
-        let spring_chunks = chunks::spring_chunks(&blocks, spring_limit)?;
-        let chunk_params: Vec<_> = spring_chunks
-            .iter()
-            .map(|c| chunks::chunk_params(&blocks, c, v as u32))
-            .collect();
-        let largest_chunk = chunk_params
-            .iter()
-            .map(|c| c.vertex_end.saturating_sub(c.first_vertex))
-            .max()
-            .unwrap_or(0);
-        let relax_grid = workgroup_grid(largest_chunk, max_workgroups, "skin vertices")?;
-        let springs: Vec<wgpu::Buffer> = spring_chunks
-            .iter()
-            .map(|c| {
-                init(
-                    "springs",
-                    bytemuck::cast_slice(&Model::padded(
-                        chunks::chunk_springs(&blocks, &blocked, c),
-                        bytemuck::Zeroable::zeroed(),
-                    )),
-                    storage_in,
-                )
-            })
-            .collect();
-        let chunk_uniforms: Vec<wgpu::Buffer> = chunk_params
-            .iter()
-            .map(|c| init("relax chunk", bytemuck::bytes_of(c), U::UNIFORM))
-            .collect();
-        let triangles = init(
-            "triangles",
-            bytemuck::cast_slice(&Model::padded(&model.skin.triangles, [0u32; 3])),
-            storage_in,
-        );
-        let triangle_offsets = init(
-            "triangle offsets",
-            bytemuck::cast_slice(&model.skin.triangle_offsets),
-            storage_in,
-        );
-        let vertex_triangles = init(
-            "vertex triangles",
-            bytemuck::cast_slice(&Model::padded(&model.skin.vertex_triangles, 0u32)),
-            storage_in,
-        );
-        let relax_params = init(
-            "relax params",
-            bytemuck::bytes_of(&model.relax_params),
-            U::UNIFORM | U::COPY_DST,
-        );
-        let control = empty(
-            "control",
-            std::mem::size_of::<ControlGpu>() as u64,
-            U::STORAGE | U::COPY_SRC | U::COPY_DST,
-        );
-        let args_slots = schedule.slot_count();
-        let args = empty(
-            "indirect args",
-            args_slots * ARGS_SLOT_BYTES,
-            U::STORAGE | U::INDIRECT | U::COPY_DST,
-        );
-
-        let bind = |id, label: &str, buffers: &[&wgpu::Buffer]| {
-            pipelines.bind_group(&device, id, label, buffers)
-        };
-        let slice_frames_group = bind(
-            PipelineId::SliceFrames,
-            "slice_frames",
-            &[&segments, &muscles, &slices, &frames],
-        );
-        let forward_map_group = bind(
-            PipelineId::ForwardMap,
-            "forward_map",
-            &[
-                &components,
-                &frames,
-                &vertex_anchors,
-                &anchor_weights,
-                &blend_anchors,
-                &blend_weights,
-                &segments,
-                &lbs_influences,
-                &lbs_local,
-                &anchors,
-            ],
-        );
-        let side = |s: Side| match s {
-            Side::Anchors => &anchors,
-            Side::Output => &positions,
-            Side::Scratch => &scratch,
-        };
-        let relax_groups = springs
-            .iter()
-            .zip(&chunk_uniforms)
-            .map(|(springs, chunk)| {
-                RELAX_PAIRS.map(|(src, dst)| {
-                    bind(
-                        PipelineId::Relax,
-                        "relax",
-                        &[
-                            &relax_params,
-                            &anchors,
-                            &spring_blocks,
-                            springs,
-                            side(src),
-                            side(dst),
-                            chunk,
-                        ],
-                    )
-                })
-            })
-            .collect();
-        let residual_groups = RELAX_PAIRS
-            .iter()
-            .map(|&(src, dst)| {
-                bind(
-                    PipelineId::Residual,
-                    "residual",
-                    &[side(dst), side(src), &control],
-                )
-            })
-            .collect();
-        let control_group = bind(
-            PipelineId::Control,
-            "control",
-            &[&relax_params, &control, &args],
-        );
-        let finalize_group = bind(PipelineId::Finalize, "finalize", &[&scratch, &positions]);
-        let volume_params = init(
-            "volume params",
-            bytemuck::bytes_of(&crate::layout::VolumeParams {
-                partial_count: grid.0 * grid.1,
-                ..model.volume_params
-            }),
-            U::UNIFORM,
-        );
-        // Off, the passes are never recorded: one-element stand-ins keep the bind groups valid
-        // without holding a skin-sized buffer.
-        let volume_on = model.params.volume_projections > 0;
-        let gradient = empty(
-            "volume gradient",
-            if volume_on { 16 * v } else { 16 },
-            U::STORAGE,
-        );
-        let partials = empty(
-            "volume partials",
-            if volume_on {
-                8 * (grid.0 as u64 * grid.1 as u64)
-            } else {
-                8
-            },
-            U::STORAGE,
-        );
-        let lambda = empty("volume lambda", 16, U::STORAGE);
-        // One dummy entry each without clearance (volume_params.clearance is then 0).
-        let clearance_offsets = init(
-            "clearance offsets",
-            bytemuck::cast_slice(&Model::padded(&model.clearance_offsets, 0u32)),
-            storage_in,
-        );
-        let clearance_triangles = init(
-            "clearance triangles",
-            bytemuck::cast_slice(&Model::padded(&model.clearance_triangles, 0u32)),
-            storage_in,
-        );
-        let clearance_on = volume_on && model.volume_params.clearance > 0.0;
-        let clearance = empty(
-            "clearance factors",
-            if clearance_on { 4 * v } else { 4 },
-            U::STORAGE,
-        );
-        let volume_groups = [
-            bind(
-                PipelineId::VolumeGradient,
-                "volume_gradient",
-                &[
-                    &volume_params,
-                    &positions,
-                    &anchors,
-                    &triangles,
-                    &triangle_offsets,
-                    &vertex_triangles,
-                    &clearance,
-                    &gradient,
-                    &partials,
-                ],
-            ),
-            bind(
-                PipelineId::VolumeLambda,
-                "volume_lambda",
-                &[&volume_params, &partials, &lambda],
-            ),
-            bind(
-                PipelineId::VolumeApply,
-                "volume_apply",
-                &[&gradient, &lambda, &positions],
-            ),
-            bind(
-                PipelineId::VolumeClearance,
-                "volume_clearance",
-                &[
-                    &volume_params,
-                    &positions,
-                    &triangles,
-                    &clearance_offsets,
-                    &clearance_triangles,
-                    &clearance,
-                ],
-            ),
-        ];
-        // Contact: off, one-element stand-ins as for the volume term.
-        let contact_steps = model.contact_steps();
-        let contact_on = contact_steps > 0;
-        let contact_params = init(
-            "contact params",
-            bytemuck::bytes_of(&model.contact_params),
-            U::UNIFORM,
-        );
-        let contact_offsets = init(
-            "contact offsets",
-            bytemuck::cast_slice(&Model::padded(&model.contact_offsets, 0u32)),
-            storage_in,
-        );
-        let contact_entries = init(
-            "contact entries",
-            bytemuck::cast_slice(&Model::padded(&model.contact_entries, [0u32; 2])),
-            storage_in,
-        );
-        let contact_max_push = init(
-            "contact max push",
-            bytemuck::cast_slice(&Model::padded(&model.contact_max_push, 0.0f32)),
-            storage_in,
-        );
-        let contact_push = empty(
-            "contact push",
-            if contact_on { 16 * v } else { 16 },
-            U::STORAGE,
-        );
-        let unit_step = init(
-            "contact unit step",
-            bytemuck::cast_slice(&crate::cpu::contact::UNIT_STEP),
-            U::STORAGE,
-        );
-        let contact_groups = [
-            bind(
-                PipelineId::Contact,
-                "contact",
-                &[
-                    &contact_params,
-                    &positions,
-                    &normals,
-                    &triangles,
-                    &contact_offsets,
-                    &contact_entries,
-                    &contact_max_push,
-                    &contact_push,
-                ],
-            ),
-            bind(
-                PipelineId::VolumeApply,
-                "contact apply",
-                &[&contact_push, &unit_step, &positions],
-            ),
-        ];
-        let normals_group = bind(
-            PipelineId::Normals,
-            "normals",
-            &[
-                &positions,
-                &triangles,
-                &triangle_offsets,
-                &vertex_triangles,
-                &normals,
-            ],
-        );
-
+        let buffers = Buffers::new(&device, model, &plan, &limits, &schedule, grid)?;
+        let relax_grid = workgroup_grid(buffers.largest_chunk, max_workgroups, "skin vertices")?;
+        let groups = BindGroups::new(&device, &pipelines, &buffers);
         let timestamps = ctx.has_timestamps().then(|| Timestamps {
             query_set: device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass timestamps"),
                 ty: wgpu::QueryType::Timestamp,
                 count: 2 * PASS_COUNT,
             }),
-            resolve: empty(
-                "timestamp resolve",
-                TIMESTAMP_BYTES,
-                U::QUERY_RESOLVE | U::COPY_SRC,
-            ),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp resolve"),
+                size: TIMESTAMP_BYTES,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
             period_ns: ctx.queue.get_timestamp_period() as f64,
         });
         scope.pop("creating the GPU engine's buffers and pipelines")?;
@@ -656,32 +229,16 @@ impl Engine {
             slice_grid,
             relax_grid,
             schedule,
-            segments,
-            components,
-            frames,
-            anchors,
-            positions,
-            normals,
-            control,
-            args,
-            args_slots,
-            slice_frames_group,
-            forward_map_group,
-            relax_groups,
-            residual_groups,
-            control_group,
-            finalize_group,
-            normals_group,
-            volume_groups,
+            args_slots: schedule.slot_count(),
             volume_projections: model.params.volume_projections,
-            volume_clearance: clearance_on,
-            contact_groups,
-            contact_steps,
+            volume_clearance: buffers.clearance_on,
+            contact_steps: model.contact_steps(),
+            buffers,
+            groups,
             readback_budget: options
                 .readback_budget_bytes
                 .unwrap_or(READBACK_BUDGET_BYTES)
                 .max(1),
-            relax_params,
             timestamps,
             staging: None,
             last_was_frame: false,
@@ -695,18 +252,18 @@ impl Engine {
 
     /// The output positions: `vec4<f32>` (w = 1) per welded vertex, usable as a vertex buffer.
     pub fn positions_buffer(&self) -> &wgpu::Buffer {
-        &self.positions
+        &self.buffers.positions
     }
 
     /// The output normals: `vec4<f32>` (w = 0) per welded vertex, usable as a vertex buffer.
     pub fn normals_buffer(&self) -> &wgpu::Buffer {
-        &self.normals
+        &self.buffers.normals
     }
 
     /// How many buffers the springs were split into ([`chunks`]: 1 unless they exceed one
     /// storage binding); each relax iteration dispatches once per buffer.
     pub fn spring_chunk_count(&self) -> usize {
-        self.relax_groups.len()
+        self.groups.relax.len()
     }
 
     /// The limits this engine checked its buffers against.
@@ -763,7 +320,7 @@ impl Engine {
             }
             if !f.is_empty() {
                 self.queue
-                    .write_buffer(&self.frames, 0, bytemuck::cast_slice(f));
+                    .write_buffer(&self.buffers.frames, 0, bytemuck::cast_slice(f));
             }
         }
         self.submit(
@@ -779,7 +336,7 @@ impl Engine {
     pub fn run_relax(&mut self, anchors: &[[f32; 4]], run: RelaxRun) -> Result<()> {
         self.check_vertex_array("anchors", anchors.len())?;
         self.queue
-            .write_buffer(&self.anchors, 0, bytemuck::cast_slice(anchors));
+            .write_buffer(&self.buffers.anchors, 0, bytemuck::cast_slice(anchors));
         self.submit(
             Stages {
                 relax: true,
@@ -793,7 +350,7 @@ impl Engine {
     pub fn run_normals(&mut self, positions: &[[f32; 4]]) -> Result<()> {
         self.check_vertex_array("positions", positions.len())?;
         self.queue
-            .write_buffer(&self.positions, 0, bytemuck::cast_slice(positions));
+            .write_buffer(&self.buffers.positions, 0, bytemuck::cast_slice(positions));
         self.submit(
             Stages {
                 normals: true,
@@ -810,9 +367,9 @@ impl Engine {
         self.check_vertex_array("positions", positions.len())?;
         self.check_vertex_array("anchors", anchors.len())?;
         self.queue
-            .write_buffer(&self.positions, 0, bytemuck::cast_slice(positions));
+            .write_buffer(&self.buffers.positions, 0, bytemuck::cast_slice(positions));
         self.queue
-            .write_buffer(&self.anchors, 0, bytemuck::cast_slice(anchors));
+            .write_buffer(&self.buffers.anchors, 0, bytemuck::cast_slice(anchors));
         self.submit(
             Stages {
                 volume: true,
@@ -827,7 +384,7 @@ impl Engine {
     pub fn run_contact(&mut self, positions: &[[f32; 4]]) -> Result<()> {
         self.check_vertex_array("positions", positions.len())?;
         self.queue
-            .write_buffer(&self.positions, 0, bytemuck::cast_slice(positions));
+            .write_buffer(&self.buffers.positions, 0, bytemuck::cast_slice(positions));
         self.submit(
             Stages {
                 contact: true,
@@ -851,14 +408,14 @@ impl Engine {
         self.check_transforms(input)?;
         if !input.segment_world.is_empty() {
             self.queue.write_buffer(
-                &self.segments,
+                &self.buffers.segments,
                 0,
                 bytemuck::cast_slice(&input.segment_world),
             );
         }
         if !input.component_world.is_empty() {
             self.queue.write_buffer(
-                &self.components,
+                &self.buffers.components,
                 0,
                 bytemuck::cast_slice(&input.component_world),
             );
@@ -907,7 +464,7 @@ impl Engine {
             "ask for fewer relax iterations per frame",
         )?;
         let scope = ErrorScope::push(&self.device);
-        self.args = self.device.create_buffer(&wgpu::BufferDescriptor {
+        self.buffers.args = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("indirect args"),
             size,
             usage: wgpu::BufferUsages::STORAGE
@@ -915,11 +472,15 @@ impl Engine {
                 | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        self.control_group = self.pipelines.bind_group(
+        self.groups.control = self.pipelines.bind_group(
             &self.device,
             PipelineId::Control,
             "control",
-            &[&self.relax_params, &self.control, &self.args],
+            &[
+                &self.buffers.relax_params,
+                &self.buffers.control,
+                &self.buffers.args,
+            ],
         );
         scope.pop("growing the indirect-arguments buffer")?;
         self.args_slots = slots;
@@ -935,9 +496,9 @@ impl Engine {
             self.ensure_args(&run)?;
             let args = run.initial_args(self.grid, self.relax_grid);
             self.queue
-                .write_buffer(&self.args, 0, bytemuck::cast_slice(&args));
+                .write_buffer(&self.buffers.args, 0, bytemuck::cast_slice(&args));
             self.queue.write_buffer(
-                &self.control,
+                &self.buffers.control,
                 0,
                 bytemuck::bytes_of(&run.initial_control(self.grid)),
             );
@@ -988,23 +549,23 @@ impl Engine {
             // No muscles: an empty pass (it still carries the timestamps).
             if self.slice_count > 0 {
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::SliceFrames));
-                pass.set_bind_group(0, &self.slice_frames_group, &[]);
+                pass.set_bind_group(0, &self.groups.slice_frames, &[]);
                 pass.dispatch_workgroups(self.slice_grid.0, self.slice_grid.1, 1);
             }
         }
         if stages.forward_map {
             let mut pass = encoder.begin_compute_pass(&pass_desc("forward_map", 1));
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::ForwardMap));
-            pass.set_bind_group(0, &self.forward_map_group, &[]);
+            pass.set_bind_group(0, &self.groups.forward_map, &[]);
             pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
         }
         if stages.relax {
             if run.iterations == 0 {
                 // No iteration: the result is the start, x = A.
                 encoder.copy_buffer_to_buffer(
-                    &self.anchors,
+                    &self.buffers.anchors,
                     0,
-                    &self.positions,
+                    &self.buffers.positions,
                     0,
                     16 * self.vertex_count as u64,
                 );
@@ -1033,18 +594,18 @@ impl Engine {
     fn record_volume(&self, pass: &mut wgpu::ComputePass<'_>) {
         if self.volume_projections > 0 && self.volume_clearance {
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeClearance));
-            pass.set_bind_group(0, &self.volume_groups[3], &[]);
+            pass.set_bind_group(0, &self.groups.volume[3], &[]);
             pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
         }
         for _ in 0..self.volume_projections {
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeGradient));
-            pass.set_bind_group(0, &self.volume_groups[0], &[]);
+            pass.set_bind_group(0, &self.groups.volume[0], &[]);
             pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeLambda));
-            pass.set_bind_group(0, &self.volume_groups[1], &[]);
+            pass.set_bind_group(0, &self.groups.volume[1], &[]);
             pass.dispatch_workgroups(1, 1, 1);
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeApply));
-            pass.set_bind_group(0, &self.volume_groups[2], &[]);
+            pass.set_bind_group(0, &self.groups.volume[2], &[]);
             pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
         }
     }
@@ -1052,7 +613,7 @@ impl Engine {
     /// `normals` of the output positions.
     fn record_normals(&self, pass: &mut wgpu::ComputePass<'_>) {
         pass.set_pipeline(self.pipelines.pipeline(PipelineId::Normals));
-        pass.set_bind_group(0, &self.normals_group, &[]);
+        pass.set_bind_group(0, &self.groups.normals, &[]);
         pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
     }
 
@@ -1062,10 +623,10 @@ impl Engine {
         for _ in 0..self.contact_steps {
             self.record_normals(pass);
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::Contact));
-            pass.set_bind_group(0, &self.contact_groups[0], &[]);
+            pass.set_bind_group(0, &self.groups.contact[0], &[]);
             pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeApply));
-            pass.set_bind_group(0, &self.contact_groups[1], &[]);
+            pass.set_bind_group(0, &self.groups.contact[1], &[]);
             pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
         }
     }
@@ -1085,19 +646,22 @@ impl Engine {
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::Relax));
             // One dispatch per spring chunk, all on the iteration's arguments (the chunks'
             // vertices are disjoint, so they may run in any order).
-            for groups in &self.relax_groups {
+            for groups in &self.groups.relax {
                 pass.set_bind_group(0, &groups[pair], &[]);
-                pass.dispatch_workgroups_indirect(&self.args, run.relax_slot(it) * ARGS_SLOT_BYTES);
+                pass.dispatch_workgroups_indirect(
+                    &self.buffers.args,
+                    run.relax_slot(it) * ARGS_SLOT_BYTES,
+                );
             }
             if run.checks_after(it) {
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Residual));
-                pass.set_bind_group(0, &self.residual_groups[pair], &[]);
+                pass.set_bind_group(0, &self.groups.residual[pair], &[]);
                 pass.dispatch_workgroups_indirect(
-                    &self.args,
+                    &self.buffers.args,
                     run.residual_slot(check) * ARGS_SLOT_BYTES,
                 );
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Control));
-                pass.set_bind_group(0, &self.control_group, &[]);
+                pass.set_bind_group(0, &self.groups.control, &[]);
                 pass.dispatch_workgroups(1, 1, 1);
                 check += 1;
             }
@@ -1106,8 +670,11 @@ impl Engine {
         // Only an early stop can leave the result in the scratch buffer.
         if run.early_stop && run.iterations > 1 {
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::Finalize));
-            pass.set_bind_group(0, &self.finalize_group, &[]);
-            pass.dispatch_workgroups_indirect(&self.args, run.finalize_slot() * ARGS_SLOT_BYTES);
+            pass.set_bind_group(0, &self.groups.finalize, &[]);
+            pass.dispatch_workgroups_indirect(
+                &self.buffers.args,
+                run.finalize_slot() * ARGS_SLOT_BYTES,
+            );
         }
     }
 

@@ -8,7 +8,8 @@
 //!   relaxation finds its indirect arguments.
 //! - [`engine`]: buffers uploaded once per model, one submit per frame (slice_frames,
 //!   forward_map, relax iterations with on-GPU convergence checks, finalize, normals), and
-//!   read-back as a separate step.
+//!   read-back as a separate step; its buffers (`engine::buffers`, sized first by
+//!   `engine::plan`) and bind groups (`engine::groups`) are made in modules of their own.
 //!
 //! Each shader in `shaders/` has a CPU twin of the same stem in `crate::cpu`; the conformance
 //! suite (`crate::conformance`) holds them together.
