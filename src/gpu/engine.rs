@@ -197,7 +197,8 @@ impl Engine {
         let scope = ErrorScope::push(&device);
         let pipelines = Pipelines::new(&device)?;
         let buffers = Buffers::new(&device, model, &plan, &limits, &schedule, grid)?;
-        let relax_grid = workgroup_grid(buffers.largest_chunk, max_workgroups, "skin vertices")?;
+        let relax_grid =
+            workgroup_grid(buffers.relax.largest_chunk, max_workgroups, "skin vertices")?;
         let groups = BindGroups::new(&device, &pipelines, &buffers);
         let timestamps = ctx.has_timestamps().then(|| Timestamps {
             query_set: device.create_query_set(&wgpu::QuerySetDescriptor {
@@ -231,7 +232,7 @@ impl Engine {
             schedule,
             args_slots: schedule.slot_count(),
             volume_projections: model.params.volume_projections,
-            volume_clearance: buffers.clearance_on,
+            volume_clearance: buffers.volume.clearance_on,
             contact_steps: model.contact_steps(),
             buffers,
             groups,
@@ -252,12 +253,12 @@ impl Engine {
 
     /// The output positions: `vec4<f32>` (w = 1) per welded vertex, usable as a vertex buffer.
     pub fn positions_buffer(&self) -> &wgpu::Buffer {
-        &self.buffers.positions
+        &self.buffers.skin.positions
     }
 
     /// The output normals: `vec4<f32>` (w = 0) per welded vertex, usable as a vertex buffer.
     pub fn normals_buffer(&self) -> &wgpu::Buffer {
-        &self.buffers.normals
+        &self.buffers.skin.normals
     }
 
     /// How many buffers the springs were split into ([`chunks`]: 1 unless they exceed one
@@ -320,7 +321,7 @@ impl Engine {
             }
             if !f.is_empty() {
                 self.queue
-                    .write_buffer(&self.buffers.frames, 0, bytemuck::cast_slice(f));
+                    .write_buffer(&self.buffers.anatomy.frames, 0, bytemuck::cast_slice(f));
             }
         }
         self.submit(
@@ -336,7 +337,7 @@ impl Engine {
     pub fn run_relax(&mut self, anchors: &[[f32; 4]], run: RelaxRun) -> Result<()> {
         self.check_vertex_array("anchors", anchors.len())?;
         self.queue
-            .write_buffer(&self.buffers.anchors, 0, bytemuck::cast_slice(anchors));
+            .write_buffer(&self.buffers.skin.anchors, 0, bytemuck::cast_slice(anchors));
         self.submit(
             Stages {
                 relax: true,
@@ -349,8 +350,11 @@ impl Engine {
     /// normals alone, of the given positions, one per vertex.
     pub fn run_normals(&mut self, positions: &[[f32; 4]]) -> Result<()> {
         self.check_vertex_array("positions", positions.len())?;
-        self.queue
-            .write_buffer(&self.buffers.positions, 0, bytemuck::cast_slice(positions));
+        self.queue.write_buffer(
+            &self.buffers.skin.positions,
+            0,
+            bytemuck::cast_slice(positions),
+        );
         self.submit(
             Stages {
                 normals: true,
@@ -366,10 +370,13 @@ impl Engine {
     pub fn run_volume(&mut self, positions: &[[f32; 4]], anchors: &[[f32; 4]]) -> Result<()> {
         self.check_vertex_array("positions", positions.len())?;
         self.check_vertex_array("anchors", anchors.len())?;
+        self.queue.write_buffer(
+            &self.buffers.skin.positions,
+            0,
+            bytemuck::cast_slice(positions),
+        );
         self.queue
-            .write_buffer(&self.buffers.positions, 0, bytemuck::cast_slice(positions));
-        self.queue
-            .write_buffer(&self.buffers.anchors, 0, bytemuck::cast_slice(anchors));
+            .write_buffer(&self.buffers.skin.anchors, 0, bytemuck::cast_slice(anchors));
         self.submit(
             Stages {
                 volume: true,
@@ -383,8 +390,11 @@ impl Engine {
     /// the output buffer (read it back with [`Engine::read_back`]).
     pub fn run_contact(&mut self, positions: &[[f32; 4]]) -> Result<()> {
         self.check_vertex_array("positions", positions.len())?;
-        self.queue
-            .write_buffer(&self.buffers.positions, 0, bytemuck::cast_slice(positions));
+        self.queue.write_buffer(
+            &self.buffers.skin.positions,
+            0,
+            bytemuck::cast_slice(positions),
+        );
         self.submit(
             Stages {
                 contact: true,
@@ -408,14 +418,14 @@ impl Engine {
         self.check_transforms(input)?;
         if !input.segment_world.is_empty() {
             self.queue.write_buffer(
-                &self.buffers.segments,
+                &self.buffers.anatomy.segments,
                 0,
                 bytemuck::cast_slice(&input.segment_world),
             );
         }
         if !input.component_world.is_empty() {
             self.queue.write_buffer(
-                &self.buffers.components,
+                &self.buffers.anatomy.components,
                 0,
                 bytemuck::cast_slice(&input.component_world),
             );
@@ -464,7 +474,7 @@ impl Engine {
             "ask for fewer relax iterations per frame",
         )?;
         let scope = ErrorScope::push(&self.device);
-        self.buffers.args = self.device.create_buffer(&wgpu::BufferDescriptor {
+        self.buffers.relax.args = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("indirect args"),
             size,
             usage: wgpu::BufferUsages::STORAGE
@@ -477,9 +487,9 @@ impl Engine {
             PipelineId::Control,
             "control",
             &[
-                &self.buffers.relax_params,
-                &self.buffers.control,
-                &self.buffers.args,
+                &self.buffers.relax.relax_params,
+                &self.buffers.relax.control,
+                &self.buffers.relax.args,
             ],
         );
         scope.pop("growing the indirect-arguments buffer")?;
@@ -496,9 +506,9 @@ impl Engine {
             self.ensure_args(&run)?;
             let args = run.initial_args(self.grid, self.relax_grid);
             self.queue
-                .write_buffer(&self.buffers.args, 0, bytemuck::cast_slice(&args));
+                .write_buffer(&self.buffers.relax.args, 0, bytemuck::cast_slice(&args));
             self.queue.write_buffer(
-                &self.buffers.control,
+                &self.buffers.relax.control,
                 0,
                 bytemuck::bytes_of(&run.initial_control(self.grid)),
             );
@@ -563,9 +573,9 @@ impl Engine {
             if run.iterations == 0 {
                 // No iteration: the result is the start, x = A.
                 encoder.copy_buffer_to_buffer(
-                    &self.buffers.anchors,
+                    &self.buffers.skin.anchors,
                     0,
-                    &self.buffers.positions,
+                    &self.buffers.skin.positions,
                     0,
                     16 * self.vertex_count as u64,
                 );
@@ -649,7 +659,7 @@ impl Engine {
             for groups in &self.groups.relax {
                 pass.set_bind_group(0, &groups[pair], &[]);
                 pass.dispatch_workgroups_indirect(
-                    &self.buffers.args,
+                    &self.buffers.relax.args,
                     run.relax_slot(it) * ARGS_SLOT_BYTES,
                 );
             }
@@ -657,7 +667,7 @@ impl Engine {
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Residual));
                 pass.set_bind_group(0, &self.groups.residual[pair], &[]);
                 pass.dispatch_workgroups_indirect(
-                    &self.buffers.args,
+                    &self.buffers.relax.args,
                     run.residual_slot(check) * ARGS_SLOT_BYTES,
                 );
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Control));
@@ -672,7 +682,7 @@ impl Engine {
             pass.set_pipeline(self.pipelines.pipeline(PipelineId::Finalize));
             pass.set_bind_group(0, &self.groups.finalize, &[]);
             pass.dispatch_workgroups_indirect(
-                &self.buffers.args,
+                &self.buffers.relax.args,
                 run.finalize_slot() * ARGS_SLOT_BYTES,
             );
         }

@@ -129,7 +129,7 @@ impl Engine {
                 encoder.copy_buffer_to_buffer(
                     &segments,
                     k * segment_bytes,
-                    &self.buffers.segments,
+                    &self.buffers.anatomy.segments,
                     0,
                     segment_bytes,
                 );
@@ -138,20 +138,26 @@ impl Engine {
                 encoder.copy_buffer_to_buffer(
                     &components,
                     k * component_bytes,
-                    &self.buffers.components,
+                    &self.buffers.anatomy.components,
                     0,
                     component_bytes,
                 );
             }
-            encoder.copy_buffer_to_buffer(&args, 0, &self.buffers.args, 0, args_bytes);
-            encoder.copy_buffer_to_buffer(&control, 0, &self.buffers.control, 0, control_bytes);
+            encoder.copy_buffer_to_buffer(&args, 0, &self.buffers.relax.args, 0, args_bytes);
+            encoder.copy_buffer_to_buffer(
+                &control,
+                0,
+                &self.buffers.relax.control,
+                0,
+                control_bytes,
+            );
             self.record(&mut encoder, Stages::ALL, &run, false);
             let at = k * per_pose;
-            encoder.copy_buffer_to_buffer(&self.buffers.positions, 0, &readback, at, v);
-            encoder.copy_buffer_to_buffer(&self.buffers.normals, 0, &readback, at + v, v);
-            encoder.copy_buffer_to_buffer(&self.buffers.anchors, 0, &readback, at + 2 * v, v);
+            encoder.copy_buffer_to_buffer(&self.buffers.skin.positions, 0, &readback, at, v);
+            encoder.copy_buffer_to_buffer(&self.buffers.skin.normals, 0, &readback, at + v, v);
+            encoder.copy_buffer_to_buffer(&self.buffers.skin.anchors, 0, &readback, at + 2 * v, v);
             encoder.copy_buffer_to_buffer(
-                &self.buffers.control,
+                &self.buffers.relax.control,
                 0,
                 &readback,
                 at + 3 * v,

@@ -44,161 +44,221 @@ pub(super) struct BindGroups {
     pub(super) contact: [wgpu::BindGroup; 2],
 }
 
+/// Makes the bind groups of one device's pipelines.
+struct Binder<'a> {
+    device: &'a wgpu::Device,
+    pipelines: &'a Pipelines,
+}
+
+impl Binder<'_> {
+    fn group(&self, id: PipelineId, label: &str, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        self.pipelines.bind_group(self.device, id, label, buffers)
+    }
+}
+
 impl BindGroups {
     pub(super) fn new(device: &wgpu::Device, pipelines: &Pipelines, b: &Buffers) -> BindGroups {
-        let bind = |id, label: &str, buffers: &[&wgpu::Buffer]| {
-            pipelines.bind_group(device, id, label, buffers)
-        };
-        let slice_frames_group = bind(
-            PipelineId::SliceFrames,
-            "slice_frames",
-            &[&b.segments, &b.muscles, &b.slices, &b.frames],
-        );
-        let forward_map_group = bind(
-            PipelineId::ForwardMap,
-            "forward_map",
-            &[
-                &b.components,
-                &b.frames,
-                &b.vertex_anchors,
-                &b.anchor_weights,
-                &b.blend_anchors,
-                &b.blend_weights,
-                &b.segments,
-                &b.lbs_influences,
-                &b.lbs_local,
-                &b.anchors,
-            ],
-        );
-        let side = |s: Side| match s {
-            Side::Anchors => &b.anchors,
-            Side::Output => &b.positions,
-            Side::Scratch => &b.scratch,
-        };
-        let relax_groups = b
-            .springs
-            .iter()
-            .zip(&b.chunk_uniforms)
-            .map(|(springs, chunk)| {
-                RELAX_PAIRS.map(|(src, dst)| {
-                    bind(
-                        PipelineId::Relax,
-                        "relax",
-                        &[
-                            &b.relax_params,
-                            &b.anchors,
-                            &b.spring_blocks,
-                            springs,
-                            side(src),
-                            side(dst),
-                            chunk,
-                        ],
-                    )
-                })
-            })
-            .collect();
-        let residual_groups = RELAX_PAIRS
-            .iter()
-            .map(|&(src, dst)| {
-                bind(
-                    PipelineId::Residual,
-                    "residual",
-                    &[side(dst), side(src), &b.control],
-                )
-            })
-            .collect();
-        let control_group = bind(
-            PipelineId::Control,
-            "control",
-            &[&b.relax_params, &b.control, &b.args],
-        );
-        let finalize_group = bind(
-            PipelineId::Finalize,
-            "finalize",
-            &[&b.scratch, &b.positions],
-        );
-        let volume_groups = [
-            bind(
-                PipelineId::VolumeGradient,
-                "volume_gradient",
-                &[
-                    &b.volume_params,
-                    &b.positions,
-                    &b.anchors,
-                    &b.triangles,
-                    &b.triangle_offsets,
-                    &b.vertex_triangles,
-                    &b.clearance,
-                    &b.gradient,
-                    &b.partials,
-                ],
-            ),
-            bind(
-                PipelineId::VolumeLambda,
-                "volume_lambda",
-                &[&b.volume_params, &b.partials, &b.lambda],
-            ),
-            bind(
-                PipelineId::VolumeApply,
-                "volume_apply",
-                &[&b.gradient, &b.lambda, &b.positions],
-            ),
-            bind(
-                PipelineId::VolumeClearance,
-                "volume_clearance",
-                &[
-                    &b.volume_params,
-                    &b.positions,
-                    &b.triangles,
-                    &b.clearance_offsets,
-                    &b.clearance_triangles,
-                    &b.clearance,
-                ],
-            ),
-        ];
-        let contact_groups = [
-            bind(
-                PipelineId::Contact,
-                "contact",
-                &[
-                    &b.contact_params,
-                    &b.positions,
-                    &b.normals,
-                    &b.triangles,
-                    &b.contact_offsets,
-                    &b.contact_entries,
-                    &b.contact_max_push,
-                    &b.contact_push,
-                ],
-            ),
-            bind(
-                PipelineId::VolumeApply,
-                "contact apply",
-                &[&b.contact_push, &b.unit_step, &b.positions],
-            ),
-        ];
-        let normals_group = bind(
-            PipelineId::Normals,
-            "normals",
-            &[
-                &b.positions,
-                &b.triangles,
-                &b.triangle_offsets,
-                &b.vertex_triangles,
-                &b.normals,
-            ],
-        );
-
+        let bind = Binder { device, pipelines };
+        let (slice_frames, forward_map) = anchor_groups(&bind, b);
+        let relax = relax_groups(&bind, b);
         BindGroups {
-            slice_frames: slice_frames_group,
-            forward_map: forward_map_group,
-            relax: relax_groups,
-            residual: residual_groups,
-            control: control_group,
-            finalize: finalize_group,
-            normals: normals_group,
-            volume: volume_groups,
-            contact: contact_groups,
+            slice_frames,
+            forward_map,
+            relax: relax.relax,
+            residual: relax.residual,
+            control: relax.control,
+            finalize: relax.finalize,
+            normals: normals_group(&bind, b),
+            volume: volume_groups(&bind, b),
+            contact: contact_groups(&bind, b),
         }
     }
+}
+
+/// `slice_frames`' and `forward_map`'s groups.
+fn anchor_groups(bind: &Binder, b: &Buffers) -> (wgpu::BindGroup, wgpu::BindGroup) {
+    let slice_frames_group = bind.group(
+        PipelineId::SliceFrames,
+        "slice_frames",
+        &[
+            &b.anatomy.segments,
+            &b.anatomy.muscles,
+            &b.anatomy.slices,
+            &b.anatomy.frames,
+        ],
+    );
+    let forward_map_group = bind.group(
+        PipelineId::ForwardMap,
+        "forward_map",
+        &[
+            &b.anatomy.components,
+            &b.anatomy.frames,
+            &b.anatomy.vertex_anchors,
+            &b.anatomy.anchor_weights,
+            &b.anatomy.blend_anchors,
+            &b.anatomy.blend_weights,
+            &b.anatomy.segments,
+            &b.anatomy.lbs_influences,
+            &b.anatomy.lbs_local,
+            &b.skin.anchors,
+        ],
+    );
+    (slice_frames_group, forward_map_group)
+}
+
+/// The relaxation's groups: per spring chunk and ping-pong pair, the residual's per pair, the
+/// control's and the finalize copy's.
+struct RelaxGroups {
+    relax: Vec<[wgpu::BindGroup; 4]>,
+    residual: Vec<wgpu::BindGroup>,
+    control: wgpu::BindGroup,
+    finalize: wgpu::BindGroup,
+}
+
+fn relax_groups(bind: &Binder, b: &Buffers) -> RelaxGroups {
+    let side = |s: Side| match s {
+        Side::Anchors => &b.skin.anchors,
+        Side::Output => &b.skin.positions,
+        Side::Scratch => &b.skin.scratch,
+    };
+    let relax_groups = b
+        .relax
+        .springs
+        .iter()
+        .zip(&b.relax.chunk_uniforms)
+        .map(|(springs, chunk)| {
+            RELAX_PAIRS.map(|(src, dst)| {
+                bind.group(
+                    PipelineId::Relax,
+                    "relax",
+                    &[
+                        &b.relax.relax_params,
+                        &b.skin.anchors,
+                        &b.relax.spring_blocks,
+                        springs,
+                        side(src),
+                        side(dst),
+                        chunk,
+                    ],
+                )
+            })
+        })
+        .collect();
+    let residual_groups = RELAX_PAIRS
+        .iter()
+        .map(|&(src, dst)| {
+            bind.group(
+                PipelineId::Residual,
+                "residual",
+                &[side(dst), side(src), &b.relax.control],
+            )
+        })
+        .collect();
+    let control_group = bind.group(
+        PipelineId::Control,
+        "control",
+        &[&b.relax.relax_params, &b.relax.control, &b.relax.args],
+    );
+    let finalize_group = bind.group(
+        PipelineId::Finalize,
+        "finalize",
+        &[&b.skin.scratch, &b.skin.positions],
+    );
+    RelaxGroups {
+        relax: relax_groups,
+        residual: residual_groups,
+        control: control_group,
+        finalize: finalize_group,
+    }
+}
+
+/// `volume_gradient`, `volume_lambda`, `volume_apply`, `volume_clearance`.
+fn volume_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 4] {
+    [
+        bind.group(
+            PipelineId::VolumeGradient,
+            "volume_gradient",
+            &[
+                &b.volume.volume_params,
+                &b.skin.positions,
+                &b.skin.anchors,
+                &b.skin.triangles,
+                &b.skin.triangle_offsets,
+                &b.skin.vertex_triangles,
+                &b.volume.clearance,
+                &b.volume.gradient,
+                &b.volume.partials,
+            ],
+        ),
+        bind.group(
+            PipelineId::VolumeLambda,
+            "volume_lambda",
+            &[
+                &b.volume.volume_params,
+                &b.volume.partials,
+                &b.volume.lambda,
+            ],
+        ),
+        bind.group(
+            PipelineId::VolumeApply,
+            "volume_apply",
+            &[&b.volume.gradient, &b.volume.lambda, &b.skin.positions],
+        ),
+        bind.group(
+            PipelineId::VolumeClearance,
+            "volume_clearance",
+            &[
+                &b.volume.volume_params,
+                &b.skin.positions,
+                &b.skin.triangles,
+                &b.volume.clearance_offsets,
+                &b.volume.clearance_triangles,
+                &b.volume.clearance,
+            ],
+        ),
+    ]
+}
+
+/// `contact` and its `volume_apply` (λ = 1).
+fn contact_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 2] {
+    [
+        bind.group(
+            PipelineId::Contact,
+            "contact",
+            &[
+                &b.contact.contact_params,
+                &b.skin.positions,
+                &b.skin.normals,
+                &b.skin.triangles,
+                &b.contact.contact_offsets,
+                &b.contact.contact_entries,
+                &b.contact.contact_max_push,
+                &b.contact.contact_push,
+            ],
+        ),
+        bind.group(
+            PipelineId::VolumeApply,
+            "contact apply",
+            &[
+                &b.contact.contact_push,
+                &b.contact.unit_step,
+                &b.skin.positions,
+            ],
+        ),
+    ]
+}
+
+/// `normals`' group.
+fn normals_group(bind: &Binder, b: &Buffers) -> wgpu::BindGroup {
+    bind.group(
+        PipelineId::Normals,
+        "normals",
+        &[
+            &b.skin.positions,
+            &b.skin.triangles,
+            &b.skin.triangle_offsets,
+            &b.skin.vertex_triangles,
+            &b.skin.normals,
+        ],
+    )
 }

@@ -27,9 +27,9 @@ impl Engine {
             .filter(|_| self.last_was_frame)
             .map(|t| t.resolve.clone());
         let mut parts: Vec<(&wgpu::Buffer, u64)> = vec![
-            (&self.buffers.positions, v),
-            (&self.buffers.normals, v),
-            (&self.buffers.control, control_size),
+            (&self.buffers.skin.positions, v),
+            (&self.buffers.skin.normals, v),
+            (&self.buffers.relax.control, control_size),
         ];
         if let Some(ts) = &ts {
             parts.push((ts, TIMESTAMP_BYTES));
@@ -68,14 +68,16 @@ impl Engine {
             return Ok(Vec::new());
         }
         let size = self.slice_count as u64 * std::mem::size_of::<SliceFrame>() as u64;
-        let bytes = self.read_buffers(&[(self.buffers.frames.clone(), size)])?;
+        let bytes = self.read_buffers(&[(self.buffers.anatomy.frames.clone(), size)])?;
         Ok(bytemuck::pod_collect_to_vec(&bytes[0]))
     }
 
     /// The anchors `A` of the last forward_map pass (or as uploaded by `run_relax`).
     pub fn read_anchors(&mut self) -> Result<Vec<[f32; 4]>> {
-        let bytes =
-            self.read_buffers(&[(self.buffers.anchors.clone(), 16 * self.vertex_count as u64)])?;
+        let bytes = self.read_buffers(&[(
+            self.buffers.skin.anchors.clone(),
+            16 * self.vertex_count as u64,
+        )])?;
         Ok(bytemuck::pod_collect_to_vec(&bytes[0]))
     }
 
