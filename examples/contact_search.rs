@@ -1,6 +1,9 @@
-//! How long the rest search for the contact pairs and the rest gaps takes on the creature at
-//! the resolutions given (default 20,000), and how full the lists are:
-//! `cargo run --release --example contact_search -- 20000 100000 1000000`.
+//! Measurement script (issue 12): how long the rest search for the contact pairs and the rest
+//! gaps takes on the creature at the resolutions given (default 20,000), and how full the lists
+//! are: `cargo run --release --example contact_search -- 20000 100000`. With `frames DIR...`:
+//! the most crossings beyond rest over the OBJ frames `sinew demo --out DIR` wrote; with
+//! `why FILE.obj`: for each crossing of one creature frame, whether its vertices hold the
+//! triangle as a pair, their rest distance (in thicknesses) and mesh hops to it.
 use std::time::Instant;
 
 fn main() {

@@ -335,9 +335,7 @@ impl Engine {
 
     /// relax alone (with its checks and finalize), starting from `x = anchors`, one per vertex.
     pub fn run_relax(&mut self, anchors: &[[f32; 4]], run: RelaxRun) -> Result<()> {
-        self.check_vertex_array("anchors", anchors.len())?;
-        self.queue
-            .write_buffer(&self.buffers.skin.anchors, 0, bytemuck::cast_slice(anchors));
+        self.upload_per_vertex("anchors", &self.buffers.skin.anchors, anchors)?;
         self.submit(
             Stages {
                 relax: true,
@@ -349,12 +347,7 @@ impl Engine {
 
     /// normals alone, of the given positions, one per vertex.
     pub fn run_normals(&mut self, positions: &[[f32; 4]]) -> Result<()> {
-        self.check_vertex_array("positions", positions.len())?;
-        self.queue.write_buffer(
-            &self.buffers.skin.positions,
-            0,
-            bytemuck::cast_slice(positions),
-        );
+        self.upload_per_vertex("positions", &self.buffers.skin.positions, positions)?;
         self.submit(
             Stages {
                 normals: true,
@@ -368,15 +361,9 @@ impl Engine {
     /// the given virtual anchors (for the correction's weights), one each per vertex; the
     /// result is read back as the positions.
     pub fn run_volume(&mut self, positions: &[[f32; 4]], anchors: &[[f32; 4]]) -> Result<()> {
-        self.check_vertex_array("positions", positions.len())?;
         self.check_vertex_array("anchors", anchors.len())?;
-        self.queue.write_buffer(
-            &self.buffers.skin.positions,
-            0,
-            bytemuck::cast_slice(positions),
-        );
-        self.queue
-            .write_buffer(&self.buffers.skin.anchors, 0, bytemuck::cast_slice(anchors));
+        self.upload_per_vertex("positions", &self.buffers.skin.positions, positions)?;
+        self.upload_per_vertex("anchors", &self.buffers.skin.anchors, anchors)?;
         self.submit(
             Stages {
                 volume: true,
@@ -389,12 +376,7 @@ impl Engine {
     /// The contact steps alone (`cpu::contact::resolve_contact`), of the given positions, into
     /// the output buffer (read it back with [`Engine::read_back`]).
     pub fn run_contact(&mut self, positions: &[[f32; 4]]) -> Result<()> {
-        self.check_vertex_array("positions", positions.len())?;
-        self.queue.write_buffer(
-            &self.buffers.skin.positions,
-            0,
-            bytemuck::cast_slice(positions),
-        );
+        self.upload_per_vertex("positions", &self.buffers.skin.positions, positions)?;
         self.submit(
             Stages {
                 contact: true,
@@ -402,6 +384,19 @@ impl Engine {
             },
             RelaxRun::exactly(0),
         )
+    }
+
+    /// Writes `data`, one point per vertex (`what` names it in the error otherwise), to `target`.
+    fn upload_per_vertex(
+        &self,
+        what: &str,
+        target: &wgpu::Buffer,
+        data: &[[f32; 4]],
+    ) -> Result<()> {
+        self.check_vertex_array(what, data.len())?;
+        self.queue
+            .write_buffer(target, 0, bytemuck::cast_slice(data));
+        Ok(())
     }
 
     fn check_vertex_array(&self, what: &str, len: usize) -> Result<()> {
