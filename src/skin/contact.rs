@@ -73,8 +73,8 @@ pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
             let x = skin.positions[v];
             // Near at rest, the side a vertex is on is its side: behind, the pair is dropped.
             let in_front = |t: u32| {
-                let [a, b, c] = skin.triangles[t as usize].map(|k| skin.positions[k as usize]);
-                (b - a).cross(c - a).normalize_or_zero().dot(x - a) >= 0.0
+                let a = skin.positions[skin.triangles[t as usize][0] as usize];
+                near.triangle_normals[t as usize].dot(x - a) >= 0.0
             };
             let found = near.other_skin(v, &[v as u32], reach, MAX_CANDIDATES, |t, gap| {
                 gap >= memory || in_front(t)
