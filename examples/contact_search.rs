@@ -1,9 +1,10 @@
-//! Measurement script (issue 12): how long the rest search for the contact pairs and the rest
-//! gaps takes on the creature at the resolutions given (default 20,000), and how full the lists
-//! are: `cargo run --release --example contact_search -- 20000 100000`. With `frames DIR...`:
-//! the most crossings beyond rest over the OBJ frames `sinew demo --out DIR` wrote; with
-//! `why FILE.obj`: for each crossing of one creature frame, whether its vertices hold the
-//! triangle as a pair, their rest distance (in thicknesses) and mesh hops to it.
+//! Measurement script (issue 12): how long one contact step of the CPU reference takes on the
+//! built-in creature at the resolutions given (default 20,000), the hash of the triangles
+//! included (`cpu::contact`), and how many vertices it pushes, on the creature's pose at
+//! t = 0.3 s after relaxation: `cargo run --release --example contact_search -- 20000 1000000`.
+//! With `frames DIR...`: the most crossings beyond rest over the OBJ frames `sinew demo --out
+//! DIR` wrote; with `why FILE.obj`: for each crossing of one creature frame, the rest distance
+//! of the edge's vertices to the crossed triangle (in thicknesses) and their mesh hops to it.
 use std::time::Instant;
 
 fn main() {
@@ -14,10 +15,7 @@ fn main() {
     if args.first().map(String::as_str) == Some("why") {
         return why(&args[1]);
     }
-    let sizes: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
+    let sizes: Vec<usize> = args.iter().filter_map(|a| a.parse().ok()).collect();
     let sizes = if sizes.is_empty() {
         vec![20_000]
     } else {
@@ -25,20 +23,61 @@ fn main() {
     };
     for n in sizes {
         let creature = sinew::creature::Creature::new(n);
-        let skin = &creature.skin;
-        let thickness = creature.params.contact_thickness;
-        let t0 = Instant::now();
-        let (offsets, entries) = sinew::skin::contact::candidates(skin, thickness);
-        let pairs = t0.elapsed().as_secs_f64();
-        let t0 = Instant::now();
-        let gaps = sinew::skin::contact::rest_gaps(skin, 10.0 * thickness);
-        let gap_time = t0.elapsed().as_secs_f64();
+        let pose = creature.animation.sample(creature.body.skeleton.len(), 0.3);
+        let (model, _) =
+            sinew::anchor::try_build_model(creature.body, creature.skin, creature.params)
+                .expect("the creature builds");
+        let input = model.frame_input(&pose);
+        let mut frames = vec![Default::default(); model.packed.slices.len()];
+        let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
+        sinew::cpu::virtual_anchors(&model, &input, &mut frames, &mut anchors);
+        let mut x = anchors.clone();
+        let mut scratch = Vec::new();
+        sinew::cpu::relax(
+            &model.relax_params,
+            &anchors,
+            &model.spring_offsets,
+            &model.springs,
+            &mut x,
+            &mut scratch,
+            model.params.iterations,
+            model.params.check_every,
+        );
+        let skin = &model.skin;
+        let mut normals = vec![[0.0f32; 4]; x.len()];
+        sinew::cpu::normals(
+            &x,
+            &skin.triangles,
+            &skin.triangle_offsets,
+            &skin.vertex_triangles,
+            &mut normals,
+        );
+        let p = &model.contact_params;
+        let mut grid = sinew::cpu::contact::ContactGrid::new(p);
+        let mut push = vec![[0.0f32; 4]; x.len()];
+        let mut best = f64::INFINITY;
+        for _ in 0..3 {
+            let t0 = Instant::now();
+            sinew::cpu::contact::contact_pushes(
+                p,
+                &x,
+                &normals,
+                &skin.triangles,
+                &model.rest_positions,
+                &model.contact_rest_normals,
+                &mut grid,
+                &mut push,
+            );
+            best = best.min(t0.elapsed().as_secs_f64() * 1e3);
+        }
+        let pushed = push.iter().filter(|q| q[..3] != [0.0; 3]).count();
         println!(
-            "{} vertices: pairs {pairs:.2} s ({} entries, {:.1} a vertex), rest gaps {gap_time:.2} s ({} with a gap)",
+            "{} vertices, {} triangles, {} buckets x {} classes, cell side {:.4} of the extent: one step {best:.1} ms (best of 3), {pushed} vertices pushed",
             skin.vertex_count(),
-            entries.len(),
-            entries.len() as f64 / (offsets.len() - 1) as f64,
-            gaps.iter().filter(|g| g.is_finite()).count()
+            skin.triangles.len(),
+            p.buckets,
+            sinew::cpu::contact::NORMAL_CLASSES,
+            f32::from_bits(grid.bounds[1]) / skin.extent(),
         );
     }
 }
@@ -67,14 +106,13 @@ fn crossings(dirs: &[String]) {
     }
 }
 
-/// `contact_search why FILE.obj`: for each crossing beyond rest in one creature frame, whether
-/// the edge's vertices hold the triangle as a contact pair, their rest distance to it (in
-/// thicknesses), their mesh hops to it, and their height (y) and side (x).
+/// `contact_search why FILE.obj`: for each crossing beyond rest in one creature frame, the
+/// rest distance of the edge's vertices to the triangle (in thicknesses) and their mesh hops
+/// to it.
 fn why(file: &str) {
     let creature = sinew::creature::Creature::new(20_000);
     let skin = &creature.skin;
     let thickness = creature.params.contact_thickness;
-    let (offsets, entries) = sinew::skin::contact::candidates(skin, thickness);
     let rest = sinew::quality::edge_triangle_crossings(&skin.positions, &skin.triangles);
     let mesh = sinew::io::obj::load_obj(std::path::Path::new(file)).expect("an OBJ frame");
     let now = sinew::quality::edge_triangle_crossings(&mesh.positions, &skin.triangles);
@@ -104,20 +142,13 @@ fn why(file: &str) {
         let line: Vec<String> = [a, b]
             .iter()
             .map(|&v| {
-                let list = &entries[offsets[v as usize] as usize..offsets[v as usize + 1] as usize];
-                let pair = list.iter().any(|e| e[0] == t);
                 let d = sinew::math::point_triangle_distance(
                     skin.positions[v as usize].to_array(),
                     p,
                     q,
                     r,
                 );
-                format!(
-                    "v{v} pair {} rest {:.1} hops {}",
-                    pair as u8,
-                    d / thickness,
-                    hops(v, tri)
-                )
+                format!("v{v} rest {:.1} hops {}", d / thickness, hops(v, tri))
             })
             .collect();
         let x = mesh.positions[a as usize];

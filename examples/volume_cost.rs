@@ -5,7 +5,7 @@
 //! when the model is built, timed apart), on the GPU (lavapipe here) and on the CPU
 //! reference, best of 3 after a warm-up; and with the creature's contact term on top (as
 //! `sinew fit` writes it: `skin_params.contact_steps` 2, `contact_thickness` 0.5 % of the
-//! extent; skins above `skin::contact::MAX_VERTICES` get none, and the clearance stops at
+//! extent; any skin size, its pairs found each step by a hash; the clearance stops at
 //! `skin::clearance::MAX_VERTICES`). For benches/RESULTS.md:
 //!
 //!     WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe cargo run --release --example volume_cost -- 20000 1000000
@@ -29,7 +29,7 @@ fn best_ms(mut f: impl FnMut()) -> f64 {
 fn main() -> sinew::Result<()> {
     let ctx = GpuContext::new()?;
     println!("adapter: {}", ctx.summary().name);
-    println!("| skin vertices | GPU frame off | GPU frame on (3 projections) | GPU on + clearance | GPU + contact | CPU frame off | CPU frame on | CPU on + clearance | CPU + contact | clearance candidates (build) | contact pairs (build) |");
+    println!("| skin vertices | GPU frame off | GPU frame on (3 projections) | GPU on + clearance | GPU + contact | CPU frame off | CPU frame on | CPU on + clearance | CPU + contact | clearance candidates (build) | contact hash table (build) |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for arg in std::env::args().skip(1) {
         let resolution: usize = arg
@@ -79,7 +79,7 @@ fn main() -> sinew::Result<()> {
             }));
         }
         println!(
-            "| {} | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {} entries (+{:.2} s) | {} pairs (+{:.2} s) |",
+            "| {} | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {:.2} ms | {} entries (+{:.2} s) | {} table entries (+{:.2} s) |",
             on.vertex_count(),
             row[0],
             row[1],
@@ -91,7 +91,7 @@ fn main() -> sinew::Result<()> {
             row[7],
             clear.clearance_triangles.len(),
             with_clearance_s - build_s,
-            contact.contact_entries.len(),
+            sinew::cpu::contact::table_entries(&contact.contact_params),
             with_contact_s - with_clearance_s
         );
     }

@@ -81,12 +81,16 @@ struct VolumeParams {
     _pad2: f32,
 }
 
-// Rust `layout::ContactParams`: the skin–skin contact's per-frame constants.
+// Rust `layout::ContactParams`: the skin–skin contact's constants.
 struct ContactParams {
     vertex_count: u32,
+    triangle_count: u32,
+    buckets: u32,
+    chunk_count: u32,
+    thickness: f32,
+    memory: f32,
     depth: f32,
     stiffness: f32,
-    _pad: f32,
 }
 
 struct RelaxParams {
@@ -148,4 +152,137 @@ fn affine_axis(a: Affine34, c: u32) -> vec3<f32> {
 // (rows of `num_workgroups.x`), because one dimension holds at most 65535 workgroups.
 fn linear_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return (wid.y * nwg.x + wid.x) * WORKGROUP_SIZE + lid;
+}
+
+// Twin of math::point_triangle_distance (Ericson's closest point by Voronoi region).
+fn point_triangle_distance(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = dot(ab, ap);
+    let d2 = dot(ac, ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return length(ap);
+    }
+    let bp = p - b;
+    let d3 = dot(ab, bp);
+    let d4 = dot(ac, bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return length(bp);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return length(p - (a + ab * (d1 / (d1 - d3))));
+    }
+    let cp = p - c;
+    let d5 = dot(ab, cp);
+    let d6 = dot(ac, cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return length(cp);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return length(p - (a + ac * (d2 / (d2 - d6))));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return length(p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))));
+    }
+    let denom = va + vb + vc;
+    if !(denom > 0.0) {
+        return min(min(length(ap), length(bp)), length(cp));
+    }
+    let v = vb / denom;
+    let w = vc / denom;
+    return length(p - ((a + ab * v) + ac * w));
+}
+
+// Twin of cpu::volume::clearance_weight.
+
+// The per-frame hash of the skin's triangles of the contact passes (cpu::contact, where the
+// math is): twins of the Rust constants and helpers of the same names.
+const NORMAL_CLASSES: u32 = 24u;
+const SCAN_CHUNK: u32 = 64u;
+const CLASS_SKIP_DOT: f32 = 1e-3;
+const CELL_SIZE_FACTOR: f32 = 2.002;
+const CELL_LIMIT: f32 = 1048576.0;
+const RADIUS_LIMIT: f32 = 1e30;
+const SAME_FACING_COS: f32 = 0.7;
+
+fn contact_cell_size(p: ContactParams, radius: f32) -> f32 {
+    return CELL_SIZE_FACTOR * (max(p.depth, p.thickness) + radius);
+}
+
+fn contact_cell_coord(x: f32, h: f32) -> f32 {
+    return clamp(floor(x / h), -CELL_LIMIT, CELL_LIMIT);
+}
+
+fn contact_bucket(c: vec3<i32>, buckets: u32) -> u32 {
+    let u = bitcast<vec3<u32>>(c);
+    return ((u.x * 73856093u) ^ (u.y * 19349663u) ^ (u.z * 83492791u)) & (buckets - 1u);
+}
+
+fn normal_class(n: vec3<f32>) -> u32 {
+    let m = abs(n);
+    var axis = 2u;
+    if m.x >= m.y && m.x >= m.z {
+        axis = 0u;
+    } else if m.y >= m.z {
+        axis = 1u;
+    }
+    var r = n.zxy;
+    if axis == 0u {
+        r = n.xyz;
+    } else if axis == 1u {
+        r = n.yzx;
+    }
+    let face = 2u * axis + select(0u, 1u, r.x < 0.0);
+    return face * 4u + 2u * select(0u, 1u, r.y >= 0.0) + select(0u, 1u, r.z >= 0.0);
+}
+
+fn class_corner(cls: u32, k: u32) -> vec3<f32> {
+    let face = cls / 4u;
+    let axis = face / 2u;
+    let major = select(-1.0, 1.0, face % 2u == 0u);
+    let ku = f32(k / 2u);
+    let kv = f32(k % 2u);
+    let u = select(-ku, ku, (cls / 2u) % 2u == 1u);
+    let v = select(-kv, kv, cls % 2u == 1u);
+    if axis == 0u {
+        return vec3<f32>(major, u, v);
+    } else if axis == 1u {
+        return vec3<f32>(v, major, u);
+    }
+    return vec3<f32>(u, v, major);
+}
+
+fn triangle_plane(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec4<f32> {
+    let m = cross(b - a, c - a);
+    let len = sqrt(dot(m, m));
+    if !(len > 0.0) {
+        return vec4<f32>(0.0);
+    }
+    let n = m * (1.0 / len);
+    return vec4<f32>(n, dot(n, a));
+}
+
+fn triangle_centroid(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec3<f32> {
+    return (a + b + c) * (1.0 / 3.0);
+}
+
+fn triangle_radius(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
+    let m = triangle_centroid(a, b, c);
+    let r = max(max(length(a - m), length(b - m)), length(c - m));
+    return select(RADIUS_LIMIT, r, r < RADIUS_LIMIT);
+}
+
+// The key of triangle t in a table of `buckets` buckets, cells of side h.
+fn triangle_key(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, h: f32, buckets: u32) -> u32 {
+    let m = triangle_centroid(a, b, c);
+    let cell = vec3<i32>(
+        i32(contact_cell_coord(m.x, h)),
+        i32(contact_cell_coord(m.y, h)),
+        i32(contact_cell_coord(m.z, h)),
+    );
+    return contact_bucket(cell, buckets) * NORMAL_CLASSES + normal_class(triangle_plane(a, b, c).xyz);
 }

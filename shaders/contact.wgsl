@@ -1,57 +1,139 @@
 // contact.wgsl: per vertex the push out of the skin it is entering, of its deepest acting
-// candidate pair (skin::contact, found at rest), added to the positions by volume_apply with
-// lambda = 1. Twin of `cpu::contact::contact`; the math is in src/cpu/contact.rs.
+// pair among the triangles of the eight hash cells around it (contact_scatter), added to the
+// positions by volume_apply with lambda = 1. Twin of `cpu::contact::contact`; the math is in
+// src/cpu/contact.rs.
 
 @group(0) @binding(0) var<uniform> params: ContactParams;
 @group(0) @binding(1) var<storage, read> positions: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> normals: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> triangles: array<u32>;
-@group(0) @binding(4) var<storage, read> contact_offsets: array<u32>;
-@group(0) @binding(5) var<storage, read> contact_entries: array<vec2<u32>>;
-@group(0) @binding(6) var<storage, read> max_push: array<f32>;
-@group(0) @binding(7) var<storage, read_write> push: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> rest: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> rest_normals: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> bounds: array<u32>;
+@group(0) @binding(6) var<storage, read> starts: array<u32>;
+@group(0) @binding(7) var<storage, read> cell_corners: array<vec4<u32>>;
+@group(0) @binding(8) var<storage, read> cell_planes: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read_write> push: array<vec4<f32>>;
+
+// Twin of cpu::contact::facing_classes.
+fn facing_classes(nv: vec3<f32>) -> u32 {
+    var mask = 0u;
+    for (var cls = 0u; cls < NORMAL_CLASSES; cls++) {
+        var all_ahead = true;
+        for (var k = 0u; k < 4u; k++) {
+            if !(dot(class_corner(cls, k), nv) > CLASS_SKIP_DOT) {
+                all_ahead = false;
+            }
+        }
+        if !all_ahead {
+            mask |= 1u << cls;
+        }
+    }
+    return mask;
+}
+
+// Twin of cpu::contact::pair_depth.
+fn pair_depth(
+    i: u32,
+    x: vec3<f32>,
+    nv: vec3<f32>,
+    rest_x: vec3<f32>,
+    rest_n: vec3<f32>,
+    corners: vec4<u32>,
+    plane: vec4<f32>,
+) -> f32 {
+    let n = plane.xyz;
+    if !(dot(n, n) > 0.0) {
+        return 0.0;
+    }
+    if dot(nv, n) > 0.0 {
+        return 0.0;
+    }
+    let d = dot(n, x) - plane.w;
+    if d >= params.thickness || d < -params.depth {
+        return 0.0;
+    }
+    if corners.x == i || corners.y == i || corners.z == i {
+        return 0.0;
+    }
+    let a = positions[corners.x].xyz;
+    let b = positions[corners.y].xyz;
+    let c = positions[corners.z].xyz;
+    let q = x - n * d;
+    let inside = dot(cross(b - a, q - a), n) >= 0.0
+        && dot(cross(c - b, q - b), n) >= 0.0
+        && dot(cross(a - c, q - c), n) >= 0.0;
+    if !inside {
+        return 0.0;
+    }
+    let ra = rest[corners.x].xyz;
+    let rb = rest[corners.y].xyz;
+    let rc = rest[corners.z].xyz;
+    let rm = cross(rb - ra, rc - ra);
+    let rlen = sqrt(dot(rm, rm));
+    var rn = vec3<f32>(0.0);
+    if rlen > 0.0 {
+        rn = rm * (1.0 / rlen);
+    }
+    if dot(rest_n, rn) > SAME_FACING_COS {
+        return 0.0;
+    }
+    let rd = point_triangle_distance(rest_x, ra, rb, rc);
+    var gap = params.thickness;
+    if rd < params.memory {
+        if dot(rn, rest_x - ra) < 0.0 {
+            return 0.0;
+        }
+        gap = min(params.thickness, rd);
+    }
+    if d >= gap {
+        return 0.0;
+    }
+    return gap - d;
+}
 
 // Twin of cpu::contact::contact_vertex.
 fn contact_vertex(i: u32) -> vec4<f32> {
     let x = positions[i].xyz;
     let nv = normals[i].xyz;
+    let rest_x = rest[i].xyz;
+    let rest_n = rest_normals[i];
+    let h = bitcast<f32>(bounds[1]);
+    let mask = facing_classes(nv);
+    let cell = vec3<f32>(
+        contact_cell_coord(x.x, h),
+        contact_cell_coord(x.y, h),
+        contact_cell_coord(x.z, h),
+    );
+    let lo = cell - select(vec3<f32>(1.0), vec3<f32>(0.0), x / h - cell >= vec3<f32>(0.5));
     var deepest = 0.0;
+    var best = 0xffffffffu;
     var along = vec3<f32>(0.0);
-    let end = contact_offsets[i + 1u];
-    for (var e = contact_offsets[i]; e < end; e++) {
-        let entry = contact_entries[e];
-        let gap = bitcast<f32>(entry.y);
-        let t = entry.x;
-        let a = positions[triangles[3u * t]].xyz;
-        let b = positions[triangles[3u * t + 1u]].xyz;
-        let c = positions[triangles[3u * t + 2u]].xyz;
-        let m = cross(b - a, c - a);
-        let len = sqrt(dot(m, m));
-        if !(len > 0.0) {
-            continue;
-        }
-        let n = m * (1.0 / len);
-        if dot(nv, n) > 0.0 {
-            continue;
-        }
-        let d = dot(n, x - a);
-        if d >= gap || d < -params.depth {
-            continue;
-        }
-        let q = x - n * d;
-        let inside = dot(cross(b - a, q - a), n) >= 0.0
-            && dot(cross(c - b, q - b), n) >= 0.0
-            && dot(cross(a - c, q - c), n) >= 0.0;
-        if !inside {
-            continue;
-        }
-        let p = gap - d;
-        if p > deepest {
-            deepest = p;
-            along = n;
+    for (var dz = 0; dz < 2; dz++) {
+        for (var dy = 0; dy < 2; dy++) {
+            for (var dx = 0; dx < 2; dx++) {
+                let c = vec3<i32>(lo + vec3<f32>(f32(dx), f32(dy), f32(dz)));
+                let base = contact_bucket(c, params.buckets) * NORMAL_CLASSES;
+                for (var cls = 0u; cls < NORMAL_CLASSES; cls++) {
+                    if (mask & (1u << cls)) == 0u {
+                        continue;
+                    }
+                    let end = starts[base + cls + 1u];
+                    for (var k = starts[base + cls]; k < end; k++) {
+                        let corners = cell_corners[k];
+                        let plane = cell_planes[k];
+                        let p = pair_depth(i, x, nv, rest_x, rest_n.xyz, corners, plane);
+                        // Twin of cpu::contact::deeper.
+                        if p > deepest || (p == deepest && p > 0.0 && corners.w < best) {
+                            deepest = p;
+                            best = corners.w;
+                            along = plane.xyz;
+                        }
+                    }
+                }
+            }
         }
     }
-    let s = params.stiffness * min(deepest, max_push[i]);
+    let s = params.stiffness * min(deepest, rest_n.w);
     return vec4<f32>(along * s, 1.0);
 }
 

@@ -158,19 +158,29 @@ pub struct VolumeParams {
 }
 const _: () = assert!(std::mem::size_of::<VolumeParams>() == 32);
 
-/// Uniform of `contact` (`cpu::contact`): the skin–skin contact's per-frame constants.
+/// Uniform of the contact passes (`cpu::contact`): the skin–skin contact's constants.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct ContactParams {
     pub vertex_count: u32,
-    /// How far behind a candidate triangle a vertex may be and still be pushed out (skin
-    /// units); deeper, it is taken to be on that side by right.
+    pub triangle_count: u32,
+    /// Buckets of the per-frame hash of the skin's triangles, a power of two
+    /// (`skin::contact::table_buckets`); the table has `buckets × NORMAL_CLASSES` entries.
+    pub buckets: u32,
+    /// How many `SCAN_CHUNK`-entry chunks the table's prefix sum walks.
+    pub chunk_count: u32,
+    /// The gap skin keeps from other skin (`skin_params.contact_thickness`, skin units).
+    pub thickness: f32,
+    /// Rest distance below which a pair keeps the side and gap it had at rest
+    /// (`skin::contact::MEMORY_THICKNESSES × thickness`).
+    pub memory: f32,
+    /// How far behind a triangle a vertex may be and still be pushed out (skin units);
+    /// deeper, it is taken to be on that side by right.
     pub depth: f32,
     /// Fraction of the penetration one step removes, in (0, 1].
     pub stiffness: f32,
-    pub _pad: f32,
 }
-const _: () = assert!(std::mem::size_of::<ContactParams>() == 16);
+const _: () = assert!(std::mem::size_of::<ContactParams>() == 32);
 
 /// Uniform parameters of `relax`. WGSL twin: `struct RelaxParams`.
 #[repr(C)]

@@ -21,7 +21,7 @@ fn parse(name: &str, source: &str) -> naga::Module {
 
 #[test]
 fn every_assembled_shader_validates() {
-    assert_eq!(PIPELINES.len(), 12);
+    assert_eq!(PIPELINES.len(), 18);
     for decl in &PIPELINES {
         let module = parse(decl.name, decl.source);
         // No optional capabilities: the shaders must run on any adapter wgpu offers.
@@ -127,9 +127,13 @@ fn mirrors() -> Vec<Mirror> {
         ]),
         mirror::<ContactParams>(vec![
             ("vertex_count", offset_of!(ContactParams, vertex_count)),
+            ("triangle_count", offset_of!(ContactParams, triangle_count)),
+            ("buckets", offset_of!(ContactParams, buckets)),
+            ("chunk_count", offset_of!(ContactParams, chunk_count)),
+            ("thickness", offset_of!(ContactParams, thickness)),
+            ("memory", offset_of!(ContactParams, memory)),
             ("depth", offset_of!(ContactParams, depth)),
             ("stiffness", offset_of!(ContactParams, stiffness)),
-            ("_pad", offset_of!(ContactParams, _pad)),
         ]),
         mirror::<ControlGpu>(vec![
             ("residual_bits", offset_of!(ControlGpu, residual_bits)),
@@ -229,6 +233,8 @@ fn rust_element_size(module: &naga::Module, base: naga::Handle<naga::Type>) -> u
             },
         ) if scalar.width == 4 => 8,
         (_, naga::TypeInner::Scalar(s)) if s.width == 4 => 4,
+        // The contact hash's counters: u32 counted by integer atomics.
+        (_, naga::TypeInner::Atomic(s)) if s.width == 4 => 4,
         other => panic!("unexpected array element {other:?}"),
     }
 }
@@ -285,8 +291,10 @@ fn bindings_match_the_pipeline_table() {
         );
     }
     // slice_frames 4, forward_map 10, relax 5, residual 2, control 1, finalize 2, normals 5,
-    // volume_gradient 8, volume_lambda 1, volume_apply 2, volume_clearance 5, contact 7.
-    assert_eq!(arrays, 52, "bound arrays whose stride was checked");
+    // volume_gradient 8, volume_lambda 1, volume_apply 2, volume_clearance 5, contact_bounds
+    // 3, contact_count 5, contact_scan_sums 2, contact_scan_chunks 3, contact_scan_starts 3,
+    // contact_scatter 7, contact 9.
+    assert_eq!(arrays, 77, "bound arrays whose stride was checked");
 }
 
 /// The workgroup size is one Rust constant, handed to every per-element shader as the
@@ -297,7 +305,7 @@ fn workgroup_size_is_the_override() {
         let module = parse(decl.name, decl.source);
         let ep = &module.entry_points[0];
         // The one-thread passes: control, and the volume projection's λ.
-        if decl.name == "control" || decl.name == "volume_lambda" {
+        if ["control", "volume_lambda", "contact_scan_chunks"].contains(&decl.name) {
             assert_eq!(ep.workgroup_size, [1, 1, 1]);
             continue;
         }
@@ -325,7 +333,23 @@ fn workgroup_size_is_the_override() {
 #[test]
 fn constants_of_both_twins_agree() {
     use naga::Literal;
-    let cases: [(&str, &str, Literal); 6] = [
+    use sinew::cpu::contact as c;
+    let cases: [(&str, &str, Literal); 13] = [
+        ("contact", "NORMAL_CLASSES", Literal::U32(c::NORMAL_CLASSES)),
+        ("contact", "SCAN_CHUNK", Literal::U32(c::SCAN_CHUNK)),
+        ("contact", "CLASS_SKIP_DOT", Literal::F32(c::CLASS_SKIP_DOT)),
+        (
+            "contact",
+            "CELL_SIZE_FACTOR",
+            Literal::F32(c::CELL_SIZE_FACTOR),
+        ),
+        ("contact", "CELL_LIMIT", Literal::F32(c::CELL_LIMIT)),
+        ("contact", "RADIUS_LIMIT", Literal::F32(c::RADIUS_LIMIT)),
+        (
+            "contact",
+            "SAME_FACING_COS",
+            Literal::F32(sinew::skin::contact::SAME_FACING_COS),
+        ),
         (
             "relax",
             "SPRING_LANES",

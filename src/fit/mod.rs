@@ -133,16 +133,16 @@ pub const LBS_BLEND_GAP_FRACTION: f32 = 0.05;
 pub const CONTACT_STEPS: u32 = 2;
 /// What the fit writes for `skin_params.contact_thickness`, as a fraction of the skin's
 /// extent: skin that was farther apart at rest keeps 0.5 % of the extent between its sheets,
-/// skin within 5 % at rest keeps its side and its rest gap, candidates within 10 %
-/// (`skin::contact`). Measured on the eight dev clips (CPU reference, `examples/solve_probe.rs`,
+/// skin within 5 % at rest keeps its side and its rest gap (`cpu::contact`). Measured on the eight dev clips (CPU reference, `examples/solve_probe.rs`,
 /// most crossings beyond the bind pose sinew / LBS at 8 frames, before `lbs_blend_gap`):
 /// without contact horse 5 / 26 and 2 / 6, wolf 96 / 87 and 10 / 9, fox 48 / 77 and 19 / 32,
 /// human 218 / 220 and 92 / 129; with 2 steps wolf Gallop 84, fox 35 and 18, human Walk 211
 /// and Run 100, the rest unchanged. Before the pairs' facing filter
 /// (`skin::contact::SAME_FACING_COS`): 3 and 4 steps gave the wolf's Gallop 87 and 74, 0.25 %
-/// and 1 % thickness 87 and 81 (2 steps at 0.5 %: 82). README has the table with every term. Searching every triangle each frame instead of
-/// the rest candidates would do better still (wolf Gallop 59, human Walk 137): the per-frame
-/// spatial hash this term does not have yet.
+/// /// and 1 % thickness 87 and 81 (2 steps at 0.5 %: 82). With the pairs found at rest (the 64
+/// nearest within 10 % of the extent): wolf Gallop 75, human Walk 213; found every step by the
+/// hash over every triangle (as now): 39 and 145, the other six clips unchanged
+/// (`examples/compare_all.rs`). README has the table with every term.
 pub const CONTACT_THICKNESS_FRACTION: f32 = 0.005;
 /// Joint limits written for every segment, degrees.
 pub const LIMIT_DEG: f32 = 180.0;

@@ -14,8 +14,10 @@
 //! 4. when the model holds the skin's volume (`volume_projections` > 0), `volume_clearance`
 //!    once when it has a clearance, then that many rounds of `volume_gradient`,
 //!    `volume_lambda` and `volume_apply` on the output (`cpu::volume`),
-//! 5. with skin–skin contact (`contact_steps` > 0), that many rounds of `normals`, `contact`
-//!    and `volume_apply` (the push added with λ = 1, `cpu::contact`), then step 4 again,
+//! 5. with skin–skin contact (`contact_steps` > 0), that many rounds of `normals`, the hash
+//!    of the triangles (`contact_bounds`, `contact_count`, `contact_scan_*`,
+//!    `contact_scatter`), `contact` and `volume_apply` (the push added with λ = 1,
+//!    `cpu::contact`), then step 4 again,
 //! 6. `normals` (its timestamps cover the volume and contact rounds too).
 //!
 //! The positions and normals end in two fixed buffers (`VERTEX | STORAGE | COPY_SRC`,
@@ -150,6 +152,9 @@ pub struct Engine {
     volume_clearance: bool,
     /// How many contact steps a frame runs.
     contact_steps: u32,
+    /// Workgroup grids of the contact's per-triangle passes and of its scan's chunks.
+    triangle_grid: (u32, u32),
+    chunk_grid: (u32, u32),
     buffers: Buffers,
     groups: BindGroups,
 
@@ -192,6 +197,16 @@ impl Engine {
         let grid = workgroup_grid(v as u32, max_workgroups, "skin vertices")?;
         let slice_count = model.packed.slices.len() as u32;
         let slice_grid = workgroup_grid(slice_count, max_workgroups, "muscle slices")?;
+        // The contact's per-triangle and per-chunk grids (a one-workgroup stand-in when off).
+        let contact_grid = |count: u32, what: &str| {
+            if model.contact_steps() > 0 {
+                workgroup_grid(count.max(1), max_workgroups, what)
+            } else {
+                Ok((1, 1))
+            }
+        };
+        let triangle_grid = contact_grid(model.contact_params.triangle_count, "skin triangles")?;
+        let chunk_grid = contact_grid(model.contact_params.chunk_count, "contact hash chunks")?;
 
         let device = ctx.device.clone();
         let scope = ErrorScope::push(&device);
@@ -234,6 +249,8 @@ impl Engine {
             volume_projections: model.params.volume_projections,
             volume_clearance: buffers.volume.clearance_on,
             contact_steps: model.contact_steps(),
+            triangle_grid,
+            chunk_grid,
             buffers,
             groups,
             readback_budget: options
@@ -623,16 +640,26 @@ impl Engine {
     }
 
     /// The contact steps on the output positions (`cpu::contact::resolve_contact`): normals,
-    /// contact, volume_apply of the push with λ = 1, each step.
+    /// the hash of the triangles (bounds, count, the three scan passes, scatter), contact, and
+    /// volume_apply of the push with λ = 1, each step.
     fn record_contact(&self, pass: &mut wgpu::ComputePass<'_>) {
+        let passes = [
+            (PipelineId::ContactBounds, self.triangle_grid),
+            (PipelineId::ContactCount, self.triangle_grid),
+            (PipelineId::ContactScanSums, self.chunk_grid),
+            (PipelineId::ContactScanChunks, (1, 1)),
+            (PipelineId::ContactScanStarts, self.chunk_grid),
+            (PipelineId::ContactScatter, self.triangle_grid),
+            (PipelineId::Contact, self.grid),
+            (PipelineId::VolumeApply, self.grid),
+        ];
         for _ in 0..self.contact_steps {
             self.record_normals(pass);
-            pass.set_pipeline(self.pipelines.pipeline(PipelineId::Contact));
-            pass.set_bind_group(0, &self.groups.contact[0], &[]);
-            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
-            pass.set_pipeline(self.pipelines.pipeline(PipelineId::VolumeApply));
-            pass.set_bind_group(0, &self.groups.contact[1], &[]);
-            pass.dispatch_workgroups(self.grid.0, self.grid.1, 1);
+            for ((id, grid), group) in passes.iter().zip(&self.groups.contact) {
+                pass.set_pipeline(self.pipelines.pipeline(*id));
+                pass.set_bind_group(0, group, &[]);
+                pass.dispatch_workgroups(grid.0, grid.1, 1);
+            }
         }
     }
 

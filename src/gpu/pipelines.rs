@@ -57,12 +57,18 @@ pub enum PipelineId {
     VolumeLambda = 8,
     VolumeApply = 9,
     VolumeClearance = 10,
-    Contact = 11,
+    ContactBounds = 11,
+    ContactCount = 12,
+    ContactScanSums = 13,
+    ContactScanChunks = 14,
+    ContactScanStarts = 15,
+    ContactScatter = 16,
+    Contact = 17,
 }
 
 impl PipelineId {
     /// Every id, in table order.
-    pub const ALL: [PipelineId; 12] = [
+    pub const ALL: [PipelineId; 18] = [
         PipelineId::SliceFrames,
         PipelineId::ForwardMap,
         PipelineId::Relax,
@@ -74,6 +80,12 @@ impl PipelineId {
         PipelineId::VolumeLambda,
         PipelineId::VolumeApply,
         PipelineId::VolumeClearance,
+        PipelineId::ContactBounds,
+        PipelineId::ContactCount,
+        PipelineId::ContactScanSums,
+        PipelineId::ContactScanChunks,
+        PipelineId::ContactScanStarts,
+        PipelineId::ContactScatter,
         PipelineId::Contact,
     ];
 
@@ -91,6 +103,12 @@ impl PipelineId {
             PipelineId::VolumeLambda => "volume_lambda",
             PipelineId::VolumeApply => "volume_apply",
             PipelineId::VolumeClearance => "volume_clearance",
+            PipelineId::ContactBounds => "contact_bounds",
+            PipelineId::ContactCount => "contact_count",
+            PipelineId::ContactScanSums => "contact_scan_sums",
+            PipelineId::ContactScanChunks => "contact_scan_chunks",
+            PipelineId::ContactScanStarts => "contact_scan_starts",
+            PipelineId::ContactScatter => "contact_scatter",
             PipelineId::Contact => "contact",
         }
     }
@@ -102,7 +120,7 @@ impl PipelineId {
 }
 
 /// The table. Binding order is the shader's `@binding(n)` order.
-pub const PIPELINES: [PipelineDecl; 12] = [
+pub const PIPELINES: [PipelineDecl; 18] = [
     // segments, muscles, slices -> frames
     pipeline!(slice_frames, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
     // components, frames, vertex anchors, anchor weights, blend anchors, blend weights,
@@ -145,10 +163,38 @@ pub const PIPELINES: [PipelineDecl; 12] = [
         volume_clearance,
         [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]
     ),
-    // params, positions, normals, triangles, contact offsets, contact entries, max push -> push
+    // params, positions, triangles -> bounds (largest triangle radius)
+    pipeline!(contact_bounds, [Uniform, ReadOnly, ReadOnly, ReadWrite]),
+    // params, positions, triangles, bounds -> table (counts), keys
+    pipeline!(
+        contact_count,
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadWrite]
+    ),
+    // params, table -> chunk sums
+    pipeline!(contact_scan_sums, [Uniform, ReadOnly, ReadWrite]),
+    // params -> bounds (cell side), chunk sums (their prefix), starts (the total)
+    pipeline!(
+        contact_scan_chunks,
+        [Uniform, ReadWrite, ReadWrite, ReadWrite]
+    ),
+    // params, table, chunk sums -> starts
+    pipeline!(
+        contact_scan_starts,
+        [Uniform, ReadOnly, ReadOnly, ReadWrite]
+    ),
+    // params, positions, triangles, keys, starts -> table (back to zero), cell corners, planes
+    pipeline!(
+        contact_scatter,
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite, ReadWrite, ReadWrite]
+    ),
+    // params, positions, normals, rest positions, rest normals, bounds, starts, cell corners,
+    // cell planes -> push
     pipeline!(
         contact,
-        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite]
+        [
+            Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly,
+            ReadOnly, ReadWrite
+        ]
     ),
 ];
 
@@ -341,8 +387,9 @@ mod tests {
         );
         let contact = min_binding_sizes(PipelineId::Contact.decl()).unwrap();
         assert_eq!(contact[0], std::mem::size_of::<ContactParams>() as u64);
-        // positions, normals: vec4; triangles, offsets: u32; entries: vec2<u32>; max push: f32.
-        assert_eq!(&contact[1..], &[16, 16, 4, 4, 8, 4, 16]);
+        // positions, normals, rest, rest normals: vec4; bounds, starts: u32; corners: vec4<u32>;
+        // planes, push: vec4.
+        assert_eq!(&contact[1..], &[16, 16, 16, 16, 4, 4, 16, 16, 16]);
     }
 
     /// Every id names its own row: the enum and the table cannot drift apart.

@@ -61,11 +61,11 @@ pub struct SkinParams {
     /// Skin nearer than this (skin units) at rest to other skin — not its own triangles' or
     /// its neighbours', nor skin facing its way (`skin::contact::rest_gaps`) — goes toward the
     /// glTF's LBS by at least `1 − gap / lbs_blend_gap` (with `lbs_blend` > 0; glTF skins of
-    /// at most `skin::contact::MAX_VERTICES` vertices); 0: off.
+    /// at most `skin::contact::REST_GAPS_MAX_VERTICES` vertices); 0: off.
     pub lbs_blend_gap: f32,
     /// Steps of skin–skin contact after the volume projections (`cpu::contact`): each pushes
-    /// skin out of the skin it is entering; 0 turns contact off. Skins above
-    /// `skin::contact::MAX_VERTICES` (150,000) vertices get none.
+    /// skin out of the skin it is entering (any skin size: the pairs are found each step by a
+    /// hash of the triangles); 0 turns contact off.
     pub contact_steps: u32,
     /// How close (skin units) two sheets of skin that were farther apart at rest may come;
     /// sheets nearer at rest may close to their rest gap (`skin::contact`).
@@ -262,12 +262,9 @@ pub struct Model {
     pub clearance_triangles: Vec<u32>,
     /// The contact's per-frame constants (used when `params.contact_steps > 0`).
     pub contact_params: ContactParams,
-    /// Per welded vertex, its contact pairs (CSR, `skin::contact`: `[triangle, gap bits]`);
-    /// empty when contact is off.
-    pub contact_offsets: Vec<u32>,
-    pub contact_entries: Vec<[u32; 2]>,
-    /// Per welded vertex, the most one contact step moves it; empty when contact is off.
-    pub contact_max_push: Vec<f32>,
+    /// Per welded vertex, its rest normal and in `w` the most one contact step moves it
+    /// (`skin::contact::rest_normals`); empty when contact is off.
+    pub contact_rest_normals: Vec<[f32; 4]>,
 }
 
 impl Model {
@@ -363,20 +360,24 @@ impl Model {
         if clearance_offsets.is_empty() {
             volume_params.clearance = 0.0;
         }
-        let contact_on = params.contact_steps > 0
-            && params.contact_thickness > 0.0
-            && skin.vertex_count() <= crate::skin::contact::MAX_VERTICES;
-        let (contact_offsets, contact_entries, contact_max_push) = if contact_on {
-            let (o, e) = crate::skin::contact::candidates(&skin, params.contact_thickness);
-            (o, e, crate::skin::contact::max_push(&skin))
+        let contact_on = params.contact_steps > 0 && params.contact_thickness > 0.0;
+        let contact_rest_normals = if contact_on {
+            crate::skin::contact::rest_normals(&skin)
         } else {
-            (Vec::new(), Vec::new(), Vec::new())
+            Vec::new()
         };
+        let buckets = crate::skin::contact::table_buckets(skin.triangles.len());
         let contact_params = ContactParams {
             vertex_count: skin.vertex_count() as u32,
+            triangle_count: skin.triangles.len() as u32,
+            buckets,
+            chunk_count: crate::cpu::contact::chunk_count(
+                buckets as usize * crate::cpu::contact::NORMAL_CLASSES as usize,
+            ),
+            thickness: params.contact_thickness,
+            memory: crate::skin::contact::MEMORY_THICKNESSES * params.contact_thickness,
             depth: crate::skin::contact::DEPTH_THICKNESSES * params.contact_thickness,
             stiffness: params.contact_stiffness,
-            _pad: 0.0,
         };
         let anchor_weights = crate::seams::seam_weights(
             &skin,
@@ -405,9 +406,7 @@ impl Model {
             clearance_offsets,
             clearance_triangles,
             contact_params,
-            contact_offsets,
-            contact_entries,
-            contact_max_push,
+            contact_rest_normals,
         }
     }
 
@@ -435,7 +434,7 @@ impl Model {
         // moves it a little differently from its neighbours across the gap, and a gap that
         // small folds shut (the wolf's ear bases, the human's armpits).
         let gap = self.params.lbs_blend_gap;
-        let tight: Vec<f32> = if gap > 0.0 && n <= crate::skin::contact::MAX_VERTICES {
+        let tight: Vec<f32> = if gap > 0.0 && n <= crate::skin::contact::REST_GAPS_MAX_VERTICES {
             crate::skin::contact::rest_gaps(&self.skin, gap)
                 .into_iter()
                 .map(|d| (1.0 - d / gap).clamp(0.0, 1.0))
@@ -477,9 +476,9 @@ impl Model {
         }
     }
 
-    /// The contact steps a frame runs: `params.contact_steps`, 0 where the skin got no pairs.
+    /// The contact steps a frame runs: `params.contact_steps`, 0 where contact is off.
     pub fn contact_steps(&self) -> u32 {
-        if self.contact_offsets.is_empty() {
+        if self.contact_rest_normals.is_empty() {
             0
         } else {
             self.params.contact_steps

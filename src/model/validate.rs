@@ -115,31 +115,30 @@ fn validate_model(model: &Model) -> Result<()> {
             ));
         }
     }
-    if !model.contact_offsets.is_empty() {
-        csr(
-            "contact_offsets",
-            &model.contact_offsets,
-            model.contact_entries.len(),
-        )?;
-        if model.contact_max_push.len() != v {
-            return Err(Error::input(
-                "model.contact_max_push",
-                format!("{} entries for {v} vertices", model.contact_max_push.len()),
-            ));
-        }
-        if let Some(e) = model
-            .contact_entries
-            .iter()
-            .position(|&[t, _]| t as usize >= tri)
-        {
-            return Err(Error::input(
-                format!("model.contact_entries[{e}]"),
-                format!(
-                    "no triangle {} (there are {tri})",
-                    model.contact_entries[e][0]
-                ),
-            ));
-        }
+    if !model.contact_rest_normals.is_empty() && model.contact_rest_normals.len() != v {
+        return Err(Error::input(
+            "model.contact_rest_normals",
+            format!(
+                "{} entries for {v} vertices",
+                model.contact_rest_normals.len()
+            ),
+        ));
+    }
+    let p = &model.contact_params;
+    if !model.contact_rest_normals.is_empty()
+        && (p.vertex_count as usize != v
+            || p.triangle_count as usize != tri
+            || !p.buckets.is_power_of_two()
+            || p.chunk_count
+                != crate::cpu::contact::chunk_count(crate::cpu::contact::table_entries(p)))
+    {
+        return Err(Error::input(
+            "model.contact_params",
+            format!(
+                "{p:?} does not describe this skin ({v} vertices, {tri} triangles); build the \
+                 model again"
+            ),
+        ));
     }
     let segments = model.body.skeleton.len();
     if !model.lbs_influences.is_empty() {

@@ -1,30 +1,16 @@
-//! Which other skin each vertex may touch, and on which side: the candidates of the contact
-//! term (`skin_params.contact_*`, `cpu::contact`), found once at the rest pose.
+//! What the contact term (`skin_params.contact_*`, `cpu::contact`) knows of the rest skin:
+//! its constants, each vertex's rest normal and the most one step may move it, and the rest
+//! distance from each vertex to the nearest other skin (`rest_gaps`, for `Model::set_lbs_blend`).
 //!
-//! A vertex `v` and a triangle `t` of the skin that does not contain it are a candidate pair
-//! when `t` lies within `REACH_THICKNESSES × thickness` of `v` at rest (at most
-//! `MAX_CANDIDATES` a vertex, the nearest first, kept in ascending triangle order). Each pair
-//! remembers how close it may come, from the rest pose:
+//! The pairs themselves are found anew every step, on the positions of that step, by a hash of
+//! the skin's triangles (`cpu::contact`, the math and the passes): what a pair may do is read
+//! from the rest pose there — how close it may come (`MEMORY_THICKNESSES`), whether the
+//! triangle was the vertex's own smooth skin (`SAME_FACING_COS`) — so nothing is stored per
+//! pair, skin that meets only in a pose (a hand on a thigh) is seen, and any skin size runs.
 //!
-//! - far apart at rest (farther than `MEMORY_THICKNESSES × thickness`): the two are on the
-//!   outsides of two parts of the body (a leg and the chest, a jaw and the neck); they keep
-//!   `thickness` between them;
-//! - near at rest and `v` in front of `t` (on the side its normal points to): the fold
-//!   between them may close to its rest gap and no further, `min(thickness, gap)`, so the
-//!   rest pose is a fixed point of the term;
-//! - near at rest and `v` behind `t`: the two sheets of a thin part (an ear, an eyelid), or
-//!   skin the author made to overlap. `v` belongs behind `t`; the pair is dropped.
-//!
-//! The neighbours of `v` are candidates too (only the triangles around `v` are not), unless
-//! they face the way `v` faces at rest (`SAME_FACING_COS`: smooth skin around it): a fold
-//! between neighbours is a common crossing on a coarse skin, and the per-frame test (the
-//! sheets must face each other, `cpu::contact`) keeps the rest from pushing itself.
-//! Skin that is farther than the reach at rest and meets only in a pose (a hand on a thigh)
-//! is not seen; a per-frame spatial hash on the GPU would lift that.
-//!
-//! The search walks a bounding-volume hierarchy of the rest skin nearest box first
+//! `rest_gaps` walks a bounding-volume hierarchy of the rest skin nearest box first
 //! (`anchor::bvh::TriangleBvh::k_nearest`), skipping every node whose triangles all face the
-//! vertex's way (their normal cone, `NearSkin`): the result is the brute-force definition above,
+//! vertex's way (their normal cone, `NearSkin`): the result is the brute-force definition,
 //! exactly (`tests/contact.rs`).
 
 use glam::Vec3;
@@ -33,8 +19,6 @@ use rayon::prelude::*;
 use super::Skin;
 use crate::anchor::bvh::TriangleBvh;
 
-/// Rest distance, in thicknesses, within which a triangle is a vertex's candidate.
-pub const REACH_THICKNESSES: f32 = 20.0;
 /// Rest distance, in thicknesses, below which a pair keeps the side and gap it had at rest.
 pub const MEMORY_THICKNESSES: f32 = 10.0;
 /// How far behind a triangle, in thicknesses, a vertex is still pushed out (deeper, it is
@@ -46,55 +30,35 @@ pub const DEPTH_THICKNESSES: f32 = 4.0;
 /// reached 6.1 (LBS 0.95), at half an edge 1.06, at a quarter 0.94.
 pub const MAX_PUSH_EDGES: f32 = 0.25;
 /// A triangle whose rest normal is within about 45° of the vertex's own (the cosine above
-/// this) is the vertex's own smooth skin, not skin it could meet: not a candidate. Without
-/// it, a fine skin's 64 nearest triangles are all its own neighbourhood (the 19k creature's
-/// lists were full of them). Measured on the dev clips (most crossings, frames with more
+/// this) is the vertex's own smooth skin, not skin it could meet: no pair. Without it, a fine
+/// skin's nearest triangles are all its own neighbourhood (the 19k creature's rest lists, when
+/// there were lists, were full of them). Measured on the dev clips (most crossings, frames with more
 /// strain than LBS): no filter wolf Gallop 82 and human Walk 211 with 2 frames; 0.9: 83 and 211
 /// with 2; 0.7: 84 and 211 with 1; 0.5: 86 and 216 with 1; 0: 91 (more than LBS's 87).
 pub const SAME_FACING_COS: f32 = 0.7;
-/// Most candidates a vertex keeps (the nearest at rest).
-pub const MAX_CANDIDATES: usize = 64;
-/// Largest skin whose candidates are searched. The search (`NearSkin`) takes 1.2 s on the 20k
-/// creature and 13 s at 100k on two cores (`examples/contact_search.rs`), growing a little
-/// faster than the square root of the resolution per vertex; at this size it is about half a
-/// minute and the pairs (`MAX_CANDIDATES` a vertex, 8 bytes each) take 77 MiB, under the
-/// 128 MiB storage binding of lavapipe and many GPUs. Larger skins get no contact.
-pub const MAX_VERTICES: usize = 150_000;
+/// Largest skin whose rest gaps are searched (`rest_gaps`, for `Model::set_lbs_blend`): about
+/// ten seconds on two cores; larger skins blend by their weights alone.
+pub const REST_GAPS_MAX_VERTICES: usize = 150_000;
+/// Hash buckets a skin's table gets per triangle (`table_buckets`): the cells hold about
+/// `8 × thickness` of skin each, so far fewer cells than triangles are occupied.
+pub const TRIANGLES_PER_BUCKET: usize = 64;
 
-/// Per vertex, the candidate pairs as a CSR index `(offsets, entries)`; each entry is
-/// `[triangle, gap.to_bits()]`, `gap` the closest the pair may come (skin units).
-pub fn candidates(skin: &Skin, thickness: f32) -> (Vec<u32>, Vec<[u32; 2]>) {
-    let near = NearSkin::new(skin);
-    let reach = REACH_THICKNESSES * thickness;
-    let memory = MEMORY_THICKNESSES * thickness;
-    let lists: Vec<Vec<[u32; 2]>> = (0..skin.vertex_count())
-        .into_par_iter()
-        .map(|v| {
-            let x = skin.positions[v];
-            // Near at rest, the side a vertex is on is its side: behind, the pair is dropped.
-            let in_front = |t: u32| {
-                let a = skin.positions[skin.triangles[t as usize][0] as usize];
-                near.triangle_normals[t as usize].dot(x - a) >= 0.0
-            };
-            let found = near.other_skin(v, &[v as u32], reach, MAX_CANDIDATES, |t, gap| {
-                gap >= memory || in_front(t)
-            });
-            let mut list: Vec<[u32; 2]> = found
-                .into_iter()
-                .map(|(gap, t)| {
-                    let allowed = if gap >= memory {
-                        thickness
-                    } else {
-                        thickness.min(gap)
-                    };
-                    [t, allowed.to_bits()]
-                })
-                .collect();
-            list.sort_unstable_by_key(|e| e[0]);
-            list
-        })
-        .collect();
-    super::csr(lists)
+/// Buckets of a skin's per-frame hash (`ContactParams::buckets`): a power of two, at least 64,
+/// about one per `TRIANGLES_PER_BUCKET` triangles. Collisions cost time, never a pair.
+pub fn table_buckets(triangle_count: usize) -> u32 {
+    (triangle_count / TRIANGLES_PER_BUCKET)
+        .max(64)
+        .next_power_of_two() as u32
+}
+
+/// Per vertex, its unit area-weighted rest normal and in `w` the most one contact step may
+/// move it (`max_push`): the rest side of the pair test and its limit, one buffer.
+pub fn rest_normals(skin: &Skin) -> Vec<[f32; 4]> {
+    let near = NearSkin::normals_of(skin);
+    near.into_iter()
+        .zip(max_push(skin))
+        .map(|(n, m)| [n.x, n.y, n.z, m])
+        .collect()
 }
 
 /// The rest skin in a bounding-volume hierarchy whose every node knows the cone of its
@@ -119,17 +83,28 @@ struct NearSkin<'a> {
 }
 
 impl<'a> NearSkin<'a> {
-    fn new(skin: &'a Skin) -> NearSkin<'a> {
+    /// Unit area-weighted vertex normals of the rest skin.
+    fn normals_of(skin: &Skin) -> Vec<Vec3> {
         let mut normals = vec![Vec3::ZERO; skin.vertex_count()];
-        let mut triangle_normals = Vec::with_capacity(skin.triangles.len());
         for t in &skin.triangles {
             let [a, b, c] = t.map(|k| skin.positions[k as usize]);
             let n = (b - a).cross(c - a);
             for &k in t {
                 normals[k as usize] += n;
             }
-            triangle_normals.push(n.normalize_or_zero());
         }
+        normals.iter().map(|n| n.normalize_or_zero()).collect()
+    }
+
+    fn new(skin: &'a Skin) -> NearSkin<'a> {
+        let triangle_normals: Vec<Vec3> = skin
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|k| skin.positions[k as usize]);
+                (b - a).cross(c - a).normalize_or_zero()
+            })
+            .collect();
         let bvh = TriangleBvh::new(&skin.positions, &skin.triangles);
         let cones = (0..bvh.node_count())
             .into_par_iter()
@@ -152,7 +127,7 @@ impl<'a> NearSkin<'a> {
             bvh,
             cones,
             triangle_normals,
-            normals: normals.iter().map(|n| n.normalize_or_zero()).collect(),
+            normals: NearSkin::normals_of(skin),
         }
     }
 
@@ -173,17 +148,10 @@ impl<'a> NearSkin<'a> {
     }
 
     /// The `k` nearest triangles within `reach` of vertex `v` at rest that are not its own skin
-    /// (none of their corners in `own`, and not facing `v`'s way, `SAME_FACING_COS`) and that
-    /// `keep(triangle, distance)` accepts, as `(distance, triangle)`, nearest first and equal
-    /// distances by triangle: the first `k` of sorting every such triangle.
-    fn other_skin(
-        &self,
-        v: usize,
-        own: &[u32],
-        reach: f32,
-        k: usize,
-        keep: impl Fn(u32, f32) -> bool,
-    ) -> Vec<(f32, u32)> {
+    /// (none of their corners in `own`, and not facing `v`'s way, `SAME_FACING_COS`), as
+    /// `(distance, triangle)`, nearest first and equal distances by triangle: the first `k` of
+    /// sorting every such triangle.
+    fn other_skin(&self, v: usize, own: &[u32], reach: f32, k: usize) -> Vec<(f32, u32)> {
         let skin = self.skin;
         let x = skin.positions[v];
         let normal = self.normals[v];
@@ -200,8 +168,7 @@ impl<'a> NearSkin<'a> {
                     return None;
                 }
                 let [a, b, c] = tri.map(|k| skin.positions[k as usize].to_array());
-                let d = crate::math::point_triangle_distance(x.to_array(), a, b, c);
-                keep(t, d).then_some(d)
+                Some(crate::math::point_triangle_distance(x.to_array(), a, b, c))
             },
         )
     }
@@ -219,7 +186,7 @@ pub fn rest_gaps(skin: &Skin, reach: f32) -> Vec<f32> {
         .map(|v| {
             let mut own: Vec<u32> = vec![v as u32];
             own.extend(skin.ring(v).map(|e| skin.neighbours[e]));
-            near.other_skin(v, &own, reach, 1, |_, _| true)
+            near.other_skin(v, &own, reach, 1)
                 .first()
                 .map_or(f32::INFINITY, |&(d, _)| d)
         })

@@ -85,12 +85,19 @@ pub(super) struct VolumeBuffers {
     pub(super) clearance_on: bool,
 }
 
-/// The contact term's pairs, limits and pushes (`cpu::contact`).
+/// The contact term's rest data, its per-step hash of the triangles and its pushes
+/// (`cpu::contact`; the arrays of `cpu::contact::ContactGrid`).
 pub(super) struct ContactBuffers {
     pub(super) contact_params: wgpu::Buffer,
-    pub(super) contact_offsets: wgpu::Buffer,
-    pub(super) contact_entries: wgpu::Buffer,
-    pub(super) contact_max_push: wgpu::Buffer,
+    pub(super) rest: wgpu::Buffer,
+    pub(super) rest_normals: wgpu::Buffer,
+    pub(super) bounds: wgpu::Buffer,
+    pub(super) table: wgpu::Buffer,
+    pub(super) chunk_sums: wgpu::Buffer,
+    pub(super) starts: wgpu::Buffer,
+    pub(super) keys: wgpu::Buffer,
+    pub(super) cell_corners: wgpu::Buffer,
+    pub(super) cell_planes: wgpu::Buffer,
     pub(super) contact_push: wgpu::Buffer,
     pub(super) unit_step: wgpu::Buffer,
 }
@@ -415,46 +422,57 @@ fn volume(up: &Upload, model: &Model, grid: (u32, u32)) -> VolumeBuffers {
     }
 }
 
-/// The contact term's buffers (stand-ins when it is off).
+/// The contact term's buffers (one-element stand-ins when it is off). The table and the
+/// radius in `bounds` start at zero and every step leaves them there (`cpu::contact`).
 fn contact(up: &Upload, model: &Model) -> ContactBuffers {
-    // Contact: off, one-element stand-ins as for the volume term.
-    let contact_on = model.contact_steps() > 0;
-    let contact_params = up.init(
-        "contact params",
-        bytemuck::bytes_of(&model.contact_params),
-        U::UNIFORM,
-    );
-    let contact_offsets = up.init(
-        "contact offsets",
-        bytemuck::cast_slice(&Model::padded(&model.contact_offsets, 0u32)),
-        STORAGE_IN,
-    );
-    let contact_entries = up.init(
-        "contact entries",
-        bytemuck::cast_slice(&Model::padded(&model.contact_entries, [0u32; 2])),
-        STORAGE_IN,
-    );
-    let contact_max_push = up.init(
-        "contact max push",
-        bytemuck::cast_slice(&Model::padded(&model.contact_max_push, 0.0f32)),
-        STORAGE_IN,
-    );
-    let contact_push = up.empty(
-        "contact push",
-        if contact_on { 16 * up.vertices } else { 16 },
-        U::STORAGE,
-    );
-    let unit_step = up.init(
-        "contact unit step",
-        bytemuck::cast_slice(&crate::cpu::contact::UNIT_STEP),
-        U::STORAGE,
-    );
+    let on = model.contact_steps() > 0;
+    let p = &model.contact_params;
+    let (v, t) = if on {
+        (up.vertices, u64::from(p.triangle_count).max(1))
+    } else {
+        (1, 1)
+    };
+    let entries = if on {
+        crate::cpu::contact::table_entries(p) as u64
+    } else {
+        1
+    };
     ContactBuffers {
-        contact_params,
-        contact_offsets,
-        contact_entries,
-        contact_max_push,
-        contact_push,
-        unit_step,
+        contact_params: up.init(
+            "contact params",
+            bytemuck::bytes_of(&model.contact_params),
+            U::UNIFORM,
+        ),
+        rest: up.init(
+            "contact rest positions",
+            bytemuck::cast_slice(if on {
+                &model.rest_positions[..]
+            } else {
+                &[[0.0f32; 4]]
+            }),
+            STORAGE_IN,
+        ),
+        rest_normals: up.init(
+            "contact rest normals",
+            bytemuck::cast_slice(&Model::padded(&model.contact_rest_normals, [0.0f32; 4])),
+            STORAGE_IN,
+        ),
+        bounds: up.empty("contact bounds", 8, STORAGE_IN),
+        table: up.empty("contact table", 4 * entries, STORAGE_IN),
+        chunk_sums: up.empty(
+            "contact chunk sums",
+            4 * u64::from(p.chunk_count.max(1)),
+            STORAGE_IN,
+        ),
+        starts: up.empty("contact starts", 4 * (entries + 1), STORAGE_IN),
+        keys: up.empty("contact keys", 4 * t, STORAGE_IN),
+        cell_corners: up.empty("contact cell corners", 16 * t, STORAGE_IN),
+        cell_planes: up.empty("contact cell planes", 16 * t, STORAGE_IN),
+        contact_push: up.empty("contact push", 16 * v, U::STORAGE),
+        unit_step: up.init(
+            "contact unit step",
+            bytemuck::cast_slice(&crate::cpu::contact::UNIT_STEP),
+            U::STORAGE,
+        ),
     }
 }

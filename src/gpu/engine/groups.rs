@@ -1,6 +1,6 @@
 //! Every bind group an engine will ever use, made once from its buffers: one per pass, the
 //! relaxation's for each spring chunk and each (source, destination) pair it ping-pongs
-//! between, the volume term's four and the contact's two.
+//! between, the volume term's four and the contact step's eight.
 
 use super::buffers::Buffers;
 use crate::gpu::pipelines::{PipelineId, Pipelines};
@@ -40,8 +40,8 @@ pub(super) struct BindGroups {
     pub(super) normals: wgpu::BindGroup,
     /// `volume_gradient`, `volume_lambda`, `volume_apply`, `volume_clearance`.
     pub(super) volume: [wgpu::BindGroup; 4],
-    /// `contact` and its `volume_apply` (λ = 1).
-    pub(super) contact: [wgpu::BindGroup; 2],
+    /// The contact step's passes, in order (`contact_groups`).
+    pub(super) contact: [wgpu::BindGroup; 8],
 }
 
 /// Makes the bind groups of one device's pipelines.
@@ -219,31 +219,79 @@ fn volume_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 4] {
     ]
 }
 
-/// `contact` and its `volume_apply` (λ = 1).
-fn contact_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 2] {
+/// The contact step's passes in order: `contact_bounds`, `contact_count`, `contact_scan_sums`,
+/// `contact_scan_chunks`, `contact_scan_starts`, `contact_scatter`, `contact` and its
+/// `volume_apply` (λ = 1).
+fn contact_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 8] {
+    let c = &b.contact;
+    let s = &b.skin;
     [
+        bind.group(
+            PipelineId::ContactBounds,
+            "contact_bounds",
+            &[&c.contact_params, &s.positions, &s.triangles, &c.bounds],
+        ),
+        bind.group(
+            PipelineId::ContactCount,
+            "contact_count",
+            &[
+                &c.contact_params,
+                &s.positions,
+                &s.triangles,
+                &c.bounds,
+                &c.table,
+                &c.keys,
+            ],
+        ),
+        bind.group(
+            PipelineId::ContactScanSums,
+            "contact_scan_sums",
+            &[&c.contact_params, &c.table, &c.chunk_sums],
+        ),
+        bind.group(
+            PipelineId::ContactScanChunks,
+            "contact_scan_chunks",
+            &[&c.contact_params, &c.bounds, &c.chunk_sums, &c.starts],
+        ),
+        bind.group(
+            PipelineId::ContactScanStarts,
+            "contact_scan_starts",
+            &[&c.contact_params, &c.table, &c.chunk_sums, &c.starts],
+        ),
+        bind.group(
+            PipelineId::ContactScatter,
+            "contact_scatter",
+            &[
+                &c.contact_params,
+                &s.positions,
+                &s.triangles,
+                &c.keys,
+                &c.starts,
+                &c.table,
+                &c.cell_corners,
+                &c.cell_planes,
+            ],
+        ),
         bind.group(
             PipelineId::Contact,
             "contact",
             &[
-                &b.contact.contact_params,
-                &b.skin.positions,
-                &b.skin.normals,
-                &b.skin.triangles,
-                &b.contact.contact_offsets,
-                &b.contact.contact_entries,
-                &b.contact.contact_max_push,
-                &b.contact.contact_push,
+                &c.contact_params,
+                &s.positions,
+                &s.normals,
+                &c.rest,
+                &c.rest_normals,
+                &c.bounds,
+                &c.starts,
+                &c.cell_corners,
+                &c.cell_planes,
+                &c.contact_push,
             ],
         ),
         bind.group(
             PipelineId::VolumeApply,
             "contact apply",
-            &[
-                &b.contact.contact_push,
-                &b.contact.unit_step,
-                &b.skin.positions,
-            ],
+            &[&c.contact_push, &c.unit_step, &s.positions],
         ),
     ]
 }

@@ -74,8 +74,25 @@ impl BufferPlan {
         if !model.clearance_triangles.is_empty() {
             items.push((format!("clearance triangles ({} entries)", model.clearance_triangles.len()), 4 * model.clearance_triangles.len() as u64, "lower skin_params.volume_clearance (fewer candidates), set it to 0, or use --backend cpu".into()));
         }
-        if !model.contact_entries.is_empty() {
-            items.push((format!("contact pairs ({} entries x 8 bytes)", model.contact_entries.len()), 8 * model.contact_entries.len() as u64, "set skin_params.contact_steps to 0 for a skin this large, decimate it, or use --backend cpu".into()));
+        if model.contact_steps() > 0 {
+            let t = model.skin.triangles.len() as u64;
+            let advice = "set skin_params.contact_steps to 0 for a skin this large, decimate it, or use --backend cpu";
+            items.push((
+                format!("contact cell corners ({t} triangles x 16 bytes)"),
+                16 * t.max(1),
+                advice.into(),
+            ));
+            items.push((
+                format!("contact cell planes ({t} triangles x 16 bytes)"),
+                16 * t.max(1),
+                advice.into(),
+            ));
+            let entries = crate::cpu::contact::table_entries(&model.contact_params) as u64;
+            items.push((
+                format!("contact hash table ({entries} entries x 4 bytes)"),
+                4 * (entries + 1),
+                advice.into(),
+            ));
         }
         if !model.lbs_influences.is_empty() {
             items.push((
