@@ -63,7 +63,7 @@ fn main() {
                 &x,
                 &normals,
                 &skin.triangles,
-                &model.rest_positions,
+                &model.contact_rest,
                 &model.contact_rest_normals,
                 &mut grid,
                 &mut push,

@@ -89,7 +89,7 @@ struct ContactParams {
     chunk_count: u32,
     thickness: f32,
     memory: f32,
-    depth: f32,
+    reach: f32,
     stiffness: f32,
 }
 
@@ -204,13 +204,13 @@ fn point_triangle_distance(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32
 const NORMAL_CLASSES: u32 = 24u;
 const SCAN_CHUNK: u32 = 64u;
 const CLASS_SKIP_DOT: f32 = 1e-3;
-const CELL_SIZE_FACTOR: f32 = 2.002;
+const CELL_SIZE_FACTOR: f32 = 1.001;
 const CELL_LIMIT: f32 = 1048576.0;
 const RADIUS_LIMIT: f32 = 1e30;
 const SAME_FACING_COS: f32 = 0.7;
 
 fn contact_cell_size(p: ContactParams, radius: f32) -> f32 {
-    return CELL_SIZE_FACTOR * (max(p.depth, p.thickness) + radius);
+    return CELL_SIZE_FACTOR * (p.reach + radius);
 }
 
 fn contact_cell_coord(x: f32, h: f32) -> f32 {

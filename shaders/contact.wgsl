@@ -1,12 +1,12 @@
 // contact.wgsl: per vertex the push out of the skin it is entering, of its deepest acting
-// pair among the triangles of the eight hash cells around it (contact_scatter), added to the
+// pair among the triangles of the 27 hash cells around it (contact_scatter), added to the
 // positions by volume_apply with lambda = 1. Twin of `cpu::contact::contact`; the math is in
 // src/cpu/contact.rs.
 
 @group(0) @binding(0) var<uniform> params: ContactParams;
 @group(0) @binding(1) var<storage, read> positions: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> normals: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> rest: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> rest: array<vec4<f32>>; // w: the vertex's depth
 @group(0) @binding(4) var<storage, read> rest_normals: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read> bounds: array<u32>;
 @group(0) @binding(6) var<storage, read> starts: array<u32>;
@@ -31,27 +31,34 @@ fn facing_classes(nv: vec3<f32>) -> u32 {
     return mask;
 }
 
+// Twin of cpu::contact::plane_distance: d, or NO_PAIR where the plane refuses the pair.
+const NO_PAIR: f32 = 3.0e38;
+fn plane_distance(x: vec3<f32>, nv: vec3<f32>, depth: f32, plane: vec4<f32>) -> f32 {
+    let n = plane.xyz;
+    if !(dot(n, n) > 0.0) {
+        return NO_PAIR;
+    }
+    if dot(nv, n) > 0.0 {
+        return NO_PAIR;
+    }
+    let d = dot(n, x) - plane.w;
+    if d >= params.thickness || d < -depth {
+        return NO_PAIR;
+    }
+    return d;
+}
+
 // Twin of cpu::contact::pair_depth.
 fn pair_depth(
     i: u32,
     x: vec3<f32>,
-    nv: vec3<f32>,
-    rest_x: vec3<f32>,
+    d: f32,
+    rest_x: vec4<f32>,
     rest_n: vec3<f32>,
     corners: vec4<u32>,
     plane: vec4<f32>,
 ) -> f32 {
     let n = plane.xyz;
-    if !(dot(n, n) > 0.0) {
-        return 0.0;
-    }
-    if dot(nv, n) > 0.0 {
-        return 0.0;
-    }
-    let d = dot(n, x) - plane.w;
-    if d >= params.thickness || d < -params.depth {
-        return 0.0;
-    }
     if corners.x == i || corners.y == i || corners.z == i {
         return 0.0;
     }
@@ -77,10 +84,10 @@ fn pair_depth(
     if dot(rest_n, rn) > SAME_FACING_COS {
         return 0.0;
     }
-    let rd = point_triangle_distance(rest_x, ra, rb, rc);
+    let rd = point_triangle_distance(rest_x.xyz, ra, rb, rc);
     var gap = params.thickness;
     if rd < params.memory {
-        if dot(rn, rest_x - ra) < 0.0 {
+        if dot(rn, rest_x.xyz - ra) < 0.0 {
             return 0.0;
         }
         gap = min(params.thickness, rd);
@@ -95,33 +102,42 @@ fn pair_depth(
 fn contact_vertex(i: u32) -> vec4<f32> {
     let x = positions[i].xyz;
     let nv = normals[i].xyz;
-    let rest_x = rest[i].xyz;
+    let rest_x = rest[i];
     let rest_n = rest_normals[i];
     let h = bitcast<f32>(bounds[1]);
     let mask = facing_classes(nv);
-    let cell = vec3<f32>(
-        contact_cell_coord(x.x, h),
-        contact_cell_coord(x.y, h),
-        contact_cell_coord(x.z, h),
+    let cell = vec3<i32>(
+        i32(contact_cell_coord(x.x, h)),
+        i32(contact_cell_coord(x.y, h)),
+        i32(contact_cell_coord(x.z, h)),
     );
-    let lo = cell - select(vec3<f32>(1.0), vec3<f32>(0.0), x / h - cell >= vec3<f32>(0.5));
     var deepest = 0.0;
     var best = 0xffffffffu;
     var along = vec3<f32>(0.0);
-    for (var dz = 0; dz < 2; dz++) {
-        for (var dy = 0; dy < 2; dy++) {
-            for (var dx = 0; dx < 2; dx++) {
-                let c = vec3<i32>(lo + vec3<f32>(f32(dx), f32(dy), f32(dz)));
-                let base = contact_bucket(c, params.buckets) * NORMAL_CLASSES;
-                for (var cls = 0u; cls < NORMAL_CLASSES; cls++) {
+    for (var dz = -1; dz <= 1; dz++) {
+        for (var dy = -1; dy <= 1; dy++) {
+            for (var dx = -1; dx <= 1; dx++) {
+                let base = contact_bucket(cell + vec3<i32>(dx, dy, dz), params.buckets) * NORMAL_CLASSES;
+                // The runs of classes the vertex reads: each one range of slots.
+                var cls = 0u;
+                while cls < NORMAL_CLASSES {
                     if (mask & (1u << cls)) == 0u {
+                        cls++;
                         continue;
                     }
-                    let end = starts[base + cls + 1u];
-                    for (var k = starts[base + cls]; k < end; k++) {
-                        let corners = cell_corners[k];
+                    let first = cls;
+                    while cls < NORMAL_CLASSES && (mask & (1u << cls)) != 0u {
+                        cls++;
+                    }
+                    let end = starts[base + cls];
+                    for (var k = starts[base + first]; k < end; k++) {
                         let plane = cell_planes[k];
-                        let p = pair_depth(i, x, nv, rest_x, rest_n.xyz, corners, plane);
+                        let d = plane_distance(x, nv, rest_x.w, plane);
+                        if d == NO_PAIR {
+                            continue;
+                        }
+                        let corners = cell_corners[k];
+                        let p = pair_depth(i, x, d, rest_x, rest_n.xyz, corners, plane);
                         // Twin of cpu::contact::deeper.
                         if p > deepest || (p == deepest && p > 0.0 && corners.w < best) {
                             deepest = p;

@@ -174,9 +174,9 @@ pub struct ContactParams {
     /// Rest distance below which a pair keeps the side and gap it had at rest
     /// (`skin::contact::MEMORY_THICKNESSES × thickness`).
     pub memory: f32,
-    /// How far behind a triangle a vertex may be and still be pushed out (skin units);
-    /// deeper, it is taken to be on that side by right.
-    pub depth: f32,
+    /// The farthest from a triangle a pair acts (skin units): the thickness, or the deepest
+    /// any vertex is still pushed out from (`Model::contact_rest`'s `w`), whichever is more.
+    pub reach: f32,
     /// Fraction of the penetration one step removes, in (0, 1].
     pub stiffness: f32,
 }

@@ -7,8 +7,8 @@
 use glam::Vec3;
 use sinew::compare::fit_model;
 use sinew::cpu::contact::{
-    chunk_count, contact_pushes, deeper, pair_depth, resolve_contact, triangle_plane, ContactGrid,
-    NORMAL_CLASSES,
+    chunk_count, contact_pushes, deeper, pair_depth, plane_distance, resolve_contact,
+    triangle_plane, ContactGrid, NORMAL_CLASSES,
 };
 use sinew::layout::ContactParams;
 
@@ -23,7 +23,7 @@ fn params(vertex_count: u32, triangle_count: u32, stiffness: f32) -> ContactPara
         chunk_count: chunk_count(buckets as usize * NORMAL_CLASSES as usize),
         thickness: THICKNESS,
         memory: 0.5,
-        depth: 0.2,
+        reach: 0.2,
         stiffness,
     }
 }
@@ -72,7 +72,8 @@ fn one_pair_at(
     let mut positions = triangle.to_vec();
     positions.push([p[0], p[1], p[2], 1.0]);
     let mut rest = triangle.to_vec();
-    rest.push([rest_p[0], rest_p[1], rest_p[2], 1.0]);
+    // w: how deep behind a triangle the vertex is still pushed out.
+    rest.push([rest_p[0], rest_p[1], rest_p[2], 0.2]);
     let up = [0.0, 0.0, 1.0, 0.0];
     let normals = [up, up, up, [normal[0], normal[1], normal[2], 0.0]];
     let rest_normals = [
@@ -165,7 +166,7 @@ fn a_pair_near_at_rest_keeps_its_rest_side_and_gap() {
     let mut x = triangle.to_vec();
     x.push([0.2, 0.2, -0.01, 1.0]);
     let mut rest = triangle.to_vec();
-    rest.push([0.2, 0.2, -1.0, 1.0]);
+    rest.push([0.2, 0.2, -1.0, 0.2]);
     let n = [0.0, 0.0, 1.0, 0.0];
     let push = pushes(
         &params(4, 1, 1.0),
@@ -275,7 +276,7 @@ fn facing_sheets_are_each_others_gap_and_pairs() {
     // The upper sheet moved down to z = 0.03: each sheet's vertices are pushed out of the
     // other's gap (min(thickness 0.05, rest distance 0.1)) by 0.02, the lower down, the upper
     // up; at rest nothing moves.
-    let rest = as4(&positions);
+    let rest: Vec<[f32; 4]> = positions.iter().map(|p| [p.x, p.y, p.z, 0.2]).collect();
     let mut x = rest.clone();
     for p in &mut x[4..] {
         p[2] = 0.03;
@@ -304,7 +305,8 @@ fn facing_sheets_are_each_others_gap_and_pairs() {
 
 /// The hash finds every acting pair: one step's pushes on the fox's LBS Run (8 frames; LBS
 /// folds it through itself) are, bit for bit, those of the deepest pair over every triangle of
-/// the skin (the same pair test, `pair_depth`, read for each of the 576 triangles) — with the
+/// the skin (the same pair test, `plane_distance` and `pair_depth`, for each of the 576
+/// triangles) — with the
 /// model's table and with its 64 buckets at four times the model's thickness (cells four times
 /// as wide, more pairs acting).
 #[test]
@@ -318,7 +320,7 @@ fn the_hash_finds_the_deepest_pair_over_every_triangle() {
     crowded.chunk_count = chunk_count(64 * NORMAL_CLASSES as usize);
     crowded.thickness *= 4.0;
     crowded.memory *= 4.0;
-    crowded.depth *= 4.0;
+    crowded.reach *= 4.0;
     let duration = f.asset.clip_duration("Run").unwrap();
     for (p, least) in [(m.contact_params, 1), (crowded, 20)] {
         let mut acting = 0;
@@ -339,27 +341,30 @@ fn the_hash_finds_the_deepest_pair_over_every_triangle() {
                 &x,
                 &normals,
                 &skin.triangles,
-                &m.rest_positions,
+                &m.contact_rest,
                 &m.contact_rest_normals,
             );
             for (v, got) in got.iter().enumerate() {
                 let xv = [x[v][0], x[v][1], x[v][2]];
                 let nv = [normals[v][0], normals[v][1], normals[v][2]];
-                let rest = m.rest_positions[v];
+                let rest = m.contact_rest[v];
                 let rest_n = m.contact_rest_normals[v];
                 let (mut deepest, mut best, mut along) = (0.0f32, u32::MAX, [0.0f32; 3]);
                 for (k, tri) in skin.triangles.iter().enumerate() {
                     let [a, b, c] =
                         tri.map(|i| [x[i as usize][0], x[i as usize][1], x[i as usize][2]]);
                     let plane = triangle_plane(a, b, c);
+                    let Some(d) = plane_distance(&p, xv, nv, rest[3], plane) else {
+                        continue;
+                    };
                     let depth = pair_depth(
                         &p,
                         &x,
-                        &m.rest_positions,
+                        &m.contact_rest,
                         v as u32,
                         xv,
-                        nv,
-                        [rest[0], rest[1], rest[2]],
+                        d,
+                        rest,
                         [rest_n[0], rest_n[1], rest_n[2]],
                         [tri[0], tri[1], tri[2], k as u32],
                         plane,

@@ -132,7 +132,7 @@ fn mirrors() -> Vec<Mirror> {
             ("chunk_count", offset_of!(ContactParams, chunk_count)),
             ("thickness", offset_of!(ContactParams, thickness)),
             ("memory", offset_of!(ContactParams, memory)),
-            ("depth", offset_of!(ContactParams, depth)),
+            ("reach", offset_of!(ContactParams, reach)),
             ("stiffness", offset_of!(ContactParams, stiffness)),
         ]),
         mirror::<ControlGpu>(vec![

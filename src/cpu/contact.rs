@@ -14,7 +14,7 @@
 //! ```text
 //! n = unit normal of t now,  d = n · x_v − n · a_t        (signed distance to t's plane)
 //!     n_v · n ≤ 0                      (the two sheets face each other now)
-//!     −depth ≤ d < g                   (closer than allowed, not deep behind)
+//!     −depth_v ≤ d < g                 (closer than allowed, not deep behind)
 //!     x_v − d n lies inside t          (v is over the triangle, not beside it)
 //!     N_v · N_t ≤ SAME_FACING_COS      (at rest t was not v's own smooth skin)
 //! g = thickness                          where t was farther than `memory` at rest
@@ -33,13 +33,14 @@
 //!
 //! ## Finding the pairs every step: a hash of the triangles
 //!
-//! A pair acts only when `v` is within `reach = max(depth, thickness)` of `t`, so within
+//! A pair acts only when `v` is within `reach = max(thickness, every depth_v)` of `t`, so within
 //! `reach + ρ` of its centroid (`ρ` the largest centroid-to-corner distance of any triangle,
 //! this step). Each step the triangles are sorted into cubic cells of side
-//! `h = CELL_SIZE_FACTOR · (reach + ρ)` — at least twice that — hashed to `buckets` buckets,
-//! and within a bucket into `NORMAL_CLASSES` classes by the direction of their normal now;
-//! then the ball around any vertex lies in the 2 × 2 × 2 cells on its side of its own cell's
-//! middle, and a vertex reads those eight buckets' triangles but for the classes whose every
+//! `h = CELL_SIZE_FACTOR · (reach + ρ)` — at least that — hashed to `buckets` buckets, and
+//! within a bucket into `NORMAL_CLASSES` classes by the direction of their normal now; then
+//! the ball around any vertex lies in the 3 × 3 × 3 cells around its own, and a vertex reads
+//! those 27 buckets' triangles (plane first, corners only if the plane lets it through) but
+//! for the classes whose every
 //! normal faces its way (`facing_classes`: those never act). Buckets that two cells share only
 //! add triangles that do not act, so the result is the deepest pair over every triangle of the
 //! skin, whatever the hash and the order within a bucket (`tests/contact.rs` holds it against
@@ -55,13 +56,13 @@
 //! contact_scan_starts  per chunk: starts[k] = the exclusive prefix of the table
 //! contact_scatter      per triangle: slot = starts[key] + (table[key] −= 1), the triangle's
 //!                      corners, index and plane into the slot (the table ends at zero)
-//! contact              per vertex: its deepest pair in the eight buckets, its push
+//! contact              per vertex: its deepest pair in the 27 buckets, its push
 //! ```
 //!
 //! Every sum is of integers, so the GPU's atomics give the CPU's counts exactly; the order
 //! within a bucket differs between the twins and does not matter. The cost is a few passes
-//! over the triangles and, per vertex, the triangles of eight cells of side about
-//! `8 × thickness` that do not face its way.
+//! over the triangles and, per vertex, the planes of the triangles of 27 cells of side about
+//! `reach` that do not face its way.
 
 use rayon::prelude::*;
 
@@ -80,9 +81,9 @@ pub const SCAN_CHUNK: u32 = 64;
 /// length 1 to √3) has at least this dot product with the vertex's normal: a margin far above
 /// rounding, so a skipped class holds no triangle the pair test would take.
 pub const CLASS_SKIP_DOT: f32 = 1e-3;
-/// The hash's cell side over `reach + ρ`: 2 makes the ball around a vertex fit the 2 × 2 × 2
-/// cells on its side; the rest is room for rounding.
-pub const CELL_SIZE_FACTOR: f32 = 2.002;
+/// The hash's cell side over `reach + ρ`: 1 makes the ball around a vertex fit the 3 × 3 × 3
+/// cells around its own; the rest is room for rounding.
+pub const CELL_SIZE_FACTOR: f32 = 1.001;
 /// Cell coordinates are clamped to ± this (a vertex far out shares a cell, it is not lost).
 pub const CELL_LIMIT: f32 = 1_048_576.0;
 /// Largest triangle radius `contact_bounds` records (a non-finite one counts as this).
@@ -91,7 +92,7 @@ pub const RADIUS_LIMIT: f32 = 1e30;
 /// The hash's reach: a pair acts only with the vertex this close to the triangle.
 #[inline]
 pub fn contact_reach(params: &ContactParams) -> f32 {
-    params.depth.max(params.thickness)
+    params.reach
 }
 
 /// The cell side for the largest triangle radius `radius`.
@@ -370,9 +371,37 @@ pub fn contact_scatter(
     }
 }
 
-/// How deep vertex `i` (at `x`, normal `nv`; at rest `rest_x`, normal `rest_n`) is inside the
-/// gap of the triangle `corners` (`[a, b, c, index]`, plane `plane` now): `g − d` where the
-/// pair acts (see the module doc), 0 where it does not.
+/// The first half of the pair test, on the triangle's plane alone (what the hash stores
+/// contiguously, so most triangles are refused after one read): the signed distance `d` of
+/// `x` (normal `nv`, depth `depth`) from `plane` where the two face each other and
+/// `−depth ≤ d < thickness`, else `None`.
+#[inline]
+pub fn plane_distance(
+    params: &ContactParams,
+    x: V3,
+    nv: V3,
+    depth: f32,
+    plane: [f32; 4],
+) -> Option<f32> {
+    let n = [plane[0], plane[1], plane[2]];
+    // Degenerate triangles have a zero plane (`triangle_plane`); the shader's `!(... > 0.0)`.
+    if dot(n, n).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    if dot(nv, n) > 0.0 {
+        return None;
+    }
+    let d = dot(n, x) - plane[3];
+    if d >= params.thickness || d < -depth {
+        return None;
+    }
+    Some(d)
+}
+
+/// The rest of the pair test, for a pair `plane_distance` let through at `d`: how deep vertex
+/// `i` (at `x`; at rest `rest_x`, normal `rest_n`) is inside the gap of the triangle `corners`
+/// (`[a, b, c, index]`, plane `plane` now): `g − d` where the pair acts (see the module doc),
+/// 0 where it does not.
 #[expect(
     clippy::too_many_arguments,
     reason = "the arguments of the shader's pair_depth"
@@ -384,24 +413,13 @@ pub fn pair_depth(
     rest: &[[f32; 4]],
     i: u32,
     x: V3,
-    nv: V3,
-    rest_x: V3,
+    d: f32,
+    rest_x: [f32; 4],
     rest_n: V3,
     corners: [u32; 4],
     plane: [f32; 4],
 ) -> f32 {
     let n = [plane[0], plane[1], plane[2]];
-    // Degenerate triangles have a zero plane (`triangle_plane`); the shader's `!(... > 0.0)`.
-    if dot(n, n).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-        return 0.0;
-    }
-    if dot(nv, n) > 0.0 {
-        return 0.0;
-    }
-    let d = dot(n, x) - plane[3];
-    if d >= params.thickness || d < -params.depth {
-        return 0.0;
-    }
     if corners[0] == i || corners[1] == i || corners[2] == i {
         return 0.0;
     }
@@ -424,10 +442,11 @@ pub fn pair_depth(
     if dot(rest_n, rn) > crate::skin::contact::SAME_FACING_COS {
         return 0.0;
     }
-    let rd = crate::math::point_triangle_distance(rest_x, ra, rb, rc);
+    let rest_p = xyz(rest_x);
+    let rd = crate::math::point_triangle_distance(rest_p, ra, rb, rc);
     let mut gap = params.thickness;
     if rd < params.memory {
-        if dot(rn, sub(rest_x, ra)) < 0.0 {
+        if dot(rn, sub(rest_p, ra)) < 0.0 {
             return 0.0;
         }
         gap = params.thickness.min(rd);
@@ -446,7 +465,7 @@ pub fn deeper(p: f32, t: u32, deepest: f32, best: u32) -> bool {
 }
 
 /// One vertex's push: `stiffness · min(p, max_push) · n` of its deepest acting pair in the
-/// eight buckets around it, or zero; `w` = 1.
+/// 27 cells around it, or zero; `w` = 1.
 #[expect(
     clippy::too_many_arguments,
     reason = "the binding order of contact.wgsl"
@@ -466,32 +485,42 @@ pub fn contact_vertex(
 ) -> [f32; 4] {
     let x = xyz(positions[i]);
     let nv = xyz(normals[i]);
-    let rest_x = xyz(rest[i]);
+    let rest_x = rest[i];
     let rest_n = xyz(rest_normals[i]);
     let h = f32::from_bits(bounds[1]);
     let mask = facing_classes(nv);
-    let cell = x.map(|c| contact_cell_coord(c, h));
-    let lo: [f32; 3] =
-        std::array::from_fn(|k| cell[k] - if x[k] / h - cell[k] >= 0.5 { 0.0 } else { 1.0 });
+    let cell = x.map(|c| contact_cell_coord(c, h) as i32);
     let mut deepest = 0.0f32;
     let mut best = u32::MAX;
     let mut along = [0.0f32; 3];
-    for dz in 0..2 {
-        for dy in 0..2 {
-            for dx in 0..2 {
-                let c = [lo[0] + dx as f32, lo[1] + dy as f32, lo[2] + dz as f32];
-                let base = contact_bucket(c.map(|k| k as i32), params.buckets) * NORMAL_CLASSES;
-                for class in 0..NORMAL_CLASSES {
+    for dz in -1..=1 {
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let c = [cell[0] + dx, cell[1] + dy, cell[2] + dz];
+                let base = contact_bucket(c, params.buckets) * NORMAL_CLASSES;
+                // The runs of classes the vertex reads: each one range of slots.
+                let mut class = 0;
+                while class < NORMAL_CLASSES {
                     if mask & (1 << class) == 0 {
+                        class += 1;
                         continue;
                     }
-                    let key = (base + class) as usize;
-                    for k in starts[key] as usize..starts[key + 1] as usize {
-                        let corners = cell_corners[k];
+                    let first = class;
+                    while class < NORMAL_CLASSES && mask & (1 << class) != 0 {
+                        class += 1;
+                    }
+                    let (from, to) = (
+                        starts[(base + first) as usize],
+                        starts[(base + class) as usize],
+                    );
+                    for k in from as usize..to as usize {
                         let plane = cell_planes[k];
+                        let Some(d) = plane_distance(params, x, nv, rest_x[3], plane) else {
+                            continue;
+                        };
+                        let corners = cell_corners[k];
                         let p = pair_depth(
-                            params, positions, rest, i as u32, x, nv, rest_x, rest_n, corners,
-                            plane,
+                            params, positions, rest, i as u32, x, d, rest_x, rest_n, corners, plane,
                         );
                         if deeper(p, corners[3], deepest, best) {
                             deepest = p;
@@ -622,7 +651,7 @@ pub fn resolve_contact(model: &crate::model::Model, x: &mut [[f32; 4]]) {
             x,
             &normals,
             &skin.triangles,
-            &model.rest_positions,
+            &model.contact_rest,
             &model.contact_rest_normals,
             &mut grid,
             &mut push,

@@ -262,6 +262,9 @@ pub struct Model {
     pub clearance_triangles: Vec<u32>,
     /// The contact's per-frame constants (used when `params.contact_steps > 0`).
     pub contact_params: ContactParams,
+    /// Per welded vertex, its rest position and in `w` how deep behind a triangle it is still
+    /// pushed out (`skin::contact::ContactRest`); empty when contact is off.
+    pub contact_rest: Vec<[f32; 4]>,
     /// Per welded vertex, its rest normal and in `w` the most one contact step moves it
     /// (`skin::contact::rest_normals`); empty when contact is off.
     pub contact_rest_normals: Vec<[f32; 4]>,
@@ -361,10 +364,14 @@ impl Model {
             volume_params.clearance = 0.0;
         }
         let contact_on = params.contact_steps > 0 && params.contact_thickness > 0.0;
-        let contact_rest_normals = if contact_on {
-            crate::skin::contact::rest_normals(&skin)
+        let contact_rest = if contact_on {
+            crate::skin::contact::ContactRest::new(
+                &skin,
+                params.contact_thickness,
+                params.contact_steps,
+            )
         } else {
-            Vec::new()
+            Default::default()
         };
         let buckets = crate::skin::contact::table_buckets(skin.triangles.len());
         let contact_params = ContactParams {
@@ -376,7 +383,7 @@ impl Model {
             ),
             thickness: params.contact_thickness,
             memory: crate::skin::contact::MEMORY_THICKNESSES * params.contact_thickness,
-            depth: crate::skin::contact::DEPTH_THICKNESSES * params.contact_thickness,
+            reach: contact_rest.reach,
             stiffness: params.contact_stiffness,
         };
         let anchor_weights = crate::seams::seam_weights(
@@ -406,7 +413,8 @@ impl Model {
             clearance_offsets,
             clearance_triangles,
             contact_params,
-            contact_rest_normals,
+            contact_rest: contact_rest.points,
+            contact_rest_normals: contact_rest.normals,
         }
     }
 

@@ -115,17 +115,20 @@ fn validate_model(model: &Model) -> Result<()> {
             ));
         }
     }
-    if !model.contact_rest_normals.is_empty() && model.contact_rest_normals.len() != v {
-        return Err(Error::input(
-            "model.contact_rest_normals",
-            format!(
-                "{} entries for {v} vertices",
-                model.contact_rest_normals.len()
-            ),
-        ));
+    let contact_on = !model.contact_rest_normals.is_empty();
+    for (name, list) in [
+        ("model.contact_rest", &model.contact_rest),
+        ("model.contact_rest_normals", &model.contact_rest_normals),
+    ] {
+        if contact_on && list.len() != v {
+            return Err(Error::input(
+                name,
+                format!("{} entries for {v} vertices", list.len()),
+            ));
+        }
     }
     let p = &model.contact_params;
-    if !model.contact_rest_normals.is_empty()
+    if contact_on
         && (p.vertex_count as usize != v
             || p.triangle_count as usize != tri
             || !p.buckets.is_power_of_two()

@@ -22,7 +22,10 @@ use crate::anchor::bvh::TriangleBvh;
 /// Rest distance, in thicknesses, below which a pair keeps the side and gap it had at rest.
 pub const MEMORY_THICKNESSES: f32 = 10.0;
 /// How far behind a triangle, in thicknesses, a vertex is still pushed out (deeper, it is
-/// taken to be there by right): `ContactParams::depth`.
+/// taken to be there by right), and never deeper than the frame's contact steps can move it
+/// (`contact_steps × max_push`: from deeper it would be pushed without coming out, its edges
+/// strained for nothing): `ContactRest::points`' `w`. On a fine skin that limit is the smaller,
+/// the hash's reach falls to the thickness and its cells to a quarter of the width.
 pub const DEPTH_THICKNESSES: f32 = 4.0;
 /// The most one step moves a vertex, as a fraction of its shortest rest edge: a vertex pushed
 /// farther than its edges are long tears them. Measured on the dev clips (a probe that searched
@@ -39,9 +42,10 @@ pub const SAME_FACING_COS: f32 = 0.7;
 /// Largest skin whose rest gaps are searched (`rest_gaps`, for `Model::set_lbs_blend`): about
 /// ten seconds on two cores; larger skins blend by their weights alone.
 pub const REST_GAPS_MAX_VERTICES: usize = 150_000;
-/// Hash buckets a skin's table gets per triangle (`table_buckets`): the cells hold about
-/// `8 × thickness` of skin each, so far fewer cells than triangles are occupied.
-pub const TRIANGLES_PER_BUCKET: usize = 64;
+/// Triangles per bucket of a skin's table (`table_buckets`): a cell is about the contact's
+/// reach wide and holds many triangles, so most buckets hold one cell or none (at 1M vertices
+/// about 0.4 occupied cells a bucket).
+pub const TRIANGLES_PER_BUCKET: usize = 16;
 
 /// Buckets of a skin's per-frame hash (`ContactParams::buckets`): a power of two, at least 64,
 /// about one per `TRIANGLES_PER_BUCKET` triangles. Collisions cost time, never a pair.
@@ -49,6 +53,37 @@ pub fn table_buckets(triangle_count: usize) -> u32 {
     (triangle_count / TRIANGLES_PER_BUCKET)
         .max(64)
         .next_power_of_two() as u32
+}
+
+/// What the pair test reads of the rest skin, per vertex (`cpu::contact`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ContactRest {
+    /// The rest position, and in `w` how deep behind a triangle the vertex is still pushed out
+    /// (`DEPTH_THICKNESSES`).
+    pub points: Vec<[f32; 4]>,
+    /// `rest_normals`.
+    pub normals: Vec<[f32; 4]>,
+    /// `ContactParams::reach`: the thickness or the deepest `w`, whichever is more.
+    pub reach: f32,
+}
+
+impl ContactRest {
+    pub fn new(skin: &Skin, thickness: f32, steps: u32) -> ContactRest {
+        let normals = rest_normals(skin);
+        let full = DEPTH_THICKNESSES * thickness;
+        let points: Vec<[f32; 4]> = skin
+            .positions
+            .iter()
+            .zip(&normals)
+            .map(|(p, n)| [p.x, p.y, p.z, full.min(steps as f32 * n[3])])
+            .collect();
+        let reach = points.iter().map(|p| p[3]).fold(thickness, f32::max);
+        ContactRest {
+            points,
+            normals,
+            reach,
+        }
+    }
 }
 
 /// Per vertex, its unit area-weighted rest normal and in `w` the most one contact step may

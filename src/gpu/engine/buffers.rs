@@ -445,11 +445,7 @@ fn contact(up: &Upload, model: &Model) -> ContactBuffers {
         ),
         rest: up.init(
             "contact rest positions",
-            bytemuck::cast_slice(if on {
-                &model.rest_positions[..]
-            } else {
-                &[[0.0f32; 4]]
-            }),
+            bytemuck::cast_slice(&Model::padded(&model.contact_rest, [0.0f32; 4])),
             STORAGE_IN,
         ),
         rest_normals: up.init(
