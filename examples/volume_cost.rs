@@ -3,7 +3,7 @@
 //! term off, with the creature's 3 projections, and with those and the clearance of `sinew
 //! fit` (`skin_params.volume_clearance` 2 % of the extent; its candidate search, done once
 //! when the model is built, timed apart), on the GPU (lavapipe here) and on the CPU
-//! reference, best of 3 after a warm-up; and with the creature's contact term on top (as
+//! reference, best of 3 after a warm-up (one run above 200,000 vertices); and with the creature's contact term on top (as
 //! `sinew fit` writes it: `skin_params.contact_steps` 2, `contact_thickness` 0.5 % of the
 //! extent; any skin size, its pairs found each step by a hash; the clearance stops at
 //! `skin::clearance::MAX_VERTICES`). For benches/RESULTS.md:
@@ -15,9 +15,9 @@ use std::time::Instant;
 use sinew::creature::Creature;
 use sinew::gpu::{Engine, GpuContext, RelaxRun};
 
-fn best_ms(mut f: impl FnMut()) -> f64 {
+fn best_ms(runs: usize, mut f: impl FnMut()) -> f64 {
     f();
-    (0..3)
+    (0..runs)
         .map(|_| {
             let t = Instant::now();
             f();
@@ -65,16 +65,19 @@ fn main() -> sinew::Result<()> {
         let mut off = on.clone();
         off.params.volume_projections = 0;
         let input = on.frame_input(&pose);
+        // Best of 3 after a warm-up; one run after it above 200,000 vertices (a 1M frame with
+        // contact takes tens of seconds on lavapipe).
+        let runs = if on.vertex_count() > 200_000 { 1 } else { 3 };
         let mut row = Vec::new();
         for model in [&off, &on, &clear, &contact] {
             let mut engine = Engine::new(&ctx, model)?;
-            row.push(best_ms(|| {
+            row.push(best_ms(runs, || {
                 engine.frame_with(&input, RelaxRun::exactly(64)).unwrap();
                 engine.wait().unwrap();
             }));
         }
         for model in [&off, &on, &clear, &contact] {
-            row.push(best_ms(|| {
+            row.push(best_ms(runs, || {
                 std::hint::black_box(sinew::cpu::frame(model, &input, Some(64)));
             }));
         }

@@ -111,6 +111,22 @@ fn contact_vertex(i: u32) -> vec4<f32> {
         i32(contact_cell_coord(x.y, h)),
         i32(contact_cell_coord(x.z, h)),
     );
+    // The runs of classes the vertex reads, each one range of slots in a bucket.
+    var runs: array<vec2<u32>, 12>;
+    var run_count = 0u;
+    var cls = 0u;
+    while cls < NORMAL_CLASSES {
+        if (mask & (1u << cls)) == 0u {
+            cls++;
+            continue;
+        }
+        let first = cls;
+        while cls < NORMAL_CLASSES && (mask & (1u << cls)) != 0u {
+            cls++;
+        }
+        runs[run_count] = vec2<u32>(first, cls);
+        run_count++;
+    }
     var deepest = 0.0;
     var best = 0xffffffffu;
     var along = vec3<f32>(0.0);
@@ -118,19 +134,9 @@ fn contact_vertex(i: u32) -> vec4<f32> {
         for (var dy = -1; dy <= 1; dy++) {
             for (var dx = -1; dx <= 1; dx++) {
                 let base = contact_bucket(cell + vec3<i32>(dx, dy, dz), params.buckets) * NORMAL_CLASSES;
-                // The runs of classes the vertex reads: each one range of slots.
-                var cls = 0u;
-                while cls < NORMAL_CLASSES {
-                    if (mask & (1u << cls)) == 0u {
-                        cls++;
-                        continue;
-                    }
-                    let first = cls;
-                    while cls < NORMAL_CLASSES && (mask & (1u << cls)) != 0u {
-                        cls++;
-                    }
-                    let end = starts[base + cls];
-                    for (var k = starts[base + first]; k < end; k++) {
+                for (var r = 0u; r < run_count; r++) {
+                    let end = starts[base + runs[r].y];
+                    for (var k = starts[base + runs[r].x]; k < end; k++) {
                         let plane = cell_planes[k];
                         let d = plane_distance(x, nv, rest_x.w, plane);
                         if d == NO_PAIR {

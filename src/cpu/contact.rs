@@ -490,6 +490,22 @@ pub fn contact_vertex(
     let h = f32::from_bits(bounds[1]);
     let mask = facing_classes(nv);
     let cell = x.map(|c| contact_cell_coord(c, h) as i32);
+    // The runs of classes the vertex reads, each one range of slots in a bucket.
+    let mut runs = [(0u32, 0u32); 12];
+    let mut run_count = 0;
+    let mut class = 0;
+    while class < NORMAL_CLASSES {
+        if mask & (1 << class) == 0 {
+            class += 1;
+            continue;
+        }
+        let first = class;
+        while class < NORMAL_CLASSES && mask & (1 << class) != 0 {
+            class += 1;
+        }
+        runs[run_count] = (first, class);
+        run_count += 1;
+    }
     let mut deepest = 0.0f32;
     let mut best = u32::MAX;
     let mut along = [0.0f32; 3];
@@ -498,20 +514,10 @@ pub fn contact_vertex(
             for dx in -1..=1 {
                 let c = [cell[0] + dx, cell[1] + dy, cell[2] + dz];
                 let base = contact_bucket(c, params.buckets) * NORMAL_CLASSES;
-                // The runs of classes the vertex reads: each one range of slots.
-                let mut class = 0;
-                while class < NORMAL_CLASSES {
-                    if mask & (1 << class) == 0 {
-                        class += 1;
-                        continue;
-                    }
-                    let first = class;
-                    while class < NORMAL_CLASSES && mask & (1 << class) != 0 {
-                        class += 1;
-                    }
+                for &(first, end) in &runs[..run_count] {
                     let (from, to) = (
                         starts[(base + first) as usize],
-                        starts[(base + class) as usize],
+                        starts[(base + end) as usize],
                     );
                     for k in from as usize..to as usize {
                         let plane = cell_planes[k];
