@@ -738,3 +738,59 @@ fn no_wayland_probe_noise_without_a_wayland_session() {
         );
     }
 }
+
+/// A model corrupted by hand is refused with the same error naming the entry on both backends
+/// (`Model::validate`, called by the CPU deformer and by `gpu::Engine`), never a panic or a
+/// read of the wrong vertex.
+#[test]
+fn a_corrupt_model_is_the_same_named_error_on_the_cpu_and_the_gpu() {
+    use sinew::app::{BackendChoice, Deformer};
+    let creature = sinew::creature::Creature::new(1_000);
+    let (model, _) =
+        sinew::anchor::try_build_model(creature.body, creature.skin, creature.params).unwrap();
+    assert!(model.contact_steps() > 0, "the creature has contact");
+    let v = model.vertex_count() as u32;
+    type Corrupt = Box<dyn Fn(&mut sinew::model::Model)>;
+    let cases: Vec<(&str, Corrupt)> = vec![
+        (
+            "model.springs[0].neighbour",
+            Box::new(move |m| m.springs[0].neighbour = v),
+        ),
+        (
+            "model.skin.triangles[3]",
+            Box::new(move |m| m.skin.triangles[3][1] = v + 7),
+        ),
+        (
+            "model.anchor_weights",
+            Box::new(|m| {
+                m.anchor_weights.pop();
+            }),
+        ),
+        (
+            "model.contact_rest",
+            Box::new(|m| {
+                m.contact_rest.pop();
+            }),
+        ),
+        (
+            "model.contact_params",
+            Box::new(|m| m.contact_params.buckets = 3),
+        ),
+        (
+            "model.packed.muscles[0]",
+            Box::new(|m| m.packed.muscles[0].slice_count = 1),
+        ),
+    ];
+    for (field, corrupt) in cases {
+        let mut bad = model.clone();
+        corrupt(&mut bad);
+        let message = |choice| match Deformer::new(&bad, choice) {
+            Ok(_) => panic!("{field}: {choice:?} took the corrupt model"),
+            Err(e) => e.to_string(),
+        };
+        let cpu = message(BackendChoice::Cpu);
+        let gpu = message(BackendChoice::Gpu);
+        assert!(cpu.contains(field), "{field}: {cpu}");
+        assert_eq!(cpu, gpu, "{field}: the two backends say different things");
+    }
+}

@@ -28,21 +28,40 @@ fn validate_model(model: &Model) -> Result<()> {
             format!("{v} vertices do not fit 32-bit indices"),
         ));
     }
-    let csr = |name: &str, offsets: &[u32], len: usize| -> Result<()> {
-        if offsets.len() != v + 1
-            || offsets[0] != 0
-            || offsets[v] as usize != len
-            || offsets.windows(2).any(|w| w[0] > w[1])
-        {
-            return Err(Error::input(
-                format!("model.{name}"),
-                format!("not a CSR index of {v} vertices over {len} entries"),
-            ));
-        }
-        Ok(())
-    };
-    csr("spring_offsets", &model.spring_offsets, model.springs.len())?;
+    skin_indices(model)?;
+    per_vertex_lengths(model)?;
+    volume_and_contact(model)?;
+    lbs_influences(model)?;
+    anchors_and_muscles(model)
+}
+
+/// `offsets` is a CSR index of the skin's vertices over `len` entries.
+fn csr(model: &Model, name: &str, offsets: &[u32], len: usize) -> Result<()> {
+    let v = model.vertex_count();
+    if offsets.len() != v + 1
+        || offsets[0] != 0
+        || offsets[v] as usize != len
+        || offsets.windows(2).any(|w| w[0] > w[1])
+    {
+        return Err(Error::input(
+            format!("model.{name}"),
+            format!("not a CSR index of {v} vertices over {len} entries"),
+        ));
+    }
+    Ok(())
+}
+
+/// The springs and the triangles: every vertex and triangle they name exists.
+fn skin_indices(model: &Model) -> Result<()> {
+    let v = model.vertex_count();
     csr(
+        model,
+        "spring_offsets",
+        &model.spring_offsets,
+        model.springs.len(),
+    )?;
+    csr(
+        model,
         "skin.triangle_offsets",
         &model.skin.triangle_offsets,
         model.skin.vertex_triangles.len(),
@@ -82,6 +101,12 @@ fn validate_model(model: &Model) -> Result<()> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// The per-vertex arrays of the anchoring have one entry a vertex.
+fn per_vertex_lengths(model: &Model) -> Result<()> {
+    let v = model.vertex_count();
     for (what, len) in [
         ("model.anchors", model.anchors.len()),
         ("model.anchor_weights", model.anchor_weights.len()),
@@ -95,8 +120,16 @@ fn validate_model(model: &Model) -> Result<()> {
             ));
         }
     }
+    Ok(())
+}
+
+/// The volume clearance's candidates and the contact's rest data fit the skin.
+fn volume_and_contact(model: &Model) -> Result<()> {
+    let v = model.vertex_count();
+    let tri = model.skin.triangles.len();
     if model.volume_params.clearance > 0.0 {
         csr(
+            model,
             "clearance_offsets",
             &model.clearance_offsets,
             model.clearance_triangles.len(),
@@ -143,6 +176,12 @@ fn validate_model(model: &Model) -> Result<()> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// The skin's own LBS: one influence and four local points a vertex, segments that exist.
+fn lbs_influences(model: &Model) -> Result<()> {
+    let v = model.vertex_count();
     let segments = model.body.skeleton.len();
     if !model.lbs_influences.is_empty() {
         if model.lbs_influences.len() != v || model.lbs_local.len() != 4 * v {
@@ -166,6 +205,12 @@ fn validate_model(model: &Model) -> Result<()> {
             ));
         }
     }
+    Ok(())
+}
+
+/// Every anchor names a component or a muscle section; muscles and slices name each other.
+fn anchors_and_muscles(model: &Model) -> Result<()> {
+    let segments = model.body.skeleton.len();
     let slices = &model.packed.slices;
     let muscles = &model.packed.muscles;
     let all_anchors = [
