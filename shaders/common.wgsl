@@ -197,8 +197,6 @@ fn point_triangle_distance(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32
     return length(p - ((a + ab * v) + ac * w));
 }
 
-// Twin of cpu::volume::clearance_weight.
-
 // The per-frame hash of the skin's triangles of the contact passes (cpu::contact, where the
 // math is): twins of the Rust constants and helpers of the same names.
 const NORMAL_CLASSES: u32 = 24u;

@@ -10,6 +10,7 @@
 @group(0) @binding(4) var<storage, read> clearance_triangles: array<u32>;
 @group(0) @binding(5) var<storage, read_write> clearance: array<f32>;
 
+// Twin of cpu::volume::clearance_weight.
 fn clearance_weight(i: u32) -> f32 {
     let x = positions[i].xyz;
     var nearest = 3.4028235e38;

@@ -61,8 +61,8 @@
 //!
 //! Every sum is of integers, so the GPU's atomics give the CPU's counts exactly; the order
 //! within a bucket differs between the twins and does not matter. The cost is a few passes
-//! over the triangles and, per vertex, the planes of the triangles of 27 cells of side about
-//! `reach` that do not face its way.
+//! over the triangles and, per vertex, the planes of the triangles of 27 cells of side
+//! `reach + ρ` that do not face its way.
 
 use rayon::prelude::*;
 
@@ -89,16 +89,10 @@ pub const CELL_LIMIT: f32 = 1_048_576.0;
 /// Largest triangle radius `contact_bounds` records (a non-finite one counts as this).
 pub const RADIUS_LIMIT: f32 = 1e30;
 
-/// The hash's reach: a pair acts only with the vertex this close to the triangle.
-#[inline]
-pub fn contact_reach(params: &ContactParams) -> f32 {
-    params.reach
-}
-
-/// The cell side for the largest triangle radius `radius`.
+/// The cell side for the largest triangle radius `radius`: the pair test's reach plus it.
 #[inline]
 pub fn contact_cell_size(params: &ContactParams, radius: f32) -> f32 {
-    CELL_SIZE_FACTOR * (contact_reach(params) + radius)
+    CELL_SIZE_FACTOR * (params.reach + radius)
 }
 
 /// A cell coordinate along one axis: `floor(x / h)`, clamped.
@@ -670,15 +664,21 @@ pub fn resolve_contact(model: &crate::model::Model, x: &mut [[f32; 4]]) {
 mod tests {
     use super::*;
 
+    /// Point `i` of `n` spread over the unit sphere (a spiral of heights `1 − 2 (i + offset) / n`,
+    /// turning by `turn` radians a point).
+    fn sphere_point(i: usize, n: usize, offset: f32, turn: f32) -> V3 {
+        let z = 1.0 - 2.0 * (i as f32 + offset) / n as f32;
+        let phi = i as f32 * turn;
+        let r = (1.0 - z * z).sqrt();
+        [r * phi.cos(), r * phi.sin(), z]
+    }
+
     /// Every direction falls in a class whose patch holds it: a positive combination of its
     /// four corners (each corner on the right side of the patch's great circles).
     #[test]
     fn each_direction_lies_in_its_class_patch() {
         for i in 0..2000 {
-            let z = 1.0 - 2.0 * (i as f32 + 0.5) / 2000.0;
-            let phi = i as f32 * 2.399_963;
-            let r = (1.0 - z * z).sqrt();
-            let n = [r * phi.cos(), r * phi.sin(), z];
+            let n = sphere_point(i, 2000, 0.5, 2.399_963);
             let class = normal_class(n);
             assert!(class < NORMAL_CLASSES);
             let c = [0, 1, 3, 2].map(|k| class_corner(class, k));
@@ -696,10 +696,7 @@ mod tests {
     #[test]
     fn skipped_classes_face_the_vertex_way() {
         for i in 0..500 {
-            let z = 1.0 - 2.0 * (i as f32 + 0.5) / 500.0;
-            let phi = i as f32 * 2.399_963;
-            let r = (1.0 - z * z).sqrt();
-            let nv = [r * phi.cos(), r * phi.sin(), z];
+            let nv = sphere_point(i, 500, 0.5, 2.399_963);
             let mask = facing_classes(nv);
             assert_eq!(
                 mask & (1 << normal_class(nv)),
@@ -707,10 +704,7 @@ mod tests {
                 "{nv:?} skips its own class"
             );
             for j in 0..500 {
-                let z = 1.0 - 2.0 * (j as f32 + 0.25) / 500.0;
-                let phi = j as f32 * 1.234_567;
-                let r = (1.0 - z * z).sqrt();
-                let n = [r * phi.cos(), r * phi.sin(), z];
+                let n = sphere_point(j, 500, 0.25, 1.234_567);
                 if dot(n, nv) <= 0.0 {
                     assert_ne!(mask & (1 << normal_class(n)), 0, "{nv:?} skips {n:?}");
                 }
@@ -719,7 +713,7 @@ mod tests {
     }
 
     #[test]
-    fn the_scan_is_the_exclusive_prefix_and_the_scatter_empties_the_table() {
+    fn the_scan_is_the_exclusive_prefix() {
         let params = ContactParams {
             buckets: 4,
             chunk_count: chunk_count(4 * NORMAL_CLASSES as usize),

@@ -643,19 +643,18 @@ impl Engine {
     /// the hash of the triangles (bounds, count, the three scan passes, scatter), contact, and
     /// volume_apply of the push with λ = 1, each step.
     fn record_contact(&self, pass: &mut wgpu::ComputePass<'_>) {
-        let passes = [
-            (PipelineId::ContactBounds, self.triangle_grid),
-            (PipelineId::ContactCount, self.triangle_grid),
-            (PipelineId::ContactScanSums, self.chunk_grid),
-            (PipelineId::ContactScanChunks, (1, 1)),
-            (PipelineId::ContactScanStarts, self.chunk_grid),
-            (PipelineId::ContactScatter, self.triangle_grid),
-            (PipelineId::Contact, self.grid),
-            (PipelineId::VolumeApply, self.grid),
-        ];
         for _ in 0..self.contact_steps {
             self.record_normals(pass);
-            for ((id, grid), group) in passes.iter().zip(&self.groups.contact) {
+            for (id, group) in &self.groups.contact {
+                let grid = match id {
+                    PipelineId::ContactBounds
+                    | PipelineId::ContactCount
+                    | PipelineId::ContactScatter => self.triangle_grid,
+                    PipelineId::ContactScanSums | PipelineId::ContactScanStarts => self.chunk_grid,
+                    PipelineId::ContactScanChunks => (1, 1),
+                    // `contact` and its `volume_apply`: per vertex.
+                    _ => self.grid,
+                };
                 pass.set_pipeline(self.pipelines.pipeline(*id));
                 pass.set_bind_group(0, group, &[]);
                 pass.dispatch_workgroups(grid.0, grid.1, 1);

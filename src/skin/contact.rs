@@ -25,7 +25,7 @@ pub const MEMORY_THICKNESSES: f32 = 10.0;
 /// taken to be there by right), and never deeper than the frame's contact steps can move it
 /// (`contact_steps × max_push`: from deeper it would be pushed without coming out, its edges
 /// strained for nothing): `ContactRest::points`' `w`. On a fine skin that limit is the smaller,
-/// the hash's reach falls to the thickness and its cells to a quarter of the width.
+/// and the hash's reach (`ContactParams::reach`), with its cells, falls to the thickness.
 pub const DEPTH_THICKNESSES: f32 = 4.0;
 /// The most one step moves a vertex, as a fraction of its shortest rest edge: a vertex pushed
 /// farther than its edges are long tears them. Measured on the dev clips (a probe that searched

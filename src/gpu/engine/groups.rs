@@ -40,8 +40,8 @@ pub(super) struct BindGroups {
     pub(super) normals: wgpu::BindGroup,
     /// `volume_gradient`, `volume_lambda`, `volume_apply`, `volume_clearance`.
     pub(super) volume: [wgpu::BindGroup; 4],
-    /// The contact step's passes, in order (`contact_groups`).
-    pub(super) contact: [wgpu::BindGroup; 8],
+    /// The contact step's passes, in order, each with its group (`contact_groups`).
+    pub(super) contact: [(PipelineId, wgpu::BindGroup); 8],
 }
 
 /// Makes the bind groups of one device's pipelines.
@@ -222,16 +222,19 @@ fn volume_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 4] {
 /// The contact step's passes in order: `contact_bounds`, `contact_count`, `contact_scan_sums`,
 /// `contact_scan_chunks`, `contact_scan_starts`, `contact_scatter`, `contact` and its
 /// `volume_apply` (λ = 1).
-fn contact_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 8] {
+fn contact_groups(bind: &Binder, b: &Buffers) -> [(PipelineId, wgpu::BindGroup); 8] {
     let c = &b.contact;
     let s = &b.skin;
+    let group = |id: PipelineId, label: &str, buffers: &[&wgpu::Buffer]| {
+        (id, bind.group(id, label, buffers))
+    };
     [
-        bind.group(
+        group(
             PipelineId::ContactBounds,
             "contact_bounds",
             &[&c.contact_params, &s.positions, &s.triangles, &c.bounds],
         ),
-        bind.group(
+        group(
             PipelineId::ContactCount,
             "contact_count",
             &[
@@ -243,22 +246,22 @@ fn contact_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 8] {
                 &c.keys,
             ],
         ),
-        bind.group(
+        group(
             PipelineId::ContactScanSums,
             "contact_scan_sums",
             &[&c.contact_params, &c.table, &c.chunk_sums],
         ),
-        bind.group(
+        group(
             PipelineId::ContactScanChunks,
             "contact_scan_chunks",
             &[&c.contact_params, &c.bounds, &c.chunk_sums, &c.starts],
         ),
-        bind.group(
+        group(
             PipelineId::ContactScanStarts,
             "contact_scan_starts",
             &[&c.contact_params, &c.table, &c.chunk_sums, &c.starts],
         ),
-        bind.group(
+        group(
             PipelineId::ContactScatter,
             "contact_scatter",
             &[
@@ -272,7 +275,7 @@ fn contact_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 8] {
                 &c.cell_planes,
             ],
         ),
-        bind.group(
+        group(
             PipelineId::Contact,
             "contact",
             &[
@@ -288,7 +291,7 @@ fn contact_groups(bind: &Binder, b: &Buffers) -> [wgpu::BindGroup; 8] {
                 &c.contact_push,
             ],
         ),
-        bind.group(
+        group(
             PipelineId::VolumeApply,
             "contact apply",
             &[&c.contact_push, &c.unit_step, &s.positions],
