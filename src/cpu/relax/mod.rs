@@ -17,12 +17,17 @@
 //! re-laid slot-major, padded with springs that add exactly nothing), so that the compiler can
 //! use vector instructions; each vertex still sums its springs in CSR order, and the result is
 //! the per-vertex one bit for bit (a unit test holds that). ~25 % faster on the 256k creature.
+//! Where the CPU has AVX2, [`avx2`] runs each slot's eight lanes in single instructions (the
+//! same operations, bit for bit; [`BlockKernel`] says which update runs).
 
 use rayon::prelude::*;
 
 use crate::layout::{RelaxParams, Spring};
 
 use super::vec3::{add, dot, scale, sub, xyz};
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 
 /// Below this squared length two points are "the same place" and a spring has no direction.
 pub const COINCIDENT_EPS2: f32 = 1e-24;
@@ -112,6 +117,8 @@ pub struct SpringBlocks {
     stiffness: Vec<f32>,
     /// False for padding.
     real: Vec<bool>,
+    /// One past the largest neighbour index (0 without springs): what `avx2::fits` checks.
+    neighbour_end: u32,
 }
 
 impl SpringBlocks {
@@ -180,6 +187,7 @@ impl SpringBlocks {
                 }
             }
         }
+        b.neighbour_end = b.neighbour.iter().map(|&j| j + 1).max().unwrap_or(0);
         b
     }
 }
@@ -270,8 +278,41 @@ fn relax_block(
     }
 }
 
+/// Which form of the blocked update runs: all give the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BlockKernel {
+    /// `relax_block`: plain Rust, vectorized as the compiler sees fit for the build's target.
+    Portable,
+    /// `avx2::relax_block`: AVX2 instructions, eight lanes at a time (x86-64 CPUs with AVX2).
+    Avx2,
+}
+
+impl BlockKernel {
+    /// The fastest form this CPU runs. `SINEW_CPU_SIMD=off` in the environment picks
+    /// [`BlockKernel::Portable`] (to measure the difference).
+    pub fn best() -> BlockKernel {
+        static BEST: std::sync::OnceLock<BlockKernel> = std::sync::OnceLock::new();
+        *BEST.get_or_init(|| {
+            #[cfg(target_arch = "x86_64")]
+            if avx2::available() && std::env::var("SINEW_CPU_SIMD").as_deref() != Ok("off") {
+                return BlockKernel::Avx2;
+            }
+            BlockKernel::Portable
+        })
+    }
+
+    /// Its name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            BlockKernel::Portable => "portable",
+            BlockKernel::Avx2 => "avx2",
+        }
+    }
+}
+
 /// One iteration over all vertices: `x` -> `out`, block by block ([`SpringBlocks`] of the
-/// same springs as `offsets`/`springs`, which [`relax`] builds once per call).
+/// same springs as `offsets`/`springs`, which [`relax`] builds once per call), with the
+/// fastest [`BlockKernel`] of this CPU.
 pub fn relax_step_blocked(
     params: &RelaxParams,
     anchors: &[[f32; 4]],
@@ -279,10 +320,39 @@ pub fn relax_step_blocked(
     x: &[[f32; 4]],
     out: &mut [[f32; 4]],
 ) {
+    relax_step_blocked_with(BlockKernel::best(), params, anchors, blocks, x, out);
+}
+
+/// [`relax_step_blocked`] with the given kernel; [`BlockKernel::Avx2`] falls back to the
+/// portable update where the CPU lacks AVX2 or the arrays do not fit its unchecked gathers.
+/// Returns the kernel that ran.
+pub fn relax_step_blocked_with(
+    kernel: BlockKernel,
+    params: &RelaxParams,
+    anchors: &[[f32; 4]],
+    blocks: &SpringBlocks,
+    x: &[[f32; 4]],
+    out: &mut [[f32; 4]],
+) -> BlockKernel {
+    #[cfg(target_arch = "x86_64")]
+    if kernel == BlockKernel::Avx2
+        && avx2::available()
+        && avx2::fits(blocks, anchors, x)
+        && out.len() == x.len()
+    {
+        out.par_chunks_mut(LANES)
+            .enumerate()
+            .with_min_len(4096 / LANES)
+            // SAFETY: the CPU has AVX2 and `fits` holds, as checked just above.
+            .for_each(|(b, o)| unsafe { avx2::relax_block(params, anchors, blocks, b, x, o) });
+        return BlockKernel::Avx2;
+    }
+    let _ = kernel;
     out.par_chunks_mut(LANES)
         .enumerate()
         .with_min_len(4096 / LANES)
         .for_each(|(b, o)| relax_block(params, anchors, blocks, b, x, o));
+    BlockKernel::Portable
 }
 
 /// One iteration over all vertices: `x` -> `out`.
@@ -422,7 +492,15 @@ mod tests {
                 &x,
                 &mut a,
             );
-            relax_step_blocked(p, &anchors, &blocks, &x, &mut b);
+            relax_step_blocked_with(BlockKernel::Portable, p, &anchors, &blocks, &x, &mut b);
+            let mut c = vec![[0.0f32; 4]; n];
+            let ran = relax_step_blocked_with(BlockKernel::Avx2, p, &anchors, &blocks, &x, &mut c);
+            #[cfg(target_arch = "x86_64")]
+            assert_eq!(
+                ran == BlockKernel::Avx2,
+                avx2::available(),
+                "the AVX2 update runs wherever the CPU has AVX2"
+            );
             assert_eq!(
                 SpringBlocks::entries(&model.spring_offsets),
                 blocks.gpu_layout().1.len(),
@@ -435,6 +513,9 @@ mod tests {
                     .zip(&b[i])
                     .all(|(p, q)| p.to_bits() == q.to_bits() || (*p == 0.0 && *q == 0.0));
                 assert!(same, "seed {seed} vertex {i}: {:?} vs {:?}", a[i], b[i]);
+                // The AVX2 update gives exactly the portable one (its +0.0 padding included).
+                let bits = |v: &[f32; 4]| v.map(f32::to_bits);
+                assert_eq!(bits(&b[i]), bits(&c[i]), "avx2, seed {seed} vertex {i}");
             }
         }
         assert!(partial_blocks > 0, "some skin ends in a partial block");
