@@ -110,6 +110,13 @@ struct RelaxChunk {
     _pad: u32,
 }
 
+struct PatchParams {
+    iterations: u32,
+    rings: u32,
+    stride: u32,
+    patch_count: u32,
+}
+
 // The convergence state of one relaxation, on the GPU only (Rust `ControlGpu`). residual.wgsl
 // folds the largest step into `residual_bits`; control.wgsl reads it at every check, records
 // it, and once converged zeroes the indirect arguments of the dispatches that remain.

@@ -133,6 +133,22 @@ pub struct RelaxChunk {
 }
 const _: () = assert!(std::mem::size_of::<RelaxChunk>() == 16);
 
+/// Uniform parameters of one patched relax dispatch (`relax_patch.wgsl`,
+/// `cpu::relax::patches`). WGSL twin: `struct PatchParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct PatchParams {
+    /// Jacobi iterations each dispatch runs inside its patches.
+    pub iterations: u32,
+    /// Halo rings of the plan (`RelaxPatches::rings`).
+    pub rings: u32,
+    /// `u32`s per patch in the patch table (`rings + 2`).
+    pub stride: u32,
+    /// Patches in the table (the dispatch grid may hold a few more workgroups).
+    pub patch_count: u32,
+}
+const _: () = assert!(std::mem::size_of::<PatchParams>() == 16);
+
 /// Uniform parameters of the volume projection (`volume_gradient`, `volume_lambda`). WGSL
 /// twin: `struct VolumeParams`.
 #[repr(C)]

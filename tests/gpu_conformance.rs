@@ -1034,6 +1034,61 @@ fn springs_past_one_binding_are_split_and_change_nothing() {
     }
 }
 
+/// Several iterations per dispatch (`relax_patch.wgsl`) give the frames of one iteration per
+/// dispatch and of the CPU reference within the relax bound, on a skin of one patch (63 of 64
+/// iterations in one dispatch) and on skins of many patches (three per dispatch), with the
+/// model's early-stopping schedule and with exactly 64 iterations, and on a 2D dispatch grid.
+#[test]
+fn several_iterations_per_dispatch_are_the_plain_iterations() {
+    for (seed, vertices, max_workgroups) in [
+        (141u64, 400usize, None),
+        (142, 3000, None),
+        (143, 6000, Some(12)),
+    ] {
+        let model = random_model(seed, vertices, SkinParams::default());
+        let bound = conformance::RELAX_BOUND * model.skin.extent() as f64;
+        let options = |patches| EngineOptions {
+            relax_patches: Some(patches),
+            max_workgroups_per_dimension: max_workgroups,
+            ..EngineOptions::default()
+        };
+        let mut plain = Engine::with_options(ctx(), &model, &options(false)).unwrap();
+        let mut patched = Engine::with_options(ctx(), &model, &options(true)).unwrap();
+        let whole = model.vertex_count() <= sinew::cpu::relax::patches::PATCH_CAPACITY;
+        for run in [RelaxRun::exactly(64), patched.schedule()] {
+            let (patches, k) = patched.relax_patches(&run);
+            assert!(patches >= 1, "seed {seed}: a patch plan");
+            assert_eq!(plain.relax_patches(&run), (0, 0));
+            if run == RelaxRun::exactly(64) {
+                assert_eq!(
+                    k,
+                    if whole { 63 } else { 3 },
+                    "seed {seed}: iterations per dispatch"
+                );
+                assert_eq!(whole, patches == 1);
+            }
+            for input in &poses(&model, seed, 2) {
+                plain.frame_with(input, run).unwrap();
+                patched.frame_with(input, run).unwrap();
+                let (a, b) = (plain.read_back().unwrap(), patched.read_back().unwrap());
+                let err = max_point_error(&a.positions, &b.positions);
+                assert!(
+                    err <= bound,
+                    "seed {seed} {run:?}: patched vs plain {err:e}"
+                );
+                assert_eq!(a.iterations, b.iterations, "seed {seed} {run:?}");
+                assert!((a.residual - b.residual).abs() as f64 <= bound);
+                eprintln!("seed {seed}, {patches} patches, {k} iterations per dispatch, {run:?}: patched vs plain {err:.2e} (bound {bound:.2e})");
+                if run == RelaxRun::exactly(64) {
+                    let cpu = cpu::frame(&model, input, Some(64)).positions;
+                    let err = max_point_error(&cpu, &b.positions);
+                    assert!(err <= bound, "seed {seed}: patched vs CPU {err:e}");
+                }
+            }
+        }
+    }
+}
+
 /// A bad hand-built model is the same clear error on both backends (`Model::validate`), not a
 /// panic on the CPU.
 #[test]

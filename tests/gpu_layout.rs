@@ -10,8 +10,8 @@ use naga::valid::{Capabilities, ValidationFlags, Validator};
 use sinew::gpu::pipelines::{BindingKind, PIPELINES};
 use sinew::gpu::schedule::ControlGpu;
 use sinew::layout::{
-    Affine34, ContactParams, MuscleGpu, RelaxChunk, RelaxParams, SkinInfluence, SliceFrame,
-    SliceGpu, Spring, VertexAnchor, VolumeParams,
+    Affine34, ContactParams, MuscleGpu, PatchParams, RelaxChunk, RelaxParams, SkinInfluence,
+    SliceFrame, SliceGpu, Spring, VertexAnchor, VolumeParams,
 };
 
 fn parse(name: &str, source: &str) -> naga::Module {
@@ -21,7 +21,7 @@ fn parse(name: &str, source: &str) -> naga::Module {
 
 #[test]
 fn every_assembled_shader_validates() {
-    assert_eq!(PIPELINES.len(), 18);
+    assert_eq!(PIPELINES.len(), 19);
     for decl in &PIPELINES {
         let module = parse(decl.name, decl.source);
         // No optional capabilities: the shaders must run on any adapter wgpu offers.
@@ -108,6 +108,12 @@ fn mirrors() -> Vec<Mirror> {
             ),
             ("compress_ratio", offset_of!(RelaxParams, compress_ratio)),
             ("step_threshold", offset_of!(RelaxParams, step_threshold)),
+        ]),
+        mirror::<PatchParams>(vec![
+            ("iterations", offset_of!(PatchParams, iterations)),
+            ("rings", offset_of!(PatchParams, rings)),
+            ("stride", offset_of!(PatchParams, stride)),
+            ("patch_count", offset_of!(PatchParams, patch_count)),
         ]),
         mirror::<RelaxChunk>(vec![
             ("first_vertex", offset_of!(RelaxChunk, first_vertex)),
@@ -294,7 +300,7 @@ fn bindings_match_the_pipeline_table() {
     // volume_gradient 8, volume_lambda 1, volume_apply 2, volume_clearance 5, contact_bounds
     // 3, contact_count 5, contact_scan_sums 2, contact_scan_chunks 3, contact_scan_starts 3,
     // contact_scatter 7, contact 9.
-    assert_eq!(arrays, 77, "bound arrays whose stride was checked");
+    assert_eq!(arrays, 84, "bound arrays whose stride was checked");
 }
 
 /// The workgroup size is one Rust constant, handed to every per-element shader as the
@@ -334,7 +340,7 @@ fn workgroup_size_is_the_override() {
 fn constants_of_both_twins_agree() {
     use naga::Literal;
     use sinew::cpu::contact as c;
-    let cases: [(&str, &str, Literal); 13] = [
+    let cases: [(&str, &str, Literal); 15] = [
         ("contact", "NORMAL_CLASSES", Literal::U32(c::NORMAL_CLASSES)),
         ("contact", "SCAN_CHUNK", Literal::U32(c::SCAN_CHUNK)),
         ("contact", "CLASS_SKIP_DOT", Literal::F32(c::CLASS_SKIP_DOT)),
@@ -369,6 +375,16 @@ fn constants_of_both_twins_agree() {
             "relax",
             "SWITCH_BAND",
             Literal::F32(sinew::cpu::relax::SWITCH_BAND),
+        ),
+        (
+            "relax_patch",
+            "SWITCH_BAND",
+            Literal::F32(sinew::cpu::relax::SWITCH_BAND),
+        ),
+        (
+            "relax_patch",
+            "PATCH_CAPACITY",
+            Literal::U32(sinew::cpu::relax::patches::PATCH_CAPACITY as u32),
         ),
         (
             "slice_frames",

@@ -64,6 +64,8 @@ pub struct BenchReport {
     pub bytes_note: String,
     pub workgroup_size: u32,
     pub trusted_shaders: bool,
+    /// The CPU reference's relax update (`cpu::relax::BlockKernel`): "avx2" or "portable".
+    pub cpu_kernel: String,
     pub overhead: Option<Overhead>,
     /// B3 at the paper's size: a seeded random body (`testgen::random_body`, seed 3).
     pub paper_frame: Option<FrameTimes>,
@@ -272,8 +274,10 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
     }
     let s = stream::measure(stream::STREAM_ELEMENTS, 5);
     eprintln!(
-        "STREAM copy {:.2} GB/s, triad {:.2} GB/s",
-        s.copy_gbs, s.triad_gbs
+        "STREAM copy {:.2} GB/s, triad {:.2} GB/s; CPU relax update: {}",
+        s.copy_gbs,
+        s.triad_gbs,
+        crate::cpu::relax::BlockKernel::best().name()
     );
 
     // B2 and B3 at the paper's size.
@@ -369,6 +373,7 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
         bytes_note: BYTES_NOTE.into(),
         workgroup_size: crate::gpu::WORKGROUP_SIZE,
         trusted_shaders: crate::gpu::TRUSTED_SHADERS,
+        cpu_kernel: crate::cpu::relax::BlockKernel::best().name().into(),
         overhead,
         paper_frame: Some(paper),
         sizes: rows,

@@ -58,6 +58,28 @@ pub struct EngineOptions {
     /// The most bytes one [`Engine::frames`] submit reads back (default
     /// [`READBACK_BUDGET_BYTES`]); larger batches are split into several submits.
     pub readback_budget_bytes: Option<u64>,
+    /// Several relax iterations per dispatch, each workgroup iterating one patch of the skin
+    /// in workgroup memory (`cpu::relax::patches`): `Some(true)` on, `Some(false)` off,
+    /// `None` the default, [`RelaxPatchMode::default_for`] the adapter.
+    pub relax_patches: Option<bool>,
+}
+
+/// Whether an engine relaxes several iterations per dispatch by default.
+pub struct RelaxPatchMode;
+
+impl RelaxPatchMode {
+    /// On for every adapter but a CPU one (lavapipe): there a workgroup's memory is ordinary
+    /// memory and the halo's repeated updates cost more than the dispatches they save
+    /// (benches/RESULTS.md); on a GPU they save the device-memory round trips of all but
+    /// every third (or, on a skin of one patch, every last) iteration. `SINEW_RELAX_PATCHES`
+    /// = `on` / `off` overrides it (to measure both).
+    pub fn default_for(device_type: wgpu::DeviceType) -> bool {
+        match std::env::var("SINEW_RELAX_PATCHES").as_deref() {
+            Ok("on") => true,
+            Ok("off") => false,
+            _ => device_type != wgpu::DeviceType::Cpu,
+        }
+    }
 }
 
 /// GPU time per pass of the last frame, in milliseconds (timestamp queries; absent without them).
@@ -144,6 +166,8 @@ pub struct Engine {
     slice_grid: (u32, u32),
     /// Workgroup grid of one relax dispatch: the largest spring chunk's vertices.
     relax_grid: (u32, u32),
+    /// Workgroup grid of one patched relax dispatch (one workgroup per patch; (0, 0) without).
+    patch_grid: (u32, u32),
     schedule: RelaxRun,
 
     args_slots: u64,
@@ -211,7 +235,27 @@ impl Engine {
         let device = ctx.device.clone();
         let scope = ErrorScope::push(&device);
         let pipelines = Pipelines::new(&device)?;
-        let buffers = Buffers::new(&device, model, &plan, &limits, &schedule, grid)?;
+        let relax_patches = options
+            .relax_patches
+            .unwrap_or_else(|| RelaxPatchMode::default_for(ctx.info.device_type));
+        let buffers = Buffers::new(
+            &device,
+            model,
+            &plan,
+            &limits,
+            &schedule,
+            grid,
+            relax_patches,
+        )?;
+        let patch_grid = match &buffers.relax.patches {
+            // One workgroup per patch.
+            Some(p) => workgroup_grid(
+                p.patch_count.saturating_mul(WORKGROUP_SIZE),
+                max_workgroups,
+                "relax patches",
+            )?,
+            None => (0, 0),
+        };
         let relax_grid =
             workgroup_grid(buffers.relax.largest_chunk, max_workgroups, "skin vertices")?;
         let groups = BindGroups::new(&device, &pipelines, &buffers);
@@ -244,6 +288,7 @@ impl Engine {
             grid,
             slice_grid,
             relax_grid,
+            patch_grid,
             schedule,
             args_slots: schedule.slot_count(),
             volume_projections: model.params.volume_projections,
@@ -282,6 +327,19 @@ impl Engine {
     /// storage binding); each relax iteration dispatches once per buffer.
     pub fn spring_chunk_count(&self) -> usize {
         self.groups.relax.len()
+    }
+
+    /// Patches of the relaxation's plan of several iterations per dispatch (0 when it is off,
+    /// or the skin has no plan that fits), and how many iterations `run` runs per patched
+    /// dispatch (0: one per dispatch).
+    pub fn relax_patches(&self, run: &RelaxRun) -> (u32, u32) {
+        let count = self
+            .buffers
+            .relax
+            .patches
+            .as_ref()
+            .map_or(0, |p| p.patch_count);
+        (count, self.patch_iterations(run))
     }
 
     /// The limits this engine checked its buffers against.
@@ -516,7 +574,7 @@ impl Engine {
         super::context::check_lost(&self.lost)?;
         if stages.relax {
             self.ensure_args(&run)?;
-            let args = run.initial_args(self.grid, self.relax_grid);
+            let args = self.relax_args(&run);
             self.queue
                 .write_buffer(&self.buffers.relax.args, 0, bytemuck::cast_slice(&args));
             self.queue.write_buffer(
@@ -662,27 +720,62 @@ impl Engine {
         }
     }
 
-    /// The relaxation: every iteration an indirect dispatch, checks after the iterations the
-    /// schedule names, then the (normally disarmed) finalize copy. See `super::schedule`.
+    /// Iterations per patched dispatch of `run` on this engine (0: one per dispatch).
+    fn patch_iterations(&self, run: &RelaxRun) -> u32 {
+        match &self.buffers.relax.patches {
+            Some(p) => run.patch_iterations(p.max_iterations),
+            None => 0,
+        }
+    }
+
+    /// The initial indirect arguments of `run` (`RelaxRun::initial_args`, with each patched
+    /// dispatch over the patches), and the patch parameters written for it.
+    fn relax_args(&self, run: &RelaxRun) -> Vec<[u32; 3]> {
+        let mut args = run.initial_args(self.grid, self.relax_grid);
+        let k = self.patch_iterations(run);
+        if let (Some(p), true) = (&self.buffers.relax.patches, k > 0) {
+            for d in run.dispatches(k).iter().filter(|d| d.count > 1) {
+                args[run.relax_slot(d.first) as usize] = [self.patch_grid.0, self.patch_grid.1, 1];
+            }
+            let params = crate::layout::PatchParams {
+                iterations: k,
+                rings: p.rings,
+                stride: p.rings + 2,
+                patch_count: p.patch_count,
+            };
+            self.queue
+                .write_buffer(&p.params, 0, bytemuck::bytes_of(&params));
+        }
+        args
+    }
+
+    /// The relaxation: every dispatch of `RelaxRun::dispatches` indirect (one iteration, or
+    /// several in the patches), checks after the iterations the schedule names, then the
+    /// (normally disarmed) finalize copy. See `super::schedule`.
     fn record_relax(&self, pass: &mut wgpu::ComputePass<'_>, run: &RelaxRun) {
         let mut src = Side::Anchors;
         let mut check = 0;
-        for it in 1..=run.iterations {
+        for dispatch in run.dispatches(self.patch_iterations(run)) {
+            let it = dispatch.last();
             let dst = if run.writes_output(it) {
                 Side::Output
             } else {
                 Side::Scratch
             };
             let pair = pair_index(src, dst);
-            pass.set_pipeline(self.pipelines.pipeline(PipelineId::Relax));
-            // One dispatch per spring chunk, all on the iteration's arguments (the chunks'
-            // vertices are disjoint, so they may run in any order).
-            for groups in &self.groups.relax {
+            let slot = run.relax_slot(dispatch.first) * ARGS_SLOT_BYTES;
+            if let (true, Some(groups)) = (dispatch.count > 1, &self.groups.relax_patch) {
+                pass.set_pipeline(self.pipelines.pipeline(PipelineId::RelaxPatch));
                 pass.set_bind_group(0, &groups[pair], &[]);
-                pass.dispatch_workgroups_indirect(
-                    &self.buffers.relax.args,
-                    run.relax_slot(it) * ARGS_SLOT_BYTES,
-                );
+                pass.dispatch_workgroups_indirect(&self.buffers.relax.args, slot);
+            } else {
+                pass.set_pipeline(self.pipelines.pipeline(PipelineId::Relax));
+                // One dispatch per spring chunk, all on the iteration's arguments (the
+                // chunks' vertices are disjoint, so they may run in any order).
+                for groups in &self.groups.relax {
+                    pass.set_bind_group(0, &groups[pair], &[]);
+                    pass.dispatch_workgroups_indirect(&self.buffers.relax.args, slot);
+                }
             }
             if run.checks_after(it) {
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Residual));

@@ -64,11 +64,12 @@ pub enum PipelineId {
     ContactScanStarts = 15,
     ContactScatter = 16,
     Contact = 17,
+    RelaxPatch = 18,
 }
 
 impl PipelineId {
     /// Every id, in table order.
-    pub const ALL: [PipelineId; 18] = [
+    pub const ALL: [PipelineId; 19] = [
         PipelineId::SliceFrames,
         PipelineId::ForwardMap,
         PipelineId::Relax,
@@ -87,6 +88,7 @@ impl PipelineId {
         PipelineId::ContactScanStarts,
         PipelineId::ContactScatter,
         PipelineId::Contact,
+        PipelineId::RelaxPatch,
     ];
 
     /// The pass's name: its shader's stem and its row's name in [`PIPELINES`].
@@ -110,6 +112,7 @@ impl PipelineId {
             PipelineId::ContactScanStarts => "contact_scan_starts",
             PipelineId::ContactScatter => "contact_scatter",
             PipelineId::Contact => "contact",
+            PipelineId::RelaxPatch => "relax_patch",
         }
     }
 
@@ -120,7 +123,7 @@ impl PipelineId {
 }
 
 /// The table. Binding order is the shader's `@binding(n)` order.
-pub const PIPELINES: [PipelineDecl; 18] = [
+pub const PIPELINES: [PipelineDecl; 19] = [
     // segments, muscles, slices -> frames
     pipeline!(slice_frames, [ReadOnly, ReadOnly, ReadOnly, ReadWrite]),
     // components, frames, vertex anchors, anchor weights, blend anchors, blend weights,
@@ -195,6 +198,12 @@ pub const PIPELINES: [PipelineDecl; 18] = [
             Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly,
             ReadOnly, ReadWrite
         ]
+    ),
+    // params, anchors A, patch table, local vertices, local spring offsets, local springs, x,
+    // patch params -> x_out (several iterations per dispatch: cpu::relax::patches)
+    pipeline!(
+        relax_patch,
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, Uniform, ReadWrite]
     ),
 ];
 

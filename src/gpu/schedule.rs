@@ -17,6 +17,20 @@ pub use crate::layout::ControlGpu;
 /// Bytes of one indirect dispatch's arguments.
 pub const ARGS_SLOT_BYTES: u64 = 12;
 
+/// One dispatch of a relaxation: iterations `first..=last()` (1-based). More than one
+/// iteration is a patched dispatch (`relax_patch.wgsl`, `cpu::relax::patches`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RelaxDispatch {
+    pub first: u32,
+    pub count: u32,
+}
+
+impl RelaxDispatch {
+    pub fn last(&self) -> u32 {
+        self.first + self.count - 1
+    }
+}
+
 /// What one relaxation runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RelaxRun {
@@ -63,6 +77,59 @@ impl RelaxRun {
     /// Is there a check right after iteration `it` (1-based)? Same rule as `cpu::relax`.
     pub fn checks_after(&self, it: u32) -> bool {
         it.is_multiple_of(self.check_every()) || it == self.iterations
+    }
+
+    /// Iterations per patched dispatch when a patch plan allows at most `max` (see
+    /// `RelaxPatches::max_iterations`): the largest odd count that fits before the last
+    /// iteration of a check interval, which stays a plain dispatch so that the residual
+    /// compares it with the one before. Odd, so that a patched dispatch swaps the ping-pong
+    /// buffers as one iteration does ([`RelaxRun::writes_output`]). 0 when no count of three
+    /// or more fits (then every iteration is its own dispatch).
+    pub fn patch_iterations(&self, max: u32) -> u32 {
+        let span = self.check_every().min(self.iterations).saturating_sub(1);
+        let k = max.min(span);
+        let k = if k.is_multiple_of(2) {
+            k.saturating_sub(1)
+        } else {
+            k
+        };
+        if k >= 3 {
+            k
+        } else {
+            0
+        }
+    }
+
+    /// The dispatches of the relaxation, in order: within each check interval, patched
+    /// dispatches of `patch_iterations` iterations while they end before the interval's last
+    /// iteration, then one dispatch per iteration. `patch_iterations` 0: one per iteration.
+    pub fn dispatches(&self, patch_iterations: u32) -> Vec<RelaxDispatch> {
+        assert!(
+            patch_iterations == 0 || patch_iterations % 2 == 1,
+            "a patched dispatch runs an odd number of iterations"
+        );
+        let mut out = Vec::new();
+        let mut it = 1;
+        while it <= self.iterations {
+            let check = (it.div_ceil(self.check_every()))
+                .saturating_mul(self.check_every())
+                .min(self.iterations);
+            while patch_iterations > 1 && it + patch_iterations <= check {
+                out.push(RelaxDispatch {
+                    first: it,
+                    count: patch_iterations,
+                });
+                it += patch_iterations;
+            }
+            while it <= check {
+                out.push(RelaxDispatch {
+                    first: it,
+                    count: 1,
+                });
+                it += 1;
+            }
+        }
+        out
     }
 
     /// Argument slots needed: every relax and residual dispatch, and finalize.
@@ -117,6 +184,39 @@ impl RelaxRun {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The dispatches cover every iteration once, in order; a patched one never holds a
+    /// check's iteration; every check's iteration is a plain dispatch.
+    #[test]
+    fn dispatches_cover_the_iterations_and_keep_checks_plain() {
+        for (iterations, check_every) in [(64, u32::MAX), (64, 8), (30, 7), (5, 1), (1, 4), (9, 3)]
+        {
+            let run = RelaxRun {
+                iterations,
+                check_every,
+                early_stop: true,
+            };
+            for max in [0, 3, 5, u32::MAX] {
+                let k = run.patch_iterations(max);
+                assert!(k == 0 || (k % 2 == 1 && k >= 3 && k <= max));
+                let d = run.dispatches(k);
+                let mut next = 1;
+                for x in &d {
+                    assert_eq!(x.first, next);
+                    assert!(x.count == 1 || x.count == k);
+                    if x.count > 1 {
+                        assert!((x.first..=x.last()).all(|it| !run.checks_after(it)));
+                    }
+                    next = x.last() + 1;
+                }
+                assert_eq!(next, iterations + 1, "{iterations}/{check_every}/{max}");
+            }
+        }
+        // The paper-size benchmark: 63 iterations in one dispatch, the last one plain.
+        let run = RelaxRun::exactly(64);
+        assert_eq!(run.dispatches(run.patch_iterations(u32::MAX)).len(), 2);
+        assert_eq!(run.dispatches(run.patch_iterations(3)).len(), 22);
+    }
 
     /// The check schedule must be the CPU's: every `check_every` and after the last iteration.
     #[test]

@@ -28,6 +28,9 @@ use super::vec3::{add, dot, scale, sub, xyz};
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+pub mod patches;
+
+pub use patches::{relax_patched, RelaxPatches};
 
 /// Below this squared length two points are "the same place" and a spring has no direction.
 pub const COINCIDENT_EPS2: f32 = 1e-24;

@@ -102,7 +102,7 @@ impl Engine {
             .collect();
         let segments = upload("batch segments", bytemuck::cast_slice(&segments));
         let components = upload("batch components", bytemuck::cast_slice(&components));
-        let args = run.initial_args(self.grid, self.relax_grid);
+        let args = self.relax_args(&run);
         let args_bytes = std::mem::size_of_val(args.as_slice()) as u64;
         let args = upload("batch relax arguments", bytemuck::cast_slice(&args));
         let control_bytes = std::mem::size_of::<ControlGpu>() as u64;

@@ -12,7 +12,7 @@ use super::chunks;
 use super::plan::{BufferLimits, BufferPlan};
 use crate::error::Result;
 use crate::gpu::schedule::{ControlGpu, RelaxRun, ARGS_SLOT_BYTES};
-use crate::layout::Affine34;
+use crate::layout::{Affine34, PatchParams, Spring};
 use crate::model::Model;
 
 /// Static data the passes read, and the frame's transforms (written by `queue.write_buffer`).
@@ -70,6 +70,21 @@ pub(super) struct RelaxBuffers {
     pub(super) args: wgpu::Buffer,
     /// Vertices of the largest spring chunk (the relax dispatch grid covers it).
     pub(super) largest_chunk: u32,
+    /// The patch plan of several iterations per dispatch, where it is on and fits.
+    pub(super) patches: Option<PatchBuffers>,
+}
+
+/// A [`crate::cpu::relax::RelaxPatches`] plan on the device (`relax_patch.wgsl`).
+pub(super) struct PatchBuffers {
+    pub(super) table: wgpu::Buffer,
+    pub(super) local_vertex: wgpu::Buffer,
+    pub(super) local_offsets: wgpu::Buffer,
+    pub(super) local_springs: wgpu::Buffer,
+    /// `PatchParams`, rewritten with each run's iteration count.
+    pub(super) params: wgpu::Buffer,
+    pub(super) patch_count: u32,
+    pub(super) rings: u32,
+    pub(super) max_iterations: u32,
 }
 
 /// The volume term's working space and its clearance candidates (`cpu::volume`).
@@ -112,6 +127,7 @@ impl Buffers {
         limits: &BufferLimits,
         schedule: &RelaxRun,
         grid: (u32, u32),
+        relax_patches: bool,
     ) -> Result<Buffers> {
         let up = Upload {
             device,
@@ -120,7 +136,7 @@ impl Buffers {
         Ok(Buffers {
             anatomy: anatomy(&up, model, plan),
             skin: skin(&up, model),
-            relax: relax(&up, model, limits, schedule)?,
+            relax: relax(&up, model, limits, schedule, relax_patches)?,
             volume: volume(&up, model, grid),
             contact: contact(&up, model),
         })
@@ -298,6 +314,7 @@ fn relax(
     model: &Model,
     limits: &BufferLimits,
     schedule: &RelaxRun,
+    relax_patches: bool,
 ) -> Result<RelaxBuffers> {
     // The springs slot-major in blocks of `cpu::relax::LANES` vertices (relax.wgsl), in
     // as many buffers as the binding limit asks for (`chunks`).
@@ -354,6 +371,13 @@ fn relax(
         args_slots * ARGS_SLOT_BYTES,
         U::STORAGE | U::INDIRECT | U::COPY_DST,
     );
+    // Patched dispatches where the springs take one binding and the plan's arrays do too
+    // (they copy the halo's springs, so they are larger than the skin's).
+    let patches = if relax_patches && springs.len() == 1 {
+        patch_buffers(up, model, spring_limit)
+    } else {
+        None
+    };
     Ok(RelaxBuffers {
         spring_blocks,
         springs,
@@ -362,6 +386,53 @@ fn relax(
         control,
         args,
         largest_chunk,
+        patches,
+    })
+}
+
+/// The patch plan's buffers, or `None` when the skin has no plan (`RelaxPatches::new`) or its
+/// arrays exceed one binding (then every iteration is its own dispatch, as without patches).
+fn patch_buffers(up: &Upload, model: &Model, binding_limit: u64) -> Option<PatchBuffers> {
+    let plan = crate::cpu::relax::RelaxPatches::new(&model.spring_offsets, &model.springs)?;
+    let largest = [
+        4 * plan.info.len() as u64,
+        4 * plan.local_vertex.len() as u64,
+        4 * plan.local_offsets.len() as u64,
+        std::mem::size_of::<Spring>() as u64 * plan.local_springs.len() as u64,
+    ]
+    .into_iter()
+    .max()
+    .unwrap_or(0);
+    if largest > binding_limit {
+        return None;
+    }
+    let u32s = |label: &str, v: &[u32]| {
+        up.init(
+            label,
+            bytemuck::cast_slice(&Model::padded(v, 0u32)),
+            STORAGE_IN,
+        )
+    };
+    Some(PatchBuffers {
+        table: u32s("relax patches", &plan.info),
+        local_vertex: u32s("patch local vertices", &plan.local_vertex),
+        local_offsets: u32s("patch spring offsets", &plan.local_offsets),
+        local_springs: up.init(
+            "patch springs",
+            bytemuck::cast_slice(&Model::padded(
+                &plan.local_springs,
+                bytemuck::Zeroable::zeroed(),
+            )),
+            STORAGE_IN,
+        ),
+        params: up.init(
+            "patch params",
+            bytemuck::bytes_of(&PatchParams::default()),
+            U::UNIFORM | U::COPY_DST,
+        ),
+        patch_count: plan.patch_count() as u32,
+        rings: plan.rings,
+        max_iterations: plan.max_iterations(),
     })
 }
 

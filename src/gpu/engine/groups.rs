@@ -34,6 +34,8 @@ pub(super) struct BindGroups {
     pub(super) forward_map: wgpu::BindGroup,
     /// Per spring chunk (`chunks`), one bind group per entry of `RELAX_PAIRS`.
     pub(super) relax: Vec<[wgpu::BindGroup; 4]>,
+    /// `relax_patch`, one per entry of `RELAX_PAIRS`, where the engine has a patch plan.
+    pub(super) relax_patch: Option<[wgpu::BindGroup; 4]>,
     pub(super) residual: Vec<wgpu::BindGroup>,
     pub(super) control: wgpu::BindGroup,
     pub(super) finalize: wgpu::BindGroup,
@@ -65,6 +67,7 @@ impl BindGroups {
             slice_frames,
             forward_map,
             relax: relax.relax,
+            relax_patch: relax.relax_patch,
             residual: relax.residual,
             control: relax.control,
             finalize: relax.finalize,
@@ -110,6 +113,7 @@ fn anchor_groups(bind: &Binder, b: &Buffers) -> (wgpu::BindGroup, wgpu::BindGrou
 /// control's and the finalize copy's.
 struct RelaxGroups {
     relax: Vec<[wgpu::BindGroup; 4]>,
+    relax_patch: Option<[wgpu::BindGroup; 4]>,
     residual: Vec<wgpu::BindGroup>,
     control: wgpu::BindGroup,
     finalize: wgpu::BindGroup,
@@ -144,6 +148,25 @@ fn relax_groups(bind: &Binder, b: &Buffers) -> RelaxGroups {
             })
         })
         .collect();
+    let patch_groups = b.relax.patches.as_ref().map(|p| {
+        RELAX_PAIRS.map(|(src, dst)| {
+            bind.group(
+                PipelineId::RelaxPatch,
+                "relax_patch",
+                &[
+                    &b.relax.relax_params,
+                    &b.skin.anchors,
+                    &p.table,
+                    &p.local_vertex,
+                    &p.local_offsets,
+                    &p.local_springs,
+                    side(src),
+                    &p.params,
+                    side(dst),
+                ],
+            )
+        })
+    });
     let residual_groups = RELAX_PAIRS
         .iter()
         .map(|&(src, dst)| {
@@ -166,6 +189,7 @@ fn relax_groups(bind: &Binder, b: &Buffers) -> RelaxGroups {
     );
     RelaxGroups {
         relax: relax_groups,
+        relax_patch: patch_groups,
         residual: residual_groups,
         control: control_group,
         finalize: finalize_group,

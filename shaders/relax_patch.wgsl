@@ -1,0 +1,97 @@
+// relax_patch.wgsl: several Jacobi iterations of the skin's springs in one dispatch, each
+// workgroup iterating one patch in workgroup memory (temporal blocking). Twin of
+// src/cpu/relax/patches.rs (`relax_patched`, `relax_local`); the update of each vertex is the
+// statements of relax.wgsl on the same neighbour values in the same (CSR) order.
+//
+// Patch p's row of `patches` (params.stride u32s): its first local vertex, then for
+// d = 0..=params.rings the number of its local vertices of ring <= d (d = 0: the core).
+// Iteration t of params.iterations updates the local vertices of ring <= iterations - t, which
+// read only rings one further out, all still exact; after the last, the core is written to
+// x_out. Halo vertices belong to other patches' cores and are written by those.
+
+const SWITCH_BAND: f32 = 1e-3;
+// cpu::relax::patches::PATCH_CAPACITY: local vertices of one patch at most.
+const PATCH_CAPACITY: u32 = 512u;
+
+@group(0) @binding(0) var<uniform> params: RelaxParams;
+@group(0) @binding(1) var<storage, read> anchors: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> patches: array<u32>;
+@group(0) @binding(3) var<storage, read> local_vertex: array<u32>;
+@group(0) @binding(4) var<storage, read> local_offsets: array<u32>;
+@group(0) @binding(5) var<storage, read> local_springs: array<Spring>;
+@group(0) @binding(6) var<storage, read> x: array<vec4<f32>>;
+@group(0) @binding(7) var<uniform> patch_params: PatchParams;
+@group(0) @binding(8) var<storage, read_write> x_out: array<vec4<f32>>;
+
+// Two halves of PATCH_CAPACITY positions each, ping-ponged by the iterations.
+var<workgroup> pos: array<vec4<f32>, 2u * PATCH_CAPACITY>;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn main(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+) {
+    let p = wid.y * nwg.x + wid.x;
+    // A 2D grid may hold a few workgroups past the last patch (uniform: the whole group).
+    if p >= patch_params.patch_count {
+        return;
+    }
+    let row = p * patch_params.stride;
+    let first = patches[row];
+    let count = patches[row + 1u + patch_params.rings];
+    for (var l = lid; l < count; l += WORKGROUP_SIZE) {
+        pos[l] = x[local_vertex[first + l]];
+    }
+    workgroupBarrier();
+    var src = 0u;
+    for (var t = 1u; t <= patch_params.iterations; t++) {
+        let updated = patches[row + 1u + min(patch_params.iterations - t, patch_params.rings)];
+        let dst = PATCH_CAPACITY - src;
+        for (var l = lid; l < updated; l += WORKGROUP_SIZE) {
+            pos[dst + l] = relax_local(first, l, src);
+        }
+        workgroupBarrier();
+        src = dst;
+    }
+    let core = patches[row + 1u];
+    for (var l = lid; l < core; l += WORKGROUP_SIZE) {
+        x_out[local_vertex[first + l]] = pos[src + l];
+    }
+}
+
+// relax.wgsl's update of local vertex l of the patch starting at `first`, reading the
+// positions at pos[src + ..].
+fn relax_local(first: u32, l: u32, src: u32) -> vec4<f32> {
+    let i = local_vertex[first + l];
+    let xi = pos[src + l].xyz;
+    let ai = anchors[i].xyz;
+    let ka = params.anchor_stiffness * anchors[i].w;
+    var num = ai * ka;
+    var den = ka;
+    let k = first + l;
+    for (var e = local_offsets[k]; e < local_offsets[k + 1u]; e++) {
+        let spring = local_springs[e];
+        let m = spring.neighbour;
+        let xj = pos[src + m].xyz;
+        let diff = xi - xj;
+        let d2 = dot(diff, diff);
+        let dist = sqrt(d2);
+        var dir = vec3<f32>(0.0);
+        if d2 > COINCIDENT_EPS2 {
+            dir = diff * (1.0 / dist);
+        } else {
+            let da = ai - anchors[local_vertex[first + m]].xyz;
+            let da2 = dot(da, da);
+            if da2 > COINCIDENT_EPS2 {
+                dir = da * (1.0 / sqrt(da2));
+            }
+        }
+        let band = SWITCH_BAND * spring.rest_length;
+        let t = select(1.0, clamp((dist - spring.rest_length) / (2.0 * band) + 0.5, 0.0, 1.0), band > 0.0);
+        let w = spring.stiffness * (params.compress_ratio + (1.0 - params.compress_ratio) * t);
+        num = num + (xj + dir * spring.rest_length) * w;
+        den = den + w;
+    }
+    return vec4<f32>(num * (1.0 / den), 1.0);
+}

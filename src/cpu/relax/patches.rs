@@ -1,0 +1,408 @@
+//! Several Jacobi iterations per dispatch: *temporal blocking* of the relaxation. CPU twin of
+//! `shaders/relax_patch.wgsl`.
+//!
+//! One Jacobi iteration of a vertex reads only its 1-ring, so `k` iterations of a set of
+//! *core* vertices read only the rings up to `k` around it. A [`RelaxPatches`] plan cuts the
+//! skin into patches of at most [`PATCH_CAPACITY`] vertices — a core grown breadth-first over
+//! the springs, then its halo, ring by ring, up to [`PATCH_RINGS`] rings — small enough for one
+//! workgroup's memory. A dispatch then runs `k <= rings` iterations inside each patch without
+//! touching device memory between them: iteration `t` updates the vertices of ring
+//! `<= k - t` (ring `d` stays exact for `k - d` iterations, since its neighbours lie in ring
+//! `d + 1`), and the core, exact after all `k`, is written out. A skin no larger than one patch
+//! is a single patch with no halo, and any number of iterations is exact in it.
+//!
+//! Each vertex is updated by the statements of [`super::relax_vertex`] on the same neighbour
+//! values, summed in the same CSR order, so `k` patched iterations give the bits of `k` plain
+//! ones (a test below holds that); halo vertices are computed in several patches, which costs
+//! work, not accuracy.
+
+use crate::layout::{RelaxParams, Spring};
+
+use super::{compress_weight, COINCIDENT_EPS2};
+use crate::cpu::vec3::{add, dot, scale, sub, xyz};
+
+/// Most vertices of one patch, halo included: two `vec4` arrays of this length are the
+/// shader's 16 KiB of workgroup memory, the least every WebGPU device offers.
+pub const PATCH_CAPACITY: usize = 512;
+
+/// Halo rings of a patch of a skin larger than one patch, so the most iterations one dispatch
+/// runs there. Odd, so that a dispatch flips the ping-pong buffers as one iteration does
+/// (`gpu::schedule`). Three rings around a core of ~300 vertices cost ~20 % of redundant
+/// updates; more rings cost more (the core shrinks as the halo grows).
+pub const PATCH_RINGS: u32 = 3;
+
+/// The patches of one skin. Per patch `p`, `info[p * stride ..]` holds its first local vertex
+/// and then, for `d = 0..=rings`, the number of its local vertices of ring `<= d` (the first
+/// of them, `d = 0`, is the core). Local vertices are laid out patch after patch, each patch's
+/// core first and then ring by ring; `local_vertex` names each one's skin vertex and
+/// `local_offsets`/`local_springs` its springs (those of ring `< rings`; a vertex of the last
+/// ring is only read) with neighbours as local indices.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RelaxPatches {
+    /// Halo rings of every patch (0 for a single patch holding the whole skin).
+    pub rings: u32,
+    /// True when one patch holds the whole skin (then any number of iterations is exact).
+    pub whole: bool,
+    pub info: Vec<u32>,
+    pub local_vertex: Vec<u32>,
+    pub local_offsets: Vec<u32>,
+    pub local_springs: Vec<Spring>,
+}
+
+impl RelaxPatches {
+    /// `u32`s of `info` per patch.
+    pub fn stride(&self) -> usize {
+        self.rings as usize + 2
+    }
+
+    pub fn patch_count(&self) -> usize {
+        self.info.len() / self.stride().max(1)
+    }
+
+    /// The most iterations one dispatch may run: all of them in a whole-skin patch.
+    pub fn max_iterations(&self) -> u32 {
+        if self.whole {
+            u32::MAX
+        } else {
+            self.rings
+        }
+    }
+
+    /// Plans the patches of the skin whose springs are `offsets`/`springs` (CSR). `None` when
+    /// some vertex's `rings`-ring neighbourhood alone exceeds [`PATCH_CAPACITY`] (a pole of
+    /// very high valence): then the skin relaxes one iteration per dispatch.
+    pub fn new(offsets: &[u32], springs: &[Spring]) -> Option<RelaxPatches> {
+        let n = offsets.len().saturating_sub(1);
+        if n == 0 {
+            return None;
+        }
+        let neighbours = |i: usize| {
+            springs[offsets[i] as usize..offsets[i + 1] as usize]
+                .iter()
+                .map(|s| s.neighbour as usize)
+        };
+        if n <= PATCH_CAPACITY {
+            let mut plan = RelaxPatches {
+                rings: 0,
+                whole: true,
+                ..RelaxPatches::default()
+            };
+            let core: Vec<usize> = (0..n).collect();
+            plan.push_patch(&[core], offsets, springs);
+            return Some(plan);
+        }
+        let rings = PATCH_RINGS as usize;
+        let mut plan = RelaxPatches {
+            rings: PATCH_RINGS,
+            whole: false,
+            ..RelaxPatches::default()
+        };
+        let mut assigned = vec![false; n];
+        // Ring of each vertex in the patch being built (usize::MAX: not in it).
+        let mut ring_of = vec![usize::MAX; n];
+        let mut target = PATCH_CAPACITY / 2;
+        for seed in 0..n {
+            if assigned[seed] {
+                continue;
+            }
+            // Grow a core breadth-first over unassigned vertices, then its halo; shrink the
+            // core until core and halo fit.
+            let order = grow_core(seed, PATCH_CAPACITY, &assigned, &neighbours);
+            let mut size = target.min(order.len());
+            let layers = loop {
+                let layers = layers_of(&order[..size], rings, &mut ring_of, &neighbours);
+                let total: usize = layers.iter().map(Vec::len).sum();
+                if total <= PATCH_CAPACITY {
+                    // Grow the next patch's core when this one left room.
+                    if total < PATCH_CAPACITY * 7 / 8 && size == target {
+                        target = (target + target / 8).min(PATCH_CAPACITY);
+                    }
+                    break layers;
+                }
+                if size == 1 {
+                    return None;
+                }
+                size = (size * 7 / 8).max(1);
+                target = size;
+            };
+            for &v in &layers[0] {
+                assigned[v] = true;
+            }
+            plan.push_patch(&layers, offsets, springs);
+        }
+        Some(plan)
+    }
+
+    /// Appends one patch whose local vertices are `layers` (core, then ring 1, 2, ...).
+    fn push_patch(&mut self, layers: &[Vec<usize>], offsets: &[u32], springs: &[Spring]) {
+        let first = self.local_vertex.len();
+        self.info.push(first as u32);
+        let mut local_of = std::collections::HashMap::new();
+        let mut count = 0u32;
+        for d in 0..=self.rings as usize {
+            if let Some(layer) = layers.get(d) {
+                for &v in layer {
+                    local_of.insert(v, count);
+                    self.local_vertex.push(v as u32);
+                    count += 1;
+                }
+            }
+            self.info.push(count);
+        }
+        if self.local_offsets.is_empty() {
+            self.local_offsets.push(0);
+        }
+        let updated = if self.whole {
+            count as usize
+        } else {
+            self.info[self.info.len() - 2] as usize
+        };
+        for l in 0..count as usize {
+            if l < updated {
+                let v = self.local_vertex[first + l] as usize;
+                for s in &springs[offsets[v] as usize..offsets[v + 1] as usize] {
+                    let j = local_of[&(s.neighbour as usize)];
+                    self.local_springs.push(Spring { neighbour: j, ..*s });
+                }
+            }
+            self.local_offsets.push(self.local_springs.len() as u32);
+        }
+    }
+}
+
+/// Up to `limit` unassigned vertices breadth-first from `seed` (sorted, so that the core's
+/// writes are in skin order).
+fn grow_core<I: Iterator<Item = usize>>(
+    seed: usize,
+    limit: usize,
+    assigned: &[bool],
+    neighbours: &impl Fn(usize) -> I,
+) -> Vec<usize> {
+    let mut order = vec![seed];
+    let mut seen = std::collections::HashSet::from([seed]);
+    let mut head = 0;
+    while head < order.len() && order.len() < limit {
+        let v = order[head];
+        head += 1;
+        for j in neighbours(v) {
+            if order.len() >= limit {
+                break;
+            }
+            if !assigned[j] && seen.insert(j) {
+                order.push(j);
+            }
+        }
+    }
+    order
+}
+
+/// The core (sorted) and its rings `1..=rings` around it, breadth-first. `ring_of` is scratch,
+/// all `usize::MAX` on entry and on return.
+fn layers_of<I: Iterator<Item = usize>>(
+    core: &[usize],
+    rings: usize,
+    ring_of: &mut [usize],
+    neighbours: &impl Fn(usize) -> I,
+) -> Vec<Vec<usize>> {
+    let mut core = core.to_vec();
+    core.sort_unstable();
+    for &v in &core {
+        ring_of[v] = 0;
+    }
+    let mut layers = vec![core];
+    for d in 1..=rings {
+        let mut next = Vec::new();
+        for &v in &layers[d - 1] {
+            for j in neighbours(v) {
+                if ring_of[j] == usize::MAX {
+                    ring_of[j] = d;
+                    next.push(j);
+                }
+            }
+        }
+        layers.push(next);
+    }
+    for layer in &layers {
+        for &v in layer {
+            ring_of[v] = usize::MAX;
+        }
+    }
+    layers
+}
+
+/// Twin of `relax_patch.wgsl`: `iterations` Jacobi iterations (at most
+/// [`RelaxPatches::max_iterations`]) from `x` into `out`, patch by patch. Writes every core
+/// vertex of `out`, that is every vertex.
+pub fn relax_patched(
+    params: &RelaxParams,
+    anchors: &[[f32; 4]],
+    plan: &RelaxPatches,
+    iterations: u32,
+    x: &[[f32; 4]],
+    out: &mut [[f32; 4]],
+) {
+    assert!(iterations >= 1 && iterations <= plan.max_iterations());
+    let stride = plan.stride();
+    let mut pos = [
+        vec![[0.0f32; 4]; PATCH_CAPACITY],
+        vec![[0.0f32; 4]; PATCH_CAPACITY],
+    ];
+    for p in 0..plan.patch_count() {
+        let info = &plan.info[p * stride..(p + 1) * stride];
+        let first = info[0] as usize;
+        let count = info[stride - 1] as usize;
+        let local = &plan.local_vertex[first..first + count];
+        for (l, &v) in local.iter().enumerate() {
+            pos[0][l] = x[v as usize];
+        }
+        let mut src = 0;
+        for t in 1..=iterations {
+            // Ring <= iterations - t is still exact after iteration t.
+            let ring = (iterations - t).min(plan.rings) as usize;
+            let active = info[1 + ring] as usize;
+            let (read, write) = if src == 0 {
+                let (a, b) = pos.split_at_mut(1);
+                (&a[0], &mut b[0])
+            } else {
+                let (a, b) = pos.split_at_mut(1);
+                (&b[0], &mut a[0])
+            };
+            for (l, w) in write.iter_mut().enumerate().take(active) {
+                *w = relax_local(params, anchors, plan, first, l, read);
+            }
+            src = 1 - src;
+        }
+        for l in 0..info[1] as usize {
+            out[local[l] as usize] = pos[src][l];
+        }
+    }
+}
+
+/// [`super::relax_vertex`] of local vertex `l` of the patch whose first local is `first`,
+/// reading the patch's positions `pos`: the same statements in the same order.
+fn relax_local(
+    params: &RelaxParams,
+    anchors: &[[f32; 4]],
+    plan: &RelaxPatches,
+    first: usize,
+    l: usize,
+    pos: &[[f32; 4]],
+) -> [f32; 4] {
+    let i = plan.local_vertex[first + l] as usize;
+    let xi = xyz(pos[l]);
+    let ai = xyz(anchors[i]);
+    let ka = params.anchor_stiffness * anchors[i][3];
+    let mut num = scale(ai, ka);
+    let mut den = ka;
+    let k = first + l;
+    for spring in
+        &plan.local_springs[plan.local_offsets[k] as usize..plan.local_offsets[k + 1] as usize]
+    {
+        let m = spring.neighbour as usize;
+        let xj = xyz(pos[m]);
+        let diff = sub(xi, xj);
+        let d2 = dot(diff, diff);
+        let dist = d2.sqrt();
+        let mut dir = [0.0f32; 3];
+        if d2 > COINCIDENT_EPS2 {
+            dir = scale(diff, 1.0 / dist);
+        } else {
+            let j = plan.local_vertex[first + m] as usize;
+            let da = sub(ai, xyz(anchors[j]));
+            let da2 = dot(da, da);
+            if da2 > COINCIDENT_EPS2 {
+                dir = scale(da, 1.0 / da2.sqrt());
+            }
+        }
+        let w = spring.stiffness * compress_weight(params.compress_ratio, dist, spring.rest_length);
+        num = add(num, scale(add(xj, scale(dir, spring.rest_length)), w));
+        den += w;
+    }
+    let r = scale(num, 1.0 / den);
+    [r[0], r[1], r[2], 1.0]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cpu::relax::relax_step;
+    use crate::math::SplitMix64;
+    use crate::testgen::{random_body, RandomBodyOptions};
+
+    /// Patched iterations are plain Jacobi iterations bit for bit, on a skin of one patch (any
+    /// count of iterations) and on skins of many patches (up to the plan's rings); every
+    /// vertex is the core of exactly one patch, and every patch fits.
+    #[test]
+    fn patched_iterations_are_plain_iterations_bit_for_bit() {
+        for (seed, target, counts) in [
+            (5u64, 400usize, vec![1u32, 2, 7, 30]),
+            (6, 3000, vec![1, 2, 3]),
+            (7, 9000, vec![3]),
+        ] {
+            let (body, skin) = random_body(&RandomBodyOptions {
+                seed,
+                target_vertices: target,
+                ..RandomBodyOptions::default()
+            });
+            let params = crate::model::SkinParams {
+                compress_ratio: 0.3,
+                ..Default::default()
+            };
+            let model = crate::anchor::build_model(body, skin, params).0;
+            let n = model.vertex_count();
+            let plan = RelaxPatches::new(&model.spring_offsets, &model.springs).expect("plan");
+            assert_eq!(plan.whole, n <= PATCH_CAPACITY, "{n} vertices");
+            if !plan.whole {
+                assert!(plan.patch_count() > 1);
+            }
+            let stride = plan.stride();
+            let mut cores = vec![0u32; n];
+            for p in 0..plan.patch_count() {
+                let info = &plan.info[p * stride..(p + 1) * stride];
+                assert!(
+                    info[stride - 1] as usize <= PATCH_CAPACITY,
+                    "patch {p} fits"
+                );
+                for l in 0..info[1] as usize {
+                    cores[plan.local_vertex[info[0] as usize + l] as usize] += 1;
+                }
+            }
+            assert!(cores.iter().all(|&c| c == 1), "each vertex in one core");
+
+            let mut rng = SplitMix64(seed);
+            let anchors: Vec<[f32; 4]> = model
+                .rest_positions
+                .iter()
+                .map(|p| {
+                    let j = rng.range(-0.05, 0.05);
+                    [p[0] + j, p[1] - j, p[2] + 0.5 * j, 1.0]
+                })
+                .collect();
+            let p = &model.relax_params;
+            for &k in &counts {
+                let mut plain = anchors.clone();
+                let mut next = vec![[0.0f32; 4]; n];
+                for _ in 0..k {
+                    relax_step(
+                        p,
+                        &anchors,
+                        &model.spring_offsets,
+                        &model.springs,
+                        &plain,
+                        &mut next,
+                    );
+                    std::mem::swap(&mut plain, &mut next);
+                }
+                let mut patched = vec![[f32::NAN; 4]; n];
+                relax_patched(p, &anchors, &plan, k, &anchors, &mut patched);
+                for i in 0..n {
+                    assert_eq!(
+                        plain[i].map(f32::to_bits),
+                        patched[i].map(f32::to_bits),
+                        "seed {seed}, {k} iterations, vertex {i}"
+                    );
+                }
+            }
+        }
+    }
+}
