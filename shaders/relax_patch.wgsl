@@ -3,15 +3,21 @@
 // src/cpu/relax/patches.rs (`relax_patched`, `relax_local`); the update of each vertex is the
 // statements of relax.wgsl on the same neighbour values in the same (CSR) order.
 //
-// Patch p's row of `patches` (params.stride u32s): its first local vertex, then for
-// d = 0..=params.rings the number of its local vertices of ring <= d (d = 0: the core).
+// Each workgroup of PATCH_THREADS invocations iterates one patch. Patch p's row of `patches`
+// (patch_params.stride u32s): its first local vertex, then for d = 0..=patch_params.rings the
+// number of its local vertices of ring <= d (d = 0: the core).
 // Iteration t of params.iterations updates the local vertices of ring <= iterations - t, which
 // read only rings one further out, all still exact; after the last, the core is written to
 // x_out. Halo vertices belong to other patches' cores and are written by those.
 
 const SWITCH_BAND: f32 = 1e-3;
-// cpu::relax::patches::PATCH_CAPACITY: local vertices of one patch at most.
-const PATCH_CAPACITY: u32 = 512u;
+// cpu::relax::patches::PATCH_THREADS and PER_THREAD: invocations of one workgroup, and local
+// vertices each updates; a patch has at most their product of local vertices.
+const PATCH_THREADS: u32 = 256u;
+const PER_THREAD: u32 = 16u;
+// Local vertices one patch may hold on this device (cpu::relax::patches::capacity_for: its
+// workgroup memory / 12 bytes, at most PATCH_THREADS x PER_THREAD); set at pipeline creation.
+override PATCH_CAPACITY: u32 = 1024u;
 
 @group(0) @binding(0) var<uniform> params: RelaxParams;
 @group(0) @binding(1) var<storage, read> anchors: array<vec4<f32>>;
@@ -23,10 +29,21 @@ const PATCH_CAPACITY: u32 = 512u;
 @group(0) @binding(7) var<uniform> patch_params: PatchParams;
 @group(0) @binding(8) var<storage, read_write> x_out: array<vec4<f32>>;
 
-// Two halves of PATCH_CAPACITY positions each, ping-ponged by the iterations.
-var<workgroup> pos: array<vec4<f32>, 2u * PATCH_CAPACITY>;
+// The patch's positions, x y z of local vertex l at 3 l: one copy, since each invocation holds
+// its vertices' new positions in registers until every invocation has read the old ones.
+var<workgroup> pos: array<f32, 3u * PATCH_CAPACITY>;
 
-@compute @workgroup_size(WORKGROUP_SIZE)
+fn local_position(l: u32) -> vec3<f32> {
+    return vec3<f32>(pos[3u * l], pos[3u * l + 1u], pos[3u * l + 2u]);
+}
+
+fn set_local_position(l: u32, p: vec3<f32>) {
+    pos[3u * l] = p.x;
+    pos[3u * l + 1u] = p.y;
+    pos[3u * l + 2u] = p.z;
+}
+
+@compute @workgroup_size(PATCH_THREADS)
 fn main(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
@@ -40,31 +57,39 @@ fn main(
     let row = p * patch_params.stride;
     let first = patches[row];
     let count = patches[row + 1u + patch_params.rings];
-    for (var l = lid; l < count; l += WORKGROUP_SIZE) {
-        pos[l] = x[local_vertex[first + l]];
+    for (var l = lid; l < count; l += PATCH_THREADS) {
+        set_local_position(l, x[local_vertex[first + l]].xyz);
     }
     workgroupBarrier();
-    var src = 0u;
+    var next: array<vec3<f32>, PER_THREAD>;
     for (var t = 1u; t <= patch_params.iterations; t++) {
         let updated = patches[row + 1u + min(patch_params.iterations - t, patch_params.rings)];
-        let dst = PATCH_CAPACITY - src;
-        for (var l = lid; l < updated; l += WORKGROUP_SIZE) {
-            pos[dst + l] = relax_local(first, l, src);
+        for (var r = 0u; r < PER_THREAD; r++) {
+            let l = lid + r * PATCH_THREADS;
+            if l < updated {
+                next[r] = relax_local(first, l);
+            }
         }
         workgroupBarrier();
-        src = dst;
+        for (var r = 0u; r < PER_THREAD; r++) {
+            let l = lid + r * PATCH_THREADS;
+            if l < updated {
+                set_local_position(l, next[r]);
+            }
+        }
+        workgroupBarrier();
     }
     let core = patches[row + 1u];
-    for (var l = lid; l < core; l += WORKGROUP_SIZE) {
-        x_out[local_vertex[first + l]] = pos[src + l];
+    for (var l = lid; l < core; l += PATCH_THREADS) {
+        x_out[local_vertex[first + l]] = vec4<f32>(local_position(l), 1.0);
     }
 }
 
 // relax.wgsl's update of local vertex l of the patch starting at `first`, reading the
-// positions at pos[src + ..].
-fn relax_local(first: u32, l: u32, src: u32) -> vec4<f32> {
+// patch's positions.
+fn relax_local(first: u32, l: u32) -> vec3<f32> {
     let i = local_vertex[first + l];
-    let xi = pos[src + l].xyz;
+    let xi = local_position(l);
     let ai = anchors[i].xyz;
     let ka = params.anchor_stiffness * anchors[i].w;
     var num = ai * ka;
@@ -73,7 +98,7 @@ fn relax_local(first: u32, l: u32, src: u32) -> vec4<f32> {
     for (var e = local_offsets[k]; e < local_offsets[k + 1u]; e++) {
         let spring = local_springs[e];
         let m = spring.neighbour;
-        let xj = pos[src + m].xyz;
+        let xj = local_position(m);
         let diff = xi - xj;
         let d2 = dot(diff, diff);
         let dist = sqrt(d2);
@@ -93,5 +118,5 @@ fn relax_local(first: u32, l: u32, src: u32) -> vec4<f32> {
         num = num + (xj + dir * spring.rest_length) * w;
         den = den + w;
     }
-    return vec4<f32>(num * (1.0 / den), 1.0);
+    return num * (1.0 / den);
 }

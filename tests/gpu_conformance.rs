@@ -1035,15 +1035,17 @@ fn springs_past_one_binding_are_split_and_change_nothing() {
 }
 
 /// Several iterations per dispatch (`relax_patch.wgsl`) give the frames of one iteration per
-/// dispatch and of the CPU reference within the relax bound, on a skin of one patch (63 of 64
-/// iterations in one dispatch) and on skins of many patches (three per dispatch), with the
-/// model's early-stopping schedule and with exactly 64 iterations, and on a 2D dispatch grid.
+/// dispatch and of the CPU reference within the relax bound, on skins of one patch (63 of 64
+/// iterations in one dispatch; the paper's size fits one patch on lavapipe's 32 KiB) and on
+/// skins of many patches (three per dispatch), with the model's early-stopping schedule and
+/// with exactly 64 iterations, and with the per-vertex passes on a 2D dispatch grid.
 #[test]
 fn several_iterations_per_dispatch_are_the_plain_iterations() {
     for (seed, vertices, max_workgroups) in [
         (141u64, 400usize, None),
-        (142, 3000, None),
-        (143, 6000, Some(12)),
+        (142, 2000, None),
+        (144, 9000, None),
+        (143, 16000, Some(16)),
     ] {
         let model = random_model(seed, vertices, SkinParams::default());
         let bound = conformance::RELAX_BOUND * model.skin.extent() as f64;
@@ -1054,7 +1056,8 @@ fn several_iterations_per_dispatch_are_the_plain_iterations() {
         };
         let mut plain = Engine::with_options(ctx(), &model, &options(false)).unwrap();
         let mut patched = Engine::with_options(ctx(), &model, &options(true)).unwrap();
-        let whole = model.vertex_count() <= sinew::cpu::relax::patches::PATCH_CAPACITY;
+        let capacity = sinew::gpu::pipelines::Pipelines::patch_capacity(&ctx().device);
+        let whole = model.vertex_count() <= capacity;
         for run in [RelaxRun::exactly(64), patched.schedule()] {
             let (patches, k) = patched.relax_patches(&run);
             assert!(patches >= 1, "seed {seed}: a patch plan");

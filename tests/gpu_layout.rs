@@ -340,7 +340,7 @@ fn workgroup_size_is_the_override() {
 fn constants_of_both_twins_agree() {
     use naga::Literal;
     use sinew::cpu::contact as c;
-    let cases: [(&str, &str, Literal); 15] = [
+    let cases: [(&str, &str, Literal); 16] = [
         ("contact", "NORMAL_CLASSES", Literal::U32(c::NORMAL_CLASSES)),
         ("contact", "SCAN_CHUNK", Literal::U32(c::SCAN_CHUNK)),
         ("contact", "CLASS_SKIP_DOT", Literal::F32(c::CLASS_SKIP_DOT)),
@@ -383,8 +383,13 @@ fn constants_of_both_twins_agree() {
         ),
         (
             "relax_patch",
-            "PATCH_CAPACITY",
-            Literal::U32(sinew::cpu::relax::patches::PATCH_CAPACITY as u32),
+            "PATCH_THREADS",
+            Literal::U32(sinew::cpu::relax::patches::PATCH_THREADS as u32),
+        ),
+        (
+            "relax_patch",
+            "PER_THREAD",
+            Literal::U32(sinew::cpu::relax::patches::PER_THREAD as u32),
         ),
         (
             "slice_frames",

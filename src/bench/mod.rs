@@ -31,7 +31,7 @@ use serde::Serialize;
 use crate::anchor::try_build_model;
 use crate::creature::Creature;
 use crate::error::{Error, Result};
-use crate::gpu::{AdapterSummary, Engine, GpuContext, RelaxRun};
+use crate::gpu::{AdapterSummary, Engine, EngineOptions, GpuContext, RelaxPatchMode, RelaxRun};
 use crate::layout::VertexAnchor;
 use crate::model::{FrameInput, Model, PackedMuscles, SkinParams};
 use crate::skin::Skin;
@@ -150,6 +150,12 @@ pub struct FrameTimes {
     pub batch_poses: usize,
     /// A whole frame with read-back, per pose, when `batch_poses` poses go in one submit.
     pub frame_ms_gpu_batched_readback: Option<f64>,
+    /// Whether the engine's default relaxes several iterations per dispatch on this adapter
+    /// (`gpu::RelaxPatchMode`; off on CPU adapters).
+    pub relax_patches_default: bool,
+    /// The frame with read-back with patches the other way from the default (paper-size
+    /// frame only; `None` elsewhere or without a plan).
+    pub frame_ms_gpu_readback_other_patches: Option<f64>,
     pub frame_ms_cpu: f64,
 }
 
@@ -311,12 +317,14 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
         );
     }
     eprintln!(
-        "B3: paper-size frame ({} vertices, 64 iterations): GPU {} ms, with read-back {} ms, {} ms per pose with read-back in batches of {}, CPU {:.3} ms",
+        "B3: paper-size frame ({} vertices, 64 iterations): GPU {} ms, with read-back {} ms, {} ms per pose with read-back in batches of {}, with read-back and relax patches {} {} ms; CPU {:.3} ms",
         paper.vertices,
         fmt_opt(paper.frame_ms_gpu),
         fmt_opt(paper.frame_ms_gpu_readback),
         fmt_opt(paper.frame_ms_gpu_batched_readback),
         paper.batch_poses,
+        if paper.relax_patches_default { "off" } else { "on" },
+        fmt_opt(paper.frame_ms_gpu_readback_other_patches),
         paper.frame_ms_cpu
     );
 
@@ -644,7 +652,8 @@ fn frame_times(
     batch: usize,
 ) -> Result<FrameTimes> {
     let run = RelaxRun::exactly(iterations);
-    let (mut gpu, mut gpu_rb, mut gpu_batched) = (None, None, None);
+    let (mut gpu, mut gpu_rb, mut gpu_batched, mut other) = (None, None, None, None);
+    let patches_default = ctx.is_some_and(|c| RelaxPatchMode::default_for(c.info.device_type));
     if let Some(c) = ctx {
         match Engine::new(c, model) {
             Ok(mut engine) => {
@@ -660,6 +669,18 @@ fn frame_times(
                     let poses = vec![input.clone(); batch];
                     let ms = best_ms(repeats, || engine.frames_with(&poses, run).map(|_| ()))?;
                     gpu_batched = Some(ms / batch as f64);
+                    // The paper-size frame: also with the relax patches the other way.
+                    let options = EngineOptions {
+                        relax_patches: Some(!patches_default),
+                        ..EngineOptions::default()
+                    };
+                    let mut engine = Engine::with_options(c, model, &options)?;
+                    if engine.relax_patches(&run).1 > 0 || patches_default {
+                        other = Some(best_ms(repeats, || {
+                            engine.frame_with(input, run)?;
+                            engine.read_back().map(|_| ())
+                        })?);
+                    }
                 }
             }
             Err(Error::Limit { .. }) => {}
@@ -677,6 +698,8 @@ fn frame_times(
         frame_ms_gpu_readback: gpu_rb,
         batch_poses: batch,
         frame_ms_gpu_batched_readback: gpu_batched,
+        relax_patches_default: patches_default,
+        frame_ms_gpu_readback_other_patches: other,
         frame_ms_cpu: cpu,
     })
 }

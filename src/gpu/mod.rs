@@ -21,7 +21,8 @@ pub mod schedule;
 
 pub use context::{AdapterRequest, AdapterSummary, GpuContext};
 pub use engine::{
-    BatchFrame, BufferLimits, Engine, EngineOptions, FrameResult, PassMs, READBACK_BUDGET_BYTES,
+    BatchFrame, BufferLimits, Engine, EngineOptions, FrameResult, PassMs, RelaxPatchMode,
+    READBACK_BUDGET_BYTES,
 };
 pub use schedule::RelaxRun;
 

@@ -214,12 +214,24 @@ pub struct Pipelines {
 }
 
 impl Pipelines {
+    /// Local vertices one `relax_patch` workgroup holds on `device`
+    /// (`cpu::relax::patches::capacity_for` its workgroup memory).
+    pub fn patch_capacity(device: &wgpu::Device) -> usize {
+        crate::cpu::relax::patches::capacity_for(device.limits().max_compute_workgroup_storage_size)
+    }
+
     /// Builds every row of the table. Shader or layout errors come back as `Error::Gpu` (the
     /// caller holds an error scope around this).
     pub fn new(device: &wgpu::Device) -> Result<Pipelines> {
         let mut layouts = Vec::with_capacity(PIPELINES.len());
         let mut pipelines = Vec::with_capacity(PIPELINES.len());
-        for decl in &PIPELINES {
+        let constants = [("WORKGROUP_SIZE", WORKGROUP_SIZE as f64)];
+        // relax_patch's workgroup array holds as many vertices as this device's memory allows.
+        let patch_constants = [
+            constants[0],
+            ("PATCH_CAPACITY", Pipelines::patch_capacity(device) as f64),
+        ];
+        for (decl, id) in PIPELINES.iter().zip(PipelineId::ALL) {
             let min_sizes = min_binding_sizes(decl)?;
             let entries: Vec<wgpu::BindGroupLayoutEntry> = decl
                 .bindings
@@ -260,7 +272,11 @@ impl Pipelines {
                 module: &module,
                 entry_point: Some("main"),
                 compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[("WORKGROUP_SIZE", WORKGROUP_SIZE as f64)],
+                    constants: if id == PipelineId::RelaxPatch {
+                        &patch_constants
+                    } else {
+                        &constants[..1]
+                    },
                     // Every shader writes shared memory before reading it.
                     zero_initialize_workgroup_memory: false,
                 },

@@ -3,9 +3,9 @@
 //!
 //! One Jacobi iteration of a vertex reads only its 1-ring, so `k` iterations of a set of
 //! *core* vertices read only the rings up to `k` around it. A [`RelaxPatches`] plan cuts the
-//! skin into patches of at most [`PATCH_CAPACITY`] vertices — a core grown breadth-first over
-//! the springs, then its halo, ring by ring, up to [`PATCH_RINGS`] rings — small enough for one
-//! workgroup's memory. A dispatch then runs `k <= rings` iterations inside each patch without
+//! skin into patches of at most `capacity` vertices ([`capacity_for`] the device's workgroup
+//! memory) — a core grown breadth-first over the springs, then its halo, ring by ring, up to
+//! [`PATCH_RINGS`] rings — small enough for one workgroup's memory. A dispatch then runs `k <= rings` iterations inside each patch without
 //! touching device memory between them: iteration `t` updates the vertices of ring
 //! `<= k - t` (ring `d` stays exact for `k - d` iterations, since its neighbours lie in ring
 //! `d + 1`), and the core, exact after all `k`, is written out. A skin no larger than one patch
@@ -21,9 +21,21 @@ use crate::layout::{RelaxParams, Spring};
 use super::{compress_weight, COINCIDENT_EPS2};
 use crate::cpu::vec3::{add, dot, scale, sub, xyz};
 
-/// Most vertices of one patch, halo included: two `vec4` arrays of this length are the
-/// shader's 16 KiB of workgroup memory, the least every WebGPU device offers.
-pub const PATCH_CAPACITY: usize = 512;
+/// Invocations of one `relax_patch` workgroup.
+pub const PATCH_THREADS: usize = 256;
+
+/// Local vertices each invocation updates (it holds their new positions in registers).
+pub const PER_THREAD: usize = 16;
+
+/// Most local vertices of a patch on any device: every invocation's share.
+pub const MAX_PATCH_CAPACITY: usize = PATCH_THREADS * PER_THREAD;
+
+/// Local vertices a patch may hold on a device with `workgroup_storage_bytes` of workgroup
+/// memory: the shader keeps one copy of the positions, 12 bytes a vertex (1,365 on the 16 KiB
+/// every WebGPU device offers, 2,730 on lavapipe's 32 KiB, 4,096 from 48 KiB).
+pub fn capacity_for(workgroup_storage_bytes: u32) -> usize {
+    (workgroup_storage_bytes as usize / 12).min(MAX_PATCH_CAPACITY)
+}
 
 /// Halo rings of a patch of a skin larger than one patch, so the most iterations one dispatch
 /// runs there. Odd, so that a dispatch flips the ping-pong buffers as one iteration does
@@ -68,10 +80,12 @@ impl RelaxPatches {
         }
     }
 
-    /// Plans the patches of the skin whose springs are `offsets`/`springs` (CSR). `None` when
-    /// some vertex's `rings`-ring neighbourhood alone exceeds [`PATCH_CAPACITY`] (a pole of
-    /// very high valence): then the skin relaxes one iteration per dispatch.
-    pub fn new(offsets: &[u32], springs: &[Spring]) -> Option<RelaxPatches> {
+    /// Plans the patches, of at most `capacity` local vertices (at most
+    /// [`MAX_PATCH_CAPACITY`]), of the skin whose springs are `offsets`/`springs` (CSR). `None`
+    /// when some vertex's `rings`-ring neighbourhood alone exceeds the capacity (a pole of very
+    /// high valence): then the skin relaxes one iteration per dispatch.
+    pub fn new(offsets: &[u32], springs: &[Spring], capacity: usize) -> Option<RelaxPatches> {
+        let capacity = capacity.min(MAX_PATCH_CAPACITY);
         let n = offsets.len().saturating_sub(1);
         if n == 0 {
             return None;
@@ -81,7 +95,7 @@ impl RelaxPatches {
                 .iter()
                 .map(|s| s.neighbour as usize)
         };
-        if n <= PATCH_CAPACITY {
+        if n <= capacity {
             let mut plan = RelaxPatches {
                 rings: 0,
                 whole: true,
@@ -100,22 +114,22 @@ impl RelaxPatches {
         let mut assigned = vec![false; n];
         // Ring of each vertex in the patch being built (usize::MAX: not in it).
         let mut ring_of = vec![usize::MAX; n];
-        let mut target = PATCH_CAPACITY / 2;
+        let mut target = capacity / 2;
         for seed in 0..n {
             if assigned[seed] {
                 continue;
             }
             // Grow a core breadth-first over unassigned vertices, then its halo; shrink the
             // core until core and halo fit.
-            let order = grow_core(seed, PATCH_CAPACITY, &assigned, &neighbours);
+            let order = grow_core(seed, capacity, &assigned, &neighbours);
             let mut size = target.min(order.len());
             let layers = loop {
                 let layers = layers_of(&order[..size], rings, &mut ring_of, &neighbours);
                 let total: usize = layers.iter().map(Vec::len).sum();
-                if total <= PATCH_CAPACITY {
+                if total <= capacity {
                     // Grow the next patch's core when this one left room.
-                    if total < PATCH_CAPACITY * 7 / 8 && size == target {
-                        target = (target + target / 8).min(PATCH_CAPACITY);
+                    if total < capacity * 7 / 8 && size == target {
+                        target = (target + target / 8).min(capacity);
                     }
                     break layers;
                 }
@@ -243,37 +257,29 @@ pub fn relax_patched(
 ) {
     assert!(iterations >= 1 && iterations <= plan.max_iterations());
     let stride = plan.stride();
-    let mut pos = [
-        vec![[0.0f32; 4]; PATCH_CAPACITY],
-        vec![[0.0f32; 4]; PATCH_CAPACITY],
-    ];
+    // The patch's positions (the shader's workgroup array) and the new ones (its registers).
+    let mut pos = vec![[0.0f32; 3]; MAX_PATCH_CAPACITY];
+    let mut next = vec![[0.0f32; 3]; MAX_PATCH_CAPACITY];
     for p in 0..plan.patch_count() {
         let info = &plan.info[p * stride..(p + 1) * stride];
         let first = info[0] as usize;
         let count = info[stride - 1] as usize;
         let local = &plan.local_vertex[first..first + count];
         for (l, &v) in local.iter().enumerate() {
-            pos[0][l] = x[v as usize];
+            pos[l] = xyz(x[v as usize]);
         }
-        let mut src = 0;
         for t in 1..=iterations {
             // Ring <= iterations - t is still exact after iteration t.
             let ring = (iterations - t).min(plan.rings) as usize;
-            let active = info[1 + ring] as usize;
-            let (read, write) = if src == 0 {
-                let (a, b) = pos.split_at_mut(1);
-                (&a[0], &mut b[0])
-            } else {
-                let (a, b) = pos.split_at_mut(1);
-                (&b[0], &mut a[0])
-            };
-            for (l, w) in write.iter_mut().enumerate().take(active) {
-                *w = relax_local(params, anchors, plan, first, l, read);
+            let updated = info[1 + ring] as usize;
+            for (l, n) in next.iter_mut().enumerate().take(updated) {
+                *n = relax_local(params, anchors, plan, first, l, &pos);
             }
-            src = 1 - src;
+            pos[..updated].copy_from_slice(&next[..updated]);
         }
         for l in 0..info[1] as usize {
-            out[local[l] as usize] = pos[src][l];
+            let q = pos[l];
+            out[local[l] as usize] = [q[0], q[1], q[2], 1.0];
         }
     }
 }
@@ -286,10 +292,10 @@ fn relax_local(
     plan: &RelaxPatches,
     first: usize,
     l: usize,
-    pos: &[[f32; 4]],
-) -> [f32; 4] {
+    pos: &[[f32; 3]],
+) -> [f32; 3] {
     let i = plan.local_vertex[first + l] as usize;
-    let xi = xyz(pos[l]);
+    let xi = pos[l];
     let ai = xyz(anchors[i]);
     let ka = params.anchor_stiffness * anchors[i][3];
     let mut num = scale(ai, ka);
@@ -299,7 +305,7 @@ fn relax_local(
         &plan.local_springs[plan.local_offsets[k] as usize..plan.local_offsets[k + 1] as usize]
     {
         let m = spring.neighbour as usize;
-        let xj = xyz(pos[m]);
+        let xj = pos[m];
         let diff = sub(xi, xj);
         let d2 = dot(diff, diff);
         let dist = d2.sqrt();
@@ -318,8 +324,7 @@ fn relax_local(
         num = add(num, scale(add(xj, scale(dir, spring.rest_length)), w));
         den += w;
     }
-    let r = scale(num, 1.0 / den);
-    [r[0], r[1], r[2], 1.0]
+    scale(num, 1.0 / den)
 }
 
 #[cfg(test)]
@@ -334,10 +339,11 @@ mod tests {
     /// vertex is the core of exactly one patch, and every patch fits.
     #[test]
     fn patched_iterations_are_plain_iterations_bit_for_bit() {
-        for (seed, target, counts) in [
-            (5u64, 400usize, vec![1u32, 2, 7, 30]),
-            (6, 3000, vec![1, 2, 3]),
-            (7, 9000, vec![3]),
+        for (seed, target, capacity, counts) in [
+            (5u64, 400usize, 1365, vec![1u32, 2, 7, 30]),
+            (8, 2000, 2730, vec![1, 2, 7, 30]),
+            (6, 3000, 512, vec![1, 2, 3]),
+            (7, 9000, 1365, vec![3]),
         ] {
             let (body, skin) = random_body(&RandomBodyOptions {
                 seed,
@@ -350,8 +356,9 @@ mod tests {
             };
             let model = crate::anchor::build_model(body, skin, params).0;
             let n = model.vertex_count();
-            let plan = RelaxPatches::new(&model.spring_offsets, &model.springs).expect("plan");
-            assert_eq!(plan.whole, n <= PATCH_CAPACITY, "{n} vertices");
+            let plan =
+                RelaxPatches::new(&model.spring_offsets, &model.springs, capacity).expect("plan");
+            assert_eq!(plan.whole, n <= capacity, "{n} vertices");
             if !plan.whole {
                 assert!(plan.patch_count() > 1);
             }
@@ -359,10 +366,7 @@ mod tests {
             let mut cores = vec![0u32; n];
             for p in 0..plan.patch_count() {
                 let info = &plan.info[p * stride..(p + 1) * stride];
-                assert!(
-                    info[stride - 1] as usize <= PATCH_CAPACITY,
-                    "patch {p} fits"
-                );
+                assert!(info[stride - 1] as usize <= capacity, "patch {p} fits");
                 for l in 0..info[1] as usize {
                     cores[plan.local_vertex[info[0] as usize + l] as usize] += 1;
                 }

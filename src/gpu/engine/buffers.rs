@@ -374,7 +374,8 @@ fn relax(
     // Patched dispatches where the springs take one binding and the plan's arrays do too
     // (they copy the halo's springs, so they are larger than the skin's).
     let patches = if relax_patches && springs.len() == 1 {
-        patch_buffers(up, model, spring_limit)
+        let capacity = crate::gpu::pipelines::Pipelines::patch_capacity(up.device);
+        patch_buffers(up, model, spring_limit, capacity)
     } else {
         None
     };
@@ -392,8 +393,14 @@ fn relax(
 
 /// The patch plan's buffers, or `None` when the skin has no plan (`RelaxPatches::new`) or its
 /// arrays exceed one binding (then every iteration is its own dispatch, as without patches).
-fn patch_buffers(up: &Upload, model: &Model, binding_limit: u64) -> Option<PatchBuffers> {
-    let plan = crate::cpu::relax::RelaxPatches::new(&model.spring_offsets, &model.springs)?;
+fn patch_buffers(
+    up: &Upload,
+    model: &Model,
+    binding_limit: u64,
+    capacity: usize,
+) -> Option<PatchBuffers> {
+    let plan =
+        crate::cpu::relax::RelaxPatches::new(&model.spring_offsets, &model.springs, capacity)?;
     let largest = [
         4 * plan.info.len() as u64,
         4 * plan.local_vertex.len() as u64,
