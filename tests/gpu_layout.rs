@@ -305,6 +305,7 @@ fn bindings_match_the_pipeline_table() {
 
 /// The workgroup size is one Rust constant, handed to every per-element shader as the
 /// override `WORKGROUP_SIZE`; naga must see the override (not a literal) in their attributes.
+/// (The one-thread passes and the per-patch relax_patch have their own sizes.)
 #[test]
 fn workgroup_size_is_the_override() {
     for decl in &PIPELINES {
@@ -313,6 +314,12 @@ fn workgroup_size_is_the_override() {
         // The one-thread passes: control, and the volume projection's λ.
         if ["control", "volume_lambda", "contact_scan_chunks"].contains(&decl.name) {
             assert_eq!(ep.workgroup_size, [1, 1, 1]);
+            continue;
+        }
+        // One workgroup per patch, of its own fixed size (cpu::relax::patches::PATCH_THREADS).
+        if decl.name == "relax_patch" {
+            let threads = sinew::cpu::relax::patches::PATCH_THREADS as u32;
+            assert_eq!(ep.workgroup_size, [threads, 1, 1]);
             continue;
         }
         let overrides = ep

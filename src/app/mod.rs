@@ -123,6 +123,10 @@ pub struct BenchArgs {
     /// Relax iterations per measured frame.
     #[arg(long, default_value_t = 64)]
     pub iterations: u32,
+    /// The sizes (of `--sizes`) whose creature rows also time whole frames; default all. A
+    /// whole frame at 4M vertices takes minutes on lavapipe, its relaxation alone seconds.
+    #[arg(long)]
+    pub frame_sizes: Option<String>,
     #[command(flatten)]
     pub output: ReportArgs,
 }
@@ -170,6 +174,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Deform(args) => commands::deform(&args),
         Command::Bench(a) => crate::bench::run(
             &a.sizes,
+            a.frame_sizes.as_deref(),
             a.iterations,
             a.output.report.as_deref(),
             a.output.force,

@@ -254,9 +254,31 @@ pub fn bytes_per_vertex_iteration(model: &Model) -> f64 {
 
 const BYTES_NOTE: &str = "per vertex-iteration: x_i 16 + A_i 16 + x_i' 16 + CSR offset 4 + 12 per spring (neighbour u32, rest length f32, stiffness f32); neighbours' x_j counted once as part of the x stream (cache reuse), no write-allocate (as STREAM)";
 
-/// Runs the benchmarks and prints a table; writes the report when asked.
-pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> Result<()> {
+/// Runs the benchmarks and prints a table; writes the report when asked. `frame_sizes`: the
+/// sizes whose creature rows time whole frames (each must be one of `sizes`; `None`: all).
+pub fn run(
+    sizes: &str,
+    frame_sizes: Option<&str>,
+    iterations: u32,
+    report: Option<&Path>,
+    force: bool,
+) -> Result<()> {
     let sizes = parse_sizes(sizes)?;
+    let frame_sizes = match frame_sizes {
+        Some(text) => {
+            let wanted = parse_sizes(text)?;
+            for (label, n) in &wanted {
+                if !sizes.iter().any(|(_, m)| m == n) {
+                    return Err(Error::input(
+                        "--frame-sizes",
+                        format!("{label} is not one of --sizes; list only sizes that --sizes has"),
+                    ));
+                }
+            }
+            wanted.into_iter().map(|(_, n)| n).collect()
+        }
+        None => sizes.iter().map(|(_, n)| *n).collect::<Vec<_>>(),
+    };
     if iterations == 0 {
         return Err(Error::input("--iterations", "must be at least 1"));
     }
@@ -357,6 +379,7 @@ pub fn run(sizes: &str, iterations: u32, report: Option<&Path>, force: bool) -> 
             *n,
             iterations,
             s.triad_gbs,
+            frame_sizes.contains(n),
         )?);
         print_row(rows.last().expect("pushed"));
     }
@@ -495,6 +518,7 @@ fn creature_row(
     n: usize,
     iterations: u32,
     triad_gbs: f64,
+    frames: bool,
 ) -> Result<SizeReport> {
     let started = Instant::now();
     let c = Creature::try_new(n)?;
@@ -516,11 +540,13 @@ fn creature_row(
     )?;
     row.anchoring_s = Some(anchoring_s);
     row.build_s = build_s;
-    let repeats = repeats_for(model.vertex_count(), iterations).min(4);
-    let f = frame_times(ctx, &model, &input, iterations, repeats, 0)?;
-    row.frame_ms_gpu = f.frame_ms_gpu;
-    row.frame_ms_gpu_readback = f.frame_ms_gpu_readback;
-    row.frame_ms_cpu = Some(f.frame_ms_cpu);
+    if frames {
+        let repeats = repeats_for(model.vertex_count(), iterations).min(4);
+        let f = frame_times(ctx, &model, &input, iterations, repeats, 0)?;
+        row.frame_ms_gpu = f.frame_ms_gpu;
+        row.frame_ms_gpu_readback = f.frame_ms_gpu_readback;
+        row.frame_ms_cpu = Some(f.frame_ms_cpu);
+    }
     Ok(row)
 }
 
