@@ -264,21 +264,7 @@ pub fn run(
     force: bool,
 ) -> Result<()> {
     let sizes = parse_sizes(sizes)?;
-    let frame_sizes = match frame_sizes {
-        Some(text) => {
-            let wanted = parse_sizes(text)?;
-            for (label, n) in &wanted {
-                if !sizes.iter().any(|(_, m)| m == n) {
-                    return Err(Error::input(
-                        "--frame-sizes",
-                        format!("{label} is not one of --sizes; list only sizes that --sizes has"),
-                    ));
-                }
-            }
-            wanted.into_iter().map(|(_, n)| n).collect()
-        }
-        None => sizes.iter().map(|(_, n)| *n).collect::<Vec<_>>(),
-    };
+    let frame_sizes = parse_frame_sizes(&sizes, frame_sizes)?;
     if iterations == 0 {
         return Err(Error::input("--iterations", "must be at least 1"));
     }
@@ -308,82 +294,8 @@ pub fn run(
         crate::cpu::relax::BlockKernel::best().name()
     );
 
-    // B2 and B3 at the paper's size.
-    // The creature's polygonizer cannot go below ~6k vertices (its thinnest parts), so the
-    // paper-size skin is a seeded random body with muscles and stuffing (as in conformance).
-    let (small_body, small_skin) =
-        crate::testgen::random_body(&crate::testgen::RandomBodyOptions {
-            seed: 3,
-            target_vertices: PAPER_VERTICES,
-            ..crate::testgen::RandomBodyOptions::default()
-        });
-    let (small_model, _) = try_build_model(small_body, small_skin, SkinParams::default())?;
-    let small_input =
-        small_model.frame_input(&crate::testgen::random_pose(&small_model.body, 21, 0.8));
-    let overhead = match &ctx {
-        Some(c) => Some(overhead(c, &small_model)?),
-        None => None,
-    };
-    let paper = frame_times(
-        ctx.as_ref(),
-        &small_model,
-        &small_input,
-        64,
-        SMALL_REPEATS,
-        PAPER_BATCH,
-    )?;
-    if let Some(o) = &overhead {
-        eprintln!(
-            "B2: {:.1} µs per dispatch ({} vertices), {:.1} µs per submit",
-            o.dispatch_us, o.vertices, o.submit_us
-        );
-    }
-    eprintln!(
-        "B3: paper-size frame ({} vertices, 64 iterations): GPU {} ms, with read-back {} ms, {} ms per pose with read-back in batches of {}, with read-back and relax patches {} {} ms; CPU {:.3} ms",
-        paper.vertices,
-        fmt_opt(paper.frame_ms_gpu),
-        fmt_opt(paper.frame_ms_gpu_readback),
-        fmt_opt(paper.frame_ms_gpu_batched_readback),
-        paper.batch_poses,
-        if paper.relax_patches_default { "off" } else { "on" },
-        fmt_opt(paper.frame_ms_gpu_readback_other_patches),
-        paper.frame_ms_cpu
-    );
-
-    let mut rows = Vec::new();
-    let horse = meshes::horse_path();
-    let horse_mesh = match &horse {
-        Some(p) => Some(meshes::load_horse(p)?),
-        None => {
-            eprintln!("sinew bench: the horse (data/horse/horse.obj or $SINEW_HORSE) was not found; creature only");
-            None
-        }
-    };
-    let horse_anatomy = horse.as_deref().and_then(horse_anatomy);
-    for (label, n) in &sizes {
-        if let Some((p, t)) = &horse_mesh {
-            rows.push(horse_row(
-                ctx.as_ref(),
-                label,
-                *n,
-                (p, t),
-                horse_anatomy.as_ref(),
-                iterations,
-                s.triad_gbs,
-            )?);
-            print_row(rows.last().expect("pushed"));
-        }
-        rows.push(creature_row(
-            ctx.as_ref(),
-            label,
-            *n,
-            iterations,
-            s.triad_gbs,
-            frame_sizes.contains(n),
-        )?);
-        print_row(rows.last().expect("pushed"));
-    }
-
+    let (overhead, paper) = paper_size(ctx.as_ref())?;
+    let rows = size_rows(ctx.as_ref(), &sizes, &frame_sizes, iterations, s.triad_gbs)?;
     let by_components = anchoring_by_components(250_000)?;
     let scaling = scaling(&rows);
     let targets = targets(&rows, s.triad_gbs, &paper);
@@ -412,8 +324,126 @@ pub fn run(
         scaling,
         targets,
     };
+    print_summary(&report_data);
+    if let Some(path) = report {
+        let text = serde_json::to_string_pretty(&report_data)
+            .map_err(|e| Error::Runtime(format!("bench report: {e}")))?;
+        crate::output::write_atomic(path, text.as_bytes(), force)?;
+    }
+    Ok(())
+}
+
+/// `--frame-sizes` as vertex counts, each one of `sizes` (`None`: all of them).
+fn parse_frame_sizes(sizes: &[(String, usize)], text: Option<&str>) -> Result<Vec<usize>> {
+    let Some(text) = text else {
+        return Ok(sizes.iter().map(|(_, n)| *n).collect());
+    };
+    let wanted = parse_sizes(text)?;
+    for (label, n) in &wanted {
+        if !sizes.iter().any(|(_, m)| m == n) {
+            return Err(Error::input(
+                "--frame-sizes",
+                format!("{label} is not one of --sizes; list only sizes that --sizes has"),
+            ));
+        }
+    }
+    Ok(wanted.into_iter().map(|(_, n)| n).collect())
+}
+
+/// B2 and B3 at the paper's size, printed. The creature's polygonizer cannot go below ~6k
+/// vertices (its thinnest parts), so the paper-size skin is a seeded random body with muscles
+/// and stuffing (as in conformance).
+fn paper_size(ctx: Option<&GpuContext>) -> Result<(Option<Overhead>, FrameTimes)> {
+    let (small_body, small_skin) =
+        crate::testgen::random_body(&crate::testgen::RandomBodyOptions {
+            seed: 3,
+            target_vertices: PAPER_VERTICES,
+            ..crate::testgen::RandomBodyOptions::default()
+        });
+    let (small_model, _) = try_build_model(small_body, small_skin, SkinParams::default())?;
+    let small_input =
+        small_model.frame_input(&crate::testgen::random_pose(&small_model.body, 21, 0.8));
+    let overhead = match ctx {
+        Some(c) => Some(overhead(c, &small_model)?),
+        None => None,
+    };
+    let paper = frame_times(
+        ctx,
+        &small_model,
+        &small_input,
+        64,
+        SMALL_REPEATS,
+        PAPER_BATCH,
+    )?;
+    if let Some(o) = &overhead {
+        eprintln!(
+            "B2: {:.1} µs per dispatch ({} vertices), {:.1} µs per submit",
+            o.dispatch_us, o.vertices, o.submit_us
+        );
+    }
+    eprintln!(
+        "B3: paper-size frame ({} vertices, 64 iterations): GPU {} ms, with read-back {} ms, {} ms per pose with read-back in batches of {}, with read-back and relax patches {} {} ms; CPU {:.3} ms",
+        paper.vertices,
+        fmt_opt(paper.frame_ms_gpu),
+        fmt_opt(paper.frame_ms_gpu_readback),
+        fmt_opt(paper.frame_ms_gpu_batched_readback),
+        paper.batch_poses,
+        if paper.relax_patches_default { "off" } else { "on" },
+        fmt_opt(paper.frame_ms_gpu_readback_other_patches),
+        paper.frame_ms_cpu
+    );
+    Ok((overhead, paper))
+}
+
+/// B1 (and B3, B4) at every size: the subdivided horse where it is found, and the creature;
+/// each row printed as it is measured.
+fn size_rows(
+    ctx: Option<&GpuContext>,
+    sizes: &[(String, usize)],
+    frame_sizes: &[usize],
+    iterations: u32,
+    triad_gbs: f64,
+) -> Result<Vec<SizeReport>> {
+    let mut rows = Vec::new();
+    let horse = meshes::horse_path();
+    let horse_mesh = match &horse {
+        Some(p) => Some(meshes::load_horse(p)?),
+        None => {
+            eprintln!("sinew bench: the horse (data/horse/horse.obj or $SINEW_HORSE) was not found; creature only");
+            None
+        }
+    };
+    let horse_anatomy = horse.as_deref().and_then(horse_anatomy);
+    for (label, n) in sizes {
+        if let Some((p, t)) = &horse_mesh {
+            rows.push(horse_row(
+                ctx,
+                label,
+                *n,
+                (p, t),
+                horse_anatomy.as_ref(),
+                iterations,
+                triad_gbs,
+            )?);
+            print_row(rows.last().expect("pushed"));
+        }
+        rows.push(creature_row(
+            ctx,
+            label,
+            *n,
+            iterations,
+            triad_gbs,
+            frame_sizes.contains(n),
+        )?);
+        print_row(rows.last().expect("pushed"));
+    }
+    Ok(rows)
+}
+
+/// The scaling lines, the targets and the load average, on stdout.
+fn print_summary(report: &BenchReport) {
     println!();
-    for sc in &report_data.scaling {
+    for sc in &report.scaling {
         println!(
             "B5 scaling {:<8} {:<4} ns/vertex-iteration {:?}  max deviation {:.1} %",
             sc.source,
@@ -426,7 +456,7 @@ pub fn run(
         );
     }
     println!();
-    for t in &report_data.targets {
+    for t in &report.targets {
         let met = match t.met {
             Some(true) => "met",
             Some(false) => "NOT met",
@@ -441,14 +471,8 @@ pub fn run(
     }
     println!(
         "load average: before {}, after {}",
-        report_data.machine.load_before, report_data.machine.load_after
+        report.machine.load_before, report.machine.load_after
     );
-    if let Some(path) = report {
-        let text = serde_json::to_string_pretty(&report_data)
-            .map_err(|e| Error::Runtime(format!("bench report: {e}")))?;
-        crate::output::write_atomic(path, text.as_bytes(), force)?;
-    }
-    Ok(())
 }
 
 /// The anatomy `sinew fit` builds inside the horse's glTF (`Horse.gltf` beside `horse.obj`,

@@ -148,6 +148,58 @@ struct Timestamps {
 const PASS_COUNT: u32 = 4;
 const TIMESTAMP_BYTES: u64 = 8 * 2 * PASS_COUNT as u64;
 
+impl Timestamps {
+    fn new(ctx: &GpuContext) -> Timestamps {
+        Timestamps {
+            query_set: ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2 * PASS_COUNT,
+            }),
+            resolve: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp resolve"),
+                size: TIMESTAMP_BYTES,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            period_ns: ctx.queue.get_timestamp_period() as f64,
+        }
+    }
+}
+
+/// The workgroup grids of the passes that run one invocation per element.
+struct VertexGrids {
+    /// Per skin vertex.
+    grid: (u32, u32),
+    /// Per muscle slice.
+    slice_grid: (u32, u32),
+    /// The contact's per triangle and per hash chunk (a one-workgroup stand-in when off).
+    triangle_grid: (u32, u32),
+    chunk_grid: (u32, u32),
+}
+
+impl VertexGrids {
+    fn new(model: &Model, max_workgroups: u32) -> Result<VertexGrids> {
+        let contact_grid = |count: u32, what: &str| {
+            if model.contact_steps() > 0 {
+                workgroup_grid(count.max(1), max_workgroups, what)
+            } else {
+                Ok((1, 1))
+            }
+        };
+        Ok(VertexGrids {
+            grid: workgroup_grid(model.vertex_count() as u32, max_workgroups, "skin vertices")?,
+            slice_grid: workgroup_grid(
+                model.packed.slices.len() as u32,
+                max_workgroups,
+                "muscle slices",
+            )?,
+            triangle_grid: contact_grid(model.contact_params.triangle_count, "skin triangles")?,
+            chunk_grid: contact_grid(model.contact_params.chunk_count, "contact hash chunks")?,
+        })
+    }
+}
+
 /// One model on one device. See the module docs.
 pub struct Engine {
     device: wgpu::Device,
@@ -218,19 +270,12 @@ impl Engine {
             .map_or(device_limits.max_compute_workgroups_per_dimension, |m| {
                 m.clamp(1, device_limits.max_compute_workgroups_per_dimension)
             });
-        let grid = workgroup_grid(v as u32, max_workgroups, "skin vertices")?;
-        let slice_count = model.packed.slices.len() as u32;
-        let slice_grid = workgroup_grid(slice_count, max_workgroups, "muscle slices")?;
-        // The contact's per-triangle and per-chunk grids (a one-workgroup stand-in when off).
-        let contact_grid = |count: u32, what: &str| {
-            if model.contact_steps() > 0 {
-                workgroup_grid(count.max(1), max_workgroups, what)
-            } else {
-                Ok((1, 1))
-            }
-        };
-        let triangle_grid = contact_grid(model.contact_params.triangle_count, "skin triangles")?;
-        let chunk_grid = contact_grid(model.contact_params.chunk_count, "contact hash chunks")?;
+        let VertexGrids {
+            grid,
+            slice_grid,
+            triangle_grid,
+            chunk_grid,
+        } = VertexGrids::new(model, max_workgroups)?;
 
         let device = ctx.device.clone();
         let scope = ErrorScope::push(&device);
@@ -259,20 +304,7 @@ impl Engine {
         let relax_grid =
             workgroup_grid(buffers.relax.largest_chunk, max_workgroups, "skin vertices")?;
         let groups = BindGroups::new(&device, &pipelines, &buffers);
-        let timestamps = ctx.has_timestamps().then(|| Timestamps {
-            query_set: device.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("pass timestamps"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2 * PASS_COUNT,
-            }),
-            resolve: device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("timestamp resolve"),
-                size: TIMESTAMP_BYTES,
-                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                mapped_at_creation: false,
-            }),
-            period_ns: ctx.queue.get_timestamp_period() as f64,
-        });
+        let timestamps = ctx.has_timestamps().then(|| Timestamps::new(ctx));
         scope.pop("creating the GPU engine's buffers and pipelines")?;
 
         Ok(Engine {
@@ -282,7 +314,7 @@ impl Engine {
             pipelines,
             limits,
             vertex_count: v as u32,
-            slice_count,
+            slice_count: model.packed.slices.len() as u32,
             segment_count: model.body.skeleton.len(),
             component_count: model.body.rigids.len(),
             grid,
