@@ -121,9 +121,9 @@ impl Block {
     fn store(&self, one: __m256, out: &mut [[f32; 4]]) {
         let inv = _mm256_div_ps(one, self.den);
         let mut res = [[0.0f32; LANES]; 3];
-        for c in 0..3 {
-            // SAFETY: `res[c]` is eight writable f32.
-            unsafe { _mm256_storeu_ps(res[c].as_mut_ptr(), _mm256_mul_ps(self.num[c], inv)) };
+        for (r, num) in res.iter_mut().zip(self.num) {
+            // SAFETY: `r` is eight writable f32.
+            unsafe { _mm256_storeu_ps(r.as_mut_ptr(), _mm256_mul_ps(num, inv)) };
         }
         for (l, o) in out.iter_mut().enumerate() {
             *o = [res[0][l], res[1][l], res[2][l], 1.0];
@@ -226,9 +226,10 @@ unsafe fn add_slot(
     b.den = _mm256_add_ps(b.den, w);
 }
 
-/// `super::compress_weight` in eight lanes: `cr + (1 - cr) t`, t = clamp((dist - r) / (2 band)
-/// + 0.5, 0, 1), 1 where band is 0. max(0, t) returns t when t is NaN and -0.0 for -0.0,
-/// min(1, t) returns t when t is NaN: the results of `f32::clamp`.
+/// `super::compress_weight` in eight lanes: `cr + (1 - cr) t` with
+/// `t = clamp((dist - r) / (2 band) + 0.5, 0, 1)`, 1 where band is 0. max(0, t) returns t when
+/// t is NaN and -0.0 for -0.0, min(1, t) returns t when t is NaN: the results of
+/// `f32::clamp`.
 #[inline]
 #[target_feature(enable = "avx2")]
 fn compress_weight(splat: &Splat, dist: __m256, r: __m256) -> __m256 {
