@@ -23,33 +23,51 @@ use crate::body::{
 pub mod landmarks {
     use glam::Vec3;
 
+    /// Pelvis: the root segment's joint.
     pub const PELVIS: Vec3 = Vec3::new(0.0, 0.84, -0.36);
+    /// Joint of `spine_1` (lumbar), on the pelvis.
     pub const SPINE_1: Vec3 = Vec3::new(0.0, 0.87, -0.14);
+    /// Joint of `spine_2` (thoracic), on `spine_1`.
     pub const SPINE_2: Vec3 = Vec3::new(0.0, 0.89, 0.06);
+    /// Joint of the chest (withers), on `spine_2`.
     pub const CHEST: Vec3 = Vec3::new(0.0, 0.91, 0.24);
+    /// Joint of `neck_1`, on the chest.
     pub const NECK_1: Vec3 = Vec3::new(0.0, 0.95, 0.40);
+    /// Joint of `neck_2`, on `neck_1`.
     pub const NECK_2: Vec3 = Vec3::new(0.0, 1.08, 0.54);
+    /// Joint of the head (poll), on `neck_2`.
     pub const HEAD: Vec3 = Vec3::new(0.0, 1.21, 0.67);
     /// Tip of the skull (no joint).
     pub const MUZZLE: Vec3 = Vec3::new(0.0, 1.02, 0.88);
+    /// Joint of `tail_1`, the dock, on the pelvis.
     pub const TAIL_1: Vec3 = Vec3::new(0.0, 0.86, -0.56);
+    /// Joint of `tail_2`, on `tail_1`.
     pub const TAIL_2: Vec3 = Vec3::new(0.0, 0.77, -0.65);
+    /// Joint of `tail_3`, on `tail_2`.
     pub const TAIL_3: Vec3 = Vec3::new(0.0, 0.65, -0.70);
     /// Tip of the tail bones (no joint).
     pub const TAIL_END: Vec3 = Vec3::new(0.0, 0.53, -0.72);
 
     // Front leg, left side (mirror X for the right).
+    /// Shoulder joint, on the chest.
     pub const SHOULDER: Vec3 = Vec3::new(0.12, 0.74, 0.40);
+    /// Elbow joint.
     pub const ELBOW: Vec3 = Vec3::new(0.12, 0.55, 0.31);
+    /// Knee (carpus) joint.
     pub const KNEE: Vec3 = Vec3::new(0.12, 0.30, 0.33);
+    /// Front fetlock joint.
     pub const FRONT_FETLOCK: Vec3 = Vec3::new(0.12, 0.10, 0.34);
     /// Where the front hoof meets the ground (no joint).
     pub const FRONT_HOOF: Vec3 = Vec3::new(0.12, 0.0, 0.37);
 
     // Hind leg, left side.
+    /// Hip joint, on the pelvis.
     pub const HIP: Vec3 = Vec3::new(0.11, 0.79, -0.42);
+    /// Stifle joint.
     pub const STIFLE: Vec3 = Vec3::new(0.13, 0.55, -0.30);
+    /// Hock joint.
     pub const HOCK: Vec3 = Vec3::new(0.12, 0.32, -0.44);
+    /// Hind fetlock joint.
     pub const HIND_FETLOCK: Vec3 = Vec3::new(0.12, 0.10, -0.42);
     /// Where the hind hoof meets the ground (no joint).
     pub const HIND_HOOF: Vec3 = Vec3::new(0.12, 0.0, -0.39);
@@ -60,11 +78,14 @@ use landmarks as lm;
 /// Left (+X) or right (-X).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Side {
+    /// The +X side.
     Left,
+    /// The -X side.
     Right,
 }
 
 impl Side {
+    /// Both sides, left first: the order segments, bones and muscles are built in.
     pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
 
     /// Name suffix: `_l` or `_r`.
@@ -144,6 +165,30 @@ fn rad(deg: [f32; 3]) -> Vec3 {
 }
 
 impl Builder {
+    /// An empty builder, with no segments yet.
+    fn new() -> Self {
+        Builder {
+            skeleton: Skeleton::default(),
+            joint: Vec::new(),
+            bones: Vec::new(),
+            stuffing: Vec::new(),
+        }
+    }
+
+    /// The finished `Body`: bones first, then stuffing, and no muscles yet (they attach to the
+    /// bones, so come after).
+    fn into_body(self) -> Body {
+        let bone_count = self.bones.len();
+        let mut rigids = self.bones;
+        rigids.extend(self.stuffing);
+        Body {
+            skeleton: self.skeleton,
+            rigids,
+            bone_count,
+            muscles: Vec::new(),
+        }
+    }
+
     fn segment(
         &mut self,
         name: &str,
@@ -310,19 +355,31 @@ fn add_muscle(body: &mut Body, side: Side, spec: &MuscleSpec) {
 /// Joint limits, degrees `[X, Y, Z]`: X is sagittal bending (for a leg, positive swings the
 /// far end backward), Y is yaw, Z roll / abduction. Plausible for a trotting horse.
 mod limits {
+    /// The pelvis.
     pub const PELVIS: ([f32; 3], [f32; 3]) = ([-15.0, -20.0, -15.0], [15.0, 20.0, 15.0]);
+    /// Each of the spine segments and the chest.
     pub const SPINE: ([f32; 3], [f32; 3]) = ([-8.0, -8.0, -6.0], [8.0, 8.0, 6.0]);
+    /// Each neck segment.
     pub const NECK: ([f32; 3], [f32; 3]) = ([-35.0, -35.0, -15.0], [35.0, 35.0, 15.0]);
+    /// The head.
     pub const HEAD: ([f32; 3], [f32; 3]) = ([-40.0, -30.0, -20.0], [50.0, 30.0, 20.0]);
+    /// Each tail segment.
     pub const TAIL: ([f32; 3], [f32; 3]) = ([-60.0, -45.0, -20.0], [40.0, 45.0, 20.0]);
     // Legs: the flexing direction differs per joint. Elbow and hock flex with the far end
     // moving forward (negative X); knee (carpus), stifle and fetlock flex backward (positive).
+    /// Shoulder.
     pub const SHOULDER: ([f32; 3], [f32; 3]) = ([-45.0, -10.0, -15.0], [40.0, 10.0, 15.0]);
+    /// Elbow: flexes forward.
     pub const ELBOW: ([f32; 3], [f32; 3]) = ([-70.0, -5.0, -5.0], [10.0, 5.0, 5.0]);
+    /// Knee (carpus): flexes backward.
     pub const KNEE: ([f32; 3], [f32; 3]) = ([-5.0, -5.0, -5.0], [100.0, 5.0, 5.0]);
+    /// Hip.
     pub const HIP: ([f32; 3], [f32; 3]) = ([-45.0, -10.0, -20.0], [40.0, 10.0, 15.0]);
+    /// Stifle: flexes backward.
     pub const STIFLE: ([f32; 3], [f32; 3]) = ([-10.0, -5.0, -5.0], [75.0, 5.0, 5.0]);
+    /// Hock: flexes forward.
     pub const HOCK: ([f32; 3], [f32; 3]) = ([-75.0, -5.0, -5.0], [10.0, 5.0, 5.0]);
+    /// Front and hind fetlocks: flex backward.
     pub const FETLOCK: ([f32; 3], [f32; 3]) = ([-40.0, -5.0, -5.0], [80.0, 5.0, 5.0]);
 }
 
@@ -331,14 +388,24 @@ mod limits {
 /// them (plus scapulae and the points of the hocks), stuffing in the barrel, chest, neck and
 /// haunches, and muscles: three per front leg, four per hind leg.
 pub fn body() -> Body {
-    let mut b = Builder {
-        skeleton: Skeleton::default(),
-        joint: Vec::new(),
-        bones: Vec::new(),
-        stuffing: Vec::new(),
-    };
+    let mut b = Builder::new();
+    // Segments, parents first.
+    add_trunk_segments(&mut b);
+    add_leg_segments(&mut b);
+    // Bones, then stuffing: `Body::rigids` holds the bones first.
+    add_spine_bones(&mut b);
+    add_tail_bones(&mut b);
+    add_leg_bones(&mut b);
+    add_stuffing(&mut b);
+    let mut body = b.into_body();
+    // Muscles last: they attach to the bones, so need them in place.
+    add_muscles(&mut body);
+    body
+}
 
-    // --- Segments, parents first.
+/// Adds the trunk, neck, head and tail segments, parents first, so the legs have their chest
+/// and pelvis to hang from.
+fn add_trunk_segments(b: &mut Builder) {
     let trunk = [
         ("pelvis", None, lm::PELVIS, limits::PELVIS),
         ("spine_1", Some("pelvis"), lm::SPINE_1, limits::SPINE),
@@ -364,6 +431,11 @@ pub fn body() -> Body {
     for (name, parent, joint, (min, max)) in trunk {
         b.segment(name, parent, joint, min, max);
     }
+}
+
+/// Adds the four segments of each leg, left side then right, front leg then hind, each
+/// mirrored (position and limits) from the left-side landmarks.
+fn add_leg_segments(b: &mut Builder) {
     for side in Side::BOTH {
         let f = front_leg_segments(side);
         let h = hind_leg_segments(side);
@@ -381,11 +453,34 @@ pub fn body() -> Body {
             b.sided_segment(name, side, parent, joint, min, max);
         }
     }
+}
 
-    // --- Bones: (name, segment, along from, to, fraction t0..t1, lateral and across radii).
+/// A bone laid `along` a segment: (name, segment, along from, to, fraction t0..t1, lateral and
+/// across radii).
+type AlongBone<'a> = (&'a str, &'a str, Vec3, Vec3, f32, f32, f32, f32);
+
+/// Adds bones given in world rest coordinates, as they are (the midline's bones).
+fn add_bones(b: &mut Builder, bones: &[AlongBone]) {
+    for &(name, segment, from, to, t0, t1, lateral, across) in bones {
+        b.bone(name, segment, along(from, to, t0, t1, lateral, across));
+    }
+}
+
+/// Adds bones given for the left side, mirrored to `side` and named with its suffix.
+fn add_sided_bones(b: &mut Builder, side: Side, bones: &[AlongBone]) {
+    let s = side.suffix();
+    for &(name, segment, from, to, t0, t1, lateral, across) in bones {
+        let e = place_ellipsoid(side, along(from, to, t0, t1, lateral, across));
+        b.bone(&format!("{name}{s}"), segment, e);
+    }
+}
+
+/// Adds the bones along the pelvis, spine, neck and head: the trunk's stiff core, which the
+/// stuffing and the leg muscles hang from.
+fn add_spine_bones(b: &mut Builder) {
     let ilium = Vec3::new(0.0, 0.90, -0.28);
     let ischium = Vec3::new(0.0, 0.80, -0.53);
-    let trunk_bones = [
+    let bones: [AlongBone; 7] = [
         (
             "pelvis_bone",
             "pelvis",
@@ -456,6 +551,13 @@ pub fn body() -> Body {
             0.045,
             0.05,
         ),
+    ];
+    add_bones(b, &bones);
+}
+
+/// Adds the three tail bones, one per tail segment, narrowing toward the tip.
+fn add_tail_bones(b: &mut Builder) {
+    let bones: [AlongBone; 3] = [
         (
             "tail_bone_1",
             "tail_1",
@@ -487,130 +589,146 @@ pub fn body() -> Body {
             0.016,
         ),
     ];
-    for (name, segment, from, to, t0, t1, lateral, across) in trunk_bones {
-        b.bone(name, segment, along(from, to, t0, t1, lateral, across));
-    }
-    for side in Side::BOTH {
-        let s = side.suffix();
-        let f = front_leg_segments(side);
-        let h = hind_leg_segments(side);
-        let scapula_top = Vec3::new(0.09, 0.94, 0.25);
-        // The point of the hock (calcaneus) rides on the hind cannon's segment.
-        let calcaneus = (
-            lm::HOCK + Vec3::new(0.0, -0.01, -0.02),
-            lm::HOCK + Vec3::new(0.0, 0.07, -0.06),
-        );
-        let leg_bones = [
-            (
-                "scapula",
-                "chest",
-                scapula_top,
-                lm::SHOULDER,
-                0.0,
-                0.9,
-                0.015,
-                0.05,
-            ),
-            (
-                "humerus",
-                &f[0],
-                lm::SHOULDER,
-                lm::ELBOW,
-                -0.05,
-                0.92,
-                0.03,
-                0.03,
-            ),
-            // Reaches above the elbow: the olecranon, where the triceps inserts.
-            (
-                "radius",
-                &f[1],
-                lm::ELBOW,
-                lm::KNEE,
-                -0.12,
-                0.94,
-                0.025,
-                0.032,
-            ),
-            (
-                "front_cannon",
-                &f[2],
-                lm::KNEE,
-                lm::FRONT_FETLOCK,
-                0.06,
-                0.94,
-                0.018,
-                0.018,
-            ),
-            (
-                "front_pastern",
-                &f[3],
-                lm::FRONT_FETLOCK,
-                lm::FRONT_HOOF,
-                0.08,
-                0.8,
-                0.02,
-                0.02,
-            ),
-            // Reaches above the hip: the greater trochanter, where the gluteus inserts.
-            (
-                "femur",
-                &h[0],
-                lm::HIP,
-                lm::STIFLE,
-                -0.2,
-                0.92,
-                0.035,
-                0.035,
-            ),
-            (
-                "tibia",
-                &h[1],
-                lm::STIFLE,
-                lm::HOCK,
-                0.05,
-                0.94,
-                0.028,
-                0.028,
-            ),
-            (
-                "calcaneus",
-                &h[2],
-                calcaneus.0,
-                calcaneus.1,
-                0.0,
-                1.0,
-                0.015,
-                0.018,
-            ),
-            (
-                "hind_cannon",
-                &h[2],
-                lm::HOCK,
-                lm::HIND_FETLOCK,
-                0.06,
-                0.94,
-                0.018,
-                0.018,
-            ),
-            (
-                "hind_pastern",
-                &h[3],
-                lm::HIND_FETLOCK,
-                lm::HIND_HOOF,
-                0.08,
-                0.8,
-                0.02,
-                0.02,
-            ),
-        ];
-        for (name, segment, from, to, t0, t1, lateral, across) in leg_bones {
-            let e = place_ellipsoid(side, along(from, to, t0, t1, lateral, across));
-            b.bone(&format!("{name}{s}"), segment, e);
-        }
-    }
+    add_bones(b, &bones);
+}
 
-    // --- Stuffing: generalized tissue that fills the trunk and neck.
+/// Adds each leg's bones, left side then right, front leg then hind, mirrored from the left.
+fn add_leg_bones(b: &mut Builder) {
+    for side in Side::BOTH {
+        add_front_leg_bones(b, side);
+        add_hind_leg_bones(b, side);
+    }
+}
+
+/// Adds one front leg's bones, scapula to pastern: the scapula rides on the chest, the rest one
+/// per leg segment.
+fn add_front_leg_bones(b: &mut Builder, side: Side) {
+    let f = front_leg_segments(side);
+    let scapula_top = Vec3::new(0.09, 0.94, 0.25);
+    let bones: [AlongBone; 5] = [
+        (
+            "scapula",
+            "chest",
+            scapula_top,
+            lm::SHOULDER,
+            0.0,
+            0.9,
+            0.015,
+            0.05,
+        ),
+        (
+            "humerus",
+            &f[0],
+            lm::SHOULDER,
+            lm::ELBOW,
+            -0.05,
+            0.92,
+            0.03,
+            0.03,
+        ),
+        // Reaches above the elbow: the olecranon, where the triceps inserts.
+        (
+            "radius",
+            &f[1],
+            lm::ELBOW,
+            lm::KNEE,
+            -0.12,
+            0.94,
+            0.025,
+            0.032,
+        ),
+        (
+            "front_cannon",
+            &f[2],
+            lm::KNEE,
+            lm::FRONT_FETLOCK,
+            0.06,
+            0.94,
+            0.018,
+            0.018,
+        ),
+        (
+            "front_pastern",
+            &f[3],
+            lm::FRONT_FETLOCK,
+            lm::FRONT_HOOF,
+            0.08,
+            0.8,
+            0.02,
+            0.02,
+        ),
+    ];
+    add_sided_bones(b, side, &bones);
+}
+
+/// Adds one hind leg's bones, femur to pastern, plus the point of the hock (calcaneus), where
+/// the gastrocnemius inserts.
+fn add_hind_leg_bones(b: &mut Builder, side: Side) {
+    let h = hind_leg_segments(side);
+    // The point of the hock (calcaneus) rides on the hind cannon's segment.
+    let calcaneus = (
+        lm::HOCK + Vec3::new(0.0, -0.01, -0.02),
+        lm::HOCK + Vec3::new(0.0, 0.07, -0.06),
+    );
+    let bones: [AlongBone; 5] = [
+        // Reaches above the hip: the greater trochanter, where the gluteus inserts.
+        (
+            "femur",
+            &h[0],
+            lm::HIP,
+            lm::STIFLE,
+            -0.2,
+            0.92,
+            0.035,
+            0.035,
+        ),
+        (
+            "tibia",
+            &h[1],
+            lm::STIFLE,
+            lm::HOCK,
+            0.05,
+            0.94,
+            0.028,
+            0.028,
+        ),
+        (
+            "calcaneus",
+            &h[2],
+            calcaneus.0,
+            calcaneus.1,
+            0.0,
+            1.0,
+            0.015,
+            0.018,
+        ),
+        (
+            "hind_cannon",
+            &h[2],
+            lm::HOCK,
+            lm::HIND_FETLOCK,
+            0.06,
+            0.94,
+            0.018,
+            0.018,
+        ),
+        (
+            "hind_pastern",
+            &h[3],
+            lm::HIND_FETLOCK,
+            lm::HIND_HOOF,
+            0.08,
+            0.8,
+            0.02,
+            0.02,
+        ),
+    ];
+    add_sided_bones(b, side, &bones);
+}
+
+/// Adds the stuffing: generalized tissue that fills the trunk and neck (barrel, chest, neck,
+/// haunches) so the skin there has something between it and the bones.
+fn add_stuffing(b: &mut Builder) {
     let axis = |c: Vec3, r: Vec3| Ellipsoid {
         center: c,
         rotation: Quat::IDENTITY,
@@ -645,22 +763,33 @@ pub fn body() -> Body {
         );
         b.stuffing(&format!("haunch{}", side.suffix()), "pelvis", e);
     }
+}
 
-    let bone_count = b.bones.len();
-    let mut rigids = b.bones;
-    rigids.extend(b.stuffing);
-    let mut body = Body {
-        skeleton: b.skeleton,
-        rigids,
-        bone_count,
-        muscles: Vec::new(),
-    };
+/// Adds the muscles, left side then right, each side's front leg then hind leg, in the
+/// order of their specs.
+fn add_muscles(body: &mut Body) {
+    let front = front_leg_muscles();
+    let hind = hind_leg_muscles();
+    for side in Side::BOTH {
+        for spec in front.iter().chain(&hind) {
+            add_muscle(body, side, spec);
+        }
+    }
+}
 
-    // --- Muscles, left then right for each. Spreads across the sagittal plane (Z) make a muscle
-    // widest front-to-back, lateral ones (X) widest sideways.
-    let lateral = |s: f32| Vec3::new(s, 0.0, 0.0);
-    let sagittal = |s: f32| Vec3::new(0.0, 0.0, s);
-    let specs = [
+/// A half-spread across the body (X): the muscle is widest sideways.
+fn lateral(s: f32) -> Vec3 {
+    Vec3::new(s, 0.0, 0.0)
+}
+
+/// A half-spread in the sagittal plane (Z): the muscle is widest front-to-back.
+fn sagittal(s: f32) -> Vec3 {
+    Vec3::new(0.0, 0.0, s)
+}
+
+/// The front leg's muscles (left side): across the shoulder and the elbow.
+fn front_leg_muscles() -> [MuscleSpec; 3] {
+    [
         // Front leg. Across the shoulder, in front of the joint.
         MuscleSpec {
             name: "supraspinatus",
@@ -697,6 +826,12 @@ pub fn body() -> Body {
             belly_width: 0.11,
             thickness_ratio: 0.6,
         },
+    ]
+}
+
+/// The hind leg's muscles (left side): across the hip, the stifle and the hock.
+fn hind_leg_muscles() -> [MuscleSpec; 4] {
+    [
         // Hind leg. From the croup to the greater trochanter: extends the hip.
         MuscleSpec {
             name: "gluteus",
@@ -746,11 +881,5 @@ pub fn body() -> Body {
             belly_width: 0.04,
             thickness_ratio: 0.55,
         },
-    ];
-    for side in Side::BOTH {
-        for spec in &specs {
-            add_muscle(&mut body, side, spec);
-        }
-    }
-    body
+    ]
 }

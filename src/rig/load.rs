@@ -97,110 +97,10 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
     let names = validate(&source, &at)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
 
-    // A glTF skin is read once, and reused when the animation names the same file.
-    let skin_gltf = match (&source.skin.obj, &source.skin.gltf) {
-        (None, Some(g)) => Some((g, load_referenced_gltf(&dir, g, "skin.gltf", &at)?)),
-        _ => None,
-    };
-    let skin_mesh = match (&source.skin.obj, &skin_gltf) {
-        (Some(obj), _) => load_referenced_obj(&dir, obj, "skin.obj", &at)?,
-        (None, Some((_, asset))) => gltf_skin_mesh(asset),
-        (None, None) => return Err(at.err("skin", "give exactly one of \"obj\" and \"gltf\"")),
-    };
-    within_range(
-        &skin_mesh.positions,
-        if skin_gltf.is_some() {
-            "skin.gltf"
-        } else {
-            "skin.obj"
-        },
-        &at,
-    )?;
-    let extent =
-        crate::skin::bounding_box(&skin_mesh.positions).map_or(0.0, |(lo, hi)| (hi - lo).length());
-
-    let skeleton = build_skeleton(&source, &names);
-    let mut body = Body {
-        skeleton,
-        bone_count: source.bones.len(),
-        ..Default::default()
-    };
-    for (i, b) in source.bones.iter().enumerate() {
-        let shape = match (&b.ellipsoid, &b.mesh) {
-            (Some(e), _) => RigidShape::Ellipsoid(ellipsoid(e)),
-            (None, Some(m)) => {
-                RigidShape::Mesh(mesh_bone(&dir, m, &format!("bones[{i}].mesh.obj"), &at)?)
-            }
-            (None, None) => {
-                return Err(at.err(format_args!("bones[{i}]"), "give \"ellipsoid\" or \"mesh\""))
-            }
-        };
-        body.rigids.push(Rigid {
-            name: b.name.clone(),
-            kind: TissueKind::Bone,
-            segment: names.segment[&b.segment],
-            shape,
-        });
-    }
-    for s in &source.stuffing {
-        body.rigids.push(Rigid {
-            name: s.name.clone(),
-            kind: TissueKind::Stuffing,
-            segment: names.segment[&s.segment],
-            shape: RigidShape::Ellipsoid(ellipsoid(&s.ellipsoid)),
-        });
-    }
-    let rest_world = body.skeleton.rest_world();
-    for (i, m) in source.muscles.iter().enumerate() {
-        let attach = |a: &AttachDef| body.attachment(names.bone[&a.bone], v3(a.at));
-        let origins = [attach(&m.origins[0]), attach(&m.origins[1])];
-        let insertions = [attach(&m.insertions[0]), attach(&m.insertions[1])];
-        // A muscle of zero rest length has no axis to slice; this needs the bones' rest places.
-        let world = |a: &crate::body::Attachment| rest_world[a.segment].transform_point3(a.local);
-        let o = (world(&origins[0]) + world(&origins[1])) * 0.5;
-        let ins = (world(&insertions[0]) + world(&insertions[1])) * 0.5;
-        let length = (ins - o).length();
-        if length.is_nan() || length <= 1e-6 * extent.max(f32::MIN_POSITIVE) {
-            return Err(at.err(
-                format_args!("muscles[{i}]"),
-                format!(
-                    "rest length {length}: at the rest pose the insertions' midpoint {ins} is on the origins' midpoint {o}; move an end"
-                ),
-            ));
-        }
-        let mut muscle = Muscle::new(&m.name, origins, insertions, m.belly_width);
-        muscle.slices = m.slices as usize;
-        muscle.ring = m.ring as usize;
-        muscle.thickness_ratio = m.thickness_ratio;
-        muscle.scale = m.scale.clone().unwrap_or_default();
-        muscle.offset = m.offset.iter().flatten().map(|&o| v3(o)).collect();
-        muscle.twist = m
-            .twist_deg
-            .iter()
-            .flatten()
-            .map(|t| t.to_radians())
-            .collect();
-        muscle.volume_exponent = m.volume_exponent;
-        body.muscles.push(muscle);
-    }
-
-    let mut animation_warnings = Vec::new();
-    let animation = match &source.animation {
-        None => Animation::default(),
-        Some(a) => match &a.gltf {
-            None => build_animation(a, &names),
-            Some(g) => match &skin_gltf {
-                Some((skin_file, asset)) if *skin_file == g => {
-                    gltf_animation(a, asset, &names, extent, &at)?
-                }
-                _ => {
-                    let asset = load_referenced_gltf(&dir, g, "animation.gltf", &at)?;
-                    animation_warnings.extend(asset.warnings.iter().map(|w| format!("{g}: {w}")));
-                    gltf_animation(a, &asset, &names, extent, &at)?
-                }
-            },
-        },
-    };
+    let (skin_gltf, skin_mesh, extent) = load_skin(&source, &dir, &at)?;
+    let body = build_body(&source, &names, &dir, extent, &at)?;
+    let (animation, animation_warnings) =
+        build_rig_animation(&source, &skin_gltf, &names, &dir, extent, &at)?;
 
     let bone_restriction = match (source.skin.bones_by_weights, &skin_gltf) {
         (Some(fraction), Some((_, asset))) => Some(bones_by_weights(asset, &body, fraction)),
@@ -238,6 +138,159 @@ pub fn build_rig(source: RigFile, path: &Path) -> Result<Rig> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// The skin's glTF file name and asset, when it is a glTF skin.
+type SkinGltf<'a> = Option<(&'a String, GltfAsset)>;
+
+/// Loads the skin: its glTF asset (if any), its mesh (checked within range) and the length of
+/// its box's diagonal.
+fn load_skin<'a>(
+    source: &'a RigFile,
+    dir: &Path,
+    at: &Locator,
+) -> Result<(SkinGltf<'a>, ObjMesh, f32)> {
+    // A glTF skin is read once, and reused when the animation names the same file.
+    let skin_gltf = match (&source.skin.obj, &source.skin.gltf) {
+        (None, Some(g)) => Some((g, load_referenced_gltf(dir, g, "skin.gltf", at)?)),
+        _ => None,
+    };
+    let skin_mesh = match (&source.skin.obj, &skin_gltf) {
+        (Some(obj), _) => load_referenced_obj(dir, obj, "skin.obj", at)?,
+        (None, Some((_, asset))) => gltf_skin_mesh(asset),
+        (None, None) => return Err(at.err("skin", "give exactly one of \"obj\" and \"gltf\"")),
+    };
+    within_range(
+        &skin_mesh.positions,
+        if skin_gltf.is_some() {
+            "skin.gltf"
+        } else {
+            "skin.obj"
+        },
+        at,
+    )?;
+    let extent =
+        crate::skin::bounding_box(&skin_mesh.positions).map_or(0.0, |(lo, hi)| (hi - lo).length());
+    Ok((skin_gltf, skin_mesh, extent))
+}
+
+/// Builds the body: the skeleton, the bones (loading mesh bones), the stuffing and the muscles.
+fn build_body(
+    source: &RigFile,
+    names: &Resolved,
+    dir: &Path,
+    extent: f32,
+    at: &Locator,
+) -> Result<Body> {
+    let skeleton = build_skeleton(source, names);
+    let mut body = Body {
+        skeleton,
+        bone_count: source.bones.len(),
+        ..Default::default()
+    };
+    for (i, b) in source.bones.iter().enumerate() {
+        let shape = match (&b.ellipsoid, &b.mesh) {
+            (Some(e), _) => RigidShape::Ellipsoid(ellipsoid(e)),
+            (None, Some(m)) => {
+                RigidShape::Mesh(mesh_bone(dir, m, &format!("bones[{i}].mesh.obj"), at)?)
+            }
+            (None, None) => {
+                return Err(at.err(format_args!("bones[{i}]"), "give \"ellipsoid\" or \"mesh\""))
+            }
+        };
+        body.rigids.push(Rigid {
+            name: b.name.clone(),
+            kind: TissueKind::Bone,
+            segment: names.segment[&b.segment],
+            shape,
+        });
+    }
+    for s in &source.stuffing {
+        body.rigids.push(Rigid {
+            name: s.name.clone(),
+            kind: TissueKind::Stuffing,
+            segment: names.segment[&s.segment],
+            shape: RigidShape::Ellipsoid(ellipsoid(&s.ellipsoid)),
+        });
+    }
+    let rest_world = body.skeleton.rest_world();
+    for (i, m) in source.muscles.iter().enumerate() {
+        let muscle = build_muscle(&body, &rest_world, names, m, i, extent, at)?;
+        body.muscles.push(muscle);
+    }
+    Ok(body)
+}
+
+/// Builds muscle `i` on the body's bones, refusing one of zero rest length.
+fn build_muscle(
+    body: &Body,
+    rest_world: &[Affine3A],
+    names: &Resolved,
+    m: &MuscleDef,
+    i: usize,
+    extent: f32,
+    at: &Locator,
+) -> Result<Muscle> {
+    let attach = |a: &AttachDef| body.attachment(names.bone[&a.bone], v3(a.at));
+    let origins = [attach(&m.origins[0]), attach(&m.origins[1])];
+    let insertions = [attach(&m.insertions[0]), attach(&m.insertions[1])];
+    // A muscle of zero rest length has no axis to slice; this needs the bones' rest places.
+    let world = |a: &crate::body::Attachment| rest_world[a.segment].transform_point3(a.local);
+    let o = (world(&origins[0]) + world(&origins[1])) * 0.5;
+    let ins = (world(&insertions[0]) + world(&insertions[1])) * 0.5;
+    let length = (ins - o).length();
+    if length.is_nan() || length <= 1e-6 * extent.max(f32::MIN_POSITIVE) {
+        return Err(at.err(
+            format_args!("muscles[{i}]"),
+            format!(
+                "rest length {length}: at the rest pose the insertions' midpoint {ins} is on the origins' midpoint {o}; move an end"
+            ),
+        ));
+    }
+    let mut muscle = Muscle::new(&m.name, origins, insertions, m.belly_width);
+    muscle.slices = m.slices as usize;
+    muscle.ring = m.ring as usize;
+    muscle.thickness_ratio = m.thickness_ratio;
+    muscle.scale = m.scale.clone().unwrap_or_default();
+    muscle.offset = m.offset.iter().flatten().map(|&o| v3(o)).collect();
+    muscle.twist = m
+        .twist_deg
+        .iter()
+        .flatten()
+        .map(|t| t.to_radians())
+        .collect();
+    muscle.volume_exponent = m.volume_exponent;
+    Ok(muscle)
+}
+
+/// Builds the rig's animation (none, keys, or a glTF clip, reusing the skin's asset when it is
+/// the same file); returns it with the warnings of a separately loaded animation glTF.
+fn build_rig_animation(
+    source: &RigFile,
+    skin_gltf: &SkinGltf,
+    names: &Resolved,
+    dir: &Path,
+    extent: f32,
+    at: &Locator,
+) -> Result<(Animation, Vec<String>)> {
+    let mut animation_warnings = Vec::new();
+    let animation = match &source.animation {
+        None => Animation::default(),
+        Some(a) => match &a.gltf {
+            None => build_animation(a, names),
+            Some(g) => match skin_gltf {
+                Some((skin_file, asset)) if *skin_file == g => {
+                    gltf_animation(a, asset, names, extent, at)?
+                }
+                _ => {
+                    let asset = load_referenced_gltf(dir, g, "animation.gltf", at)?;
+                    animation_warnings.extend(asset.warnings.iter().map(|w| format!("{g}: {w}")));
+                    gltf_animation(a, &asset, names, extent, at)?
+                }
+            },
+        },
+    };
+    Ok((animation, animation_warnings))
 }
 
 fn build_skeleton(source: &RigFile, names: &Resolved) -> Skeleton {

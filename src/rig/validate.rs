@@ -29,10 +29,12 @@ pub(crate) struct Resolved {
 
 /// Builds errors located in one file.
 pub(crate) struct Locator<'a> {
+    /// The file's name as errors give it.
     pub file: &'a str,
 }
 
 impl Locator<'_> {
+    /// A bad-input error at `item` of the file (`file: item`), saying `message`.
     pub fn err(&self, item: impl Display, message: impl Into<String>) -> Error {
         Error::input(format!("{}: {item}", self.file), message)
     }
@@ -138,6 +140,8 @@ fn name(n: &str, item: impl Display, at: &Locator) -> Result<()> {
     Ok(())
 }
 
+/// Segments: their fields, their parents and an order with every parent before its children;
+/// returns that order (file indices) and segment name -> body index.
 fn check_segments(
     segments: &[SegmentDef],
     at: &Locator,
@@ -145,6 +149,22 @@ fn check_segments(
     if segments.is_empty() {
         return Err(at.err("segments", "a rig needs at least one segment"));
     }
+    let by_name = check_segment_fields(segments, at)?;
+    let parent = resolve_parents(segments, &by_name, at)?;
+    let order = parents_first(segments, &parent, at)?;
+    let index = order
+        .iter()
+        .enumerate()
+        .map(|(body, &file)| (segments[file].name.clone(), body))
+        .collect();
+    Ok((order, index))
+}
+
+/// Each segment's name (present, unique), rest pose and limits; returns name -> file index.
+fn check_segment_fields<'a>(
+    segments: &'a [SegmentDef],
+    at: &Locator,
+) -> Result<HashMap<&'a str, usize>> {
     let mut by_name: HashMap<&str, usize> = HashMap::new();
     for (i, s) in segments.iter().enumerate() {
         let item = format!("segments[{i}]");
@@ -166,29 +186,44 @@ fn check_segments(
             at,
         )?;
         if let Some(l) = &s.limits_deg {
-            finite(&l.min, format_args!("{item}.limits_deg.min"), at)?;
-            finite(&l.max, format_args!("{item}.limits_deg.max"), at)?;
-            for (d, axis) in ["X", "Y", "Z"].iter().enumerate() {
-                if l.min[d] > l.max[d] {
-                    return Err(at.err(
-                        format_args!("{item}.limits_deg"),
-                        format!("min {} > max {} for the {axis} angle", l.min[d], l.max[d]),
-                    ));
-                }
-                // Anchoring happens at the rest pose (all angles 0); a joint that cannot reach
-                // it would be clamped away from the pose the skin was modelled in.
-                if l.min[d] > 0.0 || l.max[d] < 0.0 {
-                    return Err(at.err(
-                        format_args!("{item}.limits_deg"),
-                        format!(
-                            "the {axis} range [{}, {}] does not contain 0: the rest pose (all angles 0) must be inside the limits",
-                            l.min[d], l.max[d]
-                        ),
-                    ));
-                }
-            }
+            check_limits(l, &item, at)?;
         }
     }
+    Ok(by_name)
+}
+
+/// A segment's joint limits: finite, `min <= max`, and containing the rest pose.
+fn check_limits(l: &LimitsDef, item: &str, at: &Locator) -> Result<()> {
+    finite(&l.min, format_args!("{item}.limits_deg.min"), at)?;
+    finite(&l.max, format_args!("{item}.limits_deg.max"), at)?;
+    for (d, axis) in ["X", "Y", "Z"].iter().enumerate() {
+        if l.min[d] > l.max[d] {
+            return Err(at.err(
+                format_args!("{item}.limits_deg"),
+                format!("min {} > max {} for the {axis} angle", l.min[d], l.max[d]),
+            ));
+        }
+        // Anchoring happens at the rest pose (all angles 0); a joint that cannot reach
+        // it would be clamped away from the pose the skin was modelled in.
+        if l.min[d] > 0.0 || l.max[d] < 0.0 {
+            return Err(at.err(
+                format_args!("{item}.limits_deg"),
+                format!(
+                    "the {axis} range [{}, {}] does not contain 0: the rest pose (all angles 0) must be inside the limits",
+                    l.min[d], l.max[d]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Each segment's parent names a segment; returns the parents' file indices.
+fn resolve_parents(
+    segments: &[SegmentDef],
+    by_name: &HashMap<&str, usize>,
+    at: &Locator,
+) -> Result<Vec<Option<usize>>> {
     let mut parent = Vec::with_capacity(segments.len());
     for (i, s) in segments.iter().enumerate() {
         parent.push(match &s.parent {
@@ -201,7 +236,15 @@ fn check_segments(
             })?),
         });
     }
+    Ok(parent)
+}
 
+/// The hierarchy has no cycle; returns the file indices with every parent before its children.
+fn parents_first(
+    segments: &[SegmentDef],
+    parent: &[Option<usize>],
+    at: &Locator,
+) -> Result<Vec<usize>> {
     // Order parents before children, keeping the file's order otherwise: visit segments in file
     // order, emitting a segment's unvisited ancestors first. Meeting a segment that is still on
     // the current ancestor chain means the chain loops.
@@ -246,12 +289,7 @@ fn check_segments(
             order.push(c);
         }
     }
-    let index = order
-        .iter()
-        .enumerate()
-        .map(|(body, &file)| (segments[file].name.clone(), body))
-        .collect();
-    Ok((order, index))
+    Ok(order)
 }
 
 fn check_ellipsoid(e: &EllipsoidDef, item: &str, at: &Locator) -> Result<()> {
@@ -354,139 +392,180 @@ fn check_components(
         .collect())
 }
 
+/// Muscles: their ends, their shape and their per-slice profiles, muscle by muscle.
 fn check_muscles(rig: &RigFile, bone: &HashMap<String, usize>, at: &Locator) -> Result<()> {
     for (i, m) in rig.muscles.iter().enumerate() {
         let item = format!("muscles[{i}]");
-        let mut ends = [[0usize; 2]; 2];
-        for (e, (field, points)) in [("origins", &m.origins), ("insertions", &m.insertions)]
-            .into_iter()
-            .enumerate()
-        {
-            for (k, p) in points.iter().enumerate() {
-                let here = format!("{item}.{field}[{k}]");
-                ends[e][k] = match bone.get(&p.bone) {
-                    Some(&b) => b,
-                    None if rig.stuffing.iter().any(|s| s.name == p.bone) => {
-                        return Err(at.err(
-                            format_args!("{here}.bone"),
-                            format!("\"{}\" is stuffing; muscles attach to bones", p.bone),
-                        ))
-                    }
-                    None => {
-                        return Err(at.err(
-                            format_args!("{here}.bone"),
-                            format!("no bone named \"{}\"", p.bone),
-                        ))
-                    }
-                };
-                finite(&p.at, format_args!("{here}.at"), at)?;
-            }
+        check_muscle_ends(rig, m, &item, bone, at)?;
+        check_muscle_shape(m, &item, at)?;
+        check_muscle_profiles(m, &item, at)?;
+    }
+    Ok(())
+}
+
+/// A muscle's origins and insertions: each names a bone (not stuffing) at a finite point, and
+/// no insertion shares a bone with an origin.
+fn check_muscle_ends(
+    rig: &RigFile,
+    m: &MuscleDef,
+    item: &str,
+    bone: &HashMap<String, usize>,
+    at: &Locator,
+) -> Result<()> {
+    let mut ends = [[0usize; 2]; 2];
+    for (e, (field, points)) in [("origins", &m.origins), ("insertions", &m.insertions)]
+        .into_iter()
+        .enumerate()
+    {
+        for (k, p) in points.iter().enumerate() {
+            let here = format!("{item}.{field}[{k}]");
+            ends[e][k] = match bone.get(&p.bone) {
+                Some(&b) => b,
+                None if rig.stuffing.iter().any(|s| s.name == p.bone) => {
+                    return Err(at.err(
+                        format_args!("{here}.bone"),
+                        format!("\"{}\" is stuffing; muscles attach to bones", p.bone),
+                    ))
+                }
+                None => {
+                    return Err(at.err(
+                        format_args!("{here}.bone"),
+                        format!("no bone named \"{}\"", p.bone),
+                    ))
+                }
+            };
+            finite(&p.at, format_args!("{here}.at"), at)?;
         }
-        for k in 0..2 {
-            if ends[0].contains(&ends[1][k]) {
-                return Err(at.err(
-                    format_args!("{item}.insertions[{k}].bone"),
-                    format!(
-                        "\"{}\" also holds an origin; a muscle runs between two different bones",
-                        rig.muscles[i].insertions[k].bone
-                    ),
-                ));
-            }
-        }
-        if m.slices < 2 || m.slices > MAX_MUSCLE_DIVISIONS {
+    }
+    for k in 0..2 {
+        if ends[0].contains(&ends[1][k]) {
             return Err(at.err(
-                format_args!("{item}.slices"),
+                format_args!("{item}.insertions[{k}].bone"),
                 format!(
-                    "{}; a muscle needs 2 to {MAX_MUSCLE_DIVISIONS} slices",
-                    m.slices
+                    "\"{}\" also holds an origin; a muscle runs between two different bones",
+                    m.insertions[k].bone
                 ),
             ));
-        }
-        if m.ring < 3 || m.ring > MAX_MUSCLE_DIVISIONS {
-            return Err(at.err(
-                format_args!("{item}.ring"),
-                format!(
-                    "{}; a ring needs 3 to {MAX_MUSCLE_DIVISIONS} vertices",
-                    m.ring
-                ),
-            ));
-        }
-        if !(m.belly_width.is_finite() && m.belly_width > 0.0) {
-            return Err(at.err(
-                format_args!("{item}.belly_width"),
-                format!("{}; the belly width must be positive", m.belly_width),
-            ));
-        }
-        if !(m.thickness_ratio > 0.0 && m.thickness_ratio <= 1.0) {
-            return Err(at.err(
-                format_args!("{item}.thickness_ratio"),
-                format!(
-                    "{}; it must be in (0, 1] (the Y radius over the X radius)",
-                    m.thickness_ratio
-                ),
-            ));
-        }
-        if !(m.volume_exponent.is_finite() && m.volume_exponent >= 0.0) {
-            return Err(at.err(
-                format_args!("{item}.volume_exponent"),
-                format!(
-                    "{}; it must be 0 (volume not kept) or positive",
-                    m.volume_exponent
-                ),
-            ));
-        }
-        // Interior slices scale by (L0/L)^(γ/2): past a few units a modest stretch already
-        // makes the radii overflow (γ = 1 keeps the volume; the paper uses nothing larger).
-        if m.volume_exponent > MAX_VOLUME_EXPONENT {
-            return Err(at.err(
-                format_args!("{item}.volume_exponent"),
-                format!(
-                    "{:e}; it must be at most {MAX_VOLUME_EXPONENT} (1 keeps the volume)",
-                    m.volume_exponent
-                ),
-            ));
-        }
-        let n = m.slices as usize;
-        let per_slice = |field: &str, len: Option<usize>| -> Result<()> {
-            match len {
-                Some(l) if l != n => Err(at.err(
-                    format_args!("{item}.{field}"),
-                    format!("{l} entries for {n} slices; give one per slice (or null)"),
-                )),
-                _ => Ok(()),
-            }
-        };
-        per_slice("scale", m.scale.as_ref().map(Vec::len))?;
-        per_slice("offset", m.offset.as_ref().map(Vec::len))?;
-        per_slice("twist_deg", m.twist_deg.as_ref().map(Vec::len))?;
-        for (k, s) in m.scale.iter().flatten().enumerate() {
-            if !s.iter().all(|x| x.is_finite() && *x > 0.0) {
-                return Err(at.err(
-                    format_args!("{item}.scale[{k}]"),
-                    format!("{s:?}; scales must be positive"),
-                ));
-            }
-        }
-        for (k, o) in m.offset.iter().flatten().enumerate() {
-            finite(o, format_args!("{item}.offset[{k}]"), at)?;
-        }
-        for (k, t) in m.twist_deg.iter().flatten().enumerate() {
-            if !t.is_finite() {
-                return Err(at.err(
-                    format_args!("{item}.twist_deg[{k}]"),
-                    format!("{t} is not a finite angle"),
-                ));
-            }
         }
     }
     Ok(())
 }
 
+/// A muscle's divisions (slices, ring), belly width, thickness ratio and volume exponent.
+fn check_muscle_shape(m: &MuscleDef, item: &str, at: &Locator) -> Result<()> {
+    if m.slices < 2 || m.slices > MAX_MUSCLE_DIVISIONS {
+        return Err(at.err(
+            format_args!("{item}.slices"),
+            format!(
+                "{}; a muscle needs 2 to {MAX_MUSCLE_DIVISIONS} slices",
+                m.slices
+            ),
+        ));
+    }
+    if m.ring < 3 || m.ring > MAX_MUSCLE_DIVISIONS {
+        return Err(at.err(
+            format_args!("{item}.ring"),
+            format!(
+                "{}; a ring needs 3 to {MAX_MUSCLE_DIVISIONS} vertices",
+                m.ring
+            ),
+        ));
+    }
+    if !(m.belly_width.is_finite() && m.belly_width > 0.0) {
+        return Err(at.err(
+            format_args!("{item}.belly_width"),
+            format!("{}; the belly width must be positive", m.belly_width),
+        ));
+    }
+    if !(m.thickness_ratio > 0.0 && m.thickness_ratio <= 1.0) {
+        return Err(at.err(
+            format_args!("{item}.thickness_ratio"),
+            format!(
+                "{}; it must be in (0, 1] (the Y radius over the X radius)",
+                m.thickness_ratio
+            ),
+        ));
+    }
+    if !(m.volume_exponent.is_finite() && m.volume_exponent >= 0.0) {
+        return Err(at.err(
+            format_args!("{item}.volume_exponent"),
+            format!(
+                "{}; it must be 0 (volume not kept) or positive",
+                m.volume_exponent
+            ),
+        ));
+    }
+    // Interior slices scale by (L0/L)^(γ/2): past a few units a modest stretch already
+    // makes the radii overflow (γ = 1 keeps the volume; the paper uses nothing larger).
+    if m.volume_exponent > MAX_VOLUME_EXPONENT {
+        return Err(at.err(
+            format_args!("{item}.volume_exponent"),
+            format!(
+                "{:e}; it must be at most {MAX_VOLUME_EXPONENT} (1 keeps the volume)",
+                m.volume_exponent
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A muscle's per-slice scale, offset and twist: one entry per slice, each a usable value.
+fn check_muscle_profiles(m: &MuscleDef, item: &str, at: &Locator) -> Result<()> {
+    let n = m.slices as usize;
+    let per_slice = |field: &str, len: Option<usize>| -> Result<()> {
+        match len {
+            Some(l) if l != n => Err(at.err(
+                format_args!("{item}.{field}"),
+                format!("{l} entries for {n} slices; give one per slice (or null)"),
+            )),
+            _ => Ok(()),
+        }
+    };
+    per_slice("scale", m.scale.as_ref().map(Vec::len))?;
+    per_slice("offset", m.offset.as_ref().map(Vec::len))?;
+    per_slice("twist_deg", m.twist_deg.as_ref().map(Vec::len))?;
+    for (k, s) in m.scale.iter().flatten().enumerate() {
+        if !s.iter().all(|x| x.is_finite() && *x > 0.0) {
+            return Err(at.err(
+                format_args!("{item}.scale[{k}]"),
+                format!("{s:?}; scales must be positive"),
+            ));
+        }
+    }
+    for (k, o) in m.offset.iter().flatten().enumerate() {
+        finite(o, format_args!("{item}.offset[{k}]"), at)?;
+    }
+    for (k, t) in m.twist_deg.iter().flatten().enumerate() {
+        if !t.is_finite() {
+            return Err(at.err(
+                format_args!("{item}.twist_deg[{k}]"),
+                format!("{t} is not a finite angle"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The skin parameters, group by group in the order they are documented.
 fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
-    let field = |f: &str| format!("skin_params.{f}");
+    check_relaxation_params(p, at)?;
+    check_seam_params(p, at)?;
+    check_volume_params(p, at)?;
+    check_blend_params(p, at)?;
+    check_contact_params(p, at)?;
+    check_pass_counts(p, at)
+}
+
+/// The item naming skin parameter `f`.
+fn param(f: &str) -> String {
+    format!("skin_params.{f}")
+}
+
+/// Relaxation: the anchor and edge stiffnesses, compression ratio and prestretch.
+fn check_relaxation_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     if !(p.anchor_stiffness.is_finite() && p.anchor_stiffness > 0.0) {
         return Err(at.err(
-            field("anchor_stiffness"),
+            param("anchor_stiffness"),
             format!(
                 "{}; it must be positive (it holds every vertex to its anchor)",
                 p.anchor_stiffness
@@ -495,7 +574,7 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     }
     if !(p.edge_stiffness.is_finite() && p.edge_stiffness >= 0.0) {
         return Err(at.err(
-            field("edge_stiffness"),
+            param("edge_stiffness"),
             format!("{}; it must be 0 or positive", p.edge_stiffness),
         ));
     }
@@ -506,43 +585,53 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     ] {
         if k > MAX_MAGNITUDE {
             return Err(at.err(
-                field(name),
+                param(name),
                 format!("{k:e}; stiffnesses must be at most {MAX_MAGNITUDE:e} (only their ratio matters)"),
             ));
         }
     }
     if !(0.0..=1.0).contains(&p.compress_ratio) {
         return Err(at.err(
-            field("compress_ratio"),
+            param("compress_ratio"),
             format!("{}; it must be in [0, 1] (the stiffness of a compressed spring relative to a stretched one)", p.compress_ratio),
         ));
     }
     if !(p.prestretch >= 0.0 && p.prestretch < 1.0) {
         return Err(at.err(
-            field("prestretch"),
+            param("prestretch"),
             format!("{}; it must be in [0, 1) (springs rest at (1 - prestretch) times their rest length)", p.prestretch),
         ));
     }
+    Ok(())
+}
+
+/// Seams and bands: the seam and blend bands and the seam stiffness.
+fn check_seam_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     for (name, band) in [("seam_band", p.seam_band), ("blend_band", p.blend_band)] {
         if !(band.is_finite() && band >= 0.0) {
             return Err(at.err(
-                field(name),
+                param(name),
                 format!("{band}; it must be 0 (off) or a positive length in skin units"),
             ));
         }
     }
     if !(p.seam_stiffness > 0.0 && p.seam_stiffness <= 1.0) {
         return Err(at.err(
-            field("seam_stiffness"),
+            param("seam_stiffness"),
             format!(
                 "{}; it must be in (0, 1] (the anchor stiffness at a seam relative to elsewhere)",
                 p.seam_stiffness
             ),
         ));
     }
+    Ok(())
+}
+
+/// Volume preservation: its stiffness, locality and clearance.
+fn check_volume_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     if !(p.volume_stiffness > 0.0 && p.volume_stiffness <= 1.0) {
         return Err(at.err(
-            field("volume_stiffness"),
+            param("volume_stiffness"),
             format!(
                 "{}; it must be in (0, 1] (the fraction of the volume error one projection removes)",
                 p.volume_stiffness
@@ -551,7 +640,7 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     }
     if !(p.volume_locality.is_finite() && p.volume_locality >= 0.0) {
         return Err(at.err(
-            field("volume_locality"),
+            param("volume_locality"),
             format!(
                 "{}; it must be a finite distance >= 0 (skin units; 0 spreads the volume correction over the whole skin)",
                 p.volume_locality
@@ -560,16 +649,21 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     }
     if !(p.volume_clearance.is_finite() && p.volume_clearance >= 0.0) {
         return Err(at.err(
-            field("volume_clearance"),
+            param("volume_clearance"),
             format!(
                 "{}; it must be a finite distance >= 0 (skin units; 0 turns the clearance off)",
                 p.volume_clearance
             ),
         ));
     }
+    Ok(())
+}
+
+/// The blend toward linear blend skinning: its amount and gap.
+fn check_blend_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     if !(p.lbs_blend.is_finite() && p.lbs_blend >= 0.0) {
         return Err(at.err(
-            field("lbs_blend"),
+            param("lbs_blend"),
             format!(
                 "{}; it must be a finite number >= 0 (0 off; 1 blends skin shared half and half between two joints halfway toward LBS)",
                 p.lbs_blend
@@ -578,16 +672,21 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     }
     if !(p.lbs_blend_gap.is_finite() && p.lbs_blend_gap >= 0.0) {
         return Err(at.err(
-            field("lbs_blend_gap"),
+            param("lbs_blend_gap"),
             format!(
                 "{}; it must be a finite distance >= 0 (skin units; 0 turns it off)",
                 p.lbs_blend_gap
             ),
         ));
     }
+    Ok(())
+}
+
+/// Contact: its thickness, stiffness and number of steps.
+fn check_contact_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     if !(p.contact_thickness.is_finite() && p.contact_thickness >= 0.0) {
         return Err(at.err(
-            field("contact_thickness"),
+            param("contact_thickness"),
             format!(
                 "{}; it must be a finite distance >= 0 (skin units; 0 turns contact off)",
                 p.contact_thickness
@@ -596,7 +695,7 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     }
     if !(p.contact_stiffness > 0.0 && p.contact_stiffness <= 1.0) {
         return Err(at.err(
-            field("contact_stiffness"),
+            param("contact_stiffness"),
             format!(
                 "{}; it must be in (0, 1] (the fraction of a penetration one contact step removes)",
                 p.contact_stiffness
@@ -605,7 +704,7 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     }
     if p.contact_steps > crate::cpu::contact::MAX_STEPS {
         return Err(at.err(
-            field("contact_steps"),
+            param("contact_steps"),
             format!(
                 "{}; at most {} (each is three GPU passes; 0 turns contact off)",
                 p.contact_steps,
@@ -613,9 +712,14 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
             ),
         ));
     }
+    Ok(())
+}
+
+/// Pass counts and convergence: volume projections, iterations, check interval and tolerance.
+fn check_pass_counts(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     if p.volume_projections > crate::cpu::volume::MAX_PROJECTIONS {
         return Err(at.err(
-            field("volume_projections"),
+            param("volume_projections"),
             format!(
                 "{}; use 0 (off) to {} (each projection is three GPU passes; 2 or 3 restore the volume to rounding)",
                 p.volume_projections,
@@ -625,19 +729,19 @@ fn check_skin_params(p: &crate::model::SkinParams, at: &Locator) -> Result<()> {
     }
     if p.iterations == 0 {
         return Err(at.err(
-            field("iterations"),
+            param("iterations"),
             "0; relaxation needs at least 1 iteration",
         ));
     }
     if p.check_every == 0 {
         return Err(at.err(
-            field("check_every"),
+            param("check_every"),
             "0; the convergence check runs every N iterations, N >= 1",
         ));
     }
     if !(p.tolerance.is_finite() && p.tolerance >= 0.0) {
         return Err(at.err(
-            field("tolerance"),
+            param("tolerance"),
             format!("{}; it must be 0 or positive", p.tolerance),
         ));
     }
