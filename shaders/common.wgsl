@@ -140,6 +140,19 @@ const ANCHOR_MUSCLE_BIT: u32 = 0x80000000u;
 // Below this squared length two points are "the same place" (cpu::relax::COINCIDENT_EPS2).
 const COINCIDENT_EPS2: f32 = 1e-24;
 
+// cpu::relax::SWITCH_BAND: half-width, relative to the rest length, of the band over which a
+// spring's weight blends from compressive to tensile (tests/gpu_layout.rs compares the two).
+const SWITCH_BAND: f32 = 1e-3;
+
+// A spring's weight in the relaxation (relax.wgsl, relax_patch.wgsl): its stiffness times
+// compress_ratio below r (1 - SWITCH_BAND), 1 above r (1 + SWITCH_BAND), linear between (1 for
+// a zero rest length). Twin of cpu::relax::compress_weight (times the stiffness).
+fn spring_weight(compress_ratio: f32, dist: f32, rest_length: f32, stiffness: f32) -> f32 {
+    let band = SWITCH_BAND * rest_length;
+    let t = select(1.0, clamp((dist - rest_length) / (2.0 * band) + 0.5, 0.0, 1.0), band > 0.0);
+    return stiffness * (compress_ratio + (1.0 - compress_ratio) * t);
+}
+
 // Invocations per workgroup of the per-vertex and per-slice passes. Set by the engine from
 // `gpu::WORKGROUP_SIZE` when it builds the pipelines; the value here is the default naga sees.
 override WORKGROUP_SIZE: u32 = 64u;

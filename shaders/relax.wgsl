@@ -1,5 +1,5 @@
 // relax.wgsl: one Jacobi iteration of the skin's springs (SPEC §5.4). Twin of
-// src/cpu/relax.rs (`relax_vertex`, `relax_block`), statement for statement; the 1-ring is
+// src/cpu/relax/mod.rs (`relax_vertex`, `relax_block`), statement for statement; the 1-ring is
 // summed in CSR order, which is the order the CPU sums it.
 //
 // The springs are laid out slot-major in blocks of SPRING_LANES vertices
@@ -17,8 +17,6 @@
 // chunk.first_vertex..chunk.vertex_end, and its `springs` buffer starts at spring
 // chunk.spring_base of the whole layout. One chunk: 0..vertex_count, base 0.
 
-// cpu::relax::SWITCH_BAND (tests/gpu_layout.rs compares the two).
-const SWITCH_BAND: f32 = 1e-3;
 // cpu::relax::LANES: vertices per spring block.
 const SPRING_LANES: u32 = 8u;
 
@@ -69,10 +67,8 @@ fn main(
             }
         }
         // A compressed spring is weaker by compress_ratio; the switch is blended over
-        // |dist - r| <= SWITCH_BAND r so that rounding cannot flip it (see cpu/relax.rs).
-        let band = SWITCH_BAND * spring.rest_length;
-        let t = select(1.0, clamp((dist - spring.rest_length) / (2.0 * band) + 0.5, 0.0, 1.0), band > 0.0);
-        let w = spring.stiffness * (params.compress_ratio + (1.0 - params.compress_ratio) * t);
+        // |dist - r| <= SWITCH_BAND r so that rounding cannot flip it (see cpu/relax).
+        let w = spring_weight(params.compress_ratio, dist, spring.rest_length, spring.stiffness);
         num = num + (xj + dir * spring.rest_length) * w;
         den = den + w;
     }

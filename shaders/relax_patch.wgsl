@@ -10,7 +10,6 @@
 // read only rings one further out, all still exact; after the last, the core is written to
 // x_out. Halo vertices belong to other patches' cores and are written by those.
 
-const SWITCH_BAND: f32 = 1e-3;
 // cpu::relax::patches::PATCH_THREADS and PER_THREAD: invocations of one workgroup, and local
 // vertices each updates; a patch has at most their product of local vertices.
 const PATCH_THREADS: u32 = 256u;
@@ -112,9 +111,9 @@ fn relax_local(first: u32, l: u32) -> vec3<f32> {
                 dir = da * (1.0 / sqrt(da2));
             }
         }
-        let band = SWITCH_BAND * spring.rest_length;
-        let t = select(1.0, clamp((dist - spring.rest_length) / (2.0 * band) + 0.5, 0.0, 1.0), band > 0.0);
-        let w = spring.stiffness * (params.compress_ratio + (1.0 - params.compress_ratio) * t);
+        // A compressed spring is weaker by compress_ratio; the switch is blended over
+        // |dist - r| <= SWITCH_BAND r so that rounding cannot flip it (see cpu/relax).
+        let w = spring_weight(params.compress_ratio, dist, spring.rest_length, spring.stiffness);
         num = num + (xj + dir * spring.rest_length) * w;
         den = den + w;
     }

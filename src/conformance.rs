@@ -22,12 +22,17 @@ use crate::gpu::{AdapterSummary, Engine, GpuContext, RelaxRun};
 use crate::layout::SliceFrame;
 use crate::model::{FrameInput, Model};
 
-/// SPEC §8: bounds on the largest absolute difference, as fractions of the skin's extent
-/// (normals: radians).
+// SPEC §8: bounds on the largest absolute difference between the backends, as fractions of
+// the skin's extent (normals: radians).
+/// SPEC §8: the slice frames' corners, a fraction of the skin's extent.
 pub const SLICE_FRAMES_BOUND: f64 = 1e-6;
+/// SPEC §8: the virtual anchors `A`, a fraction of the skin's extent.
 pub const FORWARD_MAP_BOUND: f64 = 2e-6;
+/// SPEC §8: the relaxed positions from the same anchors, a fraction of the skin's extent.
 pub const RELAX_BOUND: f64 = 1e-5;
+/// SPEC §8: the angle between the backends' vertex normals, radians.
 pub const NORMALS_BOUND_RAD: f64 = 1e-4;
+/// SPEC §8: a whole frame's positions, a fraction of the skin's extent.
 pub const WHOLE_FRAME_BOUND: f64 = 1e-5;
 /// The volume projection (sinew's extension, not in SPEC §8): every vertex moves by `λ g_i`
 /// with one `λ` from two sums of the whole skin in a fixed order on both sides, so the two
@@ -148,140 +153,44 @@ impl ConformanceReport {
 pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Result<CaseReport> {
     let extent = model.skin.extent() as f64;
     let mut engine = Engine::new(ctx, model)?;
-    let mut slice_frames = PassReport::new("slice_frames", SLICE_FRAMES_BOUND * extent);
-    let mut forward_map = PassReport::new("forward_map", FORWARD_MAP_BOUND * extent);
-    let mut relax = PassReport::new("relax", RELAX_BOUND * extent);
-    let mut normals = PassReport::new("normals", NORMALS_BOUND_RAD);
-    let mut whole = PassReport::new("whole_frame", WHOLE_FRAME_BOUND * extent);
-    let mut volume = PassReport::new("volume", VOLUME_BOUND * extent);
-    let mut contact = PassReport::new("contact", CONTACT_BOUND * extent);
+    let mut passes = CasePasses::new(extent);
     let mut schedule = Vec::with_capacity(inputs.len());
     let mut deterministic = true;
-    let p = &model.packed;
     let v = model.vertex_count();
 
     for (f, input) in inputs.iter().enumerate() {
-        // slice_frames, from the same segment transforms.
-        let mut frames_cpu = vec![SliceFrame::default(); p.slices.len()];
-        cpu::slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames_cpu);
-        engine.run_slice_frames(input)?;
-        let frames_gpu = engine.read_slice_frames()?;
-        slice_frames.add(
-            slice_frame_error(&frames_cpu, &frames_gpu),
-            5 * frames_cpu.len(),
-        );
-
-        // forward_map, from the CPU's slice frames.
-        let mut anchors_cpu = vec![[0.0f32; 4]; v];
-        cpu::forward_map(
-            &input.component_world,
-            &frames_cpu,
-            &model.anchors,
-            &model.anchor_weights,
-            &model.blend_anchors,
-            &model.blend_weights,
-            &input.segment_world,
-            &model.lbs_influences,
-            &model.lbs_local,
-            &mut anchors_cpu,
-        );
-        engine.run_forward_map(input, Some(&frames_cpu))?;
-        forward_map.add(max_point_error(&anchors_cpu, &engine.read_anchors()?), v);
-
-        // relax, exactly RELAX_ITERATIONS from the CPU's anchors.
-        let mut positions_cpu = relax_exactly(model, &anchors_cpu, RELAX_ITERATIONS);
-        engine.run_relax(&anchors_cpu, RelaxRun::exactly(RELAX_ITERATIONS))?;
-        relax.add(
-            max_point_error(&positions_cpu, &engine.read_back()?.positions),
-            v,
-        );
-
-        // The volume projection (when the model has one), of the CPU's relaxed positions.
-        if model.params.volume_projections > 0 {
-            let relaxed = positions_cpu.clone();
-            cpu::volume::project_model_volume(model, &anchors_cpu, &mut positions_cpu);
-            engine.run_volume(&relaxed, &anchors_cpu)?;
-            volume.add(
-                max_point_error(&positions_cpu, &engine.read_back()?.positions),
-                v,
-            );
-        }
-
-        // The contact steps (when the model has them), of the CPU's projected positions; then
-        // the projections again on the CPU side, as a frame runs them.
-        if model.contact_steps() > 0 {
-            let before = positions_cpu.clone();
-            cpu::contact::resolve_contact(model, &mut positions_cpu);
-            engine.run_contact(&before)?;
-            contact.add(
-                max_point_error(&positions_cpu, &engine.read_back()?.positions),
-                v,
-            );
-            cpu::volume::project_model_volume(model, &anchors_cpu, &mut positions_cpu);
-        }
-
-        // normals, of the CPU's relaxed (and, with the volume term, projected) positions.
-        let mut normals_cpu = vec![[0.0f32; 4]; v];
-        let skin = &model.skin;
-        cpu::normals(
-            &positions_cpu,
-            &skin.triangles,
-            &skin.triangle_offsets,
-            &skin.vertex_triangles,
-            &mut normals_cpu,
-        );
-        engine.run_normals(&positions_cpu)?;
-        let (angle, compared) = normal_error(
+        let frames_cpu = compare_slice_frames(&mut engine, model, input, &mut passes.slice_frames)?;
+        let anchors_cpu = compare_forward_map(
+            &mut engine,
             model,
-            &positions_cpu,
-            &normals_cpu,
-            &engine.read_back()?.normals,
-        );
-        normals.add(angle, compared);
-
-        // The whole frame: each side its own chain from the pose. The CPU's chain is the one
-        // above (its relax started from its own anchors).
-        engine.frame_with(input, RelaxRun::exactly(RELAX_ITERATIONS))?;
-        let gpu = engine.read_back()?;
-        whole.add(max_point_error(&positions_cpu, &gpu.positions), v);
-        if f == 0 {
-            engine.frame_with(input, RelaxRun::exactly(RELAX_ITERATIONS))?;
-            let again = engine.read_back()?;
-            deterministic = bytemuck::cast_slice::<_, u8>(&gpu.positions)
-                == bytemuck::cast_slice::<_, u8>(&again.positions)
-                && bytemuck::cast_slice::<_, u8>(&gpu.normals)
-                    == bytemuck::cast_slice::<_, u8>(&again.normals);
-        }
-
-        // The model's own schedule, early stop included, from the same anchors.
-        let mut x = anchors_cpu.clone();
-        let outcome = cpu::relax(
-            &model.relax_params,
+            input,
+            &frames_cpu,
+            &mut passes.forward_map,
+        )?;
+        let mut positions_cpu = compare_relax(&mut engine, model, &anchors_cpu, &mut passes.relax)?;
+        compare_volume_and_contact(
+            &mut engine,
+            model,
             &anchors_cpu,
-            &model.spring_offsets,
-            &model.springs,
-            &mut x,
-            &mut Vec::new(),
-            model.params.iterations,
-            model.params.check_every,
-        );
-        engine.run_relax(&anchors_cpu, engine.schedule())?;
-        let gpu = engine.read_back()?;
-        schedule.push(ScheduleReport {
-            cpu_iterations: outcome.iterations,
-            gpu_iterations: gpu.iterations,
-            cpu_residual: outcome.residual,
-            gpu_residual: gpu.residual,
-        });
+            &mut positions_cpu,
+            &mut passes,
+        )?;
+        compare_normals(&mut engine, model, &positions_cpu, &mut passes.normals)?;
+        let same = compare_whole_frame(
+            &mut engine,
+            model,
+            input,
+            &positions_cpu,
+            f == 0,
+            &mut passes.whole,
+        )?;
+        if let Some(same) = same {
+            deterministic = same;
+        }
+        schedule.push(compare_schedule(&mut engine, model, &anchors_cpu)?);
     }
 
-    let mut passes = vec![slice_frames, forward_map, relax, normals, whole];
-    if model.contact_steps() > 0 {
-        passes.insert(3, contact);
-    }
-    if model.params.volume_projections > 0 {
-        passes.insert(3, volume);
-    }
+    let passes = passes.into_list(model);
     let ok = deterministic && passes.iter().all(|p| p.ok);
     let amplification = model
         .anchors
@@ -298,6 +207,234 @@ pub fn run_case(ctx: &GpuContext, model: &Model, inputs: &[FrameInput]) -> Resul
         deterministic,
         schedule,
         ok,
+    })
+}
+
+/// The passes of one case as they accumulate over its frames.
+struct CasePasses {
+    slice_frames: PassReport,
+    forward_map: PassReport,
+    relax: PassReport,
+    normals: PassReport,
+    whole: PassReport,
+    volume: PassReport,
+    contact: PassReport,
+}
+
+impl CasePasses {
+    /// Every pass with no error yet, its bound scaled by the skin's `extent` (normals: radians).
+    fn new(extent: f64) -> CasePasses {
+        CasePasses {
+            slice_frames: PassReport::new("slice_frames", SLICE_FRAMES_BOUND * extent),
+            forward_map: PassReport::new("forward_map", FORWARD_MAP_BOUND * extent),
+            relax: PassReport::new("relax", RELAX_BOUND * extent),
+            normals: PassReport::new("normals", NORMALS_BOUND_RAD),
+            whole: PassReport::new("whole_frame", WHOLE_FRAME_BOUND * extent),
+            volume: PassReport::new("volume", VOLUME_BOUND * extent),
+            contact: PassReport::new("contact", CONTACT_BOUND * extent),
+        }
+    }
+
+    /// The passes in report order, volume and contact only where the model runs them.
+    fn into_list(self, model: &Model) -> Vec<PassReport> {
+        let mut passes = vec![
+            self.slice_frames,
+            self.forward_map,
+            self.relax,
+            self.normals,
+            self.whole,
+        ];
+        if model.contact_steps() > 0 {
+            passes.insert(3, self.contact);
+        }
+        if model.params.volume_projections > 0 {
+            passes.insert(3, self.volume);
+        }
+        passes
+    }
+}
+
+/// Compares slice_frames from the same segment transforms; returns the CPU's slice frames.
+fn compare_slice_frames(
+    engine: &mut Engine,
+    model: &Model,
+    input: &FrameInput,
+    report: &mut PassReport,
+) -> Result<Vec<SliceFrame>> {
+    let p = &model.packed;
+    let mut frames_cpu = vec![SliceFrame::default(); p.slices.len()];
+    cpu::slice_frames(&input.segment_world, &p.muscles, &p.slices, &mut frames_cpu);
+    engine.run_slice_frames(input)?;
+    let frames_gpu = engine.read_slice_frames()?;
+    report.add(
+        slice_frame_error(&frames_cpu, &frames_gpu),
+        5 * frames_cpu.len(),
+    );
+    Ok(frames_cpu)
+}
+
+/// Compares forward_map from the CPU's slice frames; returns the CPU's anchors.
+fn compare_forward_map(
+    engine: &mut Engine,
+    model: &Model,
+    input: &FrameInput,
+    frames_cpu: &[SliceFrame],
+    report: &mut PassReport,
+) -> Result<Vec<[f32; 4]>> {
+    let v = model.vertex_count();
+    let mut anchors_cpu = vec![[0.0f32; 4]; v];
+    cpu::forward_map(
+        &input.component_world,
+        frames_cpu,
+        &model.anchors,
+        &model.anchor_weights,
+        &model.blend_anchors,
+        &model.blend_weights,
+        &input.segment_world,
+        &model.lbs_influences,
+        &model.lbs_local,
+        &mut anchors_cpu,
+    );
+    engine.run_forward_map(input, Some(frames_cpu))?;
+    report.add(max_point_error(&anchors_cpu, &engine.read_anchors()?), v);
+    Ok(anchors_cpu)
+}
+
+/// Compares relax, exactly `RELAX_ITERATIONS` from the CPU's anchors; returns the CPU's
+/// relaxed positions.
+fn compare_relax(
+    engine: &mut Engine,
+    model: &Model,
+    anchors_cpu: &[[f32; 4]],
+    report: &mut PassReport,
+) -> Result<Vec<[f32; 4]>> {
+    let positions_cpu = relax_exactly(model, anchors_cpu, RELAX_ITERATIONS);
+    engine.run_relax(anchors_cpu, RelaxRun::exactly(RELAX_ITERATIONS))?;
+    report.add(
+        max_point_error(&positions_cpu, &engine.read_back()?.positions),
+        model.vertex_count(),
+    );
+    Ok(positions_cpu)
+}
+
+/// Compares the volume projection and the contact steps (those the model has), moving
+/// `positions_cpu` on as a frame does.
+fn compare_volume_and_contact(
+    engine: &mut Engine,
+    model: &Model,
+    anchors_cpu: &[[f32; 4]],
+    positions_cpu: &mut [[f32; 4]],
+    passes: &mut CasePasses,
+) -> Result<()> {
+    let v = model.vertex_count();
+    // The volume projection (when the model has one), of the CPU's relaxed positions.
+    if model.params.volume_projections > 0 {
+        let relaxed = positions_cpu.to_vec();
+        cpu::volume::project_model_volume(model, anchors_cpu, positions_cpu);
+        engine.run_volume(&relaxed, anchors_cpu)?;
+        passes.volume.add(
+            max_point_error(positions_cpu, &engine.read_back()?.positions),
+            v,
+        );
+    }
+
+    // The contact steps (when the model has them), of the CPU's projected positions; then
+    // the projections again on the CPU side, as a frame runs them.
+    if model.contact_steps() > 0 {
+        let before = positions_cpu.to_vec();
+        cpu::contact::resolve_contact(model, positions_cpu);
+        engine.run_contact(&before)?;
+        passes.contact.add(
+            max_point_error(positions_cpu, &engine.read_back()?.positions),
+            v,
+        );
+        cpu::volume::project_model_volume(model, anchors_cpu, positions_cpu);
+    }
+    Ok(())
+}
+
+/// Compares normals of the CPU's relaxed (and, with the volume term, projected) positions.
+fn compare_normals(
+    engine: &mut Engine,
+    model: &Model,
+    positions_cpu: &[[f32; 4]],
+    report: &mut PassReport,
+) -> Result<()> {
+    let mut normals_cpu = vec![[0.0f32; 4]; model.vertex_count()];
+    let skin = &model.skin;
+    cpu::normals(
+        positions_cpu,
+        &skin.triangles,
+        &skin.triangle_offsets,
+        &skin.vertex_triangles,
+        &mut normals_cpu,
+    );
+    engine.run_normals(positions_cpu)?;
+    let (angle, compared) = normal_error(
+        model,
+        positions_cpu,
+        &normals_cpu,
+        &engine.read_back()?.normals,
+    );
+    report.add(angle, compared);
+    Ok(())
+}
+
+/// Compares the whole frame, each side its own chain from the pose; on the `first` frame, also
+/// runs it twice on the GPU and returns whether the two gave the same bits.
+fn compare_whole_frame(
+    engine: &mut Engine,
+    model: &Model,
+    input: &FrameInput,
+    positions_cpu: &[[f32; 4]],
+    first: bool,
+    report: &mut PassReport,
+) -> Result<Option<bool>> {
+    // The CPU's chain is the one the passes above ran (its relax started from its own
+    // anchors).
+    engine.frame_with(input, RelaxRun::exactly(RELAX_ITERATIONS))?;
+    let gpu = engine.read_back()?;
+    report.add(
+        max_point_error(positions_cpu, &gpu.positions),
+        model.vertex_count(),
+    );
+    if !first {
+        return Ok(None);
+    }
+    engine.frame_with(input, RelaxRun::exactly(RELAX_ITERATIONS))?;
+    let again = engine.read_back()?;
+    Ok(Some(
+        bytemuck::cast_slice::<_, u8>(&gpu.positions)
+            == bytemuck::cast_slice::<_, u8>(&again.positions)
+            && bytemuck::cast_slice::<_, u8>(&gpu.normals)
+                == bytemuck::cast_slice::<_, u8>(&again.normals),
+    ))
+}
+
+/// Runs the model's own schedule, early stop included, on each side from the same anchors.
+fn compare_schedule(
+    engine: &mut Engine,
+    model: &Model,
+    anchors_cpu: &[[f32; 4]],
+) -> Result<ScheduleReport> {
+    let mut x = anchors_cpu.to_vec();
+    let outcome = cpu::relax(
+        &model.relax_params,
+        anchors_cpu,
+        &model.spring_offsets,
+        &model.springs,
+        &mut x,
+        &mut Vec::new(),
+        model.params.iterations,
+        model.params.check_every,
+    );
+    engine.run_relax(anchors_cpu, engine.schedule())?;
+    let gpu = engine.read_back()?;
+    Ok(ScheduleReport {
+        cpu_iterations: outcome.iterations,
+        gpu_iterations: gpu.iterations,
+        cpu_residual: outcome.residual,
+        gpu_residual: gpu.residual,
     })
 }
 

@@ -347,7 +347,7 @@ fn workgroup_size_is_the_override() {
 fn constants_of_both_twins_agree() {
     use naga::Literal;
     use sinew::cpu::contact as c;
-    let cases: [(&str, &str, Literal); 16] = [
+    let cases: [(&str, &str, Literal); 15] = [
         ("contact", "NORMAL_CLASSES", Literal::U32(c::NORMAL_CLASSES)),
         ("contact", "SCAN_CHUNK", Literal::U32(c::SCAN_CHUNK)),
         ("contact", "CLASS_SKIP_DOT", Literal::F32(c::CLASS_SKIP_DOT)),
@@ -380,11 +380,6 @@ fn constants_of_both_twins_agree() {
         ),
         (
             "relax",
-            "SWITCH_BAND",
-            Literal::F32(sinew::cpu::relax::SWITCH_BAND),
-        ),
-        (
-            "relax_patch",
             "SWITCH_BAND",
             Literal::F32(sinew::cpu::relax::SWITCH_BAND),
         ),

@@ -138,16 +138,7 @@ fn xyz(a: &[f32; 4]) -> Vec3 {
 
 /// Runs the job; returns the report it also wrote.
 pub fn run(job: &Job) -> Result<RunReport> {
-    let report_path = job
-        .report
-        .clone()
-        .unwrap_or_else(|| job.out.join("report.json"));
-    let frames_dir = job.out.join("frames");
-    // Refuse before doing any work rather than half-way through.
-    let first = frames_dir.join(format!("{:04}.obj", job.frames.start));
-    for p in [&report_path, &first, &job.out.join("animation.glb")] {
-        crate::output::refuse_existing(p, job.force)?;
-    }
+    let (report_path, frames_dir) = output_paths(job)?;
 
     let model = job.model;
     let mut deformer = Deformer::new(model, job.backend)?;
@@ -156,7 +147,6 @@ pub fn run(job: &Job) -> Result<RunReport> {
         model.vertex_count(),
         deformer.adapter()
     );
-    let segments = model.body.skeleton.len();
     let rest_volume = volume(model, &model.rest_positions);
     let source_to_vertex = &model.skin.source_to_vertex;
     let (carried, carry_warnings) = attached::carriers(job.attachments, &model.body.skeleton);
@@ -164,118 +154,14 @@ pub fn run(job: &Job) -> Result<RunReport> {
         eprintln!("sinew: warning: {w}");
     }
 
-    // Pictures on the engine's device (its output buffers drawn in place), or on any adapter
-    // for the CPU backend; without one, say so and go on without pictures.
-    let mut pictures = if job.render {
-        let ctx = match deformer.gpu() {
-            Some((ctx, _)) => Some(ctx.clone()),
-            None => match crate::gpu::GpuContext::new() {
-                Ok(c) => Some(c),
-                Err(e) => {
-                    eprintln!(
-                        "sinew: no adapter to render pictures with ({e}); writing no pictures"
-                    );
-                    None
-                }
-            },
-        };
-        match ctx {
-            Some(ctx) => Some(super::pictures::Pictures::new(
-                &ctx,
-                &job.out,
-                &super::pictures::clip_points(model, job.animation, job.frames.clone(), &carried),
-            )?),
-            None => None,
-        }
-    } else {
-        None
+    let mut pictures = open_pictures(job, &deformer, &carried)?;
+    let cx = FrameContext {
+        job,
+        carried: &carried,
+        rest_volume,
+        frames_dir: &frames_dir,
     };
-
-    let bar = progress_bar(job.frames.len() as u64);
-    let mut reports = Vec::new();
-    let mut kept: Vec<FramePositionsNormals> = Vec::new();
-    let mut kept_attached: Vec<Vec<Placed>> = Vec::new();
-    let frame_list: Vec<usize> = job.frames.clone().collect();
-    for chunk in frame_list.chunks(job.batch.max(1)) {
-        let inputs: Vec<_> = chunk
-            .iter()
-            .map(|&k| model.frame_input(&job.animation.sample_frame(segments, k)))
-            .collect();
-        // One pose: `frame` (with its pass times, the skin drawn from the engine's buffers);
-        // more: all of them in one submit.
-        let batched = inputs.len() > 1;
-        let deformed = if batched {
-            deformer.frames(&inputs)?
-        } else {
-            vec![deformer.frame(&inputs[0])?]
-        };
-        for ((&k, input), d) in chunk.iter().zip(inputs).zip(deformed) {
-            let stats = frame_stats(model, rest_volume, &d.positions, &d.anchors);
-            let world: Vec<Affine3A> = input.segment_world.iter().map(|w| w.to_affine()).collect();
-            let placed = attached::place_all(&carried, &world);
-            if let Some(pictures) = pictures.as_mut() {
-                let mut frames =
-                    vec![crate::layout::SliceFrame::default(); model.packed.slices.len()];
-                crate::cpu::slice_frames(
-                    &input.segment_world,
-                    &model.packed.muscles,
-                    &model.packed.slices,
-                    &mut frames,
-                );
-                let anatomy = crate::render::AnatomyMeshes::from_frame(model, &input, &frames)?;
-                let skin = match deformer.gpu().filter(|_| !batched) {
-                    Some((_, engine)) => {
-                        crate::render::SkinMesh::engine(engine, &model.skin.triangles)
-                    }
-                    None => crate::render::SkinMesh::cpu(
-                        &d.positions,
-                        &d.normals,
-                        &model.skin.triangles,
-                    ),
-                };
-                pictures.add(k, &skin, &anatomy, &attached::meshes(&carried, &placed))?;
-            }
-
-            // Back to the input file's vertex order: welded duplicates share a position.
-            let positions: Vec<Vec3> = source_to_vertex
-                .iter()
-                .map(|&v| xyz(&d.positions[v as usize]))
-                .collect();
-            let normals: Vec<Vec3> = source_to_vertex
-                .iter()
-                .map(|&v| xyz(&d.normals[v as usize]))
-                .collect();
-            match job.format {
-                _ if job.format == OutputFormat::Obj || job.also_obj => {
-                    let path = frames_dir.join(format!("{k:04}.obj"));
-                    crate::output::refuse_existing(&path, job.force)?;
-                    std::fs::create_dir_all(&frames_dir).map_err(|e| Error::io(&frames_dir, e))?;
-                    attached::write_obj_frame(
-                        &path, &positions, &normals, job.mesh, &carried, &placed,
-                    )?;
-                }
-                _ => {}
-            }
-            if job.format == OutputFormat::Gltf || job.render {
-                kept.push((
-                    positions.iter().map(|p| p.to_array()).collect(),
-                    normals.iter().map(|p| p.to_array()).collect(),
-                ));
-                kept_attached.push(placed);
-            }
-            reports.push(FrameReport {
-                frame: k,
-                time: job.animation.frame_time(k),
-                iterations: d.iterations,
-                residual: d.residual,
-                stats,
-                clamped_angles: input.clamps.len(),
-                pass_ms: d.pass_ms,
-            });
-            bar.inc(1);
-        }
-    }
-    bar.finish_and_clear();
+    let kept = deform_frames(&cx, &mut deformer, pictures.as_mut())?;
 
     if let Some(pictures) = pictures {
         pictures.finish(&job.out, job.animation.fps)?;
@@ -286,8 +172,8 @@ pub fn run(job: &Job) -> Result<RunReport> {
             model,
             job.mesh,
             job.gltf_surface,
-            &kept,
-            (&carried, &kept_attached),
+            &kept.frames,
+            (&carried, &kept.attached),
             job.animation.fps,
             job.force,
         )?;
@@ -302,12 +188,203 @@ pub fn run(job: &Job) -> Result<RunReport> {
         rest_volume,
         anchoring: AnchorSummary::new(job.anchoring),
         warnings: [job.warnings, &carry_warnings].concat(),
-        frames: reports,
+        frames: kept.reports,
     };
     let text = serde_json::to_string_pretty(&report)
         .map_err(|e| Error::Runtime(format!("report: {e}")))?;
     write_atomic(&report_path, text.as_bytes(), job.force)?;
     Ok(report)
+}
+
+/// The report's path and the frames folder, after refusing outputs that already exist.
+fn output_paths(job: &Job) -> Result<(PathBuf, PathBuf)> {
+    let report_path = job
+        .report
+        .clone()
+        .unwrap_or_else(|| job.out.join("report.json"));
+    let frames_dir = job.out.join("frames");
+    // Refuse before doing any work rather than half-way through.
+    let first = frames_dir.join(format!("{:04}.obj", job.frames.start));
+    for p in [&report_path, &first, &job.out.join("animation.glb")] {
+        crate::output::refuse_existing(p, job.force)?;
+    }
+    Ok((report_path, frames_dir))
+}
+
+/// The picture writer, when the job asks for pictures and an adapter can draw them.
+fn open_pictures(
+    job: &Job,
+    deformer: &Deformer,
+    carried: &[Carried],
+) -> Result<Option<super::pictures::Pictures>> {
+    if !job.render {
+        return Ok(None);
+    }
+    // Pictures on the engine's device (its output buffers drawn in place), or on any adapter
+    // for the CPU backend; without one, say so and go on without pictures.
+    let ctx = match deformer.gpu() {
+        Some((ctx, _)) => Some(ctx.clone()),
+        None => match crate::gpu::GpuContext::new() {
+            Ok(c) => Some(c),
+            Err(e) => {
+                eprintln!("sinew: no adapter to render pictures with ({e}); writing no pictures");
+                None
+            }
+        },
+    };
+    match ctx {
+        Some(ctx) => Ok(Some(super::pictures::Pictures::new(
+            &ctx,
+            &job.out,
+            &super::pictures::clip_points(job.model, job.animation, job.frames.clone(), carried),
+        )?)),
+        None => Ok(None),
+    }
+}
+
+/// What every frame's stages read: the job, its attachments, the rest volume, the frames folder.
+struct FrameContext<'a> {
+    job: &'a Job<'a>,
+    carried: &'a [Carried<'a>],
+    rest_volume: f64,
+    frames_dir: &'a Path,
+}
+
+/// What the frame loop keeps: the report's lines and, for the glTF writer, each frame's skin
+/// (in the input file's vertex order) and attachments.
+#[derive(Default)]
+struct Kept {
+    reports: Vec<FrameReport>,
+    frames: Vec<FramePositionsNormals>,
+    attached: Vec<Vec<Placed>>,
+}
+
+/// Deforms the job's frames, `--batch` poses per submit, and finishes each one in turn.
+fn deform_frames(
+    cx: &FrameContext,
+    deformer: &mut Deformer,
+    mut pictures: Option<&mut super::pictures::Pictures>,
+) -> Result<Kept> {
+    let job = cx.job;
+    let model = job.model;
+    let segments = model.body.skeleton.len();
+    let bar = progress_bar(job.frames.len() as u64);
+    let mut kept = Kept::default();
+    let frame_list: Vec<usize> = job.frames.clone().collect();
+    for chunk in frame_list.chunks(job.batch.max(1)) {
+        let inputs: Vec<_> = chunk
+            .iter()
+            .map(|&k| model.frame_input(&job.animation.sample_frame(segments, k)))
+            .collect();
+        // One pose: `frame` (with its pass times, the skin drawn from the engine's buffers);
+        // more: all of them in one submit.
+        let batched = inputs.len() > 1;
+        let deformed = if batched {
+            deformer.frames(&inputs)?
+        } else {
+            vec![deformer.frame(&inputs[0])?]
+        };
+        let skin_engine = deformer
+            .gpu()
+            .filter(|_| !batched)
+            .map(|(_, engine)| engine);
+        for ((&k, input), d) in chunk.iter().zip(inputs).zip(deformed) {
+            finish_frame(
+                cx,
+                pictures.as_deref_mut(),
+                skin_engine,
+                k,
+                input,
+                d,
+                &mut kept,
+            )?;
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    Ok(kept)
+}
+
+/// Measures frame `k`, draws it, writes its OBJ, and keeps what the glTF and report need.
+fn finish_frame(
+    cx: &FrameContext,
+    pictures: Option<&mut super::pictures::Pictures>,
+    skin_engine: Option<&crate::gpu::Engine>,
+    k: usize,
+    input: crate::model::FrameInput,
+    d: super::Deformed,
+    kept: &mut Kept,
+) -> Result<()> {
+    let job = cx.job;
+    let model = job.model;
+    let stats = frame_stats(model, cx.rest_volume, &d.positions, &d.anchors);
+    let world: Vec<Affine3A> = input.segment_world.iter().map(|w| w.to_affine()).collect();
+    let placed = attached::place_all(cx.carried, &world);
+    if let Some(pictures) = pictures {
+        draw_frame(cx, pictures, skin_engine, k, &input, &d, &placed)?;
+    }
+
+    // Back to the input file's vertex order: welded duplicates share a position.
+    let source_to_vertex = &model.skin.source_to_vertex;
+    let positions: Vec<Vec3> = source_to_vertex
+        .iter()
+        .map(|&v| xyz(&d.positions[v as usize]))
+        .collect();
+    let normals: Vec<Vec3> = source_to_vertex
+        .iter()
+        .map(|&v| xyz(&d.normals[v as usize]))
+        .collect();
+    if job.format == OutputFormat::Obj || job.also_obj {
+        let frames_dir = cx.frames_dir;
+        let path = frames_dir.join(format!("{k:04}.obj"));
+        crate::output::refuse_existing(&path, job.force)?;
+        std::fs::create_dir_all(frames_dir).map_err(|e| Error::io(frames_dir, e))?;
+        attached::write_obj_frame(&path, &positions, &normals, job.mesh, cx.carried, &placed)?;
+    }
+    if job.format == OutputFormat::Gltf || job.render {
+        kept.frames.push((
+            positions.iter().map(|p| p.to_array()).collect(),
+            normals.iter().map(|p| p.to_array()).collect(),
+        ));
+        kept.attached.push(placed);
+    }
+    kept.reports.push(FrameReport {
+        frame: k,
+        time: job.animation.frame_time(k),
+        iterations: d.iterations,
+        residual: d.residual,
+        stats,
+        clamped_angles: input.clamps.len(),
+        pass_ms: d.pass_ms,
+    });
+    Ok(())
+}
+
+/// Adds frame `k`'s pictures: the skin (from the engine's buffers when `skin_engine` is given),
+/// the anatomy of its pose and the attachments as placed.
+fn draw_frame(
+    cx: &FrameContext,
+    pictures: &mut super::pictures::Pictures,
+    skin_engine: Option<&crate::gpu::Engine>,
+    k: usize,
+    input: &crate::model::FrameInput,
+    d: &super::Deformed,
+    placed: &[Placed],
+) -> Result<()> {
+    let model = cx.job.model;
+    let mut frames = vec![crate::layout::SliceFrame::default(); model.packed.slices.len()];
+    crate::cpu::slice_frames(
+        &input.segment_world,
+        &model.packed.muscles,
+        &model.packed.slices,
+        &mut frames,
+    );
+    let anatomy = crate::render::AnatomyMeshes::from_frame(model, input, &frames)?;
+    let skin = match skin_engine {
+        Some(engine) => crate::render::SkinMesh::engine(engine, &model.skin.triangles),
+        None => crate::render::SkinMesh::cpu(&d.positions, &d.normals, &model.skin.triangles),
+    };
+    pictures.add(k, &skin, &anatomy, &attached::meshes(cx.carried, placed))
 }
 
 /// The morph-target animation of the kept frames, over the input skin's rest shape laid out

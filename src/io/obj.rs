@@ -109,13 +109,27 @@ pub fn load_obj(path: &Path) -> Result<ObjMesh> {
 
 /// Parses OBJ text; `name` is what errors call the file.
 pub fn parse_obj(bytes: &[u8], name: &str) -> Result<ObjMesh> {
+    let (mut mesh, faces, corners) = read_lines(bytes, name)?;
+    check_totals(&mesh, &faces, &corners, name)?;
+    resolve_faces(&mut mesh, &faces, &corners, name)?;
+    Ok(mesh)
+}
+
+/// Face corner indices as read (0-based, possibly past the end until all `v` lines are known;
+/// `MISSING` where a corner has no such index).
+#[derive(Default)]
+struct RawCorners {
+    v: Vec<i64>,
+    vt: Vec<i64>,
+    vn: Vec<i64>,
+}
+
+/// Reads every line: the `v`, `vt` and `vn` data and the kept statements into a mesh, the
+/// faces and their corners as read.
+fn read_lines(bytes: &[u8], name: &str) -> Result<(ObjMesh, Vec<RawFace>, RawCorners)> {
     let mut mesh = ObjMesh::default();
     let mut faces: Vec<RawFace> = Vec::new();
-    // Indices as read (0-based, possibly past the end until all `v` lines are known).
-    let mut corner_v: Vec<i64> = Vec::new();
-    let mut corner_vt: Vec<i64> = Vec::new();
-    let mut corner_vn: Vec<i64> = Vec::new();
-    let at = |line: usize| format!("{name}:{line}");
+    let mut corners = RawCorners::default();
 
     for (line_no, text) in logical_lines(bytes) {
         let content = match text.find('#') {
@@ -141,34 +155,12 @@ pub fn parse_obj(bytes: &[u8], name: &str) -> Result<ObjMesh> {
                 mesh.normal_count += 1;
             }
             "f" => {
-                let first_corner = corner_v.len();
                 let counts = [
                     mesh.positions.len(),
                     mesh.texcoords.len(),
                     mesh.normal_count,
                 ];
-                for (c, corner) in tokens.enumerate() {
-                    let [v, vt, vn] = parse_corner(corner, counts).map_err(|m| {
-                        Error::input(
-                            at(line_no),
-                            format!("face corner {} \"{corner}\": {m}", c + 1),
-                        )
-                    })?;
-                    corner_v.push(v);
-                    corner_vt.push(vt);
-                    corner_vn.push(vn);
-                }
-                let n = corner_v.len() - first_corner;
-                if n < 3 {
-                    return Err(Error::input(
-                        at(line_no),
-                        format!("a face needs at least 3 corners, this one has {n}"),
-                    ));
-                }
-                faces.push(RawFace {
-                    line: line_no,
-                    first_corner,
-                });
+                faces.push(read_face(tokens, counts, name, line_no, &mut corners)?);
             }
             "mtllib" | "usemtl" | "o" | "g" | "s" => {
                 mesh.statements.push(ObjStatement {
@@ -179,20 +171,70 @@ pub fn parse_obj(bytes: &[u8], name: &str) -> Result<ObjMesh> {
             _ => {}
         }
     }
+    Ok((mesh, faces, corners))
+}
 
+/// Reads the corners of the `f` line `line_no` onto `corners`, resolving relative indices
+/// against `counts` (the `v`, `vt` and `vn` lines read so far).
+fn read_face<'a>(
+    tokens: impl Iterator<Item = &'a str>,
+    counts: [usize; 3],
+    name: &str,
+    line_no: usize,
+    corners: &mut RawCorners,
+) -> Result<RawFace> {
+    let at = |line: usize| format!("{name}:{line}");
+    let first_corner = corners.v.len();
+    for (c, corner) in tokens.enumerate() {
+        let [v, vt, vn] = parse_corner(corner, counts).map_err(|m| {
+            Error::input(
+                at(line_no),
+                format!("face corner {} \"{corner}\": {m}", c + 1),
+            )
+        })?;
+        corners.v.push(v);
+        corners.vt.push(vt);
+        corners.vn.push(vn);
+    }
+    let n = corners.v.len() - first_corner;
+    if n < 3 {
+        return Err(Error::input(
+            at(line_no),
+            format!("a face needs at least 3 corners, this one has {n}"),
+        ));
+    }
+    Ok(RawFace {
+        line: line_no,
+        first_corner,
+    })
+}
+
+/// Refuses a file without faces, or too big for 32-bit indices.
+fn check_totals(mesh: &ObjMesh, faces: &[RawFace], corners: &RawCorners, name: &str) -> Result<()> {
     if faces.is_empty() {
         return Err(Error::input(
             name,
             "no faces (f lines): a skin or a mesh bone needs triangles",
         ));
     }
-    if mesh.positions.len() >= NO_INDEX as usize || corner_v.len() >= u32::MAX as usize {
+    if mesh.positions.len() >= NO_INDEX as usize || corners.v.len() >= u32::MAX as usize {
         return Err(Error::input(
             name,
             "too many vertices or face corners for 32-bit indices",
         ));
     }
+    Ok(())
+}
 
+/// Checks every corner's references against the totals and fills in the mesh's faces, their
+/// fan triangulation and its texture coordinate indices.
+fn resolve_faces(
+    mesh: &mut ObjMesh,
+    faces: &[RawFace],
+    corners: &RawCorners,
+    name: &str,
+) -> Result<()> {
+    let at = |line: usize| format!("{name}:{line}");
     // Check every reference now that the totals are known (faces may refer forward).
     let check =
         |face: &RawFace, c: usize, i: i64, count: usize, what: &str, lines: &str| -> Result<u32> {
@@ -210,6 +252,7 @@ pub fn parse_obj(bytes: &[u8], name: &str) -> Result<ObjMesh> {
                 ))
             }
         };
+    let (corner_v, corner_vt, corner_vn) = (&corners.v, &corners.vt, &corners.vn);
     let any_texcoords = corner_vt.iter().any(|&t| t != MISSING);
     mesh.face_offsets.reserve(faces.len() + 1);
     mesh.face_offsets.push(0);
@@ -260,7 +303,7 @@ pub fn parse_obj(bytes: &[u8], name: &str) -> Result<ObjMesh> {
             mesh.triangle_faces.push(f as u32);
         }
     }
-    Ok(mesh)
+    Ok(())
 }
 
 /// Index value meaning "this corner has no such index".
@@ -381,11 +424,6 @@ fn logical_lines(bytes: &[u8]) -> impl Iterator<Item = (usize, Cow<'_, str>)> {
     })
 }
 
-/// Writes a mesh in the input's own structure with new positions and normals: `positions` and
-/// `normals` (one per input vertex, in input order; `normals` may be empty) replace the `v`
-/// lines and give one `vn` per vertex, the texture coordinates and kept statements are written
-/// back as read, and every face is written as read, `f v/vt/vn` (normal index = vertex index).
-/// The file is written whole or not at all.
 /// `name` as an OBJ `o`/`g` name: whitespace and control characters become `_` (a name is one
 /// token on its line).
 pub fn object_name(name: &str) -> String {
@@ -400,6 +438,11 @@ pub fn object_name(name: &str) -> String {
         .collect()
 }
 
+/// Writes a mesh in the input's own structure with new positions and normals: `positions` and
+/// `normals` (one per input vertex, in input order; `normals` may be empty) replace the `v`
+/// lines and give one `vn` per vertex, the texture coordinates and kept statements are written
+/// back as read, and every face is written as read, `f v/vt/vn` (normal index = vertex index).
+/// The file is written whole or not at all.
 pub fn write_obj(path: &Path, positions: &[Vec3], normals: &[Vec3], mesh: &ObjMesh) -> Result<()> {
     if positions.len() != mesh.positions.len()
         || !(normals.is_empty() || normals.len() == positions.len())

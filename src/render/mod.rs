@@ -96,7 +96,6 @@ pub fn srgb_to_linear(c: u8) -> f32 {
     }
 }
 
-/// Linear intensity -> sRGB byte (clamped to [0, 1] first), as the sRGB target encodes it.
 /// The heat ramp of [`SkinMesh::heat`] pictures, in linear colour: blue at 0, yellow at 0.5,
 /// red at 1, linear between (clamped). WGSL twin: `heat_color` in `shaders/render/shaded.wgsl`.
 pub fn heat_color(h: f32) -> [f32; 3] {
@@ -112,6 +111,7 @@ pub fn heat_color(h: f32) -> [f32; 3] {
     }
 }
 
+/// Linear intensity -> sRGB byte (clamped to [0, 1] first), as the sRGB target encodes it.
 pub fn linear_to_srgb(c: f32) -> u8 {
     let c = c.clamp(0.0, 1.0);
     let s = if c <= 0.0031308 {
@@ -525,9 +525,51 @@ impl Renderer {
         skin: Option<(&SkinMesh, Pass)>,
         anatomy: Option<&AnatomyMeshes>,
     ) -> Result<()> {
+        let caller_view = self.caller_view(&dest)?;
+        let (viewport, clear) = match &dest {
+            Dest::Own => (None, true),
+            Dest::Caller(d) => (d.viewport, d.clear),
+        };
+        let mut list = DrawList {
+            opaque: Vec::new(),
+            translucent: None,
+        };
+        let heat = skin.is_some_and(|(mesh, _)| mesh.heat);
+        let skin_source = match skin {
+            Some((mesh, pass)) => self.upload_skin(mesh, pass, &mut list)?,
+            None => None,
+        };
+        if let Some(anatomy) = anatomy {
+            self.upload_anatomy(anatomy, &mut list)?;
+        }
+        let aspect = match viewport {
+            Some([_, _, w, h]) => w as f32 / h as f32,
+            None => self.aspect(),
+        };
+        self.write_uniforms(aspect, heat);
+
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("render"),
+            });
+        {
+            let mut pass = self.begin_pass(&mut encoder, caller_view.as_ref(), viewport, clear);
+            self.record_draws(&mut pass, skin_source, &list);
+        }
+        if caller_view.is_none() {
+            self.target.copy_out(&mut encoder);
+        }
+        self.queue.submit([encoder.finish()]);
+        Ok(())
+    }
+
+    /// Checks a caller's destination against the renderer's size and views it in the
+    /// renderer's format; `None` for the own target.
+    fn caller_view(&self, dest: &Dest) -> Result<Option<wgpu::TextureView>> {
         let (width, height) = (self.target.width, self.target.height);
-        let caller_view = match &dest {
-            Dest::Own => None,
+        match dest {
+            Dest::Own => Ok(None),
             Dest::Caller(d) => {
                 let size = d.texture.size();
                 if (size.width, size.height) != (width, height) {
@@ -547,170 +589,167 @@ impl Renderer {
                         ));
                     }
                 }
-                Some(d.texture.create_view(&wgpu::TextureViewDescriptor {
+                Ok(Some(d.texture.create_view(&wgpu::TextureViewDescriptor {
                     format: Some(self.target.format),
                     ..Default::default()
-                }))
-            }
-        };
-        let (viewport, clear) = match &dest {
-            Dest::Own => (None, true),
-            Dest::Caller(d) => (d.viewport, d.clear),
-        };
-        let mut list = DrawList {
-            opaque: Vec::new(),
-            translucent: None,
-        };
-        let mut skin_source: Option<SkinVertices> = None;
-        let heat = skin.is_some_and(|(mesh, _)| mesh.heat);
-        if let Some((mesh, pass)) = skin {
-            let count = mesh.vertex_count()?;
-            if let Some((k, t)) = mesh
-                .triangles
-                .iter()
-                .enumerate()
-                .find(|(_, t)| t.iter().any(|&i| i as u64 >= count))
-            {
-                return Err(Error::input(
-                    format!("render: skin triangle {k}"),
-                    format!("{t:?} indexes past the {count} vertices"),
-                ));
-            }
-            if !mesh.triangles.is_empty() {
-                let n = u32::try_from(3 * mesh.triangles.len())
-                    .map_err(|_| Error::input("render: skin", "more than 2^32 indices"))?;
-                self.skin_indices.write(
-                    &self.device,
-                    &self.queue,
-                    bytemuck::cast_slice(mesh.triangles),
-                )?;
-                if let SkinVertices::Cpu { positions, normals } = mesh.vertices {
-                    self.skin_positions.write(
-                        &self.device,
-                        &self.queue,
-                        bytemuck::cast_slice(positions),
-                    )?;
-                    self.skin_normals.write(
-                        &self.device,
-                        &self.queue,
-                        bytemuck::cast_slice(normals),
-                    )?;
-                }
-                skin_source = Some(mesh.vertices);
-                match pass {
-                    Pass::Opaque => list.opaque.push((Geometry::Skin, 0..n, SLOT_SKIN)),
-                    Pass::Translucent => list.translucent = Some((0..n, SLOT_SKIN_TRANSLUCENT)),
-                }
+                })))
             }
         }
-        if let Some(anatomy) = anatomy {
-            self.upload_anatomy(anatomy, &mut list)?;
-        }
-        let aspect = match viewport {
-            Some([_, _, w, h]) => w as f32 / h as f32,
-            None => self.aspect(),
-        };
-        self.write_uniforms(aspect, heat);
+    }
 
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("render"),
-            });
+    /// Checks the skin's indices, uploads its indices (and host vertices) and lists its draw
+    /// for `pass`; returns where its vertices are, `None` when it has no triangles.
+    fn upload_skin<'m>(
+        &mut self,
+        mesh: &SkinMesh<'m>,
+        pass: Pass,
+        list: &mut DrawList,
+    ) -> Result<Option<SkinVertices<'m>>> {
+        let count = mesh.vertex_count()?;
+        if let Some((k, t)) = mesh
+            .triangles
+            .iter()
+            .enumerate()
+            .find(|(_, t)| t.iter().any(|&i| i as u64 >= count))
         {
-            let bg = self.palette.background.map(|c| srgb_to_linear(c) as f64);
-            let (color_view, resolve_target) = match (&caller_view, &self.target.msaa_view) {
-                (None, _) => self.target.attachment(),
-                (Some(view), Some(msaa)) => (msaa, Some(view)),
-                (Some(view), None) => (view, None),
-            };
-            // Multisampled, only the resolved picture is kept, unless a later panel loads it
-            // again (the resolve writes the whole texture from it).
-            let store = match (resolve_target, &caller_view) {
-                (Some(_), None) => wgpu::StoreOp::Discard,
-                _ => wgpu::StoreOp::Store,
-            };
-            let load = if clear {
-                wgpu::LoadOp::Clear(wgpu::Color {
-                    r: bg[0],
-                    g: bg[1],
-                    b: bg[2],
-                    a: 1.0,
-                })
-            } else {
-                wgpu::LoadOp::Load
-            };
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("render"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: color_view,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations { load, store },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.target.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
+            return Err(Error::input(
+                format!("render: skin triangle {k}"),
+                format!("{t:?} indexes past the {count} vertices"),
+            ));
+        }
+        if mesh.triangles.is_empty() {
+            return Ok(None);
+        }
+        let n = u32::try_from(3 * mesh.triangles.len())
+            .map_err(|_| Error::input("render: skin", "more than 2^32 indices"))?;
+        self.skin_indices.write(
+            &self.device,
+            &self.queue,
+            bytemuck::cast_slice(mesh.triangles),
+        )?;
+        if let SkinVertices::Cpu { positions, normals } = mesh.vertices {
+            self.skin_positions.write(
+                &self.device,
+                &self.queue,
+                bytemuck::cast_slice(positions),
+            )?;
+            self.skin_normals
+                .write(&self.device, &self.queue, bytemuck::cast_slice(normals))?;
+        }
+        match pass {
+            Pass::Opaque => list.opaque.push((Geometry::Skin, 0..n, SLOT_SKIN)),
+            Pass::Translucent => list.translucent = Some((0..n, SLOT_SKIN_TRANSLUCENT)),
+        }
+        Ok(Some(mesh.vertices))
+    }
+
+    /// Begins the render pass into the own target or `caller_view`: colour cleared to the
+    /// background (or loaded, unless `clear`), depth cleared, within `viewport` if given.
+    fn begin_pass<'e>(
+        &self,
+        encoder: &'e mut wgpu::CommandEncoder,
+        caller_view: Option<&wgpu::TextureView>,
+        viewport: Option<[u32; 4]>,
+        clear: bool,
+    ) -> wgpu::RenderPass<'e> {
+        let bg = self.palette.background.map(|c| srgb_to_linear(c) as f64);
+        let (color_view, resolve_target) = match (caller_view, &self.target.msaa_view) {
+            (None, _) => self.target.attachment(),
+            (Some(view), Some(msaa)) => (msaa, Some(view)),
+            (Some(view), None) => (view, None),
+        };
+        // Multisampled, only the resolved picture is kept, unless a later panel loads it
+        // again (the resolve writes the whole texture from it).
+        let store = match (resolve_target, caller_view) {
+            (Some(_), None) => wgpu::StoreOp::Discard,
+            _ => wgpu::StoreOp::Store,
+        };
+        let load = if clear {
+            wgpu::LoadOp::Clear(wgpu::Color {
+                r: bg[0],
+                g: bg[1],
+                b: bg[2],
+                a: 1.0,
+            })
+        } else {
+            wgpu::LoadOp::Load
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("render"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color_view,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations { load, store },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.target.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
                 }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            if let Some([x, y, w, h]) = viewport {
-                pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
-            }
-            let skin_buffers = match skin_source {
-                Some(SkinVertices::Gpu { positions, normals }) => Some((positions, normals)),
-                Some(SkinVertices::Cpu { .. }) => {
-                    self.skin_positions.get().zip(self.skin_normals.get())
-                }
-                None => None,
-            };
-            let bind = |pass: &mut wgpu::RenderPass, geometry: Geometry| {
-                let (p, n, i) = match geometry {
-                    Geometry::Skin => (
-                        skin_buffers.map(|b| b.0),
-                        skin_buffers.map(|b| b.1),
-                        self.skin_indices.get(),
-                    ),
-                    Geometry::Anatomy => (
-                        self.anatomy_positions.get(),
-                        self.anatomy_normals.get(),
-                        self.anatomy_indices.get(),
-                    ),
-                };
-                if let (Some(p), Some(n), Some(i)) = (p, n, i) {
-                    pass.set_vertex_buffer(0, p.slice(..));
-                    pass.set_vertex_buffer(1, n.slice(..));
-                    pass.set_index_buffer(i.slice(..), wgpu::IndexFormat::Uint32);
-                }
-            };
-            pass.set_pipeline(&self.pipelines.opaque);
-            let mut bound = None;
-            for (geometry, range, slot) in &list.opaque {
-                if bound != Some(*geometry) {
-                    bind(&mut pass, *geometry);
-                    bound = Some(*geometry);
-                }
-                pass.set_bind_group(0, &self.pipelines.bind_group, &[*slot * SLOT_STRIDE as u32]);
-                pass.draw_indexed(range.clone(), 0, 0..1);
-            }
-            if let Some((range, slot)) = &list.translucent {
-                pass.set_pipeline(&self.pipelines.translucent);
-                bind(&mut pass, Geometry::Skin);
-                pass.set_bind_group(0, &self.pipelines.bind_group, &[*slot * SLOT_STRIDE as u32]);
-                pass.draw_indexed(range.clone(), 0, 0..1);
-            }
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        if let Some([x, y, w, h]) = viewport {
+            pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
         }
-        if caller_view.is_none() {
-            self.target.copy_out(&mut encoder);
+        pass
+    }
+
+    /// Records `list`'s draws: the opaque ones first (rebinding buffers only when the geometry
+    /// changes), then the translucent skin with its own pipeline.
+    fn record_draws(
+        &self,
+        pass: &mut wgpu::RenderPass,
+        skin_source: Option<SkinVertices>,
+        list: &DrawList,
+    ) {
+        let skin_buffers = match skin_source {
+            Some(SkinVertices::Gpu { positions, normals }) => Some((positions, normals)),
+            Some(SkinVertices::Cpu { .. }) => {
+                self.skin_positions.get().zip(self.skin_normals.get())
+            }
+            None => None,
+        };
+        let bind = |pass: &mut wgpu::RenderPass, geometry: Geometry| {
+            let (p, n, i) = match geometry {
+                Geometry::Skin => (
+                    skin_buffers.map(|b| b.0),
+                    skin_buffers.map(|b| b.1),
+                    self.skin_indices.get(),
+                ),
+                Geometry::Anatomy => (
+                    self.anatomy_positions.get(),
+                    self.anatomy_normals.get(),
+                    self.anatomy_indices.get(),
+                ),
+            };
+            if let (Some(p), Some(n), Some(i)) = (p, n, i) {
+                pass.set_vertex_buffer(0, p.slice(..));
+                pass.set_vertex_buffer(1, n.slice(..));
+                pass.set_index_buffer(i.slice(..), wgpu::IndexFormat::Uint32);
+            }
+        };
+        pass.set_pipeline(&self.pipelines.opaque);
+        let mut bound = None;
+        for (geometry, range, slot) in &list.opaque {
+            if bound != Some(*geometry) {
+                bind(pass, *geometry);
+                bound = Some(*geometry);
+            }
+            pass.set_bind_group(0, &self.pipelines.bind_group, &[*slot * SLOT_STRIDE as u32]);
+            pass.draw_indexed(range.clone(), 0, 0..1);
         }
-        self.queue.submit([encoder.finish()]);
-        Ok(())
+        if let Some((range, slot)) = &list.translucent {
+            pass.set_pipeline(&self.pipelines.translucent);
+            bind(pass, Geometry::Skin);
+            pass.set_bind_group(0, &self.pipelines.bind_group, &[*slot * SLOT_STRIDE as u32]);
+            pass.draw_indexed(range.clone(), 0, 0..1);
+        }
     }
 
     /// All parts in one vertex and one index buffer, their triangles grouped by kind so that
@@ -771,8 +810,8 @@ impl Renderer {
         Ok(())
     }
 
-    /// The camera, light and colour of every slot.
-    /// The uniforms of every slot; `heat`: the skin's are drawn in heat colours.
+    /// The uniforms (camera, light and colour) of every slot; `heat`: the skin's are drawn in
+    /// heat colours.
     fn write_uniforms(&self, aspect: f32, heat: bool) {
         let view_proj = self.camera.view_projection(aspect).to_cols_array_2d();
         let light = self.shading.light_world(&self.camera);

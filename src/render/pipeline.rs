@@ -81,6 +81,24 @@ impl Pipelines {
             label: Some("render shaded"),
             source: wgpu::ShaderSource::Wgsl(SHADED_WGSL.into()),
         });
+        let bind_layout = Self::bind_layout(device);
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("render"),
+            bind_group_layouts: &[Some(&bind_layout)],
+            immediate_size: 0,
+        });
+        let (uniforms, bind_group) = Self::uniforms(device, &bind_layout);
+        let build = |pass| Self::pipeline(device, &layout, &module, pass, samples, format);
+        Pipelines {
+            opaque: build(Pass::Opaque),
+            translucent: build(Pass::Translucent),
+            uniforms,
+            bind_group,
+        }
+    }
+
+    /// The layout of the one binding: a [`DrawUniform`] at a dynamic offset, seen by both stages.
+    fn bind_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
         let layout_entry = wgpu::BindGroupLayoutEntry {
             binding: 0,
             visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
@@ -91,15 +109,17 @@ impl Pipelines {
             },
             count: None,
         };
-        let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("render draw"),
             entries: &[layout_entry],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("render"),
-            bind_group_layouts: &[Some(&bind_layout)],
-            immediate_size: 0,
-        });
+        })
+    }
+
+    /// The uniform buffer of [`SLOTS`] slots and the bind group that views one slot of it.
+    fn uniforms(
+        device: &wgpu::Device,
+        bind_layout: &wgpu::BindGroupLayout,
+    ) -> (wgpu::Buffer, wgpu::BindGroup) {
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("render draw uniforms"),
             size: SLOT_STRIDE * SLOTS as u64,
@@ -108,7 +128,7 @@ impl Pipelines {
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("render draw"),
-            layout: &bind_layout,
+            layout: bind_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
@@ -118,76 +138,81 @@ impl Pipelines {
                 }),
             }],
         });
-        let build = |pass: Pass| {
-            let (cull_mode, depth_write, blend) = match pass {
-                Pass::Opaque => (None, true, wgpu::BlendState::REPLACE),
-                Pass::Translucent => (
-                    Some(wgpu::Face::Back),
-                    false,
-                    wgpu::BlendState::ALPHA_BLENDING,
-                ),
-            };
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(match pass {
-                    Pass::Opaque => "render opaque",
-                    Pass::Translucent => "render translucent",
-                }),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: 16,
-                            step_mode: wgpu::VertexStepMode::Vertex,
-                            attributes: &POSITION_ATTR,
-                        }),
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: 16,
-                            step_mode: wgpu::VertexStepMode::Vertex,
-                            attributes: &NORMAL_ATTR,
-                        }),
-                    ],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    front_face: wgpu::FrontFace::Ccw,
-                    cull_mode,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(depth_write),
-                    // LessEqual lets the translucent skin pass over coplanar opaque skin.
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: samples,
-                    ..Default::default()
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend: Some(blend),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+        (uniforms, bind_group)
+    }
+
+    /// The pipeline of `pass`: its culling, depth writes and blending over the shared shader,
+    /// vertex layout and depth test.
+    fn pipeline(
+        device: &wgpu::Device,
+        layout: &wgpu::PipelineLayout,
+        module: &wgpu::ShaderModule,
+        pass: Pass,
+        samples: u32,
+        format: wgpu::TextureFormat,
+    ) -> wgpu::RenderPipeline {
+        let (cull_mode, depth_write, blend) = match pass {
+            Pass::Opaque => (None, true, wgpu::BlendState::REPLACE),
+            Pass::Translucent => (
+                Some(wgpu::Face::Back),
+                false,
+                wgpu::BlendState::ALPHA_BLENDING,
+            ),
         };
-        Pipelines {
-            opaque: build(Pass::Opaque),
-            translucent: build(Pass::Translucent),
-            uniforms,
-            bind_group,
-        }
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(match pass {
+                Pass::Opaque => "render opaque",
+                Pass::Translucent => "render translucent",
+            }),
+            layout: Some(layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[
+                    Some(wgpu::VertexBufferLayout {
+                        array_stride: 16,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &POSITION_ATTR,
+                    }),
+                    Some(wgpu::VertexBufferLayout {
+                        array_stride: 16,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &NORMAL_ATTR,
+                    }),
+                ],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(depth_write),
+                // LessEqual lets the translucent skin pass over coplanar opaque skin.
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: Some(blend),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
     }
 }
 

@@ -16,7 +16,7 @@ use std::arch::x86_64::{
     _mm256_sqrt_ps, _mm256_storeu_ps, _mm256_sub_ps, _CMP_GT_OQ,
 };
 
-use super::{SpringBlocks, COINCIDENT_EPS2, LANES, SWITCH_BAND};
+use super::{LaneStart, SpringBlocks, COINCIDENT_EPS2, LANES, SWITCH_BAND};
 use crate::cpu::vec3::{dot, scale};
 use crate::layout::RelaxParams;
 
@@ -93,20 +93,7 @@ impl Block {
         base: usize,
         lanes: usize,
     ) -> Block {
-        let mut xi = [[0.0f32; LANES]; 3];
-        let mut ai = [[0.0f32; LANES]; 3];
-        let mut num = [[0.0f32; LANES]; 3];
-        let mut den = [0.0f32; LANES];
-        for l in 0..lanes {
-            let (p, a) = (x[base + l], anchors[base + l]);
-            let ka = params.anchor_stiffness * a[3];
-            for c in 0..3 {
-                xi[c][l] = p[c];
-                ai[c][l] = a[c];
-                num[c][l] = a[c] * ka;
-            }
-            den[l] = ka;
-        }
+        let LaneStart { xi, ai, num, den } = LaneStart::new(params, anchors, x, base, lanes);
         Block {
             xi: [load(&xi[0], 0), load(&xi[1], 0), load(&xi[2], 0)],
             ai,

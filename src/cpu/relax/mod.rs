@@ -60,6 +60,77 @@ pub fn compress_weight(compress_ratio: f32, dist: f32, rest_length: f32) -> f32 
     compress_ratio + (1.0 - compress_ratio) * t
 }
 
+/// One spring's term of the update of vertex `i`: `(w (x_j + r d), w)`, with `d` the unit
+/// direction from `x_j` to `x_i` — or, where the two coincide, from the neighbour's anchor
+/// (`anchor_j`, read only then) to `A_i` — and `w` the stiffness times [`compress_weight`].
+/// The loop body of `relax.wgsl` and `relax_patch.wgsl`, and of [`relax_vertex`] and
+/// `patches::relax_local`.
+#[inline]
+pub(crate) fn spring_pull(
+    compress_ratio: f32,
+    xi: [f32; 3],
+    ai: [f32; 3],
+    xj: [f32; 3],
+    spring: &Spring,
+    anchor_j: impl FnOnce() -> [f32; 3],
+) -> ([f32; 3], f32) {
+    let diff = sub(xi, xj);
+    let d2 = dot(diff, diff);
+    let dist = d2.sqrt();
+    let mut dir = [0.0f32; 3];
+    if d2 > COINCIDENT_EPS2 {
+        dir = scale(diff, 1.0 / dist);
+    } else {
+        let da = sub(ai, anchor_j());
+        let da2 = dot(da, da);
+        if da2 > COINCIDENT_EPS2 {
+            dir = scale(da, 1.0 / da2.sqrt());
+        }
+    }
+    let w = spring.stiffness * compress_weight(compress_ratio, dist, spring.rest_length);
+    (scale(add(xj, scale(dir, spring.rest_length)), w), w)
+}
+
+/// Lanes `0..lanes` of a block starting at vertex `base`, each a vertex's position and anchor
+/// and the update's starting sums (`num = k_a A_i`, `den = k_a`); the other lanes zero. Where
+/// both forms of the blocked update begin.
+pub(crate) struct LaneStart {
+    pub(crate) xi: [[f32; LANES]; 3],
+    pub(crate) ai: [[f32; LANES]; 3],
+    pub(crate) num: [[f32; LANES]; 3],
+    pub(crate) den: [f32; LANES],
+}
+
+impl LaneStart {
+    #[inline]
+    pub(crate) fn new(
+        params: &RelaxParams,
+        anchors: &[[f32; 4]],
+        x: &[[f32; 4]],
+        base: usize,
+        lanes: usize,
+    ) -> LaneStart {
+        let mut s = LaneStart {
+            xi: [[0.0; LANES]; 3],
+            ai: [[0.0; LANES]; 3],
+            num: [[0.0; LANES]; 3],
+            den: [0.0; LANES],
+        };
+        for l in 0..lanes {
+            let (p, a) = (x[base + l], anchors[base + l]);
+            // A.w scales the anchor stiffness per vertex (as in `relax_vertex`).
+            let ka = params.anchor_stiffness * a[3];
+            for c in 0..3 {
+                s.xi[c][l] = p[c];
+                s.ai[c][l] = a[c];
+                s.num[c][l] = a[c] * ka;
+            }
+            s.den[l] = ka;
+        }
+        s
+    }
+}
+
 /// One Jacobi update of vertex `i`. Same statements, in the same order, as `relax.wgsl`.
 #[inline]
 pub fn relax_vertex(
@@ -78,22 +149,10 @@ pub fn relax_vertex(
     let mut den = ka;
     for spring in &springs[offsets[i] as usize..offsets[i + 1] as usize] {
         let j = spring.neighbour as usize;
-        let xj = xyz(x[j]);
-        let diff = sub(xi, xj);
-        let d2 = dot(diff, diff);
-        let dist = d2.sqrt();
-        let mut dir = [0.0f32; 3];
-        if d2 > COINCIDENT_EPS2 {
-            dir = scale(diff, 1.0 / dist);
-        } else {
-            let da = sub(ai, xyz(anchors[j]));
-            let da2 = dot(da, da);
-            if da2 > COINCIDENT_EPS2 {
-                dir = scale(da, 1.0 / da2.sqrt());
-            }
-        }
-        let w = spring.stiffness * compress_weight(params.compress_ratio, dist, spring.rest_length);
-        num = add(num, scale(add(xj, scale(dir, spring.rest_length)), w));
+        let (pull, w) = spring_pull(params.compress_ratio, xi, ai, xyz(x[j]), spring, || {
+            xyz(anchors[j])
+        });
+        num = add(num, pull);
         den += w;
     }
     let r = scale(num, 1.0 / den);
@@ -205,22 +264,13 @@ fn relax_block(
     x: &[[f32; 4]],
     out: &mut [[f32; 4]],
 ) {
-    let base = block * LANES;
     let lanes = out.len();
-    let mut xi = [[0.0f32; LANES]; 3];
-    let mut ai = [[0.0f32; LANES]; 3];
-    let mut num = [[0.0f32; LANES]; 3];
-    let mut den = [0.0f32; LANES];
-    for l in 0..lanes {
-        let (p, a) = (x[base + l], anchors[base + l]);
-        let ka = params.anchor_stiffness * a[3];
-        for c in 0..3 {
-            xi[c][l] = p[c];
-            ai[c][l] = a[c];
-            num[c][l] = a[c] * ka;
-        }
-        den[l] = ka;
-    }
+    let LaneStart {
+        xi,
+        ai,
+        mut num,
+        mut den,
+    } = LaneStart::new(params, anchors, x, block * LANES, lanes);
     let cr = params.compress_ratio;
     let start = blocks.start[block] as usize;
     for s in 0..blocks.slots[block] as usize {

@@ -18,8 +18,8 @@
 
 use crate::layout::{RelaxParams, Spring};
 
-use super::{compress_weight, COINCIDENT_EPS2};
-use crate::cpu::vec3::{add, dot, scale, sub, xyz};
+use super::spring_pull;
+use crate::cpu::vec3::{add, scale, xyz};
 
 /// Invocations of one `relax_patch` workgroup.
 pub const PATCH_THREADS: usize = 256;
@@ -305,23 +305,10 @@ fn relax_local(
         &plan.local_springs[plan.local_offsets[k] as usize..plan.local_offsets[k + 1] as usize]
     {
         let m = spring.neighbour as usize;
-        let xj = pos[m];
-        let diff = sub(xi, xj);
-        let d2 = dot(diff, diff);
-        let dist = d2.sqrt();
-        let mut dir = [0.0f32; 3];
-        if d2 > COINCIDENT_EPS2 {
-            dir = scale(diff, 1.0 / dist);
-        } else {
-            let j = plan.local_vertex[first + m] as usize;
-            let da = sub(ai, xyz(anchors[j]));
-            let da2 = dot(da, da);
-            if da2 > COINCIDENT_EPS2 {
-                dir = scale(da, 1.0 / da2.sqrt());
-            }
-        }
-        let w = spring.stiffness * compress_weight(params.compress_ratio, dist, spring.rest_length);
-        num = add(num, scale(add(xj, scale(dir, spring.rest_length)), w));
+        let (pull, w) = spring_pull(params.compress_ratio, xi, ai, pos[m], spring, || {
+            xyz(anchors[plan.local_vertex[first + m] as usize])
+        });
+        num = add(num, pull);
         den += w;
     }
     scale(num, 1.0 / den)
