@@ -53,11 +53,11 @@ pub mod bvh;
 pub mod ellipsoid;
 pub mod section;
 
-use glam::{DAffine3, DVec3, Vec3};
+use glam::{Affine3A, DAffine3, DVec3, Vec3};
 use rayon::prelude::*;
 use serde::{Serialize, Serializer};
 
-use crate::body::{Body, ComponentKind, Pose, RigidShape};
+use crate::body::{Body, ComponentKind, Muscle, Pose, RigidShape};
 use crate::error::{Error, Result};
 use crate::layout::{SliceFrame, VertexAnchor};
 use crate::model::{Blends, FrameInput, Model, PackedMuscles, SkinParams};
@@ -107,6 +107,7 @@ impl BoneRestriction {
         r
     }
 
+    /// The number of vertices it has lists for.
     pub fn vertex_count(&self) -> usize {
         self.offsets.len().saturating_sub(1)
     }
@@ -153,6 +154,7 @@ pub struct AnchorReport {
     pub blended: usize,
 }
 
+/// One component's line of the report: its name and kind, the vertices it holds, how far.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ComponentReport {
     pub name: String,
@@ -359,6 +361,44 @@ pub fn anchor_skin_with(
     positions: &[Vec3],
     options: AnchorOptions,
 ) -> Result<Anchoring> {
+    validate_anchor_inputs(body, packed, rest_frames, positions, options)?;
+    let components = Components::new(body, packed, rest_frames)?;
+    let results = anchor_vertices(&components, positions, options);
+    let (report_components, failures, reanchored, far) =
+        tally_results(body, &components, positions, &results);
+
+    Ok(Anchoring {
+        anchors: results.iter().map(|r| r.anchor).collect(),
+        blend_anchors: results
+            .iter()
+            .map(|r| r.blend.map_or(r.anchor, |b| b.0))
+            .collect(),
+        blend_weights: results
+            .iter()
+            .map(|r| r.blend.map_or(0.0, |b| b.1))
+            .collect(),
+        surface: results.iter().map(|r| r.surface).collect(),
+        component: results.iter().map(|r| r.component).collect(),
+        distance: results.iter().map(|r| r.distance).collect(),
+        report: AnchorReport {
+            vertices: positions.len(),
+            components: report_components,
+            failures,
+            reanchored,
+            far,
+            blended: results.iter().filter(|r| r.blend.is_some()).count(),
+        },
+    })
+}
+
+/// Checks the body, the options and the inputs' sizes and values before anchoring.
+fn validate_anchor_inputs(
+    body: &Body,
+    packed: &PackedMuscles,
+    rest_frames: &[SliceFrame],
+    positions: &[Vec3],
+    options: AnchorOptions,
+) -> Result<()> {
     let bones = options.bones;
     validate_body(body)?;
     if !(options.blend_band.is_finite() && options.blend_band >= 0.0) {
@@ -405,9 +445,17 @@ pub fn anchor_skin_with(
             "has no bones, stuffing or muscles to anchor the skin to",
         ));
     }
-    let components = Components::new(body, packed, rest_frames)?;
+    Ok(())
+}
 
-    let results: Vec<VertexResult> = positions
+/// Anchors each vertex to its components, in parallel, in vertex order.
+fn anchor_vertices(
+    components: &Components,
+    positions: &[Vec3],
+    options: AnchorOptions,
+) -> Vec<VertexResult> {
+    let bones = options.bones;
+    positions
         .par_iter()
         .enumerate()
         .with_min_len(512)
@@ -418,8 +466,22 @@ pub fn anchor_skin_with(
                 components.anchor_vertex(x, allowed, options.blend_band, scratch)
             },
         )
-        .collect();
+        .collect()
+}
 
+/// Tallies the per-vertex results into the report's per-component, failure, re-anchoring and
+/// far-vertex entries, in vertex order.
+fn tally_results(
+    body: &Body,
+    components: &Components,
+    positions: &[Vec3],
+    results: &[VertexResult],
+) -> (
+    Vec<ComponentReport>,
+    Vec<AnchorFailure>,
+    Vec<Reanchored>,
+    FarReport,
+) {
     let mut report_components: Vec<ComponentReport> = (0..body.component_count())
         .map(|c| ComponentReport {
             name: body.component_name(c).to_string(),
@@ -473,28 +535,7 @@ pub fn anchor_skin_with(
         }
     }
 
-    Ok(Anchoring {
-        anchors: results.iter().map(|r| r.anchor).collect(),
-        blend_anchors: results
-            .iter()
-            .map(|r| r.blend.map_or(r.anchor, |b| b.0))
-            .collect(),
-        blend_weights: results
-            .iter()
-            .map(|r| r.blend.map_or(0.0, |b| b.1))
-            .collect(),
-        surface: results.iter().map(|r| r.surface).collect(),
-        component: results.iter().map(|r| r.component).collect(),
-        distance: results.iter().map(|r| r.distance).collect(),
-        report: AnchorReport {
-            vertices: positions.len(),
-            components: report_components,
-            failures,
-            reanchored,
-            far,
-            blended: results.iter().filter(|r| r.blend.is_some()).count(),
-        },
-    })
+    (report_components, failures, reanchored, far)
 }
 
 /// What anchoring decides for one vertex.
@@ -547,6 +588,7 @@ struct Components {
 const BOX_SLACK: f32 = 1.0 - 1e-5;
 
 impl Components {
+    /// Checks and places every component at rest, with its padded box and parameter map.
     fn new(body: &Body, packed: &PackedMuscles, rest_frames: &[SliceFrame]) -> Result<Components> {
         let input = FrameInput::new(body, &Pose::rest(body.skeleton.len()));
         let mut shapes = Vec::with_capacity(body.component_count());
@@ -554,112 +596,22 @@ impl Components {
         for (c, r) in body.rigids.iter().enumerate() {
             let seg = input.segment_world[r.segment].to_affine();
             let place = format!("{} \"{}\"", body.component_kind(c).as_str(), r.name);
-            match &r.shape {
-                RigidShape::Ellipsoid(e) => {
-                    if !(e.radii.cmpgt(Vec3::ZERO).all()
-                        && e.radii.is_finite()
-                        && e.center.is_finite()
-                        && e.rotation.is_finite())
-                    {
-                        return Err(Error::input(
-                            format!("{place}.ellipsoid"),
-                            format!("radii must be positive and finite (radii {})", e.radii),
-                        ));
-                    }
-                    let pe = PlacedEllipsoid::new(&seg, e);
-                    let (lo, hi) = pe.world_bounds();
-                    boxes.push((lo.as_vec3(), hi.as_vec3()));
-                    shapes.push(Shape::Ellipsoid(pe));
-                }
-                RigidShape::Mesh(m) => {
-                    if m.triangles.is_empty() {
-                        return Err(Error::input(format!("{place}.mesh"), "has no triangles"));
-                    }
-                    if let Some(t) = m
-                        .triangles
-                        .iter()
-                        .position(|t| t.iter().any(|&i| i as usize >= m.vertices.len()))
-                    {
-                        return Err(Error::input(
-                            format!("{place}.mesh"),
-                            format!(
-                                "triangle {t} uses a vertex out of range ({} vertices)",
-                                m.vertices.len()
-                            ),
-                        ));
-                    }
-                    let world: Vec<Vec3> = m
-                        .vertices
-                        .iter()
-                        .map(|v| seg.transform_point3(*v))
-                        .collect();
-                    if world.iter().any(|v| !v.is_finite()) {
-                        return Err(Error::input(
-                            format!("{place}.mesh"),
-                            "has a vertex that is not finite",
-                        ));
-                    }
-                    let bvh = TriangleBvh::new(&world, &m.triangles);
-                    boxes.push(bvh.bounds().unwrap_or_default());
-                    shapes.push(Shape::Mesh(bvh));
-                }
-            }
+            let (shape, bounds) = Self::place_rigid(&place, &seg, &r.shape)?;
+            boxes.push(bounds);
+            shapes.push(shape);
         }
         for (m, muscle) in body.muscles.iter().enumerate() {
-            let frames = packed.frames_of(m, rest_frames);
-            let finite = frames.iter().all(|f| {
-                f.corners
-                    .iter()
-                    .chain([&f.center, &f.x_axis, &f.y_axis])
-                    .all(|v| v.iter().all(|x| x.is_finite()))
-            });
-            if !finite || packed.rest[m].rest_length <= 0.0 {
-                return Err(Error::input(
-                    format!("muscle \"{}\"", muscle.name),
-                    "its rest shape is degenerate: the origins' and insertions' midpoints coincide",
-                ));
-            }
-            let (vertices, triangles) = crate::body::muscle::drawn_mesh(frames, muscle.ring);
-            let mesh = TriangleBvh::new(&vertices, &triangles);
-            boxes.push(mesh.bounds().unwrap_or_default());
-            shapes.push(Shape::Muscle {
-                mesh,
-                sections: MuscleSections::new(frames, packed.rest[m].rest_length),
-                slice_base: packed.muscles[m].slice_base,
-                origin_bone: muscle.origins[0].bone,
-            });
+            let (shape, bounds) = Self::place_muscle(packed, rest_frames, m, muscle)?;
+            boxes.push(bounds);
+            shapes.push(shape);
         }
-        // Pad each box by a few ulps of its coordinates: the box and the distances are rounded
-        // separately.
-        let (lo, hi) = boxes
-            .iter()
-            .map(|&(lo, hi)| {
-                let pad =
-                    8.0 * f32::EPSILON * lo.abs().max(hi.abs()).max_element() + f32::MIN_POSITIVE;
-                (lo - Vec3::splat(pad), hi + Vec3::splat(pad))
-            })
-            .unzip();
+        let (lo, hi) = Self::padded_boxes(&boxes);
         let to_params = input
             .component_world
             .iter()
             .map(|a| to_f64(&a.to_affine()).inverse())
             .collect();
-        let muscle_rigids = body
-            .muscles
-            .iter()
-            .map(|m| {
-                // The segments of the bones it is attached to (validate_body checked them).
-                let ends: Vec<usize> = m
-                    .origins
-                    .iter()
-                    .chain(&m.insertions)
-                    .map(|a| body.rigids[a.bone].segment)
-                    .collect();
-                (0..body.rigids.len())
-                    .filter(|&r| ends.contains(&body.rigids[r].segment))
-                    .collect()
-            })
-            .collect();
+        let muscle_rigids = Self::muscle_rigids(body);
         let bone_segment = (0..body.component_count())
             .map(|c| (c < body.bone_count).then(|| body.rigids[c].segment as u32))
             .collect();
@@ -673,6 +625,128 @@ impl Components {
             hi,
             to_params,
         })
+    }
+
+    /// Checks one rigid component's shape and places it in world space, with its world box.
+    fn place_rigid(
+        place: &str,
+        seg: &Affine3A,
+        shape: &RigidShape,
+    ) -> Result<(Shape, (Vec3, Vec3))> {
+        match shape {
+            RigidShape::Ellipsoid(e) => {
+                if !(e.radii.cmpgt(Vec3::ZERO).all()
+                    && e.radii.is_finite()
+                    && e.center.is_finite()
+                    && e.rotation.is_finite())
+                {
+                    return Err(Error::input(
+                        format!("{place}.ellipsoid"),
+                        format!("radii must be positive and finite (radii {})", e.radii),
+                    ));
+                }
+                let pe = PlacedEllipsoid::new(seg, e);
+                let (lo, hi) = pe.world_bounds();
+                Ok((Shape::Ellipsoid(pe), (lo.as_vec3(), hi.as_vec3())))
+            }
+            RigidShape::Mesh(m) => {
+                if m.triangles.is_empty() {
+                    return Err(Error::input(format!("{place}.mesh"), "has no triangles"));
+                }
+                if let Some(t) = m
+                    .triangles
+                    .iter()
+                    .position(|t| t.iter().any(|&i| i as usize >= m.vertices.len()))
+                {
+                    return Err(Error::input(
+                        format!("{place}.mesh"),
+                        format!(
+                            "triangle {t} uses a vertex out of range ({} vertices)",
+                            m.vertices.len()
+                        ),
+                    ));
+                }
+                let world: Vec<Vec3> = m
+                    .vertices
+                    .iter()
+                    .map(|v| seg.transform_point3(*v))
+                    .collect();
+                if world.iter().any(|v| !v.is_finite()) {
+                    return Err(Error::input(
+                        format!("{place}.mesh"),
+                        "has a vertex that is not finite",
+                    ));
+                }
+                let bvh = TriangleBvh::new(&world, &m.triangles);
+                let bounds = bvh.bounds().unwrap_or_default();
+                Ok((Shape::Mesh(bvh), bounds))
+            }
+        }
+    }
+
+    /// Checks muscle `m`'s rest shape and builds its drawn mesh and sections, with its world box.
+    fn place_muscle(
+        packed: &PackedMuscles,
+        rest_frames: &[SliceFrame],
+        m: usize,
+        muscle: &Muscle,
+    ) -> Result<(Shape, (Vec3, Vec3))> {
+        let frames = packed.frames_of(m, rest_frames);
+        let finite = frames.iter().all(|f| {
+            f.corners
+                .iter()
+                .chain([&f.center, &f.x_axis, &f.y_axis])
+                .all(|v| v.iter().all(|x| x.is_finite()))
+        });
+        if !finite || packed.rest[m].rest_length <= 0.0 {
+            return Err(Error::input(
+                format!("muscle \"{}\"", muscle.name),
+                "its rest shape is degenerate: the origins' and insertions' midpoints coincide",
+            ));
+        }
+        let (vertices, triangles) = crate::body::muscle::drawn_mesh(frames, muscle.ring);
+        let mesh = TriangleBvh::new(&vertices, &triangles);
+        let bounds = mesh.bounds().unwrap_or_default();
+        let shape = Shape::Muscle {
+            mesh,
+            sections: MuscleSections::new(frames, packed.rest[m].rest_length),
+            slice_base: packed.muscles[m].slice_base,
+            origin_bone: muscle.origins[0].bone,
+        };
+        Ok((shape, bounds))
+    }
+
+    /// The world boxes, each padded by a few ulps, as lower and upper corners.
+    fn padded_boxes(boxes: &[(Vec3, Vec3)]) -> (Vec<Vec3>, Vec<Vec3>) {
+        // Pad each box by a few ulps of its coordinates: the box and the distances are rounded
+        // separately.
+        boxes
+            .iter()
+            .map(|&(lo, hi)| {
+                let pad =
+                    8.0 * f32::EPSILON * lo.abs().max(hi.abs()).max_element() + f32::MIN_POSITIVE;
+                (lo - Vec3::splat(pad), hi + Vec3::splat(pad))
+            })
+            .unzip()
+    }
+
+    /// Per muscle, the rigid components on the segments of its origin and insertion points.
+    fn muscle_rigids(body: &Body) -> Vec<Vec<usize>> {
+        body.muscles
+            .iter()
+            .map(|m| {
+                // The segments of the bones it is attached to (validate_body checked them).
+                let ends: Vec<usize> = m
+                    .origins
+                    .iter()
+                    .chain(&m.insertions)
+                    .map(|a| body.rigids[a.bone].segment)
+                    .collect();
+                (0..body.rigids.len())
+                    .filter(|&r| ends.contains(&body.rigids[r].segment))
+                    .collect()
+            })
+            .collect()
     }
 
     fn len(&self) -> usize {

@@ -383,7 +383,15 @@ pub(super) fn write_rig(
     let names = &joints.names;
     // The rig file and the report, components in body order.
     let mut components = Vec::new();
-    let mut rig = RigFile {
+    let mut rig = empty_rig(segments, extent);
+    write_rigids(&mut rig, &mut components, body, names, bones, stuffs);
+    write_muscles(&mut rig, &mut components, body, names, muscles);
+    (rig, components)
+}
+
+/// The rig file with its segments and the fit's skin parameters, and no components yet.
+fn empty_rig(segments: Vec<SegmentDef>, extent: f32) -> RigFile {
+    RigFile {
         format: "sinew-rig".into(),
         version: 1,
         skin: SkinDef::default(),
@@ -408,7 +416,18 @@ pub(super) fn write_rig(
             ..crate::model::SkinParams::default()
         },
         animation: None,
-    };
+    }
+}
+
+/// Appends the body's bones and stuffing to the rig as ellipsoids, and their report lines.
+fn write_rigids(
+    rig: &mut RigFile,
+    components: &mut Vec<ComponentFit>,
+    body: &Body,
+    names: &[String],
+    bones: &[BoneFit],
+    stuffs: &[Stuff],
+) {
     for (r, clearance) in body.rigids.iter().zip(
         bones
             .iter()
@@ -450,6 +469,16 @@ pub(super) fn write_rig(
             min_clearance: clearance,
         });
     }
+}
+
+/// Appends the muscles to the rig, attached by bone name, and their report lines.
+fn write_muscles(
+    rig: &mut RigFile,
+    components: &mut Vec<ComponentFit>,
+    body: &Body,
+    names: &[String],
+    muscles: &[(Muscle, f32)],
+) {
     for (m, clearance) in muscles {
         let point = |a: &crate::body::Attachment| AttachDef {
             bone: body.rigids[a.bone].name.clone(),
@@ -479,7 +508,6 @@ pub(super) fn write_rig(
             min_clearance: *clearance,
         });
     }
-    (rig, components)
 }
 
 /// A fitted bone.

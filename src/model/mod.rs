@@ -186,11 +186,13 @@ pub struct FrameInput {
 }
 
 impl FrameInput {
+    /// Runs forward kinematics for `pose` and packs the resulting transforms.
     pub fn new(body: &Body, pose: &Pose) -> FrameInput {
         let (world, clamps) = body.skeleton.forward_kinematics(pose);
         FrameInput::from_segment_world(body, &world, clamps)
     }
 
+    /// Packs given segment world transforms and the component transforms they imply.
     pub fn from_segment_world(
         body: &Body,
         world: &[Affine3A],
@@ -306,29 +308,8 @@ impl Model {
             blends.anchors.len() == anchors.len() && blends.weights.len() == anchors.len(),
             "one blend anchor and weight per welded vertex"
         );
-        let (skin, anchors, blends) = if skin.vertex_count() >= REORDER_MIN_VERTICES {
-            let order = locality_order(&skin);
-            let pick = |v: &[VertexAnchor]| order.iter().map(|&o| v[o as usize]).collect();
-            let blends = Blends {
-                anchors: pick(&blends.anchors),
-                weights: order.iter().map(|&o| blends.weights[o as usize]).collect(),
-            };
-            (permute_skin(&skin, &order), pick(&anchors), blends)
-        } else {
-            (skin, anchors, blends)
-        };
-        let weights = skin.edge_weights(params.edge_weights);
-        let springs = skin
-            .neighbours
-            .iter()
-            .zip(&skin.rest_lengths)
-            .zip(&weights)
-            .map(|((&j, &r), &c)| Spring {
-                neighbour: j,
-                rest_length: (1.0 - params.prestretch) * r,
-                stiffness: params.edge_stiffness * c,
-            })
-            .collect();
+        let (skin, anchors, blends) = Model::reordered(skin, anchors, blends);
+        let springs = Model::springs(&skin, &params);
         let relax_params = RelaxParams {
             vertex_count: skin.vertex_count() as u32,
             anchor_stiffness: params.anchor_stiffness,
@@ -336,56 +317,9 @@ impl Model {
             step_threshold: params.tolerance * skin.mean_edge_length(),
         };
         let rest_positions: Vec<[f32; 4]> = skin.positions.iter().map(|p| v4(*p, 1.0)).collect();
-        let mut volume_params = VolumeParams {
-            rest_volume: crate::cpu::volume::enclosed_volume(
-                &rest_positions,
-                &skin.triangles,
-                &skin.triangle_offsets,
-                &skin.vertex_triangles,
-            ),
-            stiffness: params.volume_stiffness,
-            // The GPU engine sets it from its dispatch grid; the CPU twin sums all its blocks.
-            partial_count: 0,
-            vertex_count: skin.vertex_count() as u32,
-            locality: params.volume_locality,
-            clearance: params.volume_clearance,
-            _pad1: 0.0,
-            _pad2: 0.0,
-        };
-        let (clearance_offsets, clearance_triangles) = if params.volume_clearance > 0.0
-            && params.volume_projections > 0
-            && skin.vertex_count() <= crate::skin::clearance::MAX_VERTICES
-        {
-            crate::skin::clearance::candidates(&skin, params.volume_clearance)
-        } else {
-            (Vec::new(), Vec::new())
-        };
-        if clearance_offsets.is_empty() {
-            volume_params.clearance = 0.0;
-        }
-        let contact_on = params.contact_steps > 0 && params.contact_thickness > 0.0;
-        let contact_rest = if contact_on {
-            crate::skin::contact::ContactRest::new(
-                &skin,
-                params.contact_thickness,
-                params.contact_steps,
-            )
-        } else {
-            Default::default()
-        };
-        let buckets = crate::skin::contact::table_buckets(skin.triangles.len());
-        let contact_params = ContactParams {
-            vertex_count: skin.vertex_count() as u32,
-            triangle_count: skin.triangles.len() as u32,
-            buckets,
-            chunk_count: crate::cpu::contact::chunk_count(
-                buckets as usize * crate::cpu::contact::NORMAL_CLASSES as usize,
-            ),
-            thickness: params.contact_thickness,
-            memory: crate::skin::contact::MEMORY_THICKNESSES * params.contact_thickness,
-            reach: contact_rest.reach,
-            stiffness: params.contact_stiffness,
-        };
+        let (volume_params, clearance_offsets, clearance_triangles) =
+            Model::volume_setup(&skin, &params, &rest_positions);
+        let (contact_rest, contact_params) = Model::contact_setup(&skin, &params);
         let anchor_weights = crate::seams::seam_weights(
             &skin,
             &anchors,
@@ -416,6 +350,107 @@ impl Model {
             contact_rest: contact_rest.points,
             contact_rest_normals: contact_rest.normals,
         }
+    }
+
+    /// Renumbers the skin, anchors and blends for memory locality when the skin is large.
+    fn reordered(
+        skin: Skin,
+        anchors: Vec<VertexAnchor>,
+        blends: Blends,
+    ) -> (Skin, Vec<VertexAnchor>, Blends) {
+        if skin.vertex_count() >= REORDER_MIN_VERTICES {
+            let order = locality_order(&skin);
+            let pick = |v: &[VertexAnchor]| order.iter().map(|&o| v[o as usize]).collect();
+            let blends = Blends {
+                anchors: pick(&blends.anchors),
+                weights: order.iter().map(|&o| blends.weights[o as usize]).collect(),
+            };
+            (permute_skin(&skin, &order), pick(&anchors), blends)
+        } else {
+            (skin, anchors, blends)
+        }
+    }
+
+    /// One spring per skin edge, with its prestretched rest length and weighted stiffness.
+    fn springs(skin: &Skin, params: &SkinParams) -> Vec<Spring> {
+        let weights = skin.edge_weights(params.edge_weights);
+        skin.neighbours
+            .iter()
+            .zip(&skin.rest_lengths)
+            .zip(&weights)
+            .map(|((&j, &r), &c)| Spring {
+                neighbour: j,
+                rest_length: (1.0 - params.prestretch) * r,
+                stiffness: params.edge_stiffness * c,
+            })
+            .collect()
+    }
+
+    /// The volume projection's constants and the clearance candidates (CSR; empty when off).
+    fn volume_setup(
+        skin: &Skin,
+        params: &SkinParams,
+        rest_positions: &[[f32; 4]],
+    ) -> (VolumeParams, Vec<u32>, Vec<u32>) {
+        let mut volume_params = VolumeParams {
+            rest_volume: crate::cpu::volume::enclosed_volume(
+                rest_positions,
+                &skin.triangles,
+                &skin.triangle_offsets,
+                &skin.vertex_triangles,
+            ),
+            stiffness: params.volume_stiffness,
+            // The GPU engine sets it from its dispatch grid; the CPU twin sums all its blocks.
+            partial_count: 0,
+            vertex_count: skin.vertex_count() as u32,
+            locality: params.volume_locality,
+            clearance: params.volume_clearance,
+            _pad1: 0.0,
+            _pad2: 0.0,
+        };
+        let (clearance_offsets, clearance_triangles) = if params.volume_clearance > 0.0
+            && params.volume_projections > 0
+            && skin.vertex_count() <= crate::skin::clearance::MAX_VERTICES
+        {
+            crate::skin::clearance::candidates(skin, params.volume_clearance)
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        if clearance_offsets.is_empty() {
+            volume_params.clearance = 0.0;
+        }
+        (volume_params, clearance_offsets, clearance_triangles)
+    }
+
+    /// The contact's rest data (empty when off) and its per-frame constants.
+    fn contact_setup(
+        skin: &Skin,
+        params: &SkinParams,
+    ) -> (crate::skin::contact::ContactRest, ContactParams) {
+        let contact_on = params.contact_steps > 0 && params.contact_thickness > 0.0;
+        let contact_rest = if contact_on {
+            crate::skin::contact::ContactRest::new(
+                skin,
+                params.contact_thickness,
+                params.contact_steps,
+            )
+        } else {
+            Default::default()
+        };
+        let buckets = crate::skin::contact::table_buckets(skin.triangles.len());
+        let contact_params = ContactParams {
+            vertex_count: skin.vertex_count() as u32,
+            triangle_count: skin.triangles.len() as u32,
+            buckets,
+            chunk_count: crate::cpu::contact::chunk_count(
+                buckets as usize * crate::cpu::contact::NORMAL_CLASSES as usize,
+            ),
+            thickness: params.contact_thickness,
+            memory: crate::skin::contact::MEMORY_THICKNESSES * params.contact_thickness,
+            reach: contact_rest.reach,
+            stiffness: params.contact_stiffness,
+        };
+        (contact_rest, contact_params)
     }
 
     /// Pulls every vertex's anchor toward the skin's own linear blend skinning by
@@ -493,10 +528,12 @@ impl Model {
         }
     }
 
+    /// The number of welded skin vertices.
     pub fn vertex_count(&self) -> usize {
         self.skin.vertex_count()
     }
 
+    /// The per-frame input for `pose` ([`FrameInput::new`]).
     pub fn frame_input(&self, pose: &Pose) -> FrameInput {
         FrameInput::new(&self.body, pose)
     }
