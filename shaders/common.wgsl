@@ -115,6 +115,10 @@ struct PatchParams {
     rings: u32,
     stride: u32,
     patch_count: u32,
+    writes_step: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // The convergence state of one relaxation, on the GPU only (Rust `ControlGpu`). residual.wgsl

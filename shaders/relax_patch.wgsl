@@ -27,6 +27,8 @@ override PATCH_CAPACITY: u32 = 1024u;
 @group(0) @binding(6) var<storage, read> x: array<vec4<f32>>;
 @group(0) @binding(7) var<uniform> patch_params: PatchParams;
 @group(0) @binding(8) var<storage, read_write> x_out: array<vec4<f32>>;
+// The convergence check's step (only when patch_params.writes_step: a one-patch skin).
+@group(0) @binding(9) var<storage, read_write> control: ControlGpu;
 
 // The patch's positions, x y z of local vertex l at 3 l: one copy, since each invocation holds
 // its vertices' new positions in registers until every invocation has read the old ones.
@@ -70,9 +72,16 @@ fn main(
             }
         }
         workgroupBarrier();
+        // A one-patch dispatch that ends on a check measures the last iteration's step here,
+        // as residual.wgsl does from the two buffers: every vertex is in the core.
+        let step_now = patch_params.writes_step != 0u && t == patch_params.iterations;
         for (var r = 0u; r < PER_THREAD; r++) {
             let l = lid + r * PATCH_THREADS;
             if l < updated {
+                if step_now {
+                    let d = next[r] - local_position(l);
+                    atomicMax(&control.residual_bits, bitcast<u32>(sqrt(dot(d, d))));
+                }
                 set_local_position(l, next[r]);
             }
         }

@@ -146,8 +146,12 @@ pub struct PatchParams {
     pub stride: u32,
     /// Patches in the table (the dispatch grid may hold a few more workgroups).
     pub patch_count: u32,
+    /// 1: the dispatch ends on a convergence check and folds its last iteration's largest step
+    /// into `ControlGpu::residual_bits` itself (a one-patch skin; `cpu::relax::patches`).
+    pub writes_step: u32,
+    pub _pad: [u32; 3],
 }
-const _: () = assert!(std::mem::size_of::<PatchParams>() == 16);
+const _: () = assert!(std::mem::size_of::<PatchParams>() == 32);
 
 /// Uniform parameters of the volume projection (`volume_gradient`, `volume_lambda`). WGSL
 /// twin: `struct VolumeParams`.

@@ -1035,7 +1035,7 @@ fn springs_past_one_binding_are_split_and_change_nothing() {
 }
 
 /// Several iterations per dispatch (`relax_patch.wgsl`) give the frames of one iteration per
-/// dispatch and of the CPU reference within the relax bound, on skins of one patch (63 of 64
+/// dispatch and of the CPU reference within the relax bound, on skins of one patch (all 64
 /// iterations in one dispatch; the paper's size fits one patch on lavapipe's 32 KiB) and on
 /// skins of many patches (three per dispatch), with the model's early-stopping schedule and
 /// with exactly 64 iterations, and with the per-vertex passes on a 2D dispatch grid.
@@ -1059,16 +1059,21 @@ fn several_iterations_per_dispatch_are_the_plain_iterations() {
         let capacity = sinew::gpu::pipelines::Pipelines::patch_capacity(&ctx().device);
         let whole = model.vertex_count() <= capacity;
         for run in [RelaxRun::exactly(64), patched.schedule()] {
-            let (patches, k) = patched.relax_patches(&run);
+            let (patches, dispatches) = patched.relax_patches(&run);
             assert!(patches >= 1, "seed {seed}: a patch plan");
-            assert_eq!(plain.relax_patches(&run), (0, 0));
+            assert_eq!(whole, patches == 1);
+            let (none, plain_dispatches) = plain.relax_patches(&run);
+            assert_eq!(none, 0);
+            assert_eq!(plain_dispatches.len(), run.iterations as usize);
+            let k = dispatches.iter().map(|d| d.count).max().unwrap_or(0);
             if run == RelaxRun::exactly(64) {
-                assert_eq!(
-                    k,
-                    if whole { 63 } else { 3 },
-                    "seed {seed}: iterations per dispatch"
-                );
-                assert_eq!(whole, patches == 1);
+                // A one-patch skin: all 64 iterations in one dispatch that measures its step.
+                if whole {
+                    assert_eq!(dispatches.len(), 1, "seed {seed}");
+                    assert!(dispatches[0].step && dispatches[0].count == 64);
+                } else {
+                    assert_eq!(k, 3, "seed {seed}: iterations per dispatch");
+                }
             }
             for input in &poses(&model, seed, 2) {
                 plain.frame_with(input, run).unwrap();
@@ -1080,7 +1085,13 @@ fn several_iterations_per_dispatch_are_the_plain_iterations() {
                     "seed {seed} {run:?}: patched vs plain {err:e}"
                 );
                 assert_eq!(a.iterations, b.iterations, "seed {seed} {run:?}");
-                assert!((a.residual - b.residual).abs() as f64 <= bound);
+                // The step measured inside the patch is the residual pass's, bit for bit.
+                assert_eq!(
+                    a.residual.to_bits(),
+                    b.residual.to_bits(),
+                    "seed {seed} {run:?}"
+                );
+                assert_eq!(a.converged, b.converged);
                 eprintln!("seed {seed}, {patches} patches, {k} iterations per dispatch, {run:?}: patched vs plain {err:.2e} (bound {bound:.2e})");
                 if run == RelaxRun::exactly(64) {
                     let cpu = cpu::frame(&model, input, Some(64)).positions;

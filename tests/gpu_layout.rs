@@ -114,6 +114,10 @@ fn mirrors() -> Vec<Mirror> {
             ("rings", offset_of!(PatchParams, rings)),
             ("stride", offset_of!(PatchParams, stride)),
             ("patch_count", offset_of!(PatchParams, patch_count)),
+            ("writes_step", offset_of!(PatchParams, writes_step)),
+            ("_pad0", offset_of!(PatchParams, _pad)),
+            ("_pad1", offset_of!(PatchParams, _pad) + 4),
+            ("_pad2", offset_of!(PatchParams, _pad) + 8),
         ]),
         mirror::<RelaxChunk>(vec![
             ("first_vertex", offset_of!(RelaxChunk, first_vertex)),

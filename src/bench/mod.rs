@@ -568,7 +568,7 @@ fn frame_times(
                         ..EngineOptions::default()
                     };
                     let mut engine = Engine::with_options(c, model, &options)?;
-                    if engine.relax_patches(&run).1 > 0 || patches_default {
+                    if engine.relax_patches(&run).0 > 0 || patches_default {
                         other = Some(best_ms(repeats, || {
                             engine.frame_with(input, run)?;
                             engine.read_back().map(|_| ())

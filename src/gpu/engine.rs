@@ -31,7 +31,7 @@ use crate::model::{FrameInput, Model};
 
 use super::context::GpuContext;
 use super::pipelines::{PipelineId, Pipelines};
-use super::schedule::{RelaxRun, ARGS_SLOT_BYTES};
+use super::schedule::{RelaxDispatch, RelaxRun, ARGS_SLOT_BYTES};
 use super::WORKGROUP_SIZE;
 
 mod batch;
@@ -363,16 +363,16 @@ impl Engine {
     }
 
     /// Patches of the relaxation's plan of several iterations per dispatch (0 when it is off,
-    /// or the skin has no plan that fits), and how many iterations `run` runs per patched
-    /// dispatch (0: one per dispatch).
-    pub fn relax_patches(&self, run: &RelaxRun) -> (u32, u32) {
+    /// or the skin has no plan that fits), and the dispatches `run` records
+    /// (`RelaxRun::dispatches`).
+    pub fn relax_patches(&self, run: &RelaxRun) -> (u32, Vec<RelaxDispatch>) {
         let count = self
             .buffers
             .relax
             .patches
             .as_ref()
             .map_or(0, |p| p.patch_count);
-        (count, self.patch_iterations(run))
+        (count, self.relax_dispatches(run))
     }
 
     /// The limits this engine checked its buffers against.

@@ -200,10 +200,14 @@ pub const PIPELINES: [PipelineDecl; 19] = [
         ]
     ),
     // params, anchors A, patch table, local vertices, local spring offsets, local springs, x,
-    // patch params -> x_out (several iterations per dispatch: cpu::relax::patches)
+    // patch params -> x_out, control (the step, on a one-patch skin) (several iterations per
+    // dispatch: cpu::relax::patches)
     pipeline!(
         relax_patch,
-        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, Uniform, ReadWrite]
+        [
+            Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadOnly, Uniform,
+            ReadWrite, ReadWrite
+        ]
     ),
 ];
 

@@ -23,6 +23,9 @@ pub const ARGS_SLOT_BYTES: u64 = 12;
 pub struct RelaxDispatch {
     pub first: u32,
     pub count: u32,
+    /// The dispatch ends on a check and measures that check's step itself (a one-patch skin),
+    /// so no residual pass follows it.
+    pub step: bool,
 }
 
 impl RelaxDispatch {
@@ -100,16 +103,40 @@ impl RelaxRun {
         }
     }
 
-    /// The dispatches of the relaxation, in order: within each check interval, patched
-    /// dispatches of `patch_iterations` iterations while they end before the interval's last
-    /// iteration, then one dispatch per iteration. `patch_iterations` 0: one per iteration.
-    pub fn dispatches(&self, patch_iterations: u32) -> Vec<RelaxDispatch> {
+    /// Iterations of the first dispatch when one patch holds the whole skin: the whole first
+    /// check interval, which it starts from the anchors (so it cannot write the buffer it
+    /// reads, whatever the count's parity) and ends by measuring the step itself. 0 when the
+    /// interval is a single iteration.
+    pub fn whole_first_iterations(&self) -> u32 {
+        let m = self.check_every().min(self.iterations);
+        if m >= 2 {
+            m
+        } else {
+            0
+        }
+    }
+
+    /// The dispatches of the relaxation, in order. With `whole_first` (a one-patch skin) the
+    /// first check interval is one dispatch ([`RelaxRun::whole_first_iterations`]). Then,
+    /// within each check interval, patched dispatches of `patch_iterations` iterations while
+    /// they end before the interval's last iteration, then one dispatch per iteration.
+    /// `patch_iterations` 0 and no `whole_first`: one dispatch per iteration.
+    pub fn dispatches(&self, patch_iterations: u32, whole_first: bool) -> Vec<RelaxDispatch> {
         assert!(
             patch_iterations == 0 || patch_iterations % 2 == 1,
             "a patched dispatch runs an odd number of iterations"
         );
         let mut out = Vec::new();
         let mut it = 1;
+        let first = self.whole_first_iterations();
+        if whole_first && first > 0 {
+            out.push(RelaxDispatch {
+                first: 1,
+                count: first,
+                step: true,
+            });
+            it = first + 1;
+        }
         while it <= self.iterations {
             let check = (it.div_ceil(self.check_every()))
                 .saturating_mul(self.check_every())
@@ -118,6 +145,7 @@ impl RelaxRun {
                 out.push(RelaxDispatch {
                     first: it,
                     count: patch_iterations,
+                    step: false,
                 });
                 it += patch_iterations;
             }
@@ -125,6 +153,7 @@ impl RelaxRun {
                 out.push(RelaxDispatch {
                     first: it,
                     count: 1,
+                    step: false,
                 });
                 it += 1;
             }
@@ -196,26 +225,36 @@ mod tests {
                 check_every,
                 early_stop: true,
             };
-            for max in [0, 3, 5, u32::MAX] {
+            for (max, whole) in [(0, false), (3, false), (5, false), (u32::MAX, true)] {
                 let k = run.patch_iterations(max);
                 assert!(k == 0 || (k % 2 == 1 && k >= 3 && k <= max));
-                let d = run.dispatches(k);
+                let d = run.dispatches(k, whole);
                 let mut next = 1;
-                for x in &d {
+                for (n, x) in d.iter().enumerate() {
                     assert_eq!(x.first, next);
-                    assert!(x.count == 1 || x.count == k);
-                    if x.count > 1 {
-                        assert!((x.first..=x.last()).all(|it| !run.checks_after(it)));
+                    if x.step {
+                        // Only the first, from the anchors, over the first check interval.
+                        assert!(whole && n == 0 && x.count >= 2);
+                        assert!(run.checks_after(x.last()));
+                        assert!((x.first..x.last()).all(|it| !run.checks_after(it)));
+                    } else {
+                        assert!(x.count == 1 || x.count == k);
+                        if x.count > 1 {
+                            assert!((x.first..=x.last()).all(|it| !run.checks_after(it)));
+                        }
                     }
                     next = x.last() + 1;
                 }
                 assert_eq!(next, iterations + 1, "{iterations}/{check_every}/{max}");
             }
         }
-        // The paper-size benchmark: 63 iterations in one dispatch, the last one plain.
+        // The paper-size benchmark on a one-patch skin: all 64 iterations in one dispatch.
         let run = RelaxRun::exactly(64);
-        assert_eq!(run.dispatches(run.patch_iterations(u32::MAX)).len(), 2);
-        assert_eq!(run.dispatches(run.patch_iterations(3)).len(), 22);
+        assert_eq!(
+            run.dispatches(run.patch_iterations(u32::MAX), true).len(),
+            1
+        );
+        assert_eq!(run.dispatches(run.patch_iterations(3), false).len(), 22);
     }
 
     /// The check schedule must be the CPU's: every `check_every` and after the last iteration.

@@ -19,7 +19,7 @@
 use crate::layout::{RelaxParams, Spring};
 
 use super::spring_pull;
-use crate::cpu::vec3::{add, scale, xyz};
+use crate::cpu::vec3::{add, dot, scale, sub, xyz};
 
 /// Invocations of one `relax_patch` workgroup.
 pub const PATCH_THREADS: usize = 256;
@@ -246,7 +246,9 @@ fn layers_of<I: Iterator<Item = usize>>(
 
 /// Twin of `relax_patch.wgsl`: `iterations` Jacobi iterations (at most
 /// [`RelaxPatches::max_iterations`]) from `x` into `out`, patch by patch. Writes every core
-/// vertex of `out`, that is every vertex.
+/// vertex of `out`, that is every vertex. Returns the last iteration's largest step over the
+/// core vertices, `max |x^k - x^(k-1)|` as [`super::residual`] measures it — on a one-patch
+/// skin the step of every vertex, which the shader folds into the convergence check itself.
 pub fn relax_patched(
     params: &RelaxParams,
     anchors: &[[f32; 4]],
@@ -254,8 +256,9 @@ pub fn relax_patched(
     iterations: u32,
     x: &[[f32; 4]],
     out: &mut [[f32; 4]],
-) {
+) -> f32 {
     assert!(iterations >= 1 && iterations <= plan.max_iterations());
+    let mut step = 0.0f32;
     let stride = plan.stride();
     // The patch's positions (the shader's workgroup array) and the new ones (its registers).
     let mut pos = vec![[0.0f32; 3]; MAX_PATCH_CAPACITY];
@@ -275,6 +278,12 @@ pub fn relax_patched(
             for (l, n) in next.iter_mut().enumerate().take(updated) {
                 *n = relax_local(params, anchors, plan, first, l, &pos);
             }
+            if t == iterations {
+                for l in 0..info[1] as usize {
+                    let d = sub(next[l], pos[l]);
+                    step = step.max(dot(d, d).sqrt());
+                }
+            }
             pos[..updated].copy_from_slice(&next[..updated]);
         }
         for l in 0..info[1] as usize {
@@ -282,6 +291,7 @@ pub fn relax_patched(
             out[local[l] as usize] = [q[0], q[1], q[2], 1.0];
         }
     }
+    step
 }
 
 /// [`super::relax_vertex`] of local vertex `l` of the patch whose first local is `first`,
@@ -385,7 +395,13 @@ mod tests {
                     std::mem::swap(&mut plain, &mut next);
                 }
                 let mut patched = vec![[f32::NAN; 4]; n];
-                relax_patched(p, &anchors, &plan, k, &anchors, &mut patched);
+                let step = relax_patched(p, &anchors, &plan, k, &anchors, &mut patched);
+                // The step of the last iteration, as the residual measures it.
+                assert_eq!(
+                    step.to_bits(),
+                    crate::cpu::relax::residual(&plain, &next).to_bits(),
+                    "seed {seed}, {k} iterations: the step"
+                );
                 for i in 0..n {
                     assert_eq!(
                         plain[i].map(f32::to_bits),

@@ -80,8 +80,11 @@ pub(super) struct PatchBuffers {
     pub(super) local_vertex: wgpu::Buffer,
     pub(super) local_offsets: wgpu::Buffer,
     pub(super) local_springs: wgpu::Buffer,
-    /// `PatchParams`, rewritten with each run's iteration count.
-    pub(super) params: wgpu::Buffer,
+    /// `PatchParams`, rewritten with each run's iteration counts: `[0]` for the dispatch that
+    /// starts from the anchors, `[1]` for the others.
+    pub(super) params: [wgpu::Buffer; 2],
+    /// True when one patch holds the whole skin (`RelaxPatches::whole`).
+    pub(super) whole: bool,
     pub(super) patch_count: u32,
     pub(super) rings: u32,
     pub(super) max_iterations: u32,
@@ -432,11 +435,14 @@ fn patch_buffers(
             )),
             STORAGE_IN,
         ),
-        params: up.init(
-            "patch params",
-            bytemuck::bytes_of(&PatchParams::default()),
-            U::UNIFORM | U::COPY_DST,
-        ),
+        params: ["first patch params", "patch params"].map(|label| {
+            up.init(
+                label,
+                bytemuck::bytes_of(&PatchParams::default()),
+                U::UNIFORM | U::COPY_DST,
+            )
+        }),
+        whole: plan.whole,
         patch_count: plan.patch_count() as u32,
         rings: plan.rings,
         max_iterations: plan.max_iterations(),

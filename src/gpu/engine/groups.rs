@@ -161,8 +161,10 @@ fn relax_groups(bind: &Binder, b: &Buffers) -> RelaxGroups {
                     &p.local_offsets,
                     &p.local_springs,
                     side(src),
-                    &p.params,
+                    // The first dispatch (from the anchors) has its own iteration count.
+                    &p.params[usize::from(src != Side::Anchors)],
                     side(dst),
+                    &b.relax.control,
                 ],
             )
         })

@@ -124,31 +124,51 @@ impl Engine {
         }
     }
 
-    /// Iterations per patched dispatch of `run` on this engine (0: one per dispatch).
-    pub(super) fn patch_iterations(&self, run: &RelaxRun) -> u32 {
+    /// Iterations per patched dispatch of `run` on this engine (0: one per dispatch), and
+    /// whether its first check interval is one dispatch (a one-patch skin).
+    pub(super) fn patch_iterations(&self, run: &RelaxRun) -> (u32, bool) {
         match &self.buffers.relax.patches {
-            Some(p) => run.patch_iterations(p.max_iterations),
-            None => 0,
+            Some(p) => (
+                run.patch_iterations(p.max_iterations),
+                p.whole && run.whole_first_iterations() > 0,
+            ),
+            None => (0, false),
         }
     }
 
+    /// The dispatches of `run` on this engine (`RelaxRun::dispatches`).
+    pub(super) fn relax_dispatches(&self, run: &RelaxRun) -> Vec<RelaxDispatch> {
+        let (k, whole_first) = self.patch_iterations(run);
+        run.dispatches(k, whole_first)
+    }
+
     /// The initial indirect arguments of `run` (`RelaxRun::initial_args`, with each patched
-    /// dispatch over the patches), and the patch parameters written for it.
+    /// dispatch over the patches), and the patch parameters written for it: the first
+    /// dispatch's (from the anchors) and the others'.
     pub(super) fn relax_args(&self, run: &RelaxRun) -> Vec<[u32; 3]> {
         let mut args = run.initial_args(self.grid, self.relax_grid);
-        let k = self.patch_iterations(run);
-        if let (Some(p), true) = (&self.buffers.relax.patches, k > 0) {
-            for d in run.dispatches(k).iter().filter(|d| d.count > 1) {
+        let (k, whole_first) = self.patch_iterations(run);
+        if let Some(p) = &self.buffers.relax.patches {
+            for d in self.relax_dispatches(run).iter().filter(|d| d.count > 1) {
                 args[run.relax_slot(d.first) as usize] = [self.patch_grid.0, self.patch_grid.1, 1];
             }
-            let params = crate::layout::PatchParams {
-                iterations: k,
+            let params = |iterations: u32, writes_step: bool| crate::layout::PatchParams {
+                iterations,
                 rings: p.rings,
                 stride: p.rings + 2,
                 patch_count: p.patch_count,
+                writes_step: u32::from(writes_step),
+                _pad: [0; 3],
+            };
+            let first = if whole_first {
+                params(run.whole_first_iterations(), true)
+            } else {
+                params(k, false)
             };
             self.queue
-                .write_buffer(&p.params, 0, bytemuck::bytes_of(&params));
+                .write_buffer(&p.params[0], 0, bytemuck::bytes_of(&first));
+            self.queue
+                .write_buffer(&p.params[1], 0, bytemuck::bytes_of(&params(k, false)));
         }
         args
     }
@@ -159,7 +179,7 @@ impl Engine {
     pub(super) fn record_relax(&self, pass: &mut wgpu::ComputePass<'_>, run: &RelaxRun) {
         let mut src = Side::Anchors;
         let mut check = 0;
-        for dispatch in run.dispatches(self.patch_iterations(run)) {
+        for dispatch in self.relax_dispatches(run) {
             let it = dispatch.last();
             let dst = if run.writes_output(it) {
                 Side::Output
@@ -182,12 +202,15 @@ impl Engine {
                 }
             }
             if run.checks_after(it) {
-                pass.set_pipeline(self.pipelines.pipeline(PipelineId::Residual));
-                pass.set_bind_group(0, &self.groups.residual[pair], &[]);
-                pass.dispatch_workgroups_indirect(
-                    &self.buffers.relax.args,
-                    run.residual_slot(check) * ARGS_SLOT_BYTES,
-                );
+                // A dispatch that measured its step itself needs no residual pass.
+                if !dispatch.step {
+                    pass.set_pipeline(self.pipelines.pipeline(PipelineId::Residual));
+                    pass.set_bind_group(0, &self.groups.residual[pair], &[]);
+                    pass.dispatch_workgroups_indirect(
+                        &self.buffers.relax.args,
+                        run.residual_slot(check) * ARGS_SLOT_BYTES,
+                    );
+                }
                 pass.set_pipeline(self.pipelines.pipeline(PipelineId::Control));
                 pass.set_bind_group(0, &self.groups.control, &[]);
                 pass.dispatch_workgroups(1, 1, 1);
