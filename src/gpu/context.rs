@@ -50,6 +50,7 @@ pub struct AdapterSummary {
 }
 
 impl AdapterSummary {
+    /// The adapter's name, backend, device type and driver, for reports.
     pub fn new(info: &wgpu::AdapterInfo) -> AdapterSummary {
         AdapterSummary {
             name: info.name.clone(),
@@ -185,16 +186,19 @@ impl GpuContext {
         check_lost(&self.lost)
     }
 
+    /// The device's limits (the adapter's own: see the module docs).
     pub fn limits(&self) -> wgpu::Limits {
         self.device.limits()
     }
 
+    /// Whether the device can time passes (timestamp queries inside passes).
     pub fn has_timestamps(&self) -> bool {
         self.device
             .features()
             .contains(wgpu::Features::TIMESTAMP_QUERY)
     }
 
+    /// The adapter, for reports.
     pub fn summary(&self) -> AdapterSummary {
         AdapterSummary::new(&self.info)
     }

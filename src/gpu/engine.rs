@@ -249,6 +249,8 @@ impl Engine {
         Engine::with_options(ctx, model, &EngineOptions::default())
     }
 
+    /// Uploads `model` to the context's device with `options` (limits, grid, read-back
+    /// budget, relax patches); the model is validated first (`Model::validate`).
     pub fn with_options(
         ctx: &GpuContext,
         model: &Model,

@@ -295,10 +295,12 @@ impl Pipelines {
         Ok(Pipelines { layouts, pipelines })
     }
 
+    /// The bind group layout of pass `id` (from its row of [`PIPELINES`]).
     pub fn layout(&self, id: PipelineId) -> &wgpu::BindGroupLayout {
         &self.layouts[id as usize]
     }
 
+    /// The compute pipeline of pass `id`.
     pub fn pipeline(&self, id: PipelineId) -> &wgpu::ComputePipeline {
         &self.pipelines[id as usize]
     }

@@ -29,6 +29,7 @@ pub struct RelaxDispatch {
 }
 
 impl RelaxDispatch {
+    /// The dispatch's last iteration (1-based).
     pub fn last(&self) -> u32 {
         self.first + self.count - 1
     }
@@ -64,6 +65,7 @@ impl RelaxRun {
         }
     }
 
+    /// `check_every`, 0 taken as 1.
     pub fn check_every(&self) -> u32 {
         self.check_every.max(1)
     }
@@ -166,14 +168,17 @@ impl RelaxRun {
         self.iterations as u64 + self.check_count() as u64 + 1
     }
 
+    /// The argument slot of relax iteration `it` (1-based); a patched dispatch uses its first.
     pub fn relax_slot(&self, it: u32) -> u64 {
         it as u64 - 1
     }
 
+    /// The argument slot of the residual dispatch of check `check` (0-based).
     pub fn residual_slot(&self, check: u32) -> u64 {
         self.iterations as u64 + check as u64
     }
 
+    /// The argument slot of the finalize copy.
     pub fn finalize_slot(&self) -> u64 {
         self.iterations as u64 + self.check_count() as u64
     }

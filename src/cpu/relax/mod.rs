@@ -218,6 +218,7 @@ impl SpringBlocks {
             .sum()
     }
 
+    /// The springs `offsets`/`springs` (CSR) laid out slot-major in blocks of [`LANES`].
     pub fn new(offsets: &[u32], springs: &[Spring]) -> SpringBlocks {
         let n = offsets.len().saturating_sub(1);
         let mut b = SpringBlocks::default();

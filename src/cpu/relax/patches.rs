@@ -67,6 +67,7 @@ impl RelaxPatches {
         self.rings as usize + 2
     }
 
+    /// Patches in the plan.
     pub fn patch_count(&self) -> usize {
         self.info.len() / self.stride().max(1)
     }

@@ -16,6 +16,7 @@ pub struct BufferLimits {
 }
 
 impl BufferLimits {
+    /// The buffer limits of a device's `limits`.
     pub fn of(limits: &wgpu::Limits) -> BufferLimits {
         BufferLimits {
             max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
