@@ -245,7 +245,7 @@ fn paper_size(ctx: Option<&GpuContext>) -> Result<(Option<Overhead>, FrameTimes)
         Some(c) => Some(overhead(c, &small_model)?),
         None => None,
     };
-    let paper = frame_times(
+    let mut paper = frame_times(
         ctx,
         &small_model,
         &small_input,
@@ -253,6 +253,10 @@ fn paper_size(ctx: Option<&GpuContext>) -> Result<(Option<Overhead>, FrameTimes)
         SMALL_REPEATS,
         PAPER_BATCH,
     )?;
+    if let Some(c) = ctx {
+        paper.frame_ms_gpu_readback_other_patches =
+            other_patches_ms(c, &small_model, &small_input, 64, SMALL_REPEATS)?;
+    }
     if let Some(o) = &overhead {
         eprintln!(
             "B2: {:.1} µs per dispatch ({} vertices), {:.1} µs per submit",
@@ -545,7 +549,7 @@ fn frame_times(
     batch: usize,
 ) -> Result<FrameTimes> {
     let run = RelaxRun::exactly(iterations);
-    let (mut gpu, mut gpu_rb, mut gpu_batched, mut other) = (None, None, None, None);
+    let (mut gpu, mut gpu_rb, mut gpu_batched) = (None, None, None);
     let patches_default = ctx.is_some_and(|c| RelaxPatchMode::default_for(c.info.device_type));
     if let Some(c) = ctx {
         match Engine::new(c, model) {
@@ -562,18 +566,6 @@ fn frame_times(
                     let poses = vec![input.clone(); batch];
                     let ms = best_ms(repeats, || engine.frames_with(&poses, run).map(|_| ()))?;
                     gpu_batched = Some(ms / batch as f64);
-                    // The paper-size frame: also with the relax patches the other way.
-                    let options = EngineOptions {
-                        relax_patches: Some(!patches_default),
-                        ..EngineOptions::default()
-                    };
-                    let mut engine = Engine::with_options(c, model, &options)?;
-                    if engine.relax_patches(&run).0 > 0 || patches_default {
-                        other = Some(best_ms(repeats, || {
-                            engine.frame_with(input, run)?;
-                            engine.read_back().map(|_| ())
-                        })?);
-                    }
                 }
             }
             Err(Error::Limit { .. }) => {}
@@ -592,9 +584,34 @@ fn frame_times(
         batch_poses: batch,
         frame_ms_gpu_batched_readback: gpu_batched,
         relax_patches_default: patches_default,
-        frame_ms_gpu_readback_other_patches: other,
+        frame_ms_gpu_readback_other_patches: None,
         frame_ms_cpu: cpu,
     })
+}
+
+/// A whole frame with read-back, best of `repeats`, with the relax patches the other way
+/// from the adapter's default (`None` when that way is on and the skin has no patch plan).
+fn other_patches_ms(
+    ctx: &GpuContext,
+    model: &Model,
+    input: &FrameInput,
+    iterations: u32,
+    repeats: u32,
+) -> Result<Option<f64>> {
+    let run = RelaxRun::exactly(iterations);
+    let patches_default = RelaxPatchMode::default_for(ctx.info.device_type);
+    let options = EngineOptions {
+        relax_patches: Some(!patches_default),
+        ..EngineOptions::default()
+    };
+    let mut engine = Engine::with_options(ctx, model, &options)?;
+    if !patches_default && engine.relax_patches(&run).0 == 0 {
+        return Ok(None);
+    }
+    Ok(Some(best_ms(repeats, || {
+        engine.frame_with(input, run)?;
+        engine.read_back().map(|_| ())
+    })?))
 }
 
 /// Best of `repeats` runs of `f` after one warm-up, in milliseconds.
