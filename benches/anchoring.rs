@@ -7,6 +7,10 @@
 //! point lies near a few components and far from the rest.
 //!
 //! `cargo bench --bench anchoring`
+#![expect(
+    missing_docs,
+    reason = "criterion_group! writes an undocumented `pub fn` per group"
+)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{Quat, Vec3};

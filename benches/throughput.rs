@@ -16,11 +16,15 @@
 //! lavapipe). With `CI` set, every group shrinks to a smoke run on a small skin.
 //!
 //! `cargo bench --bench throughput`
+#![expect(
+    missing_docs,
+    reason = "criterion_group! writes an undocumented `pub fn` per group"
+)]
 
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion, Throughput};
-use sinew::anchor::try_build_model;
+use sinew::anchor::build_model;
 use sinew::bench::{bytes_per_vertex_iteration, meshes, relax_only_model, stream};
 use sinew::gpu::{Engine, GpuContext, RelaxRun};
 use sinew::model::SkinParams;
@@ -96,7 +100,7 @@ fn b1_relax(c: &mut Criterion) {
             eprintln!("b1_relax: the horse (data/horse/horse.obj or $SINEW_HORSE) was not found");
             return;
         };
-        let model = relax_only_model(skin);
+        let model = relax_only_model(skin).expect("a relax-only model of the horse");
         let v = model.vertex_count();
         let anchors = meshes::displaced_anchors(&model.skin.positions);
         let bytes = bytes_per_vertex_iteration(&model);
@@ -112,7 +116,7 @@ fn b1_relax(c: &mut Criterion) {
                 sinew::cpu::relax(
                     &model.relax_params,
                     &anchors,
-                    &model.spring_offsets,
+                    model.spring_offsets(),
                     &model.springs,
                     &mut x,
                     &mut scratch,
@@ -147,7 +151,8 @@ fn paper_model() -> (sinew::model::Model, sinew::model::FrameInput) {
         target_vertices: 2_000,
         ..RandomBodyOptions::default()
     });
-    let (model, _) = try_build_model(body, skin, SkinParams::default()).expect("anchoring");
+    let (model, _) =
+        build_model(body, skin, SkinParams::default(), Default::default()).expect("anchoring");
     let input = model.frame_input(&random_pose(&model.body, 21, 0.8));
     (model, input)
 }

@@ -9,7 +9,7 @@
 //! the extent). Reads the assets directory (`sinew::assets`: `SINEW_ASSETS`, default
 //! `../shared/data`).
 
-use sinew::app::backend::BackendChoice;
+use sinew::backend::BackendChoice;
 use sinew::compare::{
     compare_clip, fit_model, fit_model_with, most_crossings, worst_frame, Method,
 };

@@ -174,7 +174,7 @@ fn main() -> sinew::Result<()> {
                 sinew::cpu::relax(
                     &model.relax_params,
                     &anchors,
-                    &model.spring_offsets,
+                    model.spring_offsets(),
                     &model.springs,
                     &mut xs,
                     &mut scr,
@@ -226,7 +226,7 @@ fn main() -> sinew::Result<()> {
                     sinew::cpu::relax(
                         &model.relax_params,
                         &anchors,
-                        &model.spring_offsets,
+                        model.spring_offsets(),
                         &model.springs,
                         &mut xs,
                         &mut scr,

@@ -24,9 +24,13 @@ fn main() {
     for n in sizes {
         let creature = sinew::creature::Creature::new(n);
         let pose = creature.animation.sample(creature.body.skeleton.len(), 0.3);
-        let (model, _) =
-            sinew::anchor::try_build_model(creature.body, creature.skin, creature.params)
-                .expect("the creature builds");
+        let (model, _) = sinew::anchor::build_model(
+            creature.body,
+            creature.skin,
+            creature.params,
+            Default::default(),
+        )
+        .expect("the creature builds");
         let input = model.frame_input(&pose);
         let mut frames = vec![Default::default(); model.packed.slices.len()];
         let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
@@ -36,7 +40,7 @@ fn main() {
         sinew::cpu::relax(
             &model.relax_params,
             &anchors,
-            &model.spring_offsets,
+            model.spring_offsets(),
             &model.springs,
             &mut x,
             &mut scratch,
@@ -76,7 +80,7 @@ fn main() {
             skin.vertex_count(),
             skin.triangles.len(),
             p.buckets,
-            sinew::cpu::contact::NORMAL_CLASSES,
+            sinew::layout::NORMAL_CLASSES,
             f32::from_bits(grid.bounds[1]) / skin.extent(),
         );
     }

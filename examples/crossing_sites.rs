@@ -10,7 +10,7 @@
 //! `MODEL=wolf/Wolf.gltf CLIP=Gallop cargo run --release --example crossing_sites`
 use std::collections::BTreeMap;
 
-use sinew::app::backend::BackendChoice;
+use sinew::backend::BackendChoice;
 use sinew::compare::{fit_model, fit_model_with};
 use sinew::quality::edge_triangle_crossings;
 
@@ -88,7 +88,7 @@ fn main() -> sinew::Result<()> {
         .and_then(|s| s.parse().ok())
         .unwrap_or(8);
     let duration = f.asset.clip_duration(&clip)?;
-    let mut deformer = sinew::app::backend::Deformer::new(&f.model, BackendChoice::Cpu)?;
+    let mut deformer = sinew::backend::Deformer::new(&f.model, BackendChoice::Cpu)?;
     for k in 0..frames {
         let t = k as f32 / frames as f32 * duration;
         let input = f

@@ -21,8 +21,13 @@ fn main() -> sinew::Result<()> {
 
     // 2. Anchoring, once, on the CPU: each skin vertex is attached to the nearest component
     //    under it (its *virtual anchor*), and everything the passes read is packed into a
-    //    `Model` (flat arrays in the shaders' layouts).
-    let (model, anchoring) = rig.build_model()?;
+    //    `Model` (flat arrays in the shaders' layouts). `build_model` is the one way to make
+    //    a model; the rig's options say which bones each vertex may follow (from a glTF's
+    //    skin weights) and carry the weights of `skin_params.lbs_blend`.
+    let skin = rig.skin();
+    let options = rig.build_options(&skin);
+    let (model, anchoring) =
+        sinew::anchor::build_model(rig.body.clone(), skin, rig.params.clone(), options)?;
     println!(
         "{} skin vertices anchored to {} components",
         anchoring.vertices,
@@ -63,7 +68,7 @@ fn main() -> sinew::Result<()> {
     let gpu = engine.read_back()?;
     println!(
         "frame {frame}: relaxed in {} iterations (largest last step {:.2e}, converged: {})",
-        gpu.iterations, gpu.residual, gpu.converged
+        gpu.relax.iterations, gpu.relax.residual, gpu.relax.converged
     );
 
     // 8. The CPU reference, the GPU's twin, gives the same frame to within the conformance

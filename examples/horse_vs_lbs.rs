@@ -4,7 +4,7 @@
 //!
 //!     cargo run --release --example horse_vs_lbs [-- cpu]
 
-use sinew::app::BackendChoice;
+use sinew::backend::BackendChoice;
 
 fn main() -> sinew::Result<()> {
     let backend = match std::env::args().nth(1).as_deref() {

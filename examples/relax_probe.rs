@@ -5,7 +5,7 @@
 //! relaxation instead.
 //!
 //! `WGPU_BACKEND=vulkan WGPU_ADAPTER_NAME=llvmpipe cargo run --release --example relax_probe`
-use sinew::anchor::try_build_model;
+use sinew::anchor::build_model;
 use sinew::gpu::{Engine, GpuContext, RelaxRun};
 use sinew::model::SkinParams;
 use std::time::Instant;
@@ -16,7 +16,7 @@ fn main() {
         target_vertices: 2000,
         ..Default::default()
     });
-    let (model, _) = try_build_model(body, skin, SkinParams::default()).unwrap();
+    let (model, _) = build_model(body, skin, SkinParams::default(), Default::default()).unwrap();
     let ctx = GpuContext::new().unwrap();
     println!(
         "max_compute_workgroup_storage_size {}",

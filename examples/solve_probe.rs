@@ -307,7 +307,7 @@ fn main() -> sinew::Result<()> {
                 cpu::relax(
                     &m.relax_params,
                     &a,
-                    &m.spring_offsets,
+                    m.spring_offsets(),
                     &m.springs,
                     x,
                     s,

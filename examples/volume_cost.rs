@@ -44,23 +44,26 @@ fn main() -> sinew::Result<()> {
         clear_params.volume_clearance =
             sinew::fit::VOLUME_CLEARANCE_FRACTION * creature.skin.extent();
         let started = Instant::now();
-        let (clear, _) = sinew::anchor::try_build_model(
+        let (clear, _) = sinew::anchor::build_model(
             creature.body.clone(),
             creature.skin.clone(),
             clear_params,
+            Default::default(),
         )?;
         let with_clearance_s = started.elapsed().as_secs_f64();
         let mut contact_params = clear.params.clone();
         contact_params.contact_steps = creature.params.contact_steps;
         let started = Instant::now();
-        let (contact, _) = sinew::anchor::try_build_model(
+        let (contact, _) = sinew::anchor::build_model(
             creature.body.clone(),
             creature.skin.clone(),
             contact_params,
+            Default::default(),
         )?;
         let with_contact_s = started.elapsed().as_secs_f64();
         let started = Instant::now();
-        let (on, _) = sinew::anchor::try_build_model(creature.body, creature.skin, base)?;
+        let (on, _) =
+            sinew::anchor::build_model(creature.body, creature.skin, base, Default::default())?;
         let build_s = started.elapsed().as_secs_f64();
         let mut off = on.clone();
         off.params.volume_projections = 0;
@@ -94,7 +97,7 @@ fn main() -> sinew::Result<()> {
             row[7],
             clear.clearance_triangles.len(),
             with_clearance_s - build_s,
-            sinew::cpu::contact::table_entries(&contact.contact_params),
+            sinew::layout::table_entries(&contact.contact_params),
             with_contact_s - with_clearance_s
         );
     }

@@ -27,6 +27,7 @@ use crate::body::Pose;
 /// How poses are interpolated between keys.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Interpolation {
+    /// Straight lines between keys, per angle and offset component (rig file: `"linear"`).
     #[default]
     Linear,
     /// Catmull-Rom (cubic Hermite with finite-difference velocities).
@@ -37,17 +38,24 @@ pub enum Interpolation {
 /// shorter vector) are zero.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Key {
+    /// When this pose is reached, seconds (frame k is at k / fps).
     pub time: f32,
+    /// Joint angles per segment, radians, intrinsic X then Y then Z (rig file: `angles_deg`).
     pub angles: Vec<Vec3>,
+    /// Translation offsets per segment, skin units, in the segment's rest frame.
     pub translations: Vec<Vec3>,
 }
 
 /// Keys in strictly increasing time order (the rig loader checks this).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Animation {
+    /// Frames per second: frame k is at time k / fps (24 by default).
     pub fps: f32,
+    /// How poses between keys are interpolated.
     pub interpolation: Interpolation,
+    /// Whether times outside the first-to-last-key stretch wrap into it (else they clamp).
     pub looping: bool,
+    /// The keys, strictly increasing in time; empty means the rest pose throughout.
     pub keys: Vec<Key>,
 }
 

@@ -73,6 +73,7 @@ fn explicit() -> Option<PathBuf> {
 /// Whether the tests' assets are present.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Availability {
+    /// Every file of [`FILES`] is in [`dir`]: the tests that read them run.
     Present,
     /// Missing at the default place, `SINEW_ASSETS` unset: the message to print before skipping.
     Absent(String),

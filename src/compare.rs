@@ -16,7 +16,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::app::backend::{BackendChoice, Deformer};
+use crate::backend::{BackendChoice, Deformer};
 use crate::body::Pose;
 use crate::error::{Error, Result};
 use crate::import::gltf::GltfAsset;
@@ -26,8 +26,11 @@ use crate::quality::Crossing;
 /// The three deformers compared.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
+    /// sinew itself: virtual anchors on the anatomy, then the relaxed skin springs.
     Sinew,
+    /// Linear blend skinning with the glTF's own joint weights (`import::lbs`).
     Lbs,
+    /// Dual-quaternion skinning with the same weights (`import::dqs`).
     Dqs,
 }
 
@@ -35,6 +38,7 @@ impl Method {
     /// In the order of tables, reports and the side-by-side picture.
     pub const ALL: [Method; 3] = [Method::Sinew, Method::Lbs, Method::Dqs];
 
+    /// The label in printed tables and captions: `sinew`, `LBS` or `DQS`.
     pub fn name(self) -> &'static str {
         match self {
             Method::Sinew => "sinew",
@@ -47,25 +51,35 @@ impl Method {
 /// One deformer's measures on one frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Measures {
+    /// (volume - bind volume) / bind volume of the enclosed skin: a fraction, 0.01 = +1 %.
     pub volume_change: f64,
     /// Edge–triangle crossings beyond the bind pose's.
     pub crossings: usize,
     /// Intersecting triangle pairs (those of the bind pose included).
     pub self_intersections: usize,
+    /// Mean edge strain `|l / r - 1|` over the undirected edges of non-zero rest length.
     pub strain_mean: f64,
+    /// Largest edge strain `|l / r - 1|` over the same edges.
     pub strain_max: f64,
 }
 
+/// One frame of the comparison: each deformer's [`Measures`] at the same clip time.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CompareRow {
+    /// Frame index `k` in `0..N`.
     pub frame: usize,
+    /// Clip time of the frame, `k / N × T`, in seconds.
     pub time: f32,
+    /// sinew's measures on this frame.
     pub sinew: Measures,
+    /// Linear blend skinning's measures on this frame.
     pub lbs: Measures,
+    /// Dual-quaternion skinning's measures on this frame.
     pub dqs: Measures,
 }
 
 impl CompareRow {
+    /// The measures of `method` (the `sinew`, `lbs` or `dqs` field).
     pub fn of(&self, method: Method) -> &Measures {
         match method {
             Method::Sinew => &self.sinew,
@@ -155,14 +169,20 @@ pub fn pose_for(asset: &GltfAsset, model: &Model, clip: &str, t: f32) -> Result<
 /// The three deformers' skins on one frame (welded vertex order).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FramePositions {
+    /// Frame index `k` in `0..N`.
     pub frame: usize,
+    /// Clip time of the frame, in seconds.
     pub time: f32,
+    /// sinew's deformed skin positions.
     pub sinew: Vec<Vec3>,
+    /// Linear blend skinning's positions.
     pub lbs: Vec<Vec3>,
+    /// Dual-quaternion skinning's positions.
     pub dqs: Vec<Vec3>,
 }
 
 impl FramePositions {
+    /// The skin positions of `method` (the `sinew`, `lbs` or `dqs` field).
     pub fn of(&self, method: Method) -> &[Vec3] {
         match method {
             Method::Sinew => &self.sinew,
@@ -176,11 +196,15 @@ impl FramePositions {
 /// three skins at LBS's worst frame (for pictures).
 #[derive(Clone, Debug)]
 pub struct Comparison {
+    /// One row per frame, in frame order.
     pub rows: Vec<CompareRow>,
+    /// Enclosed volume of the bind-pose skin, skin units³ (the base of `volume_change`).
     pub rest_volume: f64,
     /// Edge–triangle crossings of the bind pose (not counted against any deformer).
     pub rest_crossings: usize,
+    /// The backend sinew ran on: `gpu` or `cpu` (what `--backend auto` resolved to).
     pub backend: String,
+    /// The GPU adapter's summary, or `CPU reference (N threads)`.
     pub adapter: String,
     /// The skins at [`worst_frame`]`(rows, Method::Lbs)`; `None` without frames.
     pub lbs_worst: Option<FramePositions>,
@@ -323,8 +347,11 @@ impl Drop for TempDir {
 
 /// A glTF with a rig fitted to it: the glTF itself, the rig's model and the fitter's report.
 pub struct Fitted {
+    /// The loaded glTF: welded skin, joint weights, skeleton and clips (what LBS and DQS use).
     pub asset: GltfAsset,
+    /// The anchored model built from the fitted rig file (its skin is the glTF's welded skin).
     pub model: Model,
+    /// What the fitter did (the summary `sinew fit` prints).
     pub fit: crate::fit::FitReport,
 }
 
@@ -355,7 +382,10 @@ fn fit_and_edit(
         crate::io::write_bytes_atomically(&rig_path, json.to_string().as_bytes())?;
     }
     let rig = crate::rig::load_rig(&rig_path)?;
-    let (model, _) = rig.build_model()?;
+    let skin = rig.skin();
+    let options = rig.build_options(&skin);
+    let (model, _) =
+        crate::anchor::build_model(rig.body.clone(), skin, rig.params.clone(), options)?;
     let asset = crate::import::gltf::load_gltf(&gltf)?;
     Ok(Fitted { asset, model, fit })
 }
@@ -390,13 +420,18 @@ pub fn fit_and_compare(
 /// A deformer's worst frames: the largest volume change, and the most crossings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WorstOf {
+    /// The frame with the largest `|volume_change|` (the first of equals).
     pub volume_frame: usize,
+    /// The signed `volume_change` on that frame, a fraction of the bind volume.
     pub volume_change: f64,
+    /// The frame with the most crossings beyond the bind pose's (the first of equals).
     pub crossings_frame: usize,
+    /// The crossings beyond the bind pose's on that frame.
     pub crossings: usize,
 }
 
 impl WorstOf {
+    /// The worst frames of `method` over `rows`; `None` without rows.
     pub fn of(rows: &[CompareRow], method: Method) -> Option<WorstOf> {
         let v = worst_frame(rows, method)?;
         let c = most_crossings(rows, method)?;
@@ -409,10 +444,14 @@ impl WorstOf {
     }
 }
 
+/// The report's `worst`: each deformer's worst frames over the same rows.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Worst {
+    /// sinew's worst frames.
     pub sinew: WorstOf,
+    /// Linear blend skinning's worst frames.
     pub lbs: WorstOf,
+    /// Dual-quaternion skinning's worst frames.
     pub dqs: WorstOf,
 }
 
@@ -421,24 +460,32 @@ pub struct Worst {
 pub struct CompareReport {
     /// The glTF, as given.
     pub model: String,
+    /// The glTF animation's name (`--clip`).
     pub clip: String,
     /// The clip's last key time T, seconds; frame k is at k / frames x T.
     pub duration: f32,
+    /// Frames compared, N (`--frames`; the number of `rows`).
     pub frames: usize,
     /// Where sinew ran (`gpu` or `cpu`) and on which device.
     pub backend: String,
+    /// The GPU adapter's summary, or `CPU reference (N threads)`.
     pub adapter: String,
     /// Welded skin vertices and triangles.
     pub vertices: usize,
+    /// Triangles of the welded skin.
     pub triangles: usize,
+    /// Enclosed volume of the bind-pose skin, skin units³.
     pub rest_volume: f64,
+    /// Edge–triangle crossings the bind pose already has (not counted against any deformer).
     pub rest_crossings: usize,
+    /// One row per frame, in frame order.
     pub rows: Vec<CompareRow>,
     /// `None` when there are no rows.
     pub worst: Option<Worst>,
 }
 
 impl CompareReport {
+    /// The report of comparison `c` of `clip` (of glTF `model`, `duration` seconds) on `skin`.
     pub fn new(
         model: &str,
         clip: &str,

@@ -53,10 +53,15 @@ pub const NORMAL_MIN_AREA_RATIO: f64 = 0.05;
 /// One pass of one case (or the worst case of a run).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct PassReport {
+    /// The pass: `slice_frames`, `forward_map`, `relax`, `volume`, `contact`, `normals` or
+    /// `whole_frame`.
     pub name: String,
     /// Largest |GPU - CPU| over the compared values (skin units; normals: radians).
     pub max_abs_error: f64,
+    /// The largest `max_abs_error` allowed: the pass's `*_BOUND` times the extent (normals:
+    /// radians, unscaled).
     pub bound: f64,
+    /// `max_abs_error <= bound`, false for a NaN error (in a run's worst: every case's ok).
     pub ok: bool,
     /// How many points (or normals) were compared.
     pub compared: usize,
@@ -86,9 +91,13 @@ impl PassReport {
 /// The iterations run under the model's schedule on each side for one frame.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct ScheduleReport {
+    /// Relaxation iterations the CPU reference ran before its early stop (or `iterations`).
     pub cpu_iterations: u32,
+    /// Relaxation iterations the GPU ran under the same schedule (read back from the GPU).
     pub gpu_iterations: u32,
+    /// The CPU's largest step at its last check, in skin units.
     pub cpu_residual: f32,
+    /// The GPU's largest step at its last check, in skin units.
     pub gpu_residual: f32,
 }
 
@@ -97,28 +106,41 @@ pub struct ScheduleReport {
 pub struct CaseReport {
     /// Set by the caller (`run_case` leaves it empty).
     pub name: String,
+    /// The model's welded skin vertices.
     pub vertices: usize,
+    /// Poses compared (each through every pass).
     pub frames: usize,
+    /// The skin's rest bounding-box diagonal (skin units) that scales the bounds.
     pub extent: f64,
     /// The largest [`anchor_amplification`] over the model's anchors (1 when all are rigid).
     pub amplification: f64,
+    /// Per pass, the largest error over all frames; volume and contact only where run.
     pub passes: Vec<PassReport>,
     /// The first frame run twice on the GPU gave the same bits.
     pub deterministic: bool,
+    /// Per frame, the iterations and final step each side ran under the model's schedule
+    /// (informative: not part of `ok`).
     pub schedule: Vec<ScheduleReport>,
+    /// Every pass within its bound and the GPU deterministic.
     pub ok: bool,
 }
 
 /// A whole run: the adapter, every case, and per pass the worst case (largest error / bound).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ConformanceReport {
+    /// The GPU adapter every case ran on.
     pub adapter: AdapterSummary,
+    /// Each case's report, in the order run.
     pub cases: Vec<CaseReport>,
+    /// Per pass name, the worst case's line (largest error / bound), with `compared` summed
+    /// over all cases and `ok` only if every case's was.
     pub passes: Vec<PassReport>,
+    /// Every case ok: what `sinew conformance`'s exit status follows.
     pub ok: bool,
 }
 
 impl ConformanceReport {
+    /// Gathers `cases` run on `adapter` and works out each pass's worst case.
     pub fn new(adapter: AdapterSummary, cases: Vec<CaseReport>) -> ConformanceReport {
         let mut passes: Vec<PassReport> = Vec::new();
         for case in &cases {
@@ -283,18 +305,7 @@ fn compare_forward_map(
 ) -> Result<Vec<[f32; 4]>> {
     let v = model.vertex_count();
     let mut anchors_cpu = vec![[0.0f32; 4]; v];
-    cpu::forward_map(
-        &input.component_world,
-        frames_cpu,
-        &model.anchors,
-        &model.anchor_weights,
-        &model.blend_anchors,
-        &model.blend_weights,
-        &input.segment_world,
-        &model.lbs_influences,
-        &model.lbs_local,
-        &mut anchors_cpu,
-    );
+    cpu::model_forward_map(model, input, frames_cpu, &mut anchors_cpu);
     engine.run_forward_map(input, Some(frames_cpu))?;
     report.add(max_point_error(&anchors_cpu, &engine.read_anchors()?), v);
     Ok(anchors_cpu)
@@ -421,7 +432,7 @@ fn compare_schedule(
     let outcome = cpu::relax(
         &model.relax_params,
         anchors_cpu,
-        &model.spring_offsets,
+        model.spring_offsets(),
         &model.springs,
         &mut x,
         &mut Vec::new(),
@@ -432,9 +443,9 @@ fn compare_schedule(
     let gpu = engine.read_back()?;
     Ok(ScheduleReport {
         cpu_iterations: outcome.iterations,
-        gpu_iterations: gpu.iterations,
+        gpu_iterations: gpu.relax.iterations,
         cpu_residual: outcome.residual,
-        gpu_residual: gpu.residual,
+        gpu_residual: gpu.relax.residual,
     })
 }
 
@@ -457,7 +468,7 @@ pub fn relax_exactly(model: &Model, anchors: &[[f32; 4]], iterations: u32) -> Ve
     cpu::relax(
         &params,
         anchors,
-        &model.spring_offsets,
+        model.spring_offsets(),
         &model.springs,
         &mut x,
         &mut Vec::new(),

@@ -4,23 +4,34 @@
 
 use std::path::Path;
 
+/// Every error sinew returns; `exit_code` gives 2 for `Input` and `Read`, 1 for the rest.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// Bad input: a file, an item or a field that cannot be used as given.
     #[error("{location}: {message}")]
-    Input { location: String, message: String },
+    Input {
+        /// Where: `file:line:column`, or `file: item.path` (e.g. `rig.json: muscles[2]`).
+        location: String,
+        /// What is wrong there and, where there is one, what to do about it.
+        message: String,
+    },
 
     /// An input file (a rig, a glTF, an OBJ) is missing or cannot be read: bad input.
     #[error("{path}: cannot read it ({source}); check the path and its permissions")]
     Read {
+        /// The file's path as sinew tried to open it (a referenced file: joined to its rig's
+        /// directory).
         path: String,
+        /// The operating system's error from opening or reading it.
         source: std::io::Error,
     },
 
     /// A file could not be written (or, past the inputs, read) while running.
     #[error("{path}: {source}")]
     Io {
+        /// The file or directory the operation was on.
         path: String,
+        /// The operating system's error.
         source: std::io::Error,
     },
 
@@ -31,10 +42,15 @@ pub enum Error {
     /// A buffer would exceed a device limit.
     #[error("GPU limit: {what} needs {needed} bytes but this adapter's {limit} is {available}; {advice}")]
     Limit {
+        /// What was being created, e.g. `4000000 skin vertices` or a render target.
         what: String,
+        /// How much it needs, in the limit's unit (bytes for buffer sizes).
         needed: u64,
+        /// The `wgpu::Limits` field it exceeds, e.g. `max_buffer_size`, as the message names it.
         limit: &'static str,
+        /// That limit's value on this adapter.
         available: u64,
+        /// What the user can do instead, e.g. "render a coarser mesh".
         advice: String,
     },
 
@@ -43,9 +59,11 @@ pub enum Error {
     Runtime(String),
 }
 
+/// The crate's result type: `Error` unless another error type is named.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// A bad-input error (exit status 2) at `location` (file, line, item or field).
     pub fn input(location: impl Into<String>, message: impl Into<String>) -> Error {
         Error::Input {
             location: location.into(),
@@ -53,6 +71,7 @@ impl Error {
         }
     }
 
+    /// A failure at run time (exit status 1) writing, or past the inputs reading, `path`.
     pub fn io(path: &Path, source: std::io::Error) -> Error {
         Error::Io {
             path: path.display().to_string(),

@@ -11,11 +11,13 @@ use glam::{Affine3A, EulerRot, Mat3, Quat, Vec3};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct Affine34 {
+    /// Row `i` is `[m_i0, m_i1, m_i2, t_i]`: the linear part's row, then the translation.
     pub rows: [[f32; 4]; 3],
 }
 const _: () = assert!(std::mem::size_of::<Affine34>() == 48);
 
 impl Affine34 {
+    /// The identity map: `point(p) == p`.
     pub const IDENTITY: Affine34 = Affine34 {
         rows: [
             [1.0, 0.0, 0.0, 0.0],
@@ -24,6 +26,7 @@ impl Affine34 {
         ],
     };
 
+    /// The rows of glam's column-major `Affine3A` (exact: only copies, no arithmetic).
     pub fn from_affine(a: &Affine3A) -> Self {
         let m = a.matrix3;
         let t = a.translation;
@@ -36,6 +39,7 @@ impl Affine34 {
         }
     }
 
+    /// Back to glam's `Affine3A`, the exact inverse of `from_affine`.
     pub fn to_affine(&self) -> Affine3A {
         let r = &self.rows;
         Affine3A::from_mat3_translation(
@@ -82,11 +86,13 @@ pub fn euler_deg_from_quat(q: Quat) -> [f32; 3] {
     [a.to_degrees(), b.to_degrees(), c.to_degrees()]
 }
 
+/// A `[x, y, z]` array (the rig file's and the GPU structs' form) as a glam `Vec3`.
 #[inline]
 pub fn v3(a: [f32; 3]) -> Vec3 {
     Vec3::from(a)
 }
 
+/// `[p.x, p.y, p.z, w]`: a point or vector packed with a fourth value for a GPU `vec4`.
 #[inline]
 pub fn v4(p: Vec3, w: f32) -> [f32; 4] {
     [p.x, p.y, p.z, w]
@@ -98,6 +104,7 @@ pub fn v4(p: Vec3, w: f32) -> [f32; 4] {
 pub struct SplitMix64(pub u64);
 
 impl SplitMix64 {
+    /// Advances the state (the tuple's `u64`) and returns the next 64 uniform bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -144,7 +151,7 @@ impl SplitMix64 {
 
 /// A `BinaryHeap` entry that pops the smallest distance first, then the smallest index, so
 /// that a Dijkstra search settles vertices in one deterministic order (`seams`,
-/// `skin::clearance`) and a best-first walk opens the nearest box first (`anchor::bvh`).
+/// `skin::clearance`) and a best-first walk opens the nearest box first (`crate::bvh`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Nearest(pub f32, pub u32);
 

@@ -14,6 +14,7 @@ pub struct FrameStats {
     pub volume_change: f64,
     /// Mean and largest |length / rest length - 1| over undirected edges.
     pub edge_strain_mean: f64,
+    /// Largest |length / rest length - 1| over undirected edges (0: all at rest length).
     pub edge_strain_max: f64,
     /// Largest |x_i - A_i|: how far relaxation moved a vertex from its virtual anchor.
     pub max_anchor_distance: f64,
@@ -36,6 +37,8 @@ pub fn volume(model: &Model, positions: &[[f32; 4]]) -> f64 {
         .sum()
 }
 
+/// The measures of one frame from its relaxed `positions` and world-space `anchors` (welded
+/// order, `w` ignored); `volume_change` is 0 when `rest_volume` is 0.
 pub fn frame_stats(
     model: &Model,
     rest_volume: f64,

@@ -32,6 +32,7 @@ use crate::skin::Skin;
 /// What `random_body` makes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RandomBodyOptions {
+    /// Seeds every random stream (skeleton, skin, stuffing, muscles): same seed, same body.
     pub seed: u64,
     /// Number of segments (at least 1: the root).
     pub segments: usize,

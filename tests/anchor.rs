@@ -3,16 +3,16 @@
 //! inverse on bent and twisted muscles.
 
 use glam::{Affine3A, DVec3, Quat, Vec3};
-use sinew::anchor::bvh::closest_point_on_triangle;
 use sinew::anchor::ellipsoid::nearest_on_axis_aligned;
 use sinew::anchor::section::MuscleSections;
 use sinew::anchor::{
-    amplification, anchor_skin, rest_slice_frames, try_build_model, Anchoring, MAX_AMPLIFICATION,
+    amplification, anchor_skin, build_model, rest_slice_frames, Anchoring, MAX_AMPLIFICATION,
 };
 use sinew::body::muscle::drawn_mesh;
 use sinew::body::{
     Body, Ellipsoid, MeshBone, Muscle, Pose, Rigid, RigidShape, Segment, Skeleton, TissueKind,
 };
+use sinew::bvh::closest_point_on_triangle;
 use sinew::cpu::forward_map::forward_map_vertex;
 use sinew::layout::{SliceFrame, VertexAnchor};
 use sinew::math::SplitMix64;
@@ -696,7 +696,8 @@ fn build_model_anchors_the_skin_and_reports() {
     );
     let skin = sinew::skin::Skin::new(&v, &t);
     let n = skin.vertex_count();
-    let (model, report) = try_build_model(body, skin, SkinParams::default()).unwrap();
+    let (model, report) =
+        build_model(body, skin, SkinParams::default(), Default::default()).unwrap();
     assert_eq!(model.anchors.len(), n);
     assert_eq!(report.vertices, n);
     let out = sinew::cpu::frame(&model, &model.frame_input(&Pose::rest(2)), None);
@@ -712,8 +713,107 @@ fn build_model_anchors_the_skin_and_reports() {
         ..Body::default()
     };
     let skin = sinew::skin::Skin::new(&v, &t);
-    let e = try_build_model(empty, skin, SkinParams::default()).unwrap_err();
+    let e = build_model(empty, skin, SkinParams::default(), Default::default()).unwrap_err();
     assert!(e.to_string().starts_with("body:"), "{e}");
+}
+
+/// The builder's other inputs: given anchors are packed as given (a rest frame gives them
+/// back through the forward map), and a wrong count, an anchor naming no component or muscle
+/// section, or weight lists not one per file vertex are errors naming the option, not panics.
+#[test]
+fn build_model_takes_given_anchors_and_refuses_bad_options() {
+    let (v, t) = uv_sphere(
+        12,
+        16,
+        Vec3::new(0.0, -0.75, 0.0),
+        Vec3::new(0.22, 1.05, 0.2),
+    );
+    let skin = sinew::skin::Skin::new(&v, &t);
+    let found = build_model(
+        arm(),
+        skin.clone(),
+        SkinParams::default(),
+        Default::default(),
+    )
+    .unwrap()
+    .0;
+    let n = skin.vertex_count();
+    let given = |anchors: Vec<sinew::layout::VertexAnchor>| sinew::anchor::BuildOptions {
+        anchors: Some(anchors),
+        ..Default::default()
+    };
+    let (model, report) = build_model(
+        arm(),
+        skin.clone(),
+        SkinParams::default(),
+        given(found.anchors.clone()),
+    )
+    .unwrap();
+    assert_eq!(model.anchors, found.anchors);
+    assert_eq!((report.vertices, report.components.len()), (n, 0));
+
+    let e = build_model(
+        arm(),
+        skin.clone(),
+        SkinParams::default(),
+        given(found.anchors[1..].to_vec()),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("options.anchors:") && e.contains(&format!("{n} welded vertices")),
+        "{e}"
+    );
+    let mut bad = found.anchors.clone();
+    bad[5] = sinew::layout::VertexAnchor::rigid(99, [0.0; 3]);
+    let e = build_model(arm(), skin.clone(), SkinParams::default(), given(bad))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "options.anchors[5]: no rigid component 99");
+    bad = found.anchors.clone();
+    bad[7] = sinew::layout::VertexAnchor::muscle(1000, [0.0; 3]);
+    let e = build_model(arm(), skin.clone(), SkinParams::default(), given(bad))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "options.anchors[7]: no muscle section 1000");
+    let both = sinew::anchor::BuildOptions {
+        bones: Some(sinew::anchor::BoneRestriction::from_lists(&vec![
+            Vec::new();
+            n
+        ])),
+        ..given(found.anchors.clone())
+    };
+    let e = build_model(arm(), skin.clone(), SkinParams::default(), both)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("options: both anchors and bones given"),
+        "{e}"
+    );
+    // Given anchors skip the search, not the checks of the skin it would have read.
+    let mut nan = v.clone();
+    nan[3].x = f32::NAN;
+    let e = build_model(
+        arm(),
+        sinew::skin::Skin::new(&nan, &t),
+        SkinParams::default(),
+        given(found.anchors.clone()),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("skin vertex ") && e.ends_with("is not finite"),
+        "{e}"
+    );
+
+    let weights = sinew::anchor::BuildOptions {
+        lbs_weights: Some(vec![vec![(0, 1.0)]; 3]),
+        ..Default::default()
+    };
+    let e = build_model(arm(), skin, SkinParams::default(), weights)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("options.lbs_weights:"), "{e}");
 }
 
 /// Slice frames by hand: slice k centered at `c(k)` with axes `x(k)`, `y(k)` and radii a, b.

@@ -537,7 +537,11 @@ fn no_adapter_gpu_fails_and_auto_falls_back() {
 fn device_lost_mid_run_is_an_error() {
     use sinew::gpu::{Engine, GpuContext};
     let rig = sinew::rig::load_rig(&data_dir().join("example.json")).unwrap();
-    let (model, _) = rig.build_model().unwrap();
+    let rig_skin = rig.skin();
+    let rig_options = rig.build_options(&rig_skin);
+    let (model, _) =
+        sinew::anchor::build_model(rig.body.clone(), rig_skin, rig.params.clone(), rig_options)
+            .unwrap();
     let ctx = GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
     eprintln!("adapter: {}", ctx.summary());
     let mut engine = Engine::new(&ctx, &model).unwrap();
@@ -744,10 +748,15 @@ fn no_wayland_probe_noise_without_a_wayland_session() {
 /// read of the wrong vertex.
 #[test]
 fn a_corrupt_model_is_the_same_named_error_on_the_cpu_and_the_gpu() {
-    use sinew::app::{BackendChoice, Deformer};
+    use sinew::backend::{BackendChoice, Deformer};
     let creature = sinew::creature::Creature::new(1_000);
-    let (model, _) =
-        sinew::anchor::try_build_model(creature.body, creature.skin, creature.params).unwrap();
+    let (model, _) = sinew::anchor::build_model(
+        creature.body,
+        creature.skin,
+        creature.params,
+        Default::default(),
+    )
+    .unwrap();
     assert!(model.contact_steps() > 0, "the creature has contact");
     let v = model.vertex_count() as u32;
     type Corrupt = Box<dyn Fn(&mut sinew::model::Model)>;

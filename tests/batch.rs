@@ -27,7 +27,9 @@ fn model() -> Model {
         volume_projections: 2,
         ..SkinParams::default()
     };
-    build_model(body, skin, params).0
+    build_model(body, skin, params, Default::default())
+        .unwrap()
+        .0
 }
 
 /// Poses of different strength, so that the early stop ends them after different counts.
@@ -57,18 +59,23 @@ fn every_pose_of_a_batch_is_its_frame_alone_bit_for_bit() {
         .iter()
         .map(|input| {
             single.frame(input).unwrap();
-            (single.read_back().unwrap(), single.read_anchors().unwrap())
+            let frame = single.read_back().unwrap();
+            // The one mapping of a frame holds what the per-buffer reads find.
+            assert!(bits(&frame.anchors) == bits(&single.read_anchors().unwrap()));
+            assert!(frame.slice_frames == single.read_slice_frames().unwrap());
+            frame
         })
         .collect();
-    let iterations: Vec<u32> = alone.iter().map(|a| a.0.iterations).collect();
+    let iterations: Vec<u32> = alone.iter().map(|a| a.relax.iterations).collect();
     assert!(
         iterations.iter().any(|&n| n != iterations[0]),
         "the poses stop after different iteration counts: {iterations:?}"
     );
 
     // One submit, and the same batch split into submits of two poses (48 bytes per vertex and
-    // pose read back, plus the control state).
-    let pose_bytes = 48 * model.vertex_count() as u64 + 48;
+    // pose read back, plus the slice frames and the control state).
+    let slice_bytes = std::mem::size_of::<sinew::layout::SliceFrame>() * model.packed.slices.len();
+    let pose_bytes = 48 * model.vertex_count() as u64 + slice_bytes as u64 + 48;
     for (budget, what) in [(None, "one submit"), (Some(2 * pose_bytes), "split by two")] {
         let mut batched = Engine::with_options(
             &ctx,
@@ -81,26 +88,28 @@ fn every_pose_of_a_batch_is_its_frame_alone_bit_for_bit() {
         .unwrap();
         let frames = batched.frames(&inputs).unwrap();
         assert_eq!(frames.len(), inputs.len(), "{what}");
-        for (k, (f, (r, anchors))) in frames.iter().zip(&alone).enumerate() {
-            assert_eq!(f.result.iterations, r.iterations, "{what}: pose {k}");
-            assert_eq!(f.result.converged, r.converged, "{what}: pose {k}");
+        for (k, (f, r)) in frames.iter().zip(&alone).enumerate() {
+            assert_eq!(f.relax.iterations, r.relax.iterations, "{what}: pose {k}");
+            assert_eq!(f.relax.converged, r.relax.converged, "{what}: pose {k}");
             assert_eq!(
-                f.result.residual.to_bits(),
-                r.residual.to_bits(),
+                f.relax.residual.to_bits(),
+                r.relax.residual.to_bits(),
                 "{what}: pose {k}"
             );
+            for (name, batch, own) in [
+                ("positions", &f.positions, &r.positions),
+                ("normals", &f.normals, &r.normals),
+                ("anchors", &f.anchors, &r.anchors),
+            ] {
+                assert!(bits(batch) == bits(own), "{what}: pose {k} {name}");
+            }
             assert!(
-                bits(&f.result.positions) == bits(&r.positions),
-                "{what}: pose {k} positions"
+                !f.slice_frames.is_empty()
+                    && bytemuck::cast_slice::<_, u32>(&f.slice_frames)
+                        == bytemuck::cast_slice::<_, u32>(&r.slice_frames),
+                "{what}: pose {k} slice frames"
             );
-            assert!(
-                bits(&f.result.normals) == bits(&r.normals),
-                "{what}: pose {k} normals"
-            );
-            assert!(
-                bits(&f.anchors) == bits(anchors),
-                "{what}: pose {k} anchors"
-            );
+            assert_eq!(f.pass_ms, None, "{what}: no pass times in a batch");
         }
     }
 
@@ -111,8 +120,8 @@ fn every_pose_of_a_batch_is_its_frame_alone_bit_for_bit() {
     exact.relax_params.step_threshold = 0.0;
     for (k, (f, input)) in frames.iter().zip(&inputs).enumerate() {
         let cpu = sinew::cpu::frame(&exact, input, Some(16));
-        assert_eq!(f.result.iterations, 16);
-        let worst = sinew::conformance::max_point_error(&f.result.positions, &cpu.positions);
+        assert_eq!(f.relax.iterations, 16);
+        let worst = sinew::conformance::max_point_error(&f.positions, &cpu.positions);
         let extent = model.skin.extent() as f64;
         assert!(
             worst <= 1e-5 * extent,

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 use glam::Vec3;
-use sinew::app::BackendChoice;
+use sinew::backend::BackendChoice;
 use sinew::compare::{fit_model, run_comparison, worst_frame, CompareReport, Method};
 use sinew::import::{dqs, lbs};
 

@@ -7,10 +7,10 @@
 use glam::Vec3;
 use sinew::compare::fit_model;
 use sinew::cpu::contact::{
-    chunk_count, contact_pushes, deeper, pair_depth, plane_distance, resolve_contact,
-    triangle_plane, ContactGrid, NORMAL_CLASSES,
+    contact_pushes, deeper, pair_depth, plane_distance, resolve_contact, triangle_plane,
+    ContactGrid,
 };
-use sinew::layout::ContactParams;
+use sinew::layout::{chunk_count, ContactParams, NORMAL_CLASSES};
 
 const THICKNESS: f32 = 0.05;
 

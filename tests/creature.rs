@@ -463,7 +463,8 @@ fn muscles_change_length_and_bulge_over_the_trot() {
 fn anchoring_the_creature_is_clean() {
     let c = Creature::new(20_000);
     let extent = c.skin.extent();
-    let (model, report) = sinew::anchor::build_model(c.body, c.skin, c.params);
+    let (model, report) =
+        sinew::anchor::build_model(c.body, c.skin, c.params, Default::default()).unwrap();
     assert_eq!(report.vertices, model.vertex_count());
     assert!(
         report.failures.is_empty(),
@@ -605,7 +606,8 @@ fn trot_keeps_the_skin_near_its_anchors_and_volume() {
     let c = Creature::new(20_000);
     let extent = c.skin.extent();
     let animation = c.animation.clone();
-    let (model, _) = sinew::anchor::build_model(c.body, c.skin, c.params);
+    let (model, _) =
+        sinew::anchor::build_model(c.body, c.skin, c.params, Default::default()).unwrap();
     let n = model.body.skeleton.len();
     let rest_volume = model.skin.volume(&model.skin.positions);
     let (mut worst_anchor, mut worst_volume) = (0.0f64, 0.0f64);

@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use sinew::app::backend::BackendChoice;
+use sinew::backend::BackendChoice;
 use sinew::compare::{compare_clip, fit_model, most_crossings, worst_frame, CompareRow, Method};
 
 fn data(rel: &str) -> PathBuf {

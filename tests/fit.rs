@@ -456,7 +456,11 @@ fn the_fitted_rig_anchors_the_whole_skin() {
     let vertices = skin.vertex_count();
     let extent = skin.extent();
     let t = std::time::Instant::now();
-    let (model, report) = rig.build_model().unwrap();
+    let rig_skin = rig.skin();
+    let rig_options = rig.build_options(&rig_skin);
+    let (model, report) =
+        sinew::anchor::build_model(rig.body.clone(), rig_skin, rig.params.clone(), rig_options)
+            .unwrap();
     println!(
         "anchoring: {:?}, {} reanchored off muscles",
         t.elapsed(),

@@ -16,7 +16,9 @@ fn model(seed: u64, target_vertices: usize, params: SkinParams) -> Model {
         ..RandomBodyOptions::default()
     };
     let (body, skin) = random_body(&opts);
-    build_model(body, skin, params).0
+    build_model(body, skin, params, Default::default())
+        .unwrap()
+        .0
 }
 
 fn v(a: [f32; 4]) -> Vec3 {
@@ -127,7 +129,7 @@ fn max_force_over_stiffness(m: &Model, anchors: &[[f32; 4]], x: &[[f32; 4]]) -> 
         let xi = v(x[i]).as_dvec3();
         let mut f = (v(anchors[i]).as_dvec3() - xi) * p.anchor_stiffness as f64;
         let mut den = p.anchor_stiffness as f64;
-        for s in &m.springs[m.spring_offsets[i] as usize..m.spring_offsets[i + 1] as usize] {
+        for s in &m.springs[m.spring_offsets()[i] as usize..m.spring_offsets()[i + 1] as usize] {
             let xj = v(x[s.neighbour as usize]).as_dvec3();
             let d = xi - xj;
             let dist = d.length();
@@ -244,7 +246,7 @@ fn compress_ratio_lets_compressed_skin_give_way() {
         cb < ca - 0.1 * (ca - c0),
         "compress_ratio 0.1 must push back less: {ca} vs {cb}"
     );
-    let dist = |m: &Model, o: &cpu::FrameOutput| {
+    let dist = |m: &Model, o: &sinew::frame::Frame| {
         o.positions
             .iter()
             .zip(&o.anchors)

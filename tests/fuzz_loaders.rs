@@ -254,7 +254,14 @@ fn check_rig(text: &[u8], dir: &Path) -> Result<(), TestCaseError> {
 }
 
 fn check_deforms(rig: &sinew::rig::Rig) -> Result<(), TestCaseError> {
-    let (model, _) = match rig.build_model() {
+    let rig_skin = rig.skin();
+    let rig_options = rig.build_options(&rig_skin);
+    let (model, _) = match sinew::anchor::build_model(
+        rig.body.clone(),
+        rig_skin,
+        rig.params.clone(),
+        rig_options,
+    ) {
         Ok(m) => m,
         Err(e) => {
             // Not a loader error, but still a clean one.

@@ -46,7 +46,16 @@ fn random_model(seed: u64, target_vertices: usize, params: SkinParams) -> Model 
         target_vertices,
         ..RandomBodyOptions::default()
     });
-    build_model(body, skin, params).0
+    build_model(body, skin, params, Default::default())
+        .unwrap()
+        .0
+}
+
+/// The model of `skin` over `body` with the default skin params, anchored as the paper does.
+fn default_model(body: Body, skin: Skin) -> Model {
+    build_model(body, skin, SkinParams::default(), Default::default())
+        .unwrap()
+        .0
 }
 
 /// A few poses: one within the limits, one asking for angles past them (clamped by FK).
@@ -149,7 +158,7 @@ fn random_bodies_every_pass_within_bounds() {
             muscles: false,
             ..RandomBodyOptions::default()
         });
-        let model = build_model(body, skin, SkinParams::default()).0;
+        let model = default_model(body, skin);
         assert_eq!(model.packed.slices.len(), 0);
         let report = run_case(ctx(), &model, &poses(&model, seed, 2)).unwrap();
         assert_eq!(report.passes[0].compared, 0, "no slices to compare");
@@ -328,7 +337,7 @@ fn real_horse_mesh() {
         .collect();
     let skin = Skin::new(&placed, &triangles);
     assert_eq!(skin.vertex_count(), 1093);
-    let model = build_model(body, skin, SkinParams::default()).0;
+    let model = default_model(body, skin);
     assert_case(
         "horse",
         run_case(ctx(), &model, &poses(&model, 41, 4)).unwrap(),
@@ -347,7 +356,12 @@ fn fitted_horse_gallop() {
     sinew::fit::fit_gltf(&gltf, Some("Gallop"), &rig_path).unwrap();
     let rig = sinew::rig::load_rig(&rig_path).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
-    let model = rig.build_model().unwrap().0;
+    let rig_skin = rig.skin();
+    let rig_options = rig.build_options(&rig_skin);
+    let model =
+        sinew::anchor::build_model(rig.body.clone(), rig_skin, rig.params.clone(), rig_options)
+            .unwrap()
+            .0;
     assert!(model.body.muscles.len() >= 10 && model.vertex_count() == 1093);
     let segments = model.body.skeleton.len();
     let inputs: Vec<FrameInput> = (0..rig.animation.frame_count())
@@ -489,7 +503,13 @@ fn hand_model(positions: &[Vec3], triangles: &[[u32; 3]], with_muscle: bool, see
             }
         })
         .collect();
-    Model::new(body, skin, SkinParams::default(), packed, anchors)
+    let options = sinew::anchor::BuildOptions {
+        anchors: Some(anchors),
+        ..sinew::anchor::BuildOptions::default()
+    };
+    sinew::anchor::build_model(body, skin, SkinParams::default(), options)
+        .unwrap()
+        .0
 }
 
 fn uv_sphere(rings: usize, sectors: usize, radius: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
@@ -648,8 +668,8 @@ fn relax_really_moves_the_skin() {
     let mut engine = Engine::new(ctx(), &model).unwrap();
     engine.frame_with(input, RelaxRun::exactly(64)).unwrap();
     let gpu = engine.read_back().unwrap();
-    assert_eq!(gpu.iterations, 64);
-    assert!(!gpu.converged);
+    assert_eq!(gpu.relax.iterations, 64);
+    assert!(!gpu.relax.converged);
     assert!(max_point_error(&gpu.positions, &out.positions) <= bound);
 }
 
@@ -681,16 +701,16 @@ fn early_stop_matches_the_cpu_on_both_parities() {
         engine.run_relax(&want.anchors, engine.schedule()).unwrap();
         let got = engine.read_back().unwrap();
         assert_eq!(
-            (got.iterations, got.converged),
+            (got.relax.iterations, got.relax.converged),
             (want.relax.iterations, want.relax.converged),
             "seed {seed}"
         );
         // A step is the difference of two iterates, each within the relax bound of the CPU's.
         let step_bound = 2.0 * conformance::RELAX_BOUND * extent;
         assert!(
-            ((got.residual - want.relax.residual) as f64).abs() <= step_bound,
+            ((got.relax.residual - want.relax.residual) as f64).abs() <= step_bound,
             "seed {seed}: residual {} vs {}",
-            got.residual,
+            got.relax.residual,
             want.relax.residual
         );
         let err = max_point_error(&got.positions, &want.positions);
@@ -698,8 +718,8 @@ fn early_stop_matches_the_cpu_on_both_parities() {
             err <= conformance::RELAX_BOUND * extent,
             "seed {seed}: {err}"
         );
-        if got.converged && got.iterations < iterations {
-            if (iterations - got.iterations) % 2 == 1 {
+        if got.relax.converged && got.relax.iterations < iterations {
+            if (iterations - got.relax.iterations) % 2 == 1 {
                 seen_odd = true;
             } else {
                 seen_even = true;
@@ -707,7 +727,7 @@ fn early_stop_matches_the_cpu_on_both_parities() {
         }
         eprintln!(
             "seed {seed}: stopped after {} of {iterations} (converged {})",
-            got.iterations, got.converged
+            got.relax.iterations, got.relax.converged
         );
 
         // A whole frame under the same schedule: its normals are those of its final positions
@@ -715,7 +735,7 @@ fn early_stop_matches_the_cpu_on_both_parities() {
         // of its own anchors for the iterations it reports.
         engine.frame(input).unwrap();
         let frame = engine.read_back().unwrap();
-        assert!(frame.iterations <= iterations && frame.iterations > 0);
+        assert!(frame.relax.iterations <= iterations && frame.relax.iterations > 0);
         let mut nn = vec![[0.0f32; 4]; model.vertex_count()];
         let s = &model.skin;
         cpu::normals(
@@ -732,7 +752,7 @@ fn early_stop_matches_the_cpu_on_both_parities() {
             "seed {seed}: normals off by {angle} rad"
         );
         let anchors = engine.read_anchors().unwrap();
-        let again = conformance::relax_exactly(&model, &anchors, frame.iterations);
+        let again = conformance::relax_exactly(&model, &anchors, frame.relax.iterations);
         assert!(
             max_point_error(&again, &frame.positions) <= conformance::RELAX_BOUND * extent,
             "seed {seed}"
@@ -754,7 +774,7 @@ fn rest_pose_is_a_fixed_point() {
         muscles: false,
         ..RandomBodyOptions::default()
     });
-    let model = build_model(body, skin, SkinParams::default()).0;
+    let model = default_model(body, skin);
     let input = model.frame_input(&Pose::rest(model.body.skeleton.len()));
     let mut engine = Engine::new(ctx(), &model).unwrap();
     engine.frame(&input).unwrap();
@@ -768,14 +788,14 @@ fn rest_pose_is_a_fixed_point() {
     let want = cpu::frame(&model, &input, None);
     eprintln!(
         "rest pose: GPU {} iterations (residual {:e}), CPU {} ({:e}), threshold {:e}",
-        got.iterations,
-        got.residual,
+        got.relax.iterations,
+        got.relax.residual,
         want.relax.iterations,
         want.relax.residual,
         model.relax_params.step_threshold
     );
     assert_eq!(
-        (got.iterations, got.converged),
+        (got.relax.iterations, got.relax.converged),
         (want.relax.iterations, want.relax.converged)
     );
 
@@ -803,7 +823,7 @@ fn zero_iterations_return_the_anchors() {
     let got = engine.read_back().unwrap();
     let anchors = engine.read_anchors().unwrap();
     assert_eq!(got.positions, anchors);
-    assert_eq!((got.iterations, got.residual), (0, 0.0));
+    assert_eq!((got.relax.iterations, got.relax.residual), (0, 0.0));
     // ... and those are the forward map of the GPU's own slice frames.
     let frames = engine.read_slice_frames().unwrap();
     let mut want = vec![[0.0f32; 4]; model.vertex_count()];
@@ -850,8 +870,8 @@ fn frames_are_independent_and_bit_identical() {
             bytemuck::cast_slice::<_, u32>(&other.normals)
         );
         assert_eq!(
-            (a.iterations, a.residual.to_bits()),
-            (other.iterations, other.residual.to_bits())
+            (a.relax.iterations, a.relax.residual.to_bits()),
+            (other.relax.iterations, other.relax.residual.to_bits())
         );
     }
 }
@@ -868,7 +888,7 @@ fn two_dimensional_dispatch_grid() {
     let mut engine = Engine::with_options(ctx(), &model, &options).unwrap();
     let (x, y) = engine.vertex_grid();
     assert!(
-        x == 8 && y > 1 && (x * y * sinew::gpu::WORKGROUP_SIZE) as usize >= model.vertex_count(),
+        x == 8 && y > 1 && (x * y * sinew::layout::WORKGROUP_SIZE) as usize >= model.vertex_count(),
         "grid {x} x {y}"
     );
     engine
@@ -881,8 +901,8 @@ fn two_dimensional_dispatch_grid() {
         .unwrap();
     let want = plain.read_back().unwrap();
     assert_eq!(
-        (&got.positions, &got.normals, got.iterations),
-        (&want.positions, &want.normals, want.iterations),
+        (&got.positions, &got.normals, got.relax.iterations),
+        (&want.positions, &want.normals, want.relax.iterations),
         "the same bits on either grid"
     );
     // And early stop (whose finalize grid the control pass writes) on the 2D grid.
@@ -897,11 +917,11 @@ fn two_dimensional_dispatch_grid() {
     engine.run_relax(&want.anchors, engine.schedule()).unwrap();
     let got = engine.read_back().unwrap();
     assert!(
-        got.converged && got.iterations < model.params.iterations,
+        got.relax.converged && got.relax.iterations < model.params.iterations,
         "{}",
-        got.iterations
+        got.relax.iterations
     );
-    assert_eq!(got.iterations, want.relax.iterations);
+    assert_eq!(got.relax.iterations, want.relax.iterations);
     assert!(
         max_point_error(&got.positions, &want.positions)
             <= conformance::RELAX_BOUND * model.skin.extent() as f64
@@ -997,7 +1017,7 @@ fn springs_past_one_binding_are_split_and_change_nothing() {
         48 * model.body.rigids.len() as u64,
     ];
     let limit = others.into_iter().max().unwrap().next_multiple_of(256);
-    let spring_bytes = 12 * sinew::cpu::relax::SpringBlocks::entries(&model.spring_offsets) as u64;
+    let spring_bytes = 12 * sinew::cpu::relax::SpringBlocks::entries(model.spring_offsets()) as u64;
     assert!(
         spring_bytes > 2 * limit,
         "{spring_bytes} bytes of springs, limit {limit}"
@@ -1027,7 +1047,10 @@ fn springs_past_one_binding_are_split_and_change_nothing() {
                 split.frame_with(input, run).unwrap();
                 let (a, b) = (whole.read_back().unwrap(), split.read_back().unwrap());
                 assert_eq!(a.positions, b.positions, "{chunks} chunks, {run:?}");
-                assert_eq!((a.iterations, a.residual), (b.iterations, b.residual));
+                assert_eq!(
+                    (a.relax.iterations, a.relax.residual),
+                    (b.relax.iterations, b.relax.residual)
+                );
             }
         }
         eprintln!("springs: {spring_bytes} bytes in {chunks} buffers of at most {limit}; frames equal bit for bit");
@@ -1084,14 +1107,17 @@ fn several_iterations_per_dispatch_are_the_plain_iterations() {
                     err <= bound,
                     "seed {seed} {run:?}: patched vs plain {err:e}"
                 );
-                assert_eq!(a.iterations, b.iterations, "seed {seed} {run:?}");
-                // The step measured inside the patch is the residual pass's, bit for bit.
                 assert_eq!(
-                    a.residual.to_bits(),
-                    b.residual.to_bits(),
+                    a.relax.iterations, b.relax.iterations,
                     "seed {seed} {run:?}"
                 );
-                assert_eq!(a.converged, b.converged);
+                // The step measured inside the patch is the residual pass's, bit for bit.
+                assert_eq!(
+                    a.relax.residual.to_bits(),
+                    b.relax.residual.to_bits(),
+                    "seed {seed} {run:?}"
+                );
+                assert_eq!(a.relax.converged, b.relax.converged);
                 eprintln!("seed {seed}, {patches} patches, {k} iterations per dispatch, {run:?}: patched vs plain {err:.2e} (bound {bound:.2e})");
                 if run == RelaxRun::exactly(64) {
                     let cpu = cpu::frame(&model, input, Some(64)).positions;
@@ -1107,7 +1133,7 @@ fn several_iterations_per_dispatch_are_the_plain_iterations() {
 /// panic on the CPU.
 #[test]
 fn a_bad_model_is_the_same_error_on_the_cpu_and_the_gpu() {
-    use sinew::app::backend::{BackendChoice, Deformer};
+    use sinew::backend::{BackendChoice, Deformer};
     let mut model = random_model(132, 500, SkinParams::default());
     let v = model.vertex_count() as u32;
     model.springs[5].neighbour = v + 3;

@@ -341,7 +341,7 @@ fn workgroup_size_is_the_override() {
             .expect("override WORKGROUP_SIZE");
         assert!(o.1.init.is_some(), "WORKGROUP_SIZE has a default");
     }
-    assert!(sinew::gpu::WORKGROUP_SIZE.is_power_of_two());
+    assert!(sinew::layout::WORKGROUP_SIZE.is_power_of_two());
 }
 
 /// The constants both twins write out (WGSL cannot import Rust's) are the same values: each
@@ -352,8 +352,16 @@ fn constants_of_both_twins_agree() {
     use naga::Literal;
     use sinew::cpu::contact as c;
     let cases: [(&str, &str, Literal); 15] = [
-        ("contact", "NORMAL_CLASSES", Literal::U32(c::NORMAL_CLASSES)),
-        ("contact", "SCAN_CHUNK", Literal::U32(c::SCAN_CHUNK)),
+        (
+            "contact",
+            "NORMAL_CLASSES",
+            Literal::U32(sinew::layout::NORMAL_CLASSES),
+        ),
+        (
+            "contact",
+            "SCAN_CHUNK",
+            Literal::U32(sinew::layout::SCAN_CHUNK),
+        ),
         ("contact", "CLASS_SKIP_DOT", Literal::F32(c::CLASS_SKIP_DOT)),
         (
             "contact",

@@ -3,7 +3,7 @@
 //! worst Gallop frame (LBS's largest volume loss) sinew must lose less volume and have no more
 //! self-intersecting triangle pairs. (The rows also hold dual-quaternion skinning, printed.)
 
-use sinew::app::BackendChoice;
+use sinew::backend::BackendChoice;
 use sinew::compare::{fit_and_compare, CompareRow};
 
 /// The horse fitted and compared over `frames` frames of its Gallop (GPU), and the frame where

@@ -25,7 +25,11 @@ fn fitted_horse() -> (
     let rig_path = dir.join("rig.json");
     sinew::fit::fit_gltf(&gltf, Some("Gallop"), &rig_path).unwrap();
     let rig = sinew::rig::load_rig(&rig_path).unwrap();
-    let (model, _) = rig.build_model().unwrap();
+    let rig_skin = rig.skin();
+    let rig_options = rig.build_options(&rig_skin);
+    let (model, _) =
+        sinew::anchor::build_model(rig.body.clone(), rig_skin, rig.params.clone(), rig_options)
+            .unwrap();
     let asset = sinew::import::gltf::load_gltf(&gltf).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     (asset, rig, model)
@@ -48,11 +52,20 @@ fn a_full_blend_is_the_gltf_lbs_and_no_blend_is_the_anatomy() {
     );
     let weights = rig.skin_weights.as_ref().expect("a glTF skin has weights");
     // The weights' rule alone (the rest-gap rule is tested below).
-    let mut full = fitted.clone();
-    full.params.lbs_blend_gap = 0.0;
-    full.set_lbs_blend(weights, 1e6);
-    let mut none = fitted.clone();
-    none.set_lbs_blend(weights, 0.0);
+    let rebuilt = |lbs_blend: f32, lbs_blend_gap: f32| {
+        let skin = rig.skin();
+        let options = rig.build_options(&skin);
+        let params = sinew::model::SkinParams {
+            lbs_blend,
+            lbs_blend_gap,
+            ..rig.params.clone()
+        };
+        sinew::anchor::build_model(rig.body.clone(), skin, params, options)
+            .unwrap()
+            .0
+    };
+    let full = rebuilt(1e6, 0.0);
+    let none = rebuilt(0.0, rig.params.lbs_blend_gap);
     assert!(none.lbs_influences.is_empty());
 
     // Per welded vertex, whether one segment owns all of its weight.

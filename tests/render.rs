@@ -982,7 +982,13 @@ fn engine_output_buffers_render_like_the_cpu_frame() {
         target_vertices: 3000,
         ..RandomBodyOptions::default()
     });
-    let (model, _) = sinew::anchor::build_model(body, skin, sinew::model::SkinParams::default());
+    let (model, _) = sinew::anchor::build_model(
+        body,
+        skin,
+        sinew::model::SkinParams::default(),
+        Default::default(),
+    )
+    .unwrap();
     let input = model.frame_input(&random_pose(&model.body, 5, 0.6));
     let mut engine = sinew::gpu::Engine::new(ctx(), &model).unwrap();
     engine.frame(&input).unwrap();

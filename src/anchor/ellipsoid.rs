@@ -41,7 +41,9 @@ pub fn to_f64(a: &Affine3A) -> DAffine3 {
 pub struct PlacedEllipsoid {
     /// World -> the ellipsoid's own axis-aligned frame (rigid), and back.
     pub to_local: DAffine3,
+    /// The ellipsoid's own frame -> world: segment world * (rotation, center) of the ellipsoid.
     pub to_world: DAffine3,
+    /// Semi-axis lengths along its own X, Y, Z, in skin units (positive).
     pub radii: DVec3,
 }
 
@@ -96,6 +98,7 @@ impl PlacedEllipsoid {
 /// The nearest point of an ellipsoid's surface to a query point, in the frame of the query.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfacePoint {
+    /// The nearest surface point, in the query's frame (the segment's, for `nearest_point`).
     pub point: Vec3,
     /// Distance from the query to `point` (to the surface, positive inside and outside).
     pub distance: f32,

@@ -20,18 +20,22 @@ use crate::layout::SliceFrame;
 /// Where a point sits in a muscle: section `k` and its `(s, t, u)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SectionPoint {
+    /// Section index within the muscle, `0..slices - 1` (between slices `k` and `k + 1`).
     pub section: usize,
+    /// `(s, t, u)`: `s, t` across the slices (±1 at the corners), `u` along, 0 to 1 inside.
     pub stu: Vec3,
 }
 
 /// All sections of one muscle at one pose, ready to locate points.
 #[derive(Clone, Debug)]
 pub struct MuscleSections {
+    /// Section `k`'s map `F_k`, from the frames of slices `k` and `k + 1`.
     pub sections: Vec<TriAffine>,
     /// Slice centers `C_k`: the center line that starting points are projected on.
     pub centers: Vec<Vec3>,
     /// Newton tolerance (absolute: 1e-7 of the rest length) and step limit.
     pub tolerance: f32,
+    /// Newton steps allowed per section before it counts as not converged (20, SPEC §4).
     pub max_iterations: u32,
 }
 

@@ -3,17 +3,17 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::anchor::{try_build_model, AnchorReport};
+use crate::anchor::{build_model, AnchorReport, BuildOptions};
 use crate::creature::Creature;
 use crate::error::{Error, Result};
 use crate::io::obj::ObjMesh;
-use crate::output::write_atomic;
+use crate::io::write_atomic;
 use crate::rig::load_rig;
 use crate::skin::Skin;
 
-use super::backend::BackendChoice;
 use super::job::{parse_frames, Job};
 use super::OutputFormat;
+use crate::backend::BackendChoice;
 
 /// `sinew demo`: the built-in creature through its trot.
 pub fn demo(
@@ -30,7 +30,12 @@ pub fn demo(
         creature.skin.triangles.clone(),
     );
     let animation = creature.animation.clone();
-    let (model, anchoring) = try_build_model(creature.body, creature.skin, creature.params)?;
+    let (model, anchoring) = build_model(
+        creature.body,
+        creature.skin,
+        creature.params,
+        BuildOptions::default(),
+    )?;
     eprintln!(
         "sinew: built-in creature, {} skin vertices, {} components, anchored in {:.2} s",
         model.vertex_count(),
@@ -85,7 +90,8 @@ pub fn deform(args: &super::DeformArgs) -> Result<()> {
     let skin = rig.skin();
     let warnings = print_warnings(rig_path, &rig, &skin);
     let range = parse_frames(args.frames.as_deref(), rig.animation.frame_count())?;
-    let (model, anchoring) = rig.build_model_for(skin)?;
+    let options = rig.build_options(&skin);
+    let (model, anchoring) = build_model(rig.body.clone(), skin, rig.params.clone(), options)?;
     let job = Job {
         model: &model,
         animation: &rig.animation,
@@ -115,7 +121,8 @@ pub fn anchor(rig_path: &Path, report: Option<&Path>, force: bool) -> Result<Anc
     let started = std::time::Instant::now();
     let skin = rig.skin();
     print_warnings(rig_path, &rig, &skin);
-    let (_, r) = rig.build_model_for(skin)?;
+    let options = rig.build_options(&skin);
+    let (_, r) = build_model(rig.body.clone(), skin, rig.params.clone(), options)?;
     println!(
         "{} skin vertices anchored in {:.3} s",
         r.vertices,

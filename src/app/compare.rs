@@ -23,13 +23,14 @@ use image::RgbaImage;
 use crate::compare::{run_comparison, CompareReport, Comparison, FramePositions, Method};
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::output::write_atomic;
+use crate::io::write_atomic;
 use crate::render::{contact_sheet, encode_png, vertex_normals, Camera, Renderer, SkinMesh};
 
-use super::backend::BackendChoice;
+use crate::backend::BackendChoice;
 
 /// The size of each of the picture's three panels.
 pub const PANEL_WIDTH: u32 = 640;
+/// Each panel's height in pixels (its width is [`PANEL_WIDTH`]); also the correction picture's.
 pub const PANEL_HEIGHT: u32 = 480;
 /// The picture's file name in `--pictures DIR`.
 pub const PICTURE: &str = "compare_worst.png";
@@ -41,6 +42,7 @@ pub const CORRECTION_PICTURE: &str = "compare_correction.png";
 pub struct CompareArgs {
     /// The rigged glTF/GLB.
     pub model: PathBuf,
+    /// Name of the glTF animation (clip) to deform; an unknown name lists the file's clips.
     #[arg(long)]
     pub clip: String,
     /// Frames k = 0..N at k/N of the clip's length.
@@ -49,8 +51,10 @@ pub struct CompareArgs {
     /// Draw LBS's worst frame with sinew | LBS | DQS side by side as DIR/compare_worst.png.
     #[arg(long)]
     pub pictures: Option<PathBuf>,
+    /// What deforms sinew's frames: auto (GPU if an adapter exists, else CPU), gpu or cpu.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
+    /// `--report FILE` (the JSON of `CompareReport`) and `--force`.
     #[command(flatten)]
     pub output: super::ReportArgs,
 }
@@ -133,7 +137,7 @@ fn check_inputs(args: &CompareArgs, picture: Option<&Path>) -> Result<()> {
         .map(PathBuf::as_path)
         .chain(picture)
     {
-        crate::output::refuse_existing(p, args.output.force)?;
+        crate::io::refuse_existing(p, args.output.force)?;
     }
     Ok(())
 }

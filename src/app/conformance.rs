@@ -5,13 +5,13 @@
 
 use std::path::Path;
 
-use crate::anchor::try_build_model;
+use crate::anchor::{build_model, BuildOptions};
 use crate::conformance::{run_case, CaseReport, ConformanceReport};
 use crate::creature::Creature;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
+use crate::io::write_atomic;
 use crate::model::{FrameInput, Model, SkinParams};
-use crate::output::write_atomic;
 use crate::rig::load_rig;
 use crate::testgen::{random_body, random_pose, RandomBodyOptions};
 
@@ -32,6 +32,8 @@ fn case(
     Ok(r)
 }
 
+/// Checks `rig` (or the random bodies and the creature) CPU vs adapter, prints the table, writes
+/// `report` (JSON; an existing file needs `force`); errs past a bound or if a rerun differs.
 pub fn run(rig: Option<&Path>, report: Option<&Path>, force: bool) -> Result<()> {
     let ctx = GpuContext::new()?;
     eprintln!("sinew conformance on {}", ctx.summary());
@@ -39,7 +41,9 @@ pub fn run(rig: Option<&Path>, report: Option<&Path>, force: bool) -> Result<()>
     match rig {
         Some(path) => {
             let rig = load_rig(path)?;
-            let (model, _) = rig.build_model()?;
+            let skin = rig.skin();
+            let options = rig.build_options(&skin);
+            let (model, _) = build_model(rig.body.clone(), skin, rig.params.clone(), options)?;
             let n = rig.animation.frame_count();
             let step = n.div_ceil(8).max(1);
             let segments = model.body.skeleton.len();
@@ -56,7 +60,8 @@ pub fn run(rig: Option<&Path>, report: Option<&Path>, force: bool) -> Result<()>
                     target_vertices: vertices,
                     ..RandomBodyOptions::default()
                 });
-                let (model, _) = try_build_model(body, skin, SkinParams::default())?;
+                let (model, _) =
+                    build_model(body, skin, SkinParams::default(), BuildOptions::default())?;
                 let inputs: Vec<FrameInput> = (0..3)
                     .map(|k| model.frame_input(&random_pose(&model.body, seed * 7 + k, 0.8)))
                     .collect();
@@ -69,7 +74,7 @@ pub fn run(rig: Option<&Path>, report: Option<&Path>, force: bool) -> Result<()>
             }
             let c = Creature::try_new(20_000)?;
             let animation = c.animation.clone();
-            let (model, _) = try_build_model(c.body, c.skin, c.params)?;
+            let (model, _) = build_model(c.body, c.skin, c.params, BuildOptions::default())?;
             let segments = model.body.skeleton.len();
             let inputs: Vec<FrameInput> = (0..animation.frame_count())
                 .step_by(5)

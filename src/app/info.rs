@@ -3,6 +3,8 @@
 use crate::error::Result;
 use crate::gpu::{context::list_adapters, AdapterSummary, GpuContext};
 
+/// Prints every adapter with its limits, the one `GpuContext::new` selects under
+/// `WGPU_BACKEND` / `WGPU_ADAPTER_NAME` (or why none), and the CPU reference's thread count.
 pub fn run() -> Result<()> {
     let adapters = list_adapters();
     println!("adapters ({}):", adapters.len());

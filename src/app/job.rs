@@ -13,36 +13,46 @@ use serde::Serialize;
 use crate::anchor::AnchorReport;
 use crate::animation::Animation;
 use crate::error::{Error, Result};
-use crate::gpu::PassMs;
+use crate::frame::PassMs;
 use crate::import::Attachment;
 use crate::io::obj::ObjMesh;
+use crate::io::write_atomic;
 use crate::model::Model;
 use crate::output::attachments::{self as attached, Carried, Placed};
 use crate::output::gltf_anim::{animated_meshes_glb, AnimatedMesh, BaseMesh, MorphFrame, Part};
 use crate::output::surface::OutputSurface;
-use crate::output::write_atomic;
 use crate::stats::{frame_stats, volume, FrameStats};
 
-use super::backend::{BackendChoice, Deformer};
 use super::OutputFormat;
+use crate::backend::{BackendChoice, Deformer};
 
 /// One frame's positions and normals, kept for the glTF writer.
 type FramePositionsNormals = (Vec<[f32; 3]>, Vec<[f32; 3]>);
 /// What to run and where to put it.
 pub struct Job<'a> {
+    /// The anchored model to deform (welded skin, body, skin parameters).
     pub model: &'a Model,
+    /// Frame `k` is its pose at `k / fps` seconds; its fps is also the GIFs' and the glTF's.
     pub animation: &'a Animation,
     /// The input skin as written in its file (vertex order, faces, texture coordinates).
     pub mesh: &'a ObjMesh,
+    /// The anchoring of `model`, summarised into the report's `anchoring`.
     pub anchoring: &'a AnchorReport,
+    /// Frame indices to deform, half-open (`--frames A..B`; all frames without it).
     pub frames: Range<usize>,
+    /// Output directory (`--out`): `frames/`, `animation.glb`, `report.json`, `pictures/`.
     pub out: PathBuf,
+    /// `--format`: OBJ per frame (`frames/NNNN.obj`) or one morph-target `animation.glb`.
     pub format: OutputFormat,
     /// Also write `frames/NNNN.obj` when the format is glTF (the demo writes both).
     pub also_obj: bool,
+    /// `--render`: also write pictures, contact sheets and GIFs (skipped if no adapter draws).
     pub render: bool,
+    /// Where to write the JSON report (`--report`); `None`: `out/report.json`.
     pub report: Option<PathBuf>,
+    /// `--backend`: auto, gpu or cpu.
     pub backend: BackendChoice,
+    /// Overwrite existing outputs; without it an existing output is an error before any work.
     pub force: bool,
     /// Lines for the report's `warnings` (the caller has printed them).
     pub warnings: &'a [String],
@@ -57,46 +67,65 @@ pub struct Job<'a> {
 /// One line of the report's `frames` (SPEC §7).
 #[derive(Clone, Debug, Serialize)]
 pub struct FrameReport {
+    /// Frame index `k` in the animation (also the `NNNN` of `frames/NNNN.obj`).
     pub frame: usize,
+    /// The pose's time, `k / fps`, in seconds.
     pub time: f32,
+    /// Relax iterations run (at most the skin params' `iterations`; fewer once converged).
     pub iterations: u32,
+    /// Largest relax step `|x^k - x^(k-1)|` at the last convergence check, in skin units.
     pub residual: f32,
+    /// Volume, volume change, edge strain and anchor distance; flattened into this JSON object.
     #[serde(flatten)]
     pub stats: FrameStats,
     /// Joint angles clamped to their limits in this frame's pose.
     pub clamped_angles: usize,
+    /// GPU milliseconds per pass; `None` (JSON null) on the CPU, with `--batch` > 1, or without
+    /// timestamp queries.
     pub pass_ms: Option<PassMs>,
 }
 
+/// The `report.json` of `sinew deform` / `sinew demo` (SPEC §7).
 #[derive(Clone, Debug, Serialize)]
 pub struct RunReport {
+    /// The backend that deformed: `"gpu"` or `"cpu"` (what `--backend auto` resolved to).
     pub backend: String,
+    /// The GPU adapter's summary, or `CPU reference (N threads)`.
     pub adapter: String,
     /// Welded skin vertices (the spring network) and the input file's vertices.
     pub vertices: usize,
+    /// Vertices of the input skin file before welding (those written per OBJ frame).
     pub source_vertices: usize,
     /// Attachments (unskinned meshes under the joints) written with the skin.
     pub attachments: usize,
+    /// Enclosed volume of the rest skin, skin units³ (the base of each frame's `volume_change`).
     pub rest_volume: f64,
+    /// Anchoring failures, re-anchorings, far and blended vertices, largest anchor distance.
     pub anchoring: AnchorSummary,
     /// What the loaders noticed and handled (the skin's holes or dropped triangles, a glTF's
     /// ignored parts), one line each; also printed on stderr.
     pub warnings: Vec<String>,
+    /// One entry per deformed frame, in frame order.
     pub frames: Vec<FrameReport>,
 }
 
 /// The anchoring figures a deform report carries (the full table is `sinew anchor`'s).
 #[derive(Clone, Debug, Serialize)]
 pub struct AnchorSummary {
+    /// Vertices whose muscle (tri-affine) solve failed and got a fallback anchor.
     pub failures: usize,
+    /// Vertices moved off an ill-conditioned muscle anchor onto a rigid component.
     pub reanchored: usize,
+    /// Vertices farther than a tenth of the skin's extent from every component.
     pub far_vertices: usize,
+    /// Largest vertex-to-nearest-component distance over all components, in skin units.
     pub max_distance: f32,
     /// Vertices blended across a seam toward a second component (`blend_band`).
     pub blended: usize,
 }
 
 impl AnchorSummary {
+    /// The counts of `r` and the largest of its components' `max_distance`.
     pub fn new(r: &AnchorReport) -> AnchorSummary {
         AnchorSummary {
             failures: r.failures.len(),
@@ -206,7 +235,7 @@ fn output_paths(job: &Job) -> Result<(PathBuf, PathBuf)> {
     // Refuse before doing any work rather than half-way through.
     let first = frames_dir.join(format!("{:04}.obj", job.frames.start));
     for p in [&report_path, &first, &job.out.join("animation.glb")] {
-        crate::output::refuse_existing(p, job.force)?;
+        crate::io::refuse_existing(p, job.force)?;
     }
     Ok((report_path, frames_dir))
 }
@@ -312,7 +341,7 @@ fn finish_frame(
     skin_engine: Option<&crate::gpu::Engine>,
     k: usize,
     input: crate::model::FrameInput,
-    d: super::Deformed,
+    d: crate::frame::Frame,
     kept: &mut Kept,
 ) -> Result<()> {
     let job = cx.job;
@@ -337,7 +366,7 @@ fn finish_frame(
     if job.format == OutputFormat::Obj || job.also_obj {
         let frames_dir = cx.frames_dir;
         let path = frames_dir.join(format!("{k:04}.obj"));
-        crate::output::refuse_existing(&path, job.force)?;
+        crate::io::refuse_existing(&path, job.force)?;
         std::fs::create_dir_all(frames_dir).map_err(|e| Error::io(frames_dir, e))?;
         attached::write_obj_frame(&path, &positions, &normals, job.mesh, cx.carried, &placed)?;
     }
@@ -351,8 +380,8 @@ fn finish_frame(
     kept.reports.push(FrameReport {
         frame: k,
         time: job.animation.frame_time(k),
-        iterations: d.iterations,
-        residual: d.residual,
+        iterations: d.relax.iterations,
+        residual: d.relax.residual,
         stats,
         clamped_angles: input.clamps.len(),
         pass_ms: d.pass_ms,
@@ -368,7 +397,7 @@ fn draw_frame(
     skin_engine: Option<&crate::gpu::Engine>,
     k: usize,
     input: &crate::model::FrameInput,
-    d: &super::Deformed,
+    d: &crate::frame::Frame,
     placed: &[Placed],
 ) -> Result<()> {
     let model = cx.job.model;

@@ -1,21 +1,22 @@
 //! The command line's commands, as library functions so that tests can drive them.
 
-pub mod backend;
 pub mod commands;
 pub mod compare;
 pub mod conformance;
 pub mod info;
 pub mod job;
 pub mod pictures;
+pub mod view;
 
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-pub use backend::{BackendChoice, Deformed, Deformer};
+use crate::backend::BackendChoice;
 
 use crate::error::Result;
 
+/// The parsed `sinew` command line (`Cli::parse()` in `main`), handed to [`run`].
 #[derive(Parser, Debug)]
 #[command(
     name = "sinew",
@@ -23,10 +24,12 @@ use crate::error::Result;
     about = "Anatomy-driven skin deformation on the GPU (Schneider & Wilhelms 1998)"
 )]
 pub struct Cli {
+    /// The subcommand given (`sinew demo`, `sinew deform RIG`, ...) with its options.
     #[command(subcommand)]
     pub command: Command,
 }
 
+/// The `sinew` subcommands of SPEC §7 (plus `compare` and `view`), each with its options.
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// The built-in creature deformed through its trot; writes frames, a report and pictures.
@@ -46,7 +49,7 @@ pub enum Command {
     Bench(BenchArgs),
     /// The deformation live in a window: orbit, zoom and pan with the mouse; space plays or
     /// pauses, the arrows step, A shows the anatomy, B puts LBS and DQS beside sinew.
-    View(crate::view::ViewArgs),
+    View(view::ViewArgs),
     /// Adapters, backend, limits and features.
     Info,
 }
@@ -66,6 +69,7 @@ pub struct ReportArgs {
 /// `sinew demo`'s options.
 #[derive(clap::Args, Debug, Clone)]
 pub struct DemoArgs {
+    /// Output directory for the frames, animation.glb, report.json and pictures.
     #[arg(long, default_value = "out/demo")]
     pub out: PathBuf,
     /// Number of frames (default: one trot cycle).
@@ -74,6 +78,7 @@ pub struct DemoArgs {
     /// Approximate number of skin vertices of the generated creature.
     #[arg(long, default_value_t = 20000)]
     pub resolution: usize,
+    /// What deforms: auto (a GPU adapter if there is one, else the CPU reference), gpu or cpu.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
     /// Replace existing output files.
@@ -84,7 +89,9 @@ pub struct DemoArgs {
 /// `sinew anchor RIG`'s options.
 #[derive(clap::Args, Debug, Clone)]
 pub struct AnchorArgs {
+    /// The rig file (JSON, SPEC §6) whose skin is anchored to its anatomy.
     pub rig: PathBuf,
+    /// `--report FILE` (the anchoring table as JSON) and `--force`.
     #[command(flatten)]
     pub output: ReportArgs,
 }
@@ -108,8 +115,9 @@ pub struct FitArgs {
 /// `sinew conformance [RIG]`'s options.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ConformanceArgs {
-    /// A rig to check besides the built-in cases.
+    /// A rig to check (up to 8 of its frames) instead of the built-in cases.
     pub rig: Option<PathBuf>,
+    /// `--report FILE` (the conformance JSON) and `--force`.
     #[command(flatten)]
     pub output: ReportArgs,
 }
@@ -127,6 +135,7 @@ pub struct BenchArgs {
     /// whole frame at 4M vertices takes minutes on lavapipe, its relaxation alone seconds.
     #[arg(long)]
     pub frame_sizes: Option<String>,
+    /// `--report FILE` (the benchmark JSON of SPEC §9) and `--force`.
     #[command(flatten)]
     pub output: ReportArgs,
 }
@@ -134,38 +143,47 @@ pub struct BenchArgs {
 /// `sinew deform RIG`'s options.
 #[derive(clap::Args, Debug, Clone)]
 pub struct DeformArgs {
+    /// The rig file (JSON, SPEC §6): skin, anatomy, skin parameters and animation.
     pub rig: PathBuf,
     /// Half-open frame range A..B (frames A to B-1).
     #[arg(long)]
     pub frames: Option<String>,
+    /// Output directory: frames/NNNN.obj or animation.glb, report.json, pictures.
     #[arg(long, default_value = "out/deform")]
     pub out: PathBuf,
+    /// Output format: obj (one OBJ per frame) or gltf (one morph-target animation.glb).
     #[arg(long, value_enum, default_value_t = OutputFormat::Obj)]
     pub format: OutputFormat,
     /// Also render pictures (PNG per frame, a contact sheet and an animated GIF).
     #[arg(long)]
     pub render: bool,
+    /// What deforms: auto (a GPU adapter if there is one, else the CPU reference), gpu or cpu.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
     /// Poses deformed per GPU submit (1: one frame at a time, with per-pass GPU times in the
     /// report; more: N poses recorded in one command buffer and read back in one mapping).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub batch: u32,
+    /// `--report FILE` (default `OUT/report.json`) and `--force` (replace existing outputs).
     #[command(flatten)]
     pub output: ReportArgs,
 }
 
+/// `sinew deform --format`: how the deformed frames are written.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum OutputFormat {
+    /// frames/NNNN.obj, one per frame: the input skin's own vertices, faces and UVs, new normals.
     Obj,
+    /// animation.glb: one binary glTF, the frames as morph targets of the rest skin.
     Gltf,
 }
 
+/// Runs the parsed command; its error's `exit_code` is the process's exit status (1 or 2).
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info => info::run(),
         Command::Fit(a) => {
-            crate::output::refuse_existing(&a.out, a.force)?;
+            crate::io::refuse_existing(&a.out, a.force)?;
             let r = crate::fit::fit_gltf(&a.gltf, a.clip.as_deref(), &a.out)?;
             eprint!("{}", r.summary());
             Ok(())
@@ -180,7 +198,7 @@ pub fn run(cli: Cli) -> Result<()> {
             a.output.force,
         ),
         Command::Compare(args) => compare::run(&args).map(|_| ()),
-        Command::View(args) => crate::view::run(&args),
+        Command::View(args) => view::run(&args),
         Command::Conformance(a) => {
             conformance::run(a.rig.as_deref(), a.output.report.as_deref(), a.output.force)
         }

@@ -26,6 +26,8 @@ use crate::render::{
 };
 use crate::skin::bounding_box;
 
+/// A run's picture maker: a 640 × 480 renderer with a fixed camera that writes each frame's
+/// PNGs under `OUT/pictures` as it goes and keeps them for the sheets and GIFs of `finish`.
 pub struct Pictures {
     renderer: Renderer,
     dir: PathBuf,
@@ -106,8 +108,8 @@ const FRAMING_PAD: f32 = 0.02;
 /// Points that hold every frame of the job, for the camera: per frame `k` of `frames`, the
 /// skin's virtual anchors (slice frames and forward map on the CPU, as the engine computes
 /// them; cheap against the relaxation) — the extreme one along each axis and at most
-/// [`POINTS_PER_FRAME`] more, evenly picked — pushed out from the frame's centre by
-/// [`FRAMING_PAD`] of the extent, and every vertex of the attachments in that frame's pose.
+/// `POINTS_PER_FRAME` more, evenly picked — pushed out from the frame's centre by
+/// `FRAMING_PAD` of the extent, and every vertex of the attachments in that frame's pose.
 pub fn clip_points(
     model: &Model,
     animation: &Animation,

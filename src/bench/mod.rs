@@ -12,7 +12,7 @@
 //! - B2: µs per dispatch and per submit, on a tiny mesh;
 //! - B3: a whole frame (slice frames, forward map, N iterations, normals), with and without
 //!   read-back, at the paper's size (~2k vertices) and at each creature size;
-//! - B4: anchoring time (`try_build_model`) at each creature size;
+//! - B4: anchoring time (`anchor::build_model`) at each creature size;
 //! - B5: scaling, the time per vertex-iteration from the smallest size to the largest.
 //!
 //! Each size runs on two skins ([`meshes`]): the horse subdivided (relaxation only: the horse
@@ -32,12 +32,12 @@ pub use report::{
 use std::path::Path;
 use std::time::Instant;
 
-use crate::anchor::try_build_model;
+use crate::anchor::{build_model, BuildOptions};
 use crate::creature::Creature;
 use crate::error::{Error, Result};
-use crate::gpu::{Engine, EngineOptions, GpuContext, RelaxPatchMode, RelaxRun};
+use crate::gpu::{relax_patches_default_for, Engine, EngineOptions, GpuContext, RelaxRun};
 use crate::layout::VertexAnchor;
-use crate::model::{FrameInput, Model, PackedMuscles, SkinParams};
+use crate::model::{FrameInput, Model, SkinParams};
 use crate::skin::Skin;
 
 /// Vertex-iterations each CPU or GPU throughput measurement aims to cover (repetitions are
@@ -73,7 +73,12 @@ fn anchoring_by_components(resolution: usize) -> Result<Vec<AnchoringByComponent
         let components = body.component_count();
         let vertices = c.skin.vertex_count();
         let started = Instant::now();
-        try_build_model(body, c.skin.clone(), c.params.clone())?;
+        build_model(
+            body,
+            c.skin.clone(),
+            c.params.clone(),
+            BuildOptions::default(),
+        )?;
         out.push(AnchoringByComponents {
             anatomy: name.into(),
             components,
@@ -147,7 +152,7 @@ pub fn run(
         return Err(Error::input("--iterations", "must be at least 1"));
     }
     if let Some(path) = report {
-        crate::output::refuse_existing(path, force)?;
+        crate::io::refuse_existing(path, force)?;
     }
     let load_before = loadavg();
     let threads = rayon::current_num_threads();
@@ -192,7 +197,7 @@ pub fn run(
         stream_triad_gbs: s.triad_gbs,
         stream_elements: s.elements,
         bytes_note: BYTES_NOTE.into(),
-        workgroup_size: crate::gpu::WORKGROUP_SIZE,
+        workgroup_size: crate::layout::WORKGROUP_SIZE,
         trusted_shaders: crate::gpu::TRUSTED_SHADERS,
         cpu_kernel: crate::cpu::relax::BlockKernel::best().name().into(),
         overhead,
@@ -206,7 +211,7 @@ pub fn run(
     if let Some(path) = report {
         let text = serde_json::to_string_pretty(&report_data)
             .map_err(|e| Error::Runtime(format!("bench report: {e}")))?;
-        crate::output::write_atomic(path, text.as_bytes(), force)?;
+        crate::io::write_atomic(path, text.as_bytes(), force)?;
     }
     Ok(())
 }
@@ -238,7 +243,12 @@ fn paper_size(ctx: Option<&GpuContext>) -> Result<(Option<Overhead>, FrameTimes)
             target_vertices: PAPER_VERTICES,
             ..crate::testgen::RandomBodyOptions::default()
         });
-    let (small_model, _) = try_build_model(small_body, small_skin, SkinParams::default())?;
+    let (small_model, _) = build_model(
+        small_body,
+        small_skin,
+        SkinParams::default(),
+        BuildOptions::default(),
+    )?;
     let small_input =
         small_model.frame_input(&crate::testgen::random_pose(&small_model.body, 21, 0.8));
     let overhead = match ctx {
@@ -365,14 +375,18 @@ fn horse_row(
     let anchoring_s = match anatomy {
         Some(fitted) => {
             let built = Instant::now();
-            let anchored =
-                try_build_model(fitted.body.clone(), skin.clone(), fitted.params.clone())?;
+            let anchored = build_model(
+                fitted.body.clone(),
+                skin.clone(),
+                fitted.params.clone(),
+                BuildOptions::default(),
+            )?;
             drop(anchored);
             Some(built.elapsed().as_secs_f64())
         }
         None => None,
     };
-    let model = relax_only_model(skin);
+    let model = relax_only_model(skin)?;
     let anchors = meshes::displaced_anchors(&model.skin.positions);
     let build_s = started.elapsed().as_secs_f64();
     let source = format!("horse, midpoint-subdivided {levels}x");
@@ -395,7 +409,7 @@ fn creature_row(
     let c = Creature::try_new(n)?;
     let animation = c.animation.clone();
     let built = Instant::now();
-    let (model, _) = try_build_model(c.body, c.skin, c.params)?;
+    let (model, _) = build_model(c.body, c.skin, c.params, BuildOptions::default())?;
     let anchoring_s = built.elapsed().as_secs_f64();
     let build_s = started.elapsed().as_secs_f64();
     let input = mid_stride_input(&model, &animation);
@@ -423,11 +437,14 @@ fn creature_row(
 
 /// A model for relaxation alone: the creature's anatomy with every vertex nominally anchored
 /// to its first component (the forward map is not measured; relax gets its anchors directly).
-pub fn relax_only_model(skin: Skin) -> Model {
-    let body = crate::creature::anatomy::body();
-    let packed = PackedMuscles::new(&body);
+pub fn relax_only_model(skin: Skin) -> Result<Model> {
     let anchors = vec![VertexAnchor::rigid(0, [0.0; 3]); skin.vertex_count()];
-    Model::new(body, skin, SkinParams::default(), packed, anchors)
+    let options = BuildOptions {
+        anchors: Some(anchors),
+        ..BuildOptions::default()
+    };
+    let body = crate::creature::anatomy::body();
+    Ok(build_model(body, skin, SkinParams::default(), options)?.0)
 }
 
 /// B1 at one size: CPU and GPU relaxation throughput from the same anchors.
@@ -501,7 +518,7 @@ fn cpu_relax_seconds(model: &Model, anchors: &[[f32; 4]], iterations: u32, repea
         let out = crate::cpu::relax(
             &model.relax_params,
             anchors,
-            &model.spring_offsets,
+            model.spring_offsets(),
             &model.springs,
             &mut x,
             &mut scratch,
@@ -550,7 +567,7 @@ fn frame_times(
 ) -> Result<FrameTimes> {
     let run = RelaxRun::exactly(iterations);
     let (mut gpu, mut gpu_rb, mut gpu_batched) = (None, None, None);
-    let patches_default = ctx.is_some_and(|c| RelaxPatchMode::default_for(c.info.device_type));
+    let patches_default = ctx.is_some_and(|c| relax_patches_default_for(c.info.device_type));
     if let Some(c) = ctx {
         match Engine::new(c, model) {
             Ok(mut engine) => {
@@ -599,7 +616,7 @@ fn other_patches_ms(
     repeats: u32,
 ) -> Result<Option<f64>> {
     let run = RelaxRun::exactly(iterations);
-    let patches_default = RelaxPatchMode::default_for(ctx.info.device_type);
+    let patches_default = relax_patches_default_for(ctx.info.device_type);
     let options = EngineOptions {
         relax_patches: Some(!patches_default),
         ..EngineOptions::default()

@@ -20,9 +20,13 @@ const CHUNK: usize = 1 << 16;
 /// Copy and triad bandwidth, decimal GB/s (1e9 bytes per second).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Stream {
+    /// Best-of-repetitions copy bandwidth (`c = a`, 16 bytes per element), GB/s.
     pub copy_gbs: f64,
+    /// Best-of-repetitions triad bandwidth (`a = b + s c`, 24 bytes per element), GB/s.
     pub triad_gbs: f64,
+    /// `f64` elements per array actually used (the request, raised to at least one chunk).
     pub elements: usize,
+    /// Times each kernel ran (at least 1); the fastest run is the one reported.
     pub repetitions: u32,
 }
 

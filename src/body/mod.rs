@@ -16,15 +16,20 @@ pub use skeleton::{Clamp, Pose, Segment, Skeleton};
 /// Whether an ellipsoid stands for bone or for generalized tissue; same geometry either way.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TissueKind {
+    /// An entry of the rig file's `bones`; counted in `Body::bone_count`, stored first.
     Bone,
+    /// An entry of the rig file's `stuffing` (generalized tissue), stored after the bones.
     Stuffing,
 }
 
 /// An ellipsoid fixed in a segment's frame: `p = center + rotation * (radii ⊙ unit_sphere)`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ellipsoid {
+    /// Centre in the segment frame, skin units (the rig file's `ellipsoid.center`).
     pub center: Vec3,
+    /// Orientation of the principal axes in the segment frame (from `rotation_deg`, XYZ Euler).
     pub rotation: Quat,
+    /// Semi-axis lengths along the rotated X, Y, Z axes, skin units (`ellipsoid.radii`).
     pub radii: Vec3,
 }
 
@@ -40,9 +45,14 @@ impl Ellipsoid {
 /// translation, rotation and scale applied at load); the bounding box is of those vertices.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MeshBone {
+    /// Vertices in the segment frame (from a rig: its OBJ's, with `translation`, `rotation_deg`
+    /// and `scale` applied).
     pub vertices: Vec<Vec3>,
+    /// Triangles as 0-based indices into `vertices` (a rig's OBJ faces, in file order).
     pub triangles: Vec<[u32; 3]>,
+    /// Centre of the vertices' axis-aligned bounding box, in the segment frame.
     pub bbox_center: Vec3,
+    /// Half-extents of that box (each > 0, see `new`); parameter ±1 reaches its faces.
     pub bbox_half: Vec3,
 }
 
@@ -74,16 +84,22 @@ impl MeshBone {
 /// The shape of a rigid component.
 #[derive(Clone, Debug, PartialEq)]
 pub enum RigidShape {
+    /// An analytic ellipsoid (any stuffing, or a bone with `ellipsoid` in the rig file).
     Ellipsoid(Ellipsoid),
+    /// A triangle-mesh bone loaded from an OBJ (a bone with `mesh` in the rig file).
     Mesh(MeshBone),
 }
 
 /// A bone or a piece of stuffing: a shape that moves rigidly with one segment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rigid {
+    /// The component's name from the rig file; reports and muscle attachments use it.
     pub name: String,
+    /// Bone or stuffing: which rig-file list it came from.
     pub kind: TissueKind,
+    /// Index in `Skeleton::segments` of the segment it moves with (body order, not file order).
     pub segment: usize,
+    /// Its geometry, fixed in that segment's frame.
     pub shape: RigidShape,
 }
 
@@ -106,12 +122,16 @@ impl Rigid {
 /// What a component is, for reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ComponentKind {
+    /// A rigid bone (ellipsoid or mesh), component index below `Body::bone_count`.
     Bone,
+    /// A rigid stuffing ellipsoid, after the bones in `Body::rigids`.
     Stuffing,
+    /// A muscle, numbered after all rigid components.
     Muscle,
 }
 
 impl ComponentKind {
+    /// The lowercase name written in reports: `"bone"`, `"stuffing"` or `"muscle"`.
     pub fn as_str(self) -> &'static str {
         match self {
             ComponentKind::Bone => "bone",
@@ -124,9 +144,13 @@ impl ComponentKind {
 /// The whole anatomy. `rigids` holds bones first, then stuffing (`bone_count` of them are bones).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Body {
+    /// The segment hierarchy every component hangs from.
     pub skeleton: Skeleton,
+    /// Rigid components: bones in file order, then stuffing; indices are component numbers.
     pub rigids: Vec<Rigid>,
+    /// How many leading entries of `rigids` are bones (the rig file's `bones` count).
     pub bone_count: usize,
+    /// Muscles in file order; muscle `m` is component `rigids.len() + m`.
     pub muscles: Vec<Muscle>,
 }
 
@@ -136,6 +160,7 @@ impl Body {
         self.rigids.len() + self.muscles.len()
     }
 
+    /// Name of component `c` in the global order (rigid, then muscles); panics past the end.
     pub fn component_name(&self, c: usize) -> &str {
         if c < self.rigids.len() {
             &self.rigids[c].name
@@ -144,6 +169,7 @@ impl Body {
         }
     }
 
+    /// Whether component `c` (global order) is a bone, stuffing or a muscle.
     pub fn component_kind(&self, c: usize) -> ComponentKind {
         if c < self.rigids.len() {
             match self.rigids[c].kind {
@@ -155,10 +181,13 @@ impl Body {
         }
     }
 
+    /// The bones alone: the first `bone_count` rigid components (stuffing excluded).
     pub fn bones(&self) -> &[Rigid] {
         &self.rigids[..self.bone_count]
     }
 
+    /// Index of the first bone named `name` (also its component number); `None` if no bone
+    /// has that name (stuffing is not searched).
     pub fn bone_index(&self, name: &str) -> Option<usize> {
         self.bones().iter().position(|b| b.name == name)
     }

@@ -24,25 +24,36 @@ pub struct Attachment {
     pub at: Vec3,
     /// The bone's segment and the point in that segment's frame.
     pub segment: usize,
+    /// The point `at` names on the bone, in the segment's frame (`Rigid::parametric_point`).
     pub local: Vec3,
 }
 
 /// A muscle as described in the rig file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Muscle {
+    /// The muscle's name from the rig file, used in reports.
     pub name: String,
+    /// The two origin points (slice 0 end, `u = 0`); their midpoint starts the axis.
     pub origins: [Attachment; 2],
+    /// The two insertion points (last slice, `u = 1`); their midpoint ends the axis.
     pub insertions: [Attachment; 2],
     /// Number of slices N (>= 2); N - 1 sections.
     pub slices: usize,
     /// Vertices per slice of the drawn mesh (>= 3).
     pub ring: usize,
+    /// Full width (twice the X radius) at mid-axis at rest before `scale`, skin units; the
+    /// fusiform profile rises to it from the ends' half-spans.
     pub belly_width: f32,
+    /// Rest Y radius over X radius of the profile, before `scale`; 0.6 by default.
     pub thickness_ratio: f32,
     /// Per-slice `[sx, sy]` radius scale, `offset` (slice frame) and twist (radians); empty = none.
     pub scale: Vec<[f32; 2]>,
+    /// Per-slice shift of the slice centre along its X, Y and axis directions, skin units.
     pub offset: Vec<Vec3>,
+    /// Per-slice twist of the slice frame about the axis, radians (rig file: `twist_deg`).
     pub twist: Vec<f32>,
+    /// γ: interior radii scale by `(L0/L)^(γ/2)` as the axis length L changes; 1 keeps the
+    /// volume, 0 keeps the rest radii.
     pub volume_exponent: f32,
 }
 
@@ -78,8 +89,12 @@ impl Muscle {
 /// What is computed once at the rest pose: the rest axis length and rest radii per slice.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MuscleRest {
+    /// L0: distance between the origins' and the insertions' midpoints at rest, skin units.
     pub rest_length: f32,
+    /// Rest X radius of each slice, skin units (fusiform profile times `scale[k][0]`).
     pub a0: Vec<f32>,
+    /// Rest Y radius of each slice: `thickness_ratio` times the unscaled profile, times
+    /// `scale[k][1]`.
     pub b0: Vec<f32>,
 }
 
@@ -118,6 +133,7 @@ impl MuscleRest {
 /// `corners[0]` are slice k's, `corners[1]` slice k+1's, each indexed `(s>0) + 2 (t>0)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TriAffine {
+    /// The eight corners `P(±1, ±1)` of the two bounding slices, in the frames' space (world).
     pub corners: [[Vec3; 4]; 2],
 }
 
@@ -132,14 +148,19 @@ pub fn bilinear_weights(s: f32, t: f32) -> [f32; 4] {
 /// Result of inverting a tri-affine map.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InverseResult {
+    /// The last Newton iterate `(s, t, u)`; `s, t` in about [-1, 1] inside the section, `u`
+    /// in [0, 1] between its slices, though nothing clamps them.
     pub stu: Vec3,
+    /// Whether `error` ended at or below the tolerance with a finite `stu`.
     pub converged: bool,
+    /// Newton steps taken (at most `max_iterations`; 0 when `start` was already close enough).
     pub iterations: u32,
     /// |F(stu) - x| at the end.
     pub error: f32,
 }
 
 impl TriAffine {
+    /// The section between slice frames `k` and `k1` (the next slice), from their corners.
     pub fn from_frames(k: &SliceFrame, k1: &SliceFrame) -> TriAffine {
         let c = |f: &SliceFrame| f.corners.map(|p| Vec3::new(p[0], p[1], p[2]));
         TriAffine {

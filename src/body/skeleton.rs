@@ -12,27 +12,34 @@ use crate::math::quat_from_euler_rad;
 /// One rigid part of the body: a node of the hierarchy with a 3-DOF joint to its parent.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Segment {
+    /// The segment's name from the rig file (for glTF rigs, the joint name clips match).
     pub name: String,
     /// Index of the parent segment; parents always come before their children.
     pub parent: Option<usize>,
+    /// Rest position of the joint in the parent frame (world for a root), skin units.
     pub rest_translation: Vec3,
     /// Rest rotation in the parent frame.
     pub rest_rotation: Quat,
     /// Joint limits, radians, per DOF (X, Y, Z).
     pub limits_min: Vec3,
+    /// Upper joint limits, radians, per DOF; `+inf` when the rig file gives no `limits_deg`.
     pub limits_max: Vec3,
 }
 
 /// The whole hierarchy, in an order where every parent precedes its children.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Skeleton {
+    /// Segments in body order; indices here are the segment numbers used everywhere.
     pub segments: Vec<Segment>,
 }
 
 /// Joint angles (radians, XYZ) and translation offsets for every segment, by segment index.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pose {
+    /// Joint angles per segment, radians, intrinsic X then Y then Z; clamped to limits in FK.
     pub angles: Vec<Vec3>,
+    /// Offsets per segment, skin units, in its rest frame (after `rest_rotation`, before the
+    /// angles); zero at rest.
     pub translations: Vec<Vec3>,
 }
 
@@ -49,23 +56,28 @@ impl Pose {
 /// One joint angle that was outside its limits and was clamped.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Clamp {
+    /// Index in `Skeleton::segments` of the segment whose joint was clamped.
     pub segment: usize,
     /// 0, 1, 2 for the X, Y, Z degree of freedom.
     pub dof: usize,
     /// The requested angle and the angle used, radians.
     pub requested: f32,
+    /// The angle FK used instead: `requested` clamped to `[limits_min, limits_max]`, radians.
     pub applied: f32,
 }
 
 impl Skeleton {
+    /// Number of segments (the length every `Pose` vector should have).
     pub fn len(&self) -> usize {
         self.segments.len()
     }
 
+    /// Whether the skeleton has no segments (an empty `Body::default()`).
     pub fn is_empty(&self) -> bool {
         self.segments.is_empty()
     }
 
+    /// Index of the first segment named `name`, or `None` when no segment has that name.
     pub fn index_of(&self, name: &str) -> Option<usize> {
         self.segments.iter().position(|s| s.name == name)
     }

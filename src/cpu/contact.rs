@@ -68,15 +68,11 @@ use rayon::prelude::*;
 
 use super::vec3::{add, cross, dot, scale, sub, xyz, V3};
 use crate::layout::ContactParams;
+use crate::layout::{table_entries, NORMAL_CLASSES, SCAN_CHUNK};
 
 /// Most contact steps a rig may ask for (each is nine GPU passes).
 pub const MAX_STEPS: u32 = 16;
 
-/// Normal classes of the hash: each of the six faces of the cube of directions in 2 × 2
-/// quarters (`normal_class`).
-pub const NORMAL_CLASSES: u32 = 24;
-/// Table entries one invocation of the scan passes sums.
-pub const SCAN_CHUNK: u32 = 64;
 /// A class is skipped by a vertex when each of its four corner directions (unnormalised, of
 /// length 1 to √3) has at least this dot product with the vertex's normal: a margin far above
 /// rounding, so a skipped class holds no triangle the pair test would take.
@@ -230,6 +226,8 @@ pub struct ContactGrid {
     pub bounds: [u32; 2],
     /// Per key, its triangles (zero between steps).
     pub table: Vec<u32>,
+    /// Per `SCAN_CHUNK` entries of the table, their sum, then its exclusive prefix (the
+    /// scan passes' scratch).
     pub chunk_sums: Vec<u32>,
     /// Per key, the first slot of its triangles; `starts[K]` is the triangle count.
     pub starts: Vec<u32>,
@@ -242,6 +240,8 @@ pub struct ContactGrid {
 }
 
 impl ContactGrid {
+    /// All zero, sized for the triangles and buckets of `params` (as the engine sizes its
+    /// buffers), ready for the first step.
     pub fn new(params: &ContactParams) -> ContactGrid {
         let entries = table_entries(params);
         let t = params.triangle_count as usize;
@@ -255,16 +255,6 @@ impl ContactGrid {
             cell_planes: vec![[0.0; 4]; t],
         }
     }
-}
-
-/// Entries of the hash table: `buckets × NORMAL_CLASSES`.
-pub fn table_entries(params: &ContactParams) -> usize {
-    params.buckets as usize * NORMAL_CLASSES as usize
-}
-
-/// The chunks `contact_scan_*` walk for a table of `entries`.
-pub fn chunk_count(entries: usize) -> u32 {
-    entries.div_ceil(SCAN_CHUNK as usize) as u32
 }
 
 /// `contact_bounds`: the largest triangle radius into `bounds[0]` (as the GPU's atomic max of
@@ -458,25 +448,45 @@ pub fn deeper(p: f32, t: u32, deepest: f32, best: u32) -> bool {
     p > deepest || (p == deepest && p > 0.0 && t < best)
 }
 
+/// The read-only bindings of `contact.wgsl` (0 to 8, in that order): what every vertex of the
+/// `contact` pass reads, the step's positions and the hash `contact_scatter` filled.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactInputs<'a> {
+    /// The pass's constants (`thickness`, `memory`, `stiffness`, `buckets`, …).
+    pub params: &'a ContactParams,
+    /// The positions of this step (`w` unused).
+    pub positions: &'a [[f32; 4]],
+    /// The vertex normals on `positions` (the `normals` pass).
+    pub normals: &'a [[f32; 4]],
+    /// The rest positions, `w` the vertex's depth (how far behind a triangle it may be taken).
+    pub rest: &'a [[f32; 4]],
+    /// The rest normals, `w` the vertex's largest push (`max_push`).
+    pub rest_normals: &'a [[f32; 4]],
+    /// `[largest triangle radius, cell side h]` as bits (`ContactGrid::bounds`).
+    pub bounds: &'a [u32; 2],
+    /// Per hash key, its first slot (`ContactGrid::starts`).
+    pub starts: &'a [u32],
+    /// Per slot, the triangle's corners and index (`ContactGrid::cell_corners`).
+    pub cell_corners: &'a [[u32; 4]],
+    /// Per slot, the triangle's plane (`ContactGrid::cell_planes`).
+    pub cell_planes: &'a [[f32; 4]],
+}
+
 /// One vertex's push: `stiffness · min(p, max_push) · n` of its deepest acting pair in the
 /// 27 cells around it, or zero; `w` = 1.
-#[expect(
-    clippy::too_many_arguments,
-    reason = "the binding order of contact.wgsl"
-)]
 #[inline]
-pub fn contact_vertex(
-    params: &ContactParams,
-    positions: &[[f32; 4]],
-    normals: &[[f32; 4]],
-    rest: &[[f32; 4]],
-    rest_normals: &[[f32; 4]],
-    bounds: &[u32; 2],
-    starts: &[u32],
-    cell_corners: &[[u32; 4]],
-    cell_planes: &[[f32; 4]],
-    i: usize,
-) -> [f32; 4] {
+pub fn contact_vertex(inputs: &ContactInputs, i: usize) -> [f32; 4] {
+    let ContactInputs {
+        params,
+        positions,
+        normals,
+        rest,
+        rest_normals,
+        bounds,
+        starts,
+        cell_corners,
+        cell_planes,
+    } = *inputs;
     let x = xyz(positions[i]);
     let nv = xyz(normals[i]);
     let rest_x = rest[i];
@@ -537,40 +547,13 @@ pub fn contact_vertex(
     [push[0], push[1], push[2], 1.0]
 }
 
-/// `contact`: every vertex's push into `push` (`w` = 1, the weight `volume_apply` reads).
-#[expect(
-    clippy::too_many_arguments,
-    reason = "the binding order of contact.wgsl"
-)]
-pub fn contact(
-    params: &ContactParams,
-    positions: &[[f32; 4]],
-    normals: &[[f32; 4]],
-    rest: &[[f32; 4]],
-    rest_normals: &[[f32; 4]],
-    bounds: &[u32; 2],
-    starts: &[u32],
-    cell_corners: &[[u32; 4]],
-    cell_planes: &[[f32; 4]],
-    push: &mut [[f32; 4]],
-) {
+/// `contact`: every vertex's push into `push` (binding 9; `w` = 1, the weight `volume_apply`
+/// reads).
+pub fn contact(inputs: &ContactInputs, push: &mut [[f32; 4]]) {
     push.par_iter_mut()
         .enumerate()
         .with_min_len(256)
-        .for_each(|(i, p)| {
-            *p = contact_vertex(
-                params,
-                positions,
-                normals,
-                rest,
-                rest_normals,
-                bounds,
-                starts,
-                cell_corners,
-                cell_planes,
-                i,
-            );
-        });
+        .for_each(|(i, p)| *p = contact_vertex(inputs, i));
 }
 
 /// One contact step's pushes of positions `x` (normals `normals`): the hash passes, then
@@ -612,18 +595,18 @@ pub fn contact_pushes(
         &mut grid.cell_corners,
         &mut grid.cell_planes,
     );
-    contact(
+    let inputs = ContactInputs {
         params,
-        x,
+        positions: x,
         normals,
         rest,
         rest_normals,
-        &grid.bounds,
-        &grid.starts,
-        &grid.cell_corners,
-        &grid.cell_planes,
-        push,
-    );
+        bounds: &grid.bounds,
+        starts: &grid.starts,
+        cell_corners: &grid.cell_corners,
+        cell_planes: &grid.cell_planes,
+    };
+    contact(&inputs, push);
 }
 
 /// The λ that makes `volume_apply` add a contact push as it is (`x += (1 · 1) · push`).
@@ -716,7 +699,7 @@ mod tests {
     fn the_scan_is_the_exclusive_prefix() {
         let params = ContactParams {
             buckets: 4,
-            chunk_count: chunk_count(4 * NORMAL_CLASSES as usize),
+            chunk_count: crate::layout::chunk_count(4 * NORMAL_CLASSES as usize),
             ..Default::default()
         };
         let mut grid = ContactGrid::new(&params);

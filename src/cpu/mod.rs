@@ -14,22 +14,12 @@ pub mod volume;
 
 pub use forward_map::forward_map;
 pub use normals::normals;
-pub use relax::{relax, residual, RelaxOutcome};
+pub use relax::{relax, residual};
 pub use slice_frames::slice_frames;
 
+use crate::frame::Frame;
 use crate::layout::SliceFrame;
 use crate::model::{FrameInput, Model};
-
-/// Everything one frame produces, in welded vertex order.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FrameOutput {
-    pub slice_frames: Vec<SliceFrame>,
-    /// Virtual anchors in world space (`A`).
-    pub anchors: Vec<[f32; 4]>,
-    pub positions: Vec<[f32; 4]>,
-    pub normals: Vec<[f32; 4]>,
-    pub relax: RelaxOutcome,
-}
 
 /// The first two passes of a frame: slice_frames into `frames` (one per slice) and
 /// forward_map into `anchors` (the world-space virtual anchors, one per vertex).
@@ -41,6 +31,17 @@ pub fn virtual_anchors(
 ) {
     let p = &model.packed;
     slice_frames(&input.segment_world, &p.muscles, &p.slices, frames);
+    model_forward_map(model, input, frames, anchors);
+}
+
+/// The forward_map pass of `model` at `input` from the given slice frames, into `anchors`
+/// (one per vertex): [`forward_map()`] with the model's arrays, in binding order.
+pub fn model_forward_map(
+    model: &Model,
+    input: &FrameInput,
+    frames: &[SliceFrame],
+    anchors: &mut [[f32; 4]],
+) {
     forward_map(
         &input.component_world,
         frames,
@@ -58,7 +59,7 @@ pub fn virtual_anchors(
 /// One whole frame on the CPU: slice_frames, forward_map, relax (starting from `x = A`), the
 /// volume projections, the contact steps (then the projections again), normals.
 /// `iterations` overrides the model's schedule when given.
-pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> FrameOutput {
+pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Frame {
     let mut frames = vec![SliceFrame::default(); model.packed.slices.len()];
     let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
     virtual_anchors(model, input, &mut frames, &mut anchors);
@@ -68,7 +69,7 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
     let outcome = relax(
         &model.relax_params,
         &anchors,
-        &model.spring_offsets,
+        model.spring_offsets(),
         &model.springs,
         &mut x,
         &mut scratch,
@@ -90,11 +91,12 @@ pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Fram
         &model.skin.vertex_triangles,
         &mut n,
     );
-    FrameOutput {
+    Frame {
         slice_frames: frames,
         anchors,
         positions: x,
         normals: n,
         relax: outcome,
+        pass_ms: None,
     }
 }

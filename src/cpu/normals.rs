@@ -47,6 +47,8 @@ pub fn normal_vertex(
     }
 }
 
+/// Twin of `normals.wgsl`: every vertex's [`normal_vertex`] into `out`, in parallel (each
+/// depends only on the inputs, so the result does not depend on the thread count).
 pub fn normals(
     positions: &[[f32; 4]],
     triangles: &[[u32; 3]],

@@ -76,25 +76,13 @@
 
 use rayon::prelude::*;
 
+use super::normals::area_vector;
 use super::vec3::{add, dot, scale, sub, xyz};
-use crate::gpu::WORKGROUP_SIZE;
 use crate::layout::VolumeParams;
+use crate::layout::WORKGROUP_SIZE;
 
 /// Most projections a rig may ask for (each is three GPU passes).
 pub const MAX_PROJECTIONS: u32 = 16;
-
-/// The volume gradient of vertex `i`: a sixth of its area vector (`normals::area_vector`).
-#[inline]
-pub fn gradient_vertex(
-    positions: &[[f32; 4]],
-    triangles: &[[u32; 3]],
-    offsets: &[u32],
-    vertex_triangles: &[u32],
-    i: usize,
-) -> [f32; 3] {
-    let n = super::normals::area_vector(positions, triangles, offsets, vertex_triangles, i);
-    scale(n, 1.0 / 6.0)
-}
 
 /// A vertex's locality factor: `min(1, |x − A| / locality)²`, 1 without locality.
 #[inline]
@@ -183,7 +171,9 @@ pub fn volume_gradient(
         .enumerate()
         .with_min_len(4096)
         .for_each(|(i, g)| {
-            let v = gradient_vertex(positions, triangles, offsets, vertex_triangles, i);
+            // The volume gradient: a sixth of the vertex's area vector.
+            let n = area_vector(positions, triangles, offsets, vertex_triangles, i);
+            let v = scale(n, 1.0 / 6.0);
             let mut w = correction_weight(params.locality, positions[i], anchors[i]);
             if params.clearance > 0.0 {
                 w *= clearance[i];

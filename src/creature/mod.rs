@@ -27,15 +27,20 @@ use crate::skin::{EdgeWeights, Skin};
 
 /// Smallest and largest accepted `resolution` (target skin vertex count).
 pub const MIN_RESOLUTION: usize = 1_000;
+/// Largest accepted `resolution`: 20 million skin vertices.
 pub const MAX_RESOLUTION: usize = 20_000_000;
 
 /// The built-in creature: its body, its skin at rest (over that body), the trot and skin
 /// parameters that suit it.
 #[derive(Clone, Debug)]
 pub struct Creature {
+    /// The anatomy of [`anatomy::body`]: 26 segments, ellipsoid bones, stuffing and muscles.
     pub body: Body,
+    /// The polygonized implicit skin at rest, welded into a spring network.
     pub skin: Skin,
+    /// One looping trot stride ([`trot::trot`]).
     pub animation: Animation,
+    /// Skin parameters tuned for this skin ([`params`] at its extent).
     pub params: SkinParams,
     /// The polygonizer's cell size the skin was made with (skin units).
     pub cell: f32,

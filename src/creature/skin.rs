@@ -141,19 +141,17 @@ impl SkinShape {
         ];
         for side in Side::BOTH {
             let p = |q: Vec3| side.place(q);
+            // Pastern and hoof, alike on all four legs: from the fetlock down to the hoof's top.
+            let pastern = |fetlock: Vec3, hoof: Vec3| {
+                cone(p(fetlock), p(hoof + v(0.0, 0.052, 0.0)), 0.051, 0.052, 0.02)
+            };
             pieces.extend([
                 // Front leg: shoulder and arm, forearm, cannon, pastern and hoof.
                 ell(p(v(0.10, 0.68, 0.33)), v(0.075, 0.15, 0.12), 0.06),
                 cone(p(lm::SHOULDER), p(lm::ELBOW), 0.085, 0.07, 0.06),
                 cone(p(lm::ELBOW), p(lm::KNEE), 0.07, 0.054, 0.03),
                 cone(p(lm::KNEE), p(lm::FRONT_FETLOCK), 0.054, 0.05, 0.02),
-                cone(
-                    p(lm::FRONT_FETLOCK),
-                    p(lm::FRONT_HOOF + v(0.0, 0.052, 0.0)),
-                    0.051,
-                    0.052,
-                    0.02,
-                ),
+                pastern(lm::FRONT_FETLOCK, lm::FRONT_HOOF),
                 // Hind leg: haunch, thigh, gaskin, point of hock, cannon, pastern and hoof.
                 ell(p(v(0.085, 0.66, -0.44)), v(0.085, 0.15, 0.11), 0.06),
                 cone(p(lm::HIP), p(lm::STIFLE), 0.12, 0.085, 0.06),
@@ -164,13 +162,7 @@ impl SkinShape {
                     0.02,
                 ),
                 cone(p(lm::HOCK), p(lm::HIND_FETLOCK), 0.056, 0.05, 0.02),
-                cone(
-                    p(lm::HIND_FETLOCK),
-                    p(lm::HIND_HOOF + v(0.0, 0.052, 0.0)),
-                    0.051,
-                    0.052,
-                    0.02,
-                ),
+                pastern(lm::HIND_FETLOCK, lm::HIND_HOOF),
             ]);
         }
         // The box of every piece's bounding sphere. Blends only fill the creases between

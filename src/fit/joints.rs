@@ -48,17 +48,24 @@ pub const DETACHED_REACH: f32 = 0.5;
 /// A joint's bone axis at rest, in world space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Axis {
+    /// Where the bone starts: the joint's head, except for a chain end laid along its skin's
+    /// principal axis.
     pub start: Vec3,
+    /// Where it ends: the head of the joint the chain continues to, or a point inside a chain
+    /// end's skin.
     pub end: Vec3,
 }
 
 impl Axis {
+    /// Distance from `start` to `end`, skin units.
     pub fn length(&self) -> f32 {
         (self.end - self.start).length()
     }
+    /// Unit direction from `start` to `end`; zero for a zero-length axis.
     pub fn dir(&self) -> Vec3 {
         (self.end - self.start).normalize_or_zero()
     }
+    /// The point at parameter `u` along the axis: `start` at 0, `end` at 1, unclamped.
     pub fn at(&self, u: f32) -> Vec3 {
         self.start + (self.end - self.start) * u
     }
@@ -75,14 +82,19 @@ impl Axis {
 
 /// The joint hierarchy of a glTF rig with what the skin says about it, at the bind pose.
 pub struct Joints {
+    /// glTF joint names, indexed like the skeleton's segments (every vector here is).
     pub names: Vec<String>,
+    /// Parent joint index, `None` for a root; parents come before children.
     pub parent: Vec<Option<usize>>,
+    /// Child joint indices of each joint, in ascending order.
     pub children: Vec<Vec<usize>>,
     /// Rest (bind) world transform and position of every joint.
     pub world: Vec<Affine3A>,
+    /// The joint's bind-pose world position (the translation of `world`).
     pub head: Vec<Vec3>,
     /// Sum of the skinning weights on the joint, and on its whole subtree.
     pub weight: Vec<f32>,
+    /// `weight` summed over the joint and all its descendants: the skin it carries.
     pub subtree_weight: Vec<f32>,
     /// Welded skin vertices whose largest weight is this joint's.
     pub dominated: Vec<Vec<u32>>,
@@ -99,6 +111,8 @@ pub struct Joints {
 }
 
 impl Joints {
+    /// Reads the joints of `skeleton` (the asset's bind pose) with the asset's skin weights over
+    /// the welded skin `positions`; `extent` is the skin's box diagonal and sets `tolerance`.
     pub fn new(asset: &GltfAsset, skeleton: &Skeleton, positions: &[Vec3], extent: f32) -> Joints {
         let n = skeleton.len();
         let world = skeleton.rest_world();
@@ -183,10 +197,12 @@ impl Joints {
         }
     }
 
+    /// Number of joints (every per-joint vector has this length).
     pub fn len(&self) -> usize {
         self.names.len()
     }
 
+    /// Whether the rig has no joints.
     pub fn is_empty(&self) -> bool {
         self.names.is_empty()
     }
@@ -327,7 +343,9 @@ impl Joints {
 /// Centroid, principal axes (longest first, right-handed) and spread of a point set.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PrincipalFrame {
+    /// Centroid of the points.
     pub center: Vec3,
+    /// Unit principal axes, by decreasing variance; `axes[2] = axes[0] × axes[1]`.
     pub axes: [Vec3; 3],
     /// Standard deviation along each axis.
     pub spread: [f32; 3],

@@ -150,19 +150,29 @@ pub const LIMIT_DEG: f32 = 180.0;
 /// What `fit_gltf` built and what it left out.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FitReport {
+    /// The glTF fitted, as given on the command line (`fit_asset`: the asset's `source`).
     pub gltf: String,
+    /// The rig file written, as given; empty from `fit_asset`, which writes none.
     pub rig: String,
+    /// The clip the rig's animation plays; `None` when no clip was asked for.
     pub clip: Option<String>,
     /// The rig's frame rate (keys are sampled at it), when there is a clip.
     pub fps: Option<f32>,
+    /// Welded skin vertices (distinct positions: the spring network's vertices).
     pub skin_vertices: usize,
+    /// Triangles of the skinned mesh, over welded vertices.
     pub skin_triangles: usize,
+    /// Diagonal of the skin's rest bounding box, skin units; the fit's sizes are fractions of it.
     pub extent: f32,
     /// The least clearance any tested point must have (`MARGIN_FRACTION` x extent).
     pub margin: f32,
+    /// Segments written: one per glTF joint, including joints that got no component.
     pub segments: usize,
+    /// Bones written (`bones` in the rig file).
     pub bones: usize,
+    /// Stuffing ellipsoids written, one per spine joint that got one.
     pub stuffing: usize,
+    /// Muscles written, front and back across the joints of every limb.
     pub muscles: usize,
     /// Largest angle between a joint's bind rotation and the rotation its XYZ degrees in the
     /// rig file give back, degrees.
@@ -171,8 +181,12 @@ pub struct FitReport {
     pub components: Vec<ComponentFit>,
     /// Chain ends continued by a detached joint (an IK foot), `[chain end, joint]` by name.
     pub continued: Vec<[String; 2]>,
+    /// What was not built (joints that move no skin, bones or muscles that did not fit), why.
     pub skipped: Vec<Skipped>,
+    /// The glTF loader's warnings, then the fit's own (an open skin, no limbs found).
     pub warnings: Vec<String>,
+    /// Wall-clock time of the whole `fit_gltf`, load and check included, seconds; 0 from
+    /// `fit_asset`.
     pub seconds: f64,
 }
 
@@ -212,6 +226,7 @@ impl FitReport {
 /// One fitted component.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ComponentFit {
+    /// The component's name as written in the rig file.
     pub name: String,
     /// `bone`, `stuffing` or `muscle`.
     pub kind: String,
@@ -228,7 +243,9 @@ pub struct ComponentFit {
 /// Something the fit did not build, and why.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Skipped {
+    /// What was left out, e.g. `segment "Tail"`, `bone of "Ear_L"`, `muscles across "Knee"`.
     pub item: String,
+    /// Why, in a sentence for the terminal and the report.
     pub reason: String,
 }
 
@@ -302,11 +319,11 @@ pub fn fit_gltf(path: &Path, clip: Option<&str>, out_rig: &Path) -> Result<FitRe
 /// The fitted rig (without skin or animation references) and its report, from a loaded asset.
 ///
 /// The phases, in order (each a function below): the segments of the glTF's joints
-/// ([`fit_segments`]); each joint's bone axis, continued through a detached joint where one
-/// continues a chain end ([`Chains::new`]); the limbs ([`find_limbs`]); a bone inside the
-/// skin along each axis ([`fit_bones`]); stuffing along the spine ([`fit_stuffing`]); the
-/// body so far ([`assemble_body`]); muscles across the joints of every limb
-/// ([`fit_muscles`]); and the rig file with its report ([`write_rig`]).
+/// (`fit_segments`); each joint's bone axis, continued through a detached joint where one
+/// continues a chain end (`Chains::new`); the limbs (`find_limbs`); a bone inside the
+/// skin along each axis (`fit_bones`); stuffing along the spine (`fit_stuffing`); the
+/// body so far (`assemble_body`); muscles across the joints of every limb
+/// (`fit_muscles`); and the rig file with its report (`write_rig`).
 pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
     let skin = asset.skin();
     if skin.triangles.is_empty() {

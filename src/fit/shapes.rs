@@ -49,29 +49,39 @@ pub const MAX_SLICE_SCALE: f32 = 3.0;
 pub const ELLIPSOID_SAMPLES: usize = 256;
 /// Factor a component shrinks by when it does not fit, and how often it may.
 pub const SHRINK: f32 = 0.85;
+/// Most shrinks before a component is given up (14 leave `0.85^14`, about 10 % of its size).
 pub const MAX_SHRINKS: usize = 14;
 /// Fewest dominated vertices a stuffing ellipsoid is fitted to.
 pub const MIN_STUFFING_VERTICES: usize = 8;
 
 /// What fitting needs to know about the skin and the rig.
 pub struct Fitter<'a> {
+    /// The rest skin for inside tests and clearances (winding number, distance).
     pub surface: &'a SkinSurface,
+    /// Welded rest skin vertices, world space; joints' dominated lists index them.
     pub positions: &'a [Vec3],
+    /// The glTF joints with their skin weights, axes and twins.
     pub joints: &'a Joints,
     /// Every tested point must be at least this far inside the skin.
     pub margin: f32,
+    /// Points on the unit sphere mapped onto each ellipsoid for its inside test
+    /// ([`ELLIPSOID_SAMPLES`] of them from `default_samples`).
     pub unit_sphere: Vec<Vec3>,
 }
 
 /// An ellipsoid in world space at rest.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorldEllipsoid {
+    /// Centre, world space at the rest (bind) pose, skin units.
     pub center: Vec3,
+    /// World orientation of its axes; for a bone, local Z runs along the bone.
     pub rotation: Quat,
+    /// Semi-axis lengths along the rotated X, Y, Z, skin units.
     pub radii: Vec3,
 }
 
 impl WorldEllipsoid {
+    /// Unit sphere to world: `T(center) R(rotation) S(radii)`.
     pub fn transform(&self) -> Affine3A {
         Affine3A::from_scale_rotation_translation(self.radii, self.rotation, self.center)
     }

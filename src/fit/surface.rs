@@ -17,7 +17,7 @@
 //! sampled surfaces, decides most of its points from their neighbours' distance to the skin
 //! instead (a ball that holds no skin is all on one side of it).
 //!
-//! **Distance** to the skin (unsigned) comes from a triangle BVH (`anchor::bvh`); the
+//! **Distance** to the skin (unsigned) comes from a triangle BVH (`crate::bvh`); the
 //! *clearance* of a point is that distance, positive inside and negative outside.
 //!
 //! **Rays** (Möller–Trumbore, f64, every triangle) measure how far the skin is from a point in a
@@ -25,7 +25,7 @@
 
 use glam::{DVec3, Vec3};
 
-use crate::anchor::bvh::TriangleBvh;
+use crate::bvh::TriangleBvh;
 
 /// A closed triangle mesh (the rest skin) to test points against.
 pub struct SkinSurface {

@@ -42,10 +42,15 @@ impl AdapterRequest {
 /// What a report says about the adapter (serializable; wgpu's `AdapterInfo` is not, here).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct AdapterSummary {
+    /// The adapter's name as the driver reports it, e.g. `llvmpipe (LLVM 15.0.7, 256 bits)`.
     pub name: String,
+    /// The graphics API it is reached through, wgpu's `Backend` in Debug form (`Vulkan`).
     pub backend: String,
+    /// wgpu's `DeviceType` in Debug form: `Cpu` for lavapipe, `DiscreteGpu`, `IntegratedGpu`...
     pub device_type: String,
+    /// The driver's name (`llvmpipe`, `NVIDIA`); empty where the backend does not say.
     pub driver: String,
+    /// The driver's version or build string; empty where the backend does not say.
     pub driver_info: String,
 }
 
@@ -76,8 +81,11 @@ impl std::fmt::Display for AdapterSummary {
 /// are reference-counted, so clones share the device.
 #[derive(Clone, Debug)]
 pub struct GpuContext {
+    /// The device, with the adapter's own limits and at most `TIMESTAMP_QUERY` (module docs).
     pub device: wgpu::Device,
+    /// The device's only queue: every upload, dispatch and readback is submitted here.
     pub queue: wgpu::Queue,
+    /// The adapter behind the device, as wgpu describes it; [`GpuContext::summary`] for reports.
     pub info: wgpu::AdapterInfo,
     /// Set (with wgpu's reason) when a device this context opened is lost; `None` until then,
     /// and always for a caller's device (`from_device`), whose lost callback is the caller's.

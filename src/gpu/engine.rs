@@ -32,7 +32,7 @@ use crate::model::{FrameInput, Model};
 use super::context::GpuContext;
 use super::pipelines::{PipelineId, Pipelines};
 use super::schedule::{RelaxDispatch, RelaxRun, ARGS_SLOT_BYTES};
-use super::WORKGROUP_SIZE;
+use crate::layout::WORKGROUP_SIZE;
 
 mod batch;
 mod buffers;
@@ -41,7 +41,7 @@ mod groups;
 mod plan;
 mod readback;
 mod record;
-pub use batch::{BatchFrame, READBACK_BUDGET_BYTES};
+pub use batch::READBACK_BUDGET_BYTES;
 use buffers::Buffers;
 use groups::{pair_index, BindGroups, Side};
 pub use plan::BufferLimits;
@@ -61,52 +61,22 @@ pub struct EngineOptions {
     pub readback_budget_bytes: Option<u64>,
     /// Several relax iterations per dispatch, each workgroup iterating one patch of the skin
     /// in workgroup memory (`cpu::relax::patches`): `Some(true)` on, `Some(false)` off,
-    /// `None` the default, [`RelaxPatchMode::default_for`] the adapter.
+    /// `None` the default for the adapter, [`relax_patches_default_for`].
     pub relax_patches: Option<bool>,
 }
 
-/// Whether an engine relaxes several iterations per dispatch by default.
-pub struct RelaxPatchMode;
-
-impl RelaxPatchMode {
-    /// On for every adapter but a CPU one (lavapipe): there a workgroup's memory is ordinary
-    /// memory and the halo's repeated updates cost more than the dispatches they save
-    /// (benches/RESULTS.md); on a GPU they save the device-memory round trips of all but
-    /// every third (or, on a skin of one patch, every last) iteration. `SINEW_RELAX_PATCHES`
-    /// = `on` / `off` overrides it (to measure both).
-    pub fn default_for(device_type: wgpu::DeviceType) -> bool {
-        match std::env::var("SINEW_RELAX_PATCHES").as_deref() {
-            Ok("on") => true,
-            Ok("off") => false,
-            _ => device_type != wgpu::DeviceType::Cpu,
-        }
+/// Whether an engine relaxes several iterations per dispatch by default: on for every
+/// adapter but a CPU one (lavapipe): there a workgroup's memory is ordinary memory and the
+/// halo's repeated updates cost more than the dispatches they save (benches/RESULTS.md); on a
+/// GPU they save the device-memory round trips of all but every third (or, on a skin of one
+/// patch, every last) iteration. `SINEW_RELAX_PATCHES` = `on` / `off` overrides it (to
+/// measure both).
+pub fn relax_patches_default_for(device_type: wgpu::DeviceType) -> bool {
+    match std::env::var("SINEW_RELAX_PATCHES").as_deref() {
+        Ok("on") => true,
+        Ok("off") => false,
+        _ => device_type != wgpu::DeviceType::Cpu,
     }
-}
-
-/// GPU time per pass of the last frame, in milliseconds (timestamp queries; absent without them).
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
-pub struct PassMs {
-    pub slice_frames: f64,
-    pub forward_map: f64,
-    /// All relax iterations with their checks and the finalize copy.
-    pub relax: f64,
-    pub normals: f64,
-}
-
-/// What [`Engine::read_back`] returns, in welded vertex order.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FrameResult {
-    /// `w` = 1.
-    pub positions: Vec<[f32; 4]>,
-    /// Unit normals, `w` = 0; zero where the surrounding area is zero.
-    pub normals: Vec<[f32; 4]>,
-    /// Relax iterations run (the iteration of the last check).
-    pub iterations: u32,
-    /// The largest step at the last check.
-    pub residual: f32,
-    /// True when the relaxation stopped because the step fell below the threshold.
-    pub converged: bool,
-    pub pass_ms: Option<PassMs>,
 }
 
 /// Which passes one submit records.
@@ -285,7 +255,7 @@ impl Engine {
         let pipelines = Pipelines::new(&device)?;
         let relax_patches = options
             .relax_patches
-            .unwrap_or_else(|| RelaxPatchMode::default_for(ctx.info.device_type));
+            .unwrap_or_else(|| relax_patches_default_for(ctx.info.device_type));
         let buffers = Buffers::new(
             &device,
             model,
@@ -358,7 +328,7 @@ impl Engine {
         &self.buffers.skin.normals
     }
 
-    /// How many buffers the springs were split into ([`chunks`]: 1 unless they exceed one
+    /// How many buffers the springs were split into (`chunks`: 1 unless they exceed one
     /// storage binding); each relax iteration dispatches once per buffer.
     pub fn spring_chunk_count(&self) -> usize {
         self.groups.relax.len()

@@ -21,16 +21,9 @@ pub mod schedule;
 
 pub use context::{AdapterRequest, AdapterSummary, GpuContext};
 pub use engine::{
-    BatchFrame, BufferLimits, Engine, EngineOptions, FrameResult, PassMs, RelaxPatchMode,
-    READBACK_BUDGET_BYTES,
+    relax_patches_default_for, BufferLimits, Engine, EngineOptions, READBACK_BUDGET_BYTES,
 };
 pub use schedule::RelaxRun;
-
-/// Invocations per workgroup of the per-vertex and per-slice passes. The shaders take it as the
-/// pipeline-overridable constant `WORKGROUP_SIZE`, so this is the one place to change it. It must
-/// be a power of two (the residual reduction halves it) and at most the adapter's 256.
-pub const WORKGROUP_SIZE: u32 = 64;
-const _: () = assert!(WORKGROUP_SIZE.is_power_of_two() && WORKGROUP_SIZE <= 256);
 
 /// Build shader modules with wgpu's runtime bounds checks off (`create_shader_module_trusted`).
 /// A speed lever for these internal, validated shaders (ENVIRONMENT.md measured ~15% on relax

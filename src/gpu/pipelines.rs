@@ -6,7 +6,8 @@
 
 use crate::error::{Error, Result};
 
-use super::{TRUSTED_SHADERS, WORKGROUP_SIZE};
+use super::TRUSTED_SHADERS;
+use crate::layout::WORKGROUP_SIZE;
 
 /// How a pass sees one binding.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,8 +23,11 @@ pub enum BindingKind {
 /// One pipeline: group 0 holds `bindings` at binding 0, 1, ...; the entry point is `main`.
 #[derive(Clone, Copy, Debug)]
 pub struct PipelineDecl {
+    /// The shader's file stem in `shaders/` and the name of its `cpu::` twin (`relax`).
     pub name: &'static str,
+    /// The whole WGSL module compiled: `common.wgsl` followed by the pass's own file.
     pub source: &'static str,
+    /// How the pass sees each binding of group 0, in `@binding(n)` order from 0.
     pub bindings: &'static [BindingKind],
 }
 
@@ -46,24 +50,43 @@ macro_rules! pipeline {
 /// Names for the rows of [`PIPELINES`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PipelineId {
+    /// One invocation per muscle slice: the slices' world frames (SPEC §3).
     SliceFrames = 0,
+    /// Each skin vertex's virtual anchor carried into world space, A (SPEC §5.3).
     ForwardMap = 1,
+    /// One Jacobi iteration of the skin's springs over one chunk of springs (SPEC §5.4).
     Relax = 2,
+    /// The largest step of an iteration, max |x_new - x_old|, for the convergence check.
     Residual = 3,
+    /// One thread: compares the step with the tolerance and zeroes the dispatches still to come.
     Control = 4,
+    /// Copies the scratch positions into the output when relaxation stops on the other parity.
     Finalize = 5,
+    /// Area-weighted vertex normals, gathered per vertex over its triangles (SPEC §5.5).
     Normals = 6,
+    /// Per vertex the enclosed volume's gradient and its share of the correction.
     VolumeGradient = 7,
+    /// One thread: the volume projection's step λ from the workgroups' partial sums.
     VolumeLambda = 8,
+    /// x += λ w g: the volume projection's step (also adds contact's push, with λ = 1).
     VolumeApply = 9,
+    /// Per vertex its clearance factor in [0, 1] from the distance to other skin.
     VolumeClearance = 10,
+    /// The largest triangle radius, which sizes the contact hash's cells.
     ContactBounds = 11,
+    /// Per triangle its hash key (cell, normal class) and the count of each key.
     ContactCount = 12,
+    /// The sum of each chunk of the contact hash table (first step of the prefix scan).
     ContactScanSums = 13,
+    /// One invocation: the chunk sums become their exclusive prefix; the step's cell side.
     ContactScanChunks = 14,
+    /// Per chunk the table's exclusive prefix: the first slot of every key.
     ContactScanStarts = 15,
+    /// Per triangle its slot of its key, and there its corners, index and plane.
     ContactScatter = 16,
+    /// Per vertex the push out of the skin it is entering, from the 27 cells around it.
     Contact = 17,
+    /// Several Jacobi iterations in one dispatch, one patch per workgroup in its memory.
     RelaxPatch = 18,
 }
 
@@ -213,7 +236,9 @@ pub const PIPELINES: [PipelineDecl; 19] = [
 
 /// The built pipelines, indexed by [`PipelineId`].
 pub struct Pipelines {
+    /// Each pass's group-0 bind group layout, indexed by `PipelineId as usize`.
     pub layouts: Vec<wgpu::BindGroupLayout>,
+    /// Each pass's compute pipeline (entry point `main`), indexed by `PipelineId as usize`.
     pub pipelines: Vec<wgpu::ComputePipeline>,
 }
 

@@ -21,7 +21,9 @@ pub const ARGS_SLOT_BYTES: u64 = 12;
 /// iteration is a patched dispatch (`relax_patch.wgsl`, `cpu::relax::patches`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RelaxDispatch {
+    /// The dispatch's first iteration, 1-based within the frame's relaxation.
     pub first: u32,
+    /// Iterations it runs, at least 1; more than 1 only for a patched (`relax_patch`) dispatch.
     pub count: u32,
     /// The dispatch ends on a check and measures that check's step itself (a one-patch skin),
     /// so no residual pass follows it.

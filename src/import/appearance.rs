@@ -17,13 +17,21 @@ use gltf::mesh::Semantic;
 pub enum ImageData {
     /// The encoded image (PNG, JPEG, ...), to be embedded.
     Bytes {
+        /// The image's glTF `name`, if it has one.
         name: Option<String>,
+        /// The file's `mimeType`, else the data URI's, else sniffed (`image/png` or `image/jpeg`).
         mime_type: String,
+        /// The encoded file, read from a buffer view, a base64 data URI or a file.
         bytes: Vec<u8>,
     },
     /// An image that could not be read (a missing file): its URI as written, kept so that
     /// texture indices still hold; the loader warned about it.
-    Unread { name: Option<String>, uri: String },
+    Unread {
+        /// The image's glTF `name`, if it has one.
+        name: Option<String>,
+        /// The `uri` as written (not percent-decoded); empty for an unreadable buffer view.
+        uri: String,
+    },
 }
 
 /// The materials of the file and how the skinned mesh uses them.
@@ -31,7 +39,9 @@ pub enum ImageData {
 pub struct Appearance {
     /// The file's `materials`, `textures` and `samplers` arrays as JSON, indices unchanged.
     pub materials: Vec<serde_json::Value>,
+    /// The file's `textures` array as JSON (each names a sampler and an image by index).
     pub textures: Vec<serde_json::Value>,
+    /// The file's `samplers` array as JSON (filters and wrap modes).
     pub samplers: Vec<serde_json::Value>,
     /// The file's `images`, in order (textures index them).
     pub images: Vec<ImageData>,
@@ -53,6 +63,8 @@ pub struct AppearanceJson {
 }
 
 impl AppearanceJson {
+    /// Copies the document's `materials`, `textures` and `samplers` (empty where they do not
+    /// serialize) and the `extensionsUsed` the output keeps (materials, textures, lights).
     pub fn of(root: &gltf::json::Root) -> AppearanceJson {
         let values = |v: serde_json::Result<serde_json::Value>| match v {
             Ok(serde_json::Value::Array(a)) => a,

@@ -17,12 +17,16 @@ use glam::{Affine3A, DQuat, DVec3, DVec4, Quat, Vec3, Vec4};
 /// A node's local transform in glTF's order: `T(translation) * R(rotation) * S(scale)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LocalTrs {
+    /// The node's `translation`, in its parent's frame (glTF units, metres by convention).
     pub translation: Vec3,
+    /// The node's `rotation`, a unit quaternion (glTF stores it `xyzw`).
     pub rotation: Quat,
+    /// The node's `scale` per local axis; `(1, 1, 1)` when the file gives none.
     pub scale: Vec3,
 }
 
 impl LocalTrs {
+    /// No translation, no rotation, unit scale: glTF's default for a node without TRS.
     pub const IDENTITY: LocalTrs = LocalTrs {
         translation: Vec3::ZERO,
         rotation: Quat::IDENTITY,
@@ -47,16 +51,22 @@ impl LocalTrs {
 /// How a channel interpolates between keys.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Interpolation {
+    /// glTF `STEP`: holds the last key at or before `t`.
     Step,
+    /// glTF `LINEAR`: lerp for vectors, slerp for rotations.
     Linear,
+    /// glTF `CUBICSPLINE`: Hermite spline through the keys with stored in/out tangents.
     CubicSpline,
 }
 
 /// The node property a channel animates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ChannelTarget {
+    /// glTF target path `translation`: values are `xyz` (`w` unused).
     Translation,
+    /// glTF target path `rotation`: values are unit quaternions `xyzw`.
     Rotation,
+    /// glTF target path `scale`: values are `xyz` (`w` unused).
     Scale,
 }
 
@@ -65,7 +75,9 @@ pub enum ChannelTarget {
 pub struct Channel {
     /// Index into the asset's joint hierarchy (`GltfAsset::joints`).
     pub joint: usize,
+    /// Which of the joint's translation, rotation or scale the values replace.
     pub target: ChannelTarget,
+    /// The glTF sampler's interpolation between keys.
     pub interpolation: Interpolation,
     /// Key times in seconds, strictly increasing.
     pub times: Vec<f32>,
@@ -149,10 +161,13 @@ fn normalize_quat(q: DVec4) -> DVec4 {
 /// A named animation: channels over the joint hierarchy.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Clip {
+    /// The glTF animation's name (`animation<a>` when unnamed, `#<a>` added to a repeat).
     pub name: String,
+    /// Its joint channels; morph-weight channels are dropped at load.
     pub channels: Vec<Channel>,
     /// Earliest and latest key time over all channels, seconds.
     pub start: f32,
+    /// Latest key time over all channels, seconds; also the clip's `duration`.
     pub end: f32,
 }
 

@@ -43,7 +43,9 @@ use super::gltf::{GltfAsset, Influences};
 /// Stored as `[x, y, z, w]` vectors, because blending adds and scales them like vectors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DualQuat {
+    /// The rotation's unit quaternion `r`, `[x, y, z, w]`.
     pub real: DVec4,
+    /// `½ t r` for the translation `t` (as a pure quaternion), `[x, y, z, w]`.
     pub dual: DVec4,
 }
 

@@ -33,7 +33,10 @@ pub const NO_INDEX: u32 = u32::MAX;
 /// `s`, `mtllib`), so that objects, groups and materials survive a deformation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjStatement {
+    /// How many faces came before it in the file: it is written after that many faces (the
+    /// statements after the last face, after all of them).
     pub before_face: u32,
+    /// The line as read, its comment and surrounding white space cut off.
     pub text: String,
 }
 
@@ -50,7 +53,9 @@ pub struct ObjMesh {
     /// Polygons as written: face f's corners are `face_offsets[f]..face_offsets[f + 1]` in
     /// `face_positions` and `face_texcoords` (0-based; `NO_INDEX` for a corner without `vt`).
     pub face_offsets: Vec<u32>,
+    /// Per face corner, its `v` index (0-based, checked to name a `v` line).
     pub face_positions: Vec<u32>,
+    /// Per face corner, its `vt` index (0-based), or `NO_INDEX` for a corner without one.
     pub face_texcoords: Vec<u32>,
     /// Fan triangulation of the faces, indices into `positions`.
     pub triangles: Vec<[u32; 3]>,
@@ -78,6 +83,7 @@ impl ObjMesh {
         }
     }
 
+    /// Faces (polygons, before triangulation) in the mesh; `face_offsets` holds one more entry.
     pub fn face_count(&self) -> usize {
         self.face_offsets.len().saturating_sub(1)
     }
@@ -447,15 +453,24 @@ pub fn write_obj(path: &Path, positions: &[Vec3], normals: &[Vec3], mesh: &ObjMe
     if positions.len() != mesh.positions.len()
         || !(normals.is_empty() || normals.len() == positions.len())
     {
-        return Err(Error::Runtime(format!(
-            "{}: writing an OBJ of {} vertices with {} positions and {} normals",
-            path.display(),
-            mesh.positions.len(),
-            positions.len(),
-            normals.len()
-        )));
+        return Err(size_mismatch(path, mesh, positions.len(), normals.len()));
     }
     crate::io::write_atomically(path, |w| write_obj_to(w, positions, normals, mesh))
+}
+
+/// The error of a writer of `mesh` to `path` given `positions` positions and `normals` normals
+/// that do not fit its vertices (each writer says which counts fit).
+pub(crate) fn size_mismatch(
+    path: &Path,
+    mesh: &ObjMesh,
+    positions: usize,
+    normals: usize,
+) -> Error {
+    Error::Runtime(format!(
+        "{}: writing an OBJ of {} vertices with {positions} positions and {normals} normals",
+        path.display(),
+        mesh.positions.len(),
+    ))
 }
 
 /// The body of `write_obj`, to any writer. Numbers are written with Rust's shortest round-trip

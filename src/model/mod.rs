@@ -14,9 +14,11 @@ use crate::layout::{
     VertexAnchor, VolumeParams,
 };
 use crate::math::v4;
+use crate::skin::order::{locality_order, permute_skin};
 use crate::skin::{EdgeWeights, Skin};
 
 mod validate;
+pub(crate) use validate::check_anchor;
 
 /// The skin's mechanical parameters and the relaxation schedule: the rig file's `skin_params`
 /// as read and written (every field optional there, defaulting to [`SkinParams::default`];
@@ -26,23 +28,41 @@ mod validate;
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SkinParams {
+    /// `k_a` (SPEC §5): the pull of each vertex toward its forward-mapped anchor `A_i`; > 0 and
+    /// at most 1e15. Only its ratio to `edge_stiffness` matters.
     pub anchor_stiffness: f32,
+    /// `k_e`: the stiffness of the springs along the skin's edges, in `[0, 1e15]`; 0: every
+    /// vertex sits on its anchor.
     pub edge_stiffness: f32,
+    /// A compressed spring's stiffness relative to a stretched one's, in `[0, 1]`; below 1 the
+    /// skin resists stretching more than compression (the paper's compress ratio).
     pub compress_ratio: f32,
+    /// Springs rest at `(1 - prestretch)` times their rest-skin length, in `[0, 1)`: above 0
+    /// the skin is taut; at 0 the rest skin is a fixed point at the rest pose.
     pub prestretch: f32,
+    /// `c_ij` of each spring: `"uniform"` (1) or `"area"` (by its triangles' area over its rest
+    /// length squared, mean 1).
     pub edge_weights: EdgeWeights,
+    /// Jacobi relaxation iterations per frame, at least 1; fewer run when `tolerance` is met.
     pub iterations: u32,
+    /// Relaxation stops once its largest step is below this times the skin's mean rest edge
+    /// length, a fraction `>= 0`; 0: always run all `iterations`.
     pub tolerance: f32,
+    /// How often (in iterations, at least 1) the `tolerance` stop is checked, and after the
+    /// last; each check is a reduction pass on the GPU.
     pub check_every: u32,
-    /// Anchors within this distance (skin units) of a seam between two components are softened,
-    /// down to `seam_stiffness` x `anchor_stiffness` at the seam (`seams`); 0 turns it off.
+    /// Anchors within this distance (skin units, >= 0) of a seam between two components are
+    /// softened, down to `seam_stiffness` x `anchor_stiffness` at the seam (`seams`); 0: off.
     pub seam_band: f32,
+    /// The anchor stiffness right at a seam relative to elsewhere, in `(0, 1]`; read only when
+    /// `seam_band` > 0.
     pub seam_stiffness: f32,
     /// Skin whose second-nearest component (one that moves differently) is less than this
-    /// much farther than its nearest follows a blend of both (`anchor`); 0 turns it off.
+    /// much (skin units, >= 0) farther than its nearest follows a blend of both (`anchor`);
+    /// 0 turns it off.
     pub blend_band: f32,
-    /// Projections of the skin onto its rest volume after the relaxation (`cpu::volume`);
-    /// 0 turns the volume term off.
+    /// Projections of the skin onto its rest volume after the relaxation (`cpu::volume`),
+    /// 0 to `cpu::volume::MAX_PROJECTIONS` (16); 0 turns the volume term off.
     pub volume_projections: u32,
     /// The fraction of the volume error each projection removes, in (0, 1].
     pub volume_stiffness: f32,
@@ -55,7 +75,7 @@ pub struct SkinParams {
     /// above `skin::clearance::MAX_VERTICES` (20,000) vertices get none.
     pub volume_clearance: f32,
     /// Anchors pulled toward the skin's own linear blend skinning by
-    /// `min(1, lbs_blend (1 − w_max))`, `w_max` the vertex's largest weight
+    /// `min(1, lbs_blend (1 − w_max))`, `w_max` the vertex's largest weight, `lbs_blend >= 0`
     /// (`Model::set_lbs_blend`, `cpu::forward_map`; glTF skins only, from their weights); 0: off.
     pub lbs_blend: f32,
     /// Skin nearer than this (skin units) at rest to other skin — not its own triangles' or
@@ -65,10 +85,10 @@ pub struct SkinParams {
     pub lbs_blend_gap: f32,
     /// Steps of skin–skin contact after the volume projections (`cpu::contact`): each pushes
     /// skin out of the skin it is entering (any skin size: the pairs are found each step by a
-    /// hash of the triangles); 0 turns contact off.
+    /// hash of the triangles), at most `cpu::contact::MAX_STEPS` (16); 0 turns contact off.
     pub contact_steps: u32,
-    /// How close (skin units) two sheets of skin that were farther apart at rest may come;
-    /// sheets nearer at rest may close to their rest gap (`skin::contact`).
+    /// How close (skin units, >= 0) two sheets of skin that were farther apart at rest may
+    /// come; sheets nearer at rest may close to their rest gap (`skin::contact`); 0: no contact.
     pub contact_thickness: f32,
     /// The fraction of a penetration one contact step removes, in (0, 1].
     pub contact_stiffness: f32,
@@ -104,8 +124,13 @@ impl Default for SkinParams {
 /// The muscles of a body packed for `slice_frames`, with their rest profiles.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PackedMuscles {
+    /// One per muscle, in `Body::muscles` order; its slices are
+    /// `slices[slice_base..slice_base + slice_count]`.
     pub muscles: Vec<MuscleGpu>,
+    /// Every muscle's slices, muscle after muscle: the global slice numbering that muscle
+    /// anchors and `SliceFrame` arrays use.
     pub slices: Vec<SliceGpu>,
+    /// Per muscle, its rest length and rest slice radii (skin units), at the rest pose.
     pub rest: Vec<MuscleRest>,
 }
 
@@ -214,7 +239,9 @@ impl FrameInput {
 /// seams).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Blends {
+    /// Per welded vertex, the blend partner's virtual anchor (the vertex's own where none).
     pub anchors: Vec<VertexAnchor>,
+    /// Per welded vertex, the weight `β` of `anchors`, in `[0, 0.5]`; 0: no blend.
     pub weights: Vec<f32>,
 }
 
@@ -231,9 +258,15 @@ impl Blends {
 /// A body, its skin and the skin's anchors, packed for deformation.
 #[derive(Clone, Debug)]
 pub struct Model {
+    /// The anatomy; its component order (bones, stuffing, muscles) is what anchors index.
     pub body: Body,
+    /// The welded skin, renumbered for locality when large (`skin.source_to_vertex` maps the
+    /// file's vertices to it).
     pub skin: Skin,
+    /// The rig's `skin_params`; the passes read the schedule (`iterations`, `check_every`,
+    /// pass counts) here and the constants from the packed `*_params` below.
     pub params: SkinParams,
+    /// The body's muscles packed for `slice_frames` (`PackedMuscles::new(&body)`).
     pub packed: PackedMuscles,
     /// One per welded skin vertex.
     pub anchors: Vec<VertexAnchor>,
@@ -242,17 +275,21 @@ pub struct Model {
     /// Per welded vertex, the virtual anchor it blends toward across a seam and the weight of
     /// that one (0, the entry repeating `anchors`, where it does not blend: `anchor`).
     pub blend_anchors: Vec<VertexAnchor>,
+    /// Per welded vertex, the blend weight `β` of `blend_anchors`, in `[0, 0.5]`; 0: none.
     pub blend_weights: Vec<f32>,
-    /// CSR springs: vertex i's are `springs[spring_offsets[i]..spring_offsets[i+1]]`.
-    pub spring_offsets: Vec<u32>,
+    /// Every vertex's 1-ring springs (neighbour, rest length `r_ij`, stiffness `k_e c_ij`), in
+    /// the skin's fixed neighbour order: one per entry of `skin.neighbours`, so vertex i's are
+    /// `springs[spring_offsets()[i]..spring_offsets()[i + 1]]`.
     pub springs: Vec<Spring>,
+    /// The relaxation's uniforms: `k_a`, compress ratio and the step threshold in skin units
+    /// (`tolerance` x mean rest edge length).
     pub relax_params: RelaxParams,
     /// The volume projection's constants (used when `params.volume_projections > 0`).
     pub volume_params: VolumeParams,
     /// Rest positions as `vec4` (w = 1), the layout the passes use.
     pub rest_positions: Vec<[f32; 4]>,
     /// The skin's own LBS that the anchors are pulled toward (`skin_params.lbs_blend`,
-    /// [`Model::set_lbs_blend`]): per welded vertex, its segments and blend-scaled weights;
+    /// `Model::set_lbs_blend`): per welded vertex, its segments and blend-scaled weights;
     /// empty when off.
     pub lbs_influences: Vec<SkinInfluence>,
     /// Per welded vertex, four points: its rest position in the rest frame of each of its
@@ -261,6 +298,8 @@ pub struct Model {
     /// Per welded vertex, the triangles of other skin its volume clearance is measured
     /// against (CSR, `skin::clearance`); empty when `params.volume_clearance` is 0.
     pub clearance_offsets: Vec<u32>,
+    /// The candidate triangles (indices into the skin's triangle list) that
+    /// `clearance_offsets` indexes.
     pub clearance_triangles: Vec<u32>,
     /// The contact's per-frame constants (used when `params.contact_steps > 0`).
     pub contact_params: ContactParams,
@@ -273,25 +312,16 @@ pub struct Model {
 }
 
 impl Model {
-    /// Packs a body and skin whose vertices are already anchored (`anchors[i]` for welded vertex i).
+    /// Packs a body and skin whose vertices are already anchored (`anchors[i]` and the blend
+    /// `blends` for welded vertex i): the one constructor, called by `anchor::build_model`,
+    /// which then sets `volume_params.rest_volume` (0 here) from the CPU reference's own
+    /// volume passes (`cpu::volume::enclosed_volume`; `cpu` sits above `model`).
     ///
     /// Skins of [`REORDER_MIN_VERTICES`] or more are renumbered for memory locality first,
-    /// breadth-first from a far end ([`locality_order`]): `model.skin` and `model.anchors` then use the new welded
-    /// numbering, and `skin.source_to_vertex` maps the input's vertices to it, so outputs in
-    /// input order are unchanged.
-    pub fn new(
-        body: Body,
-        skin: Skin,
-        params: SkinParams,
-        packed: PackedMuscles,
-        anchors: Vec<VertexAnchor>,
-    ) -> Model {
-        let blends = Blends::none(&anchors);
-        Model::with_blends(body, skin, params, packed, anchors, blends)
-    }
-
-    /// [`Model::new`] with blend anchors (one per welded vertex, like `anchors`).
-    pub fn with_blends(
+    /// breadth-first from a far end ([`locality_order`]): `model.skin` and `model.anchors`
+    /// then use the new welded numbering, and `skin.source_to_vertex` maps the input's
+    /// vertices to it, so outputs in input order are unchanged.
+    pub(crate) fn with_blends(
         body: Body,
         skin: Skin,
         params: SkinParams,
@@ -318,7 +348,7 @@ impl Model {
         };
         let rest_positions: Vec<[f32; 4]> = skin.positions.iter().map(|p| v4(*p, 1.0)).collect();
         let (volume_params, clearance_offsets, clearance_triangles) =
-            Model::volume_setup(&skin, &params, &rest_positions);
+            Model::volume_setup(&skin, &params);
         let (contact_rest, contact_params) = Model::contact_setup(&skin, &params);
         let anchor_weights = crate::seams::seam_weights(
             &skin,
@@ -329,7 +359,6 @@ impl Model {
             params.seam_stiffness,
         );
         Model {
-            spring_offsets: skin.neighbour_offsets.clone(),
             springs,
             relax_params,
             volume_params,
@@ -387,18 +416,10 @@ impl Model {
     }
 
     /// The volume projection's constants and the clearance candidates (CSR; empty when off).
-    fn volume_setup(
-        skin: &Skin,
-        params: &SkinParams,
-        rest_positions: &[[f32; 4]],
-    ) -> (VolumeParams, Vec<u32>, Vec<u32>) {
+    fn volume_setup(skin: &Skin, params: &SkinParams) -> (VolumeParams, Vec<u32>, Vec<u32>) {
         let mut volume_params = VolumeParams {
-            rest_volume: crate::cpu::volume::enclosed_volume(
-                rest_positions,
-                &skin.triangles,
-                &skin.triangle_offsets,
-                &skin.vertex_triangles,
-            ),
+            // Set by `anchor::build_model` (see `Model::with_blends`).
+            rest_volume: 0.0,
             stiffness: params.volume_stiffness,
             // The GPU engine sets it from its dispatch grid; the CPU twin sums all its blocks.
             partial_count: 0,
@@ -442,8 +463,8 @@ impl Model {
             vertex_count: skin.vertex_count() as u32,
             triangle_count: skin.triangles.len() as u32,
             buckets,
-            chunk_count: crate::cpu::contact::chunk_count(
-                buckets as usize * crate::cpu::contact::NORMAL_CLASSES as usize,
+            chunk_count: crate::layout::chunk_count(
+                buckets as usize * crate::layout::NORMAL_CLASSES as usize,
             ),
             thickness: params.contact_thickness,
             memory: crate::skin::contact::MEMORY_THICKNESSES * params.contact_thickness,
@@ -460,7 +481,7 @@ impl Model {
     /// `cpu::forward_map::lbs_blended`). `influences[f]` lists file vertex `f`'s segments and
     /// weights (any count; the four heaviest are kept and renormalised), in the order of
     /// `skin.source_to_vertex`. `blend` 0 turns it off.
-    pub fn set_lbs_blend(&mut self, influences: &[Vec<(u32, f32)>], blend: f32) {
+    pub(crate) fn set_lbs_blend(&mut self, influences: &[Vec<(u32, f32)>], blend: f32) {
         self.lbs_influences.clear();
         self.lbs_local.clear();
         if blend <= 0.0 || influences.len() != self.skin.source_to_vertex.len() {
@@ -528,6 +549,13 @@ impl Model {
         }
     }
 
+    /// The springs' CSR offsets: vertex i's springs are
+    /// `springs[spring_offsets()[i]..spring_offsets()[i + 1]]`. One spring per 1-ring entry,
+    /// so these are the skin's `neighbour_offsets`, kept once.
+    pub fn spring_offsets(&self) -> &[u32] {
+        &self.skin.neighbour_offsets
+    }
+
     /// The number of welded skin vertices.
     pub fn vertex_count(&self) -> usize {
         self.skin.vertex_count()
@@ -549,223 +577,8 @@ impl Model {
     }
 }
 
-/// Skins with at least this many welded vertices are renumbered for locality by
-/// [`Model::new`]. Below it the positions (16 bytes a vertex) fit a core's cache whatever the
-/// order, and small skins keep the numbering `Skin::new` gave them.
+/// Skins with at least this many welded vertices are renumbered for locality when a model is
+/// built ([`crate::skin::order::locality_order`]). Below it the positions (16 bytes a vertex)
+/// fit a core's cache whatever the order, and small skins keep the numbering `Skin::new` gave
+/// them.
 pub const REORDER_MIN_VERTICES: usize = 32_768;
-
-/// A vertex order with locality: breadth-first (Cuthill–McKee) over the spring network,
-/// from a far end of each connected piece, neighbours visited in ascending index.
-///
-/// The relaxation reads every neighbour's `x_j` for every vertex. In the order a mesh arrives
-/// in (a subdivided mesh numbers its new vertices far from their neighbours; a polygonizer
-/// sweeps slabs), those reads jump across the whole array and miss the caches once the skin
-/// outgrows them. In breadth-first order every neighbour of a vertex of level `L` lies in
-/// level `L - 1`, `L` or `L + 1`, so the `x_j` a thread reads stay within about three levels
-/// (cross-sections of the skin: a few thousand vertices at a million) of where it is, which
-/// fits the per-core cache. Starting from a far end (the last vertex a first search reaches)
-/// keeps the levels narrow. Returns `order`: new vertex `k` is old vertex `order[k]`.
-pub fn locality_order(skin: &Skin) -> Vec<u32> {
-    let n = skin.vertex_count();
-    let mut order: Vec<u32> = Vec::with_capacity(n);
-    let mut seen = vec![false; n];
-    // Scratch for the first (probing) search of each piece.
-    let mut probe_seen = vec![false; n];
-    let mut queue = std::collections::VecDeque::new();
-    let bfs = |start: usize,
-               seen: &mut [bool],
-               out: &mut Vec<u32>,
-               queue: &mut std::collections::VecDeque<u32>| {
-        seen[start] = true;
-        queue.push_back(start as u32);
-        while let Some(v) = queue.pop_front() {
-            out.push(v);
-            for e in skin.ring(v as usize) {
-                let j = skin.neighbours[e] as usize;
-                if !seen[j] {
-                    seen[j] = true;
-                    queue.push_back(j as u32);
-                }
-            }
-        }
-    };
-    let mut probe = Vec::new();
-    for root in 0..n {
-        if seen[root] {
-            continue;
-        }
-        probe.clear();
-        bfs(root, &mut probe_seen, &mut probe, &mut queue);
-        let far = *probe.last().expect("the root itself") as usize;
-        bfs(far, &mut seen, &mut order, &mut queue);
-    }
-    order
-}
-
-/// The same skin with its welded vertices renumbered: new vertex `k` is old vertex `order[k]`
-/// (a permutation). Rings stay in ascending (new) neighbour order, triangles are renumbered and
-/// sorted by their first new corner (so that `normals` reads nearby triangles too), and the
-/// per-vertex triangle lists stay ascending. Warnings describe the input and are kept.
-pub fn permute_skin(skin: &Skin, order: &[u32]) -> Skin {
-    let n = skin.vertex_count();
-    assert_eq!(order.len(), n, "a permutation of the welded vertices");
-    let mut new_of_old = vec![u32::MAX; n];
-    for (k, &o) in order.iter().enumerate() {
-        new_of_old[o as usize] = k as u32;
-    }
-    assert!(
-        new_of_old.iter().all(|&k| k != u32::MAX),
-        "order must name every vertex once"
-    );
-
-    let positions = order.iter().map(|&o| skin.positions[o as usize]).collect();
-    let source_to_vertex = skin
-        .source_to_vertex
-        .iter()
-        .map(|&v| new_of_old[v as usize])
-        .collect();
-
-    let mut neighbour_offsets = Vec::with_capacity(n + 1);
-    let mut neighbours = Vec::with_capacity(skin.neighbours.len());
-    let mut rest_lengths = Vec::with_capacity(skin.rest_lengths.len());
-    neighbour_offsets.push(0u32);
-    let mut ring: Vec<(u32, f32)> = Vec::new();
-    for &o in order {
-        ring.clear();
-        ring.extend(skin.ring(o as usize).map(|e| {
-            (
-                new_of_old[skin.neighbours[e] as usize],
-                skin.rest_lengths[e],
-            )
-        }));
-        ring.sort_unstable_by_key(|r| r.0);
-        for &(j, r) in &ring {
-            neighbours.push(j);
-            rest_lengths.push(r);
-        }
-        neighbour_offsets.push(neighbours.len() as u32);
-    }
-
-    let mut triangles: Vec<[u32; 3]> = skin
-        .triangles
-        .iter()
-        .map(|t| t.map(|v| new_of_old[v as usize]))
-        .collect();
-    triangles.sort_by_key(|t| t[0].min(t[1]).min(t[2]));
-    let (triangle_offsets, vertex_triangles) = crate::skin::vertex_triangle_lists(n, &triangles);
-    Skin {
-        positions,
-        triangles,
-        source_to_vertex,
-        neighbour_offsets,
-        neighbours,
-        rest_lengths,
-        triangle_offsets,
-        vertex_triangles,
-        warnings: skin.warnings.clone(),
-    }
-}
-
-#[cfg(test)]
-mod reorder_tests {
-    use super::*;
-
-    /// A grid skin renumbered is the same surface: every input vertex lands where it was,
-    /// every ring holds the same neighbours (by position) with the same rest lengths, and
-    /// `Skin::new` of the renumbered mesh rebuilds exactly the permuted skin.
-    #[test]
-    fn permuted_skin_is_the_same_network() {
-        let w = 23usize;
-        let mut p = Vec::new();
-        let mut t = Vec::new();
-        for y in 0..w {
-            for x in 0..w {
-                p.push(Vec3::new(x as f32, y as f32, ((x * y) % 5) as f32 * 0.1));
-            }
-        }
-        for y in 0..w - 1 {
-            for x in 0..w - 1 {
-                let i = (y * w + x) as u32;
-                t.push([i, i + 1, i + w as u32]);
-                t.push([i + 1, i + w as u32 + 1, i + w as u32]);
-            }
-        }
-        // Scramble the input order so that the curve has work to do.
-        let mut rng = crate::math::SplitMix64(7);
-        let mut scramble: Vec<usize> = (0..p.len()).collect();
-        for i in (1..scramble.len()).rev() {
-            scramble.swap(i, rng.below(i + 1));
-        }
-        let mut pos = vec![Vec3::ZERO; p.len()];
-        for (new, &old) in scramble.iter().enumerate() {
-            pos[new] = p[old];
-        }
-        let mut inv = vec![0u32; p.len()];
-        for (new, &old) in scramble.iter().enumerate() {
-            inv[old] = new as u32;
-        }
-        let tris: Vec<[u32; 3]> = t.iter().map(|t| t.map(|v| inv[v as usize])).collect();
-        let skin = Skin::new(&pos, &tris);
-
-        let order = locality_order(&skin);
-        let mut sorted = order.clone();
-        sorted.sort_unstable();
-        assert_eq!(sorted, (0..skin.vertex_count() as u32).collect::<Vec<_>>());
-        let q = permute_skin(&skin, &order);
-        for (s, &v) in q.source_to_vertex.iter().enumerate() {
-            assert_eq!(q.positions[v as usize], pos[s]);
-        }
-        for (k, &o) in order.iter().enumerate() {
-            let o = o as usize;
-            let mut a: Vec<([u32; 3], u32)> = q
-                .ring(k)
-                .map(|e| {
-                    (
-                        q.positions[q.neighbours[e] as usize]
-                            .to_array()
-                            .map(f32::to_bits),
-                        q.rest_lengths[e].to_bits(),
-                    )
-                })
-                .collect();
-            let mut b: Vec<([u32; 3], u32)> = skin
-                .ring(o)
-                .map(|e| {
-                    (
-                        skin.positions[skin.neighbours[e] as usize]
-                            .to_array()
-                            .map(f32::to_bits),
-                        skin.rest_lengths[e].to_bits(),
-                    )
-                })
-                .collect();
-            a.sort_unstable();
-            b.sort_unstable();
-            assert_eq!(a, b, "ring of old vertex {o}");
-            assert!(
-                q.neighbours[q.ring(k)].windows(2).all(|w| w[0] < w[1]),
-                "ascending ring"
-            );
-        }
-        let rebuilt = Skin::new(&q.positions, &q.triangles);
-        assert_eq!(rebuilt.neighbour_offsets, q.neighbour_offsets);
-        assert_eq!(rebuilt.neighbours, q.neighbours);
-        assert_eq!(rebuilt.rest_lengths, q.rest_lengths);
-        assert_eq!(rebuilt.triangle_offsets, q.triangle_offsets);
-        assert_eq!(rebuilt.vertex_triangles, q.vertex_triangles);
-        // Locality: the mean |i - j| over springs drops well below the scrambled order's.
-        let spread = |s: &Skin| {
-            (0..s.vertex_count())
-                .flat_map(|i| s.ring(i).map(move |e| (i, e)))
-                .map(|(i, e)| (i as f64 - s.neighbours[e] as f64).abs())
-                .sum::<f64>()
-                / s.neighbours.len() as f64
-        };
-        assert!(
-            spread(&q) < 0.25 * spread(&skin),
-            "{} vs {}",
-            spread(&q),
-            spread(&skin)
-        );
-    }
-}

@@ -4,11 +4,12 @@
 //! CPU or a read of the wrong vertex on the GPU.
 
 use crate::error::{Error, Result};
+use crate::layout::{SliceGpu, VertexAnchor};
 use crate::model::Model;
 
 impl Model {
     /// Checks every index the frame's passes follow (see the module doc). `gpu::Engine` calls
-    /// it before uploading, `app::backend::Deformer` before a CPU frame.
+    /// it before uploading, `backend::Deformer` before a CPU frame, and `anchor::build_model` on every model it makes.
     pub fn validate(&self) -> Result<()> {
         validate_model(self)
     }
@@ -56,8 +57,8 @@ fn skin_indices(model: &Model) -> Result<()> {
     let v = model.vertex_count();
     csr(
         model,
-        "spring_offsets",
-        &model.spring_offsets,
+        "skin.neighbour_offsets",
+        model.spring_offsets(),
         model.springs.len(),
     )?;
     csr(
@@ -165,8 +166,7 @@ fn volume_and_contact(model: &Model) -> Result<()> {
         && (p.vertex_count as usize != v
             || p.triangle_count as usize != tri
             || !p.buckets.is_power_of_two()
-            || p.chunk_count
-                != crate::cpu::contact::chunk_count(crate::cpu::contact::table_entries(p)))
+            || p.chunk_count != crate::layout::chunk_count(crate::layout::table_entries(p)))
     {
         return Err(Error::input(
             "model.contact_params",
@@ -220,24 +220,7 @@ fn anchors_and_muscles(model: &Model) -> Result<()> {
     .into_iter()
     .flat_map(|(name, list)| list.iter().enumerate().map(move |(i, a)| (name, i, a)));
     for (name, i, a) in all_anchors {
-        let k = a.index() as usize;
-        let ok = if a.is_muscle() {
-            // A section is slices k and k+1 of one muscle.
-            k + 1 < slices.len() && slices[k].muscle == slices[k + 1].muscle
-        } else {
-            k < model.body.rigids.len()
-        };
-        if !ok {
-            let what = if a.is_muscle() {
-                "muscle section"
-            } else {
-                "rigid component"
-            };
-            return Err(Error::input(
-                format!("{name}[{i}]"),
-                format!("no {what} {k}"),
-            ));
-        }
+        check_anchor(name, i, a, model.body.rigids.len(), slices)?;
     }
     for (i, m) in muscles.iter().enumerate() {
         let bad_segment = m
@@ -264,4 +247,35 @@ fn anchors_and_muscles(model: &Model) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// Anchor `i` of the list `name` names a rigid component below `rigids` or a muscle section
+/// (slices k and k+1 of one muscle) of `slices`; otherwise an error naming the entry. Also
+/// checked on given anchors before a model is packed (`anchor::build_model`).
+pub(crate) fn check_anchor(
+    name: &str,
+    i: usize,
+    a: &VertexAnchor,
+    rigids: usize,
+    slices: &[SliceGpu],
+) -> Result<()> {
+    let k = a.index() as usize;
+    let ok = if a.is_muscle() {
+        // A section is slices k and k+1 of one muscle.
+        k + 1 < slices.len() && slices[k].muscle == slices[k + 1].muscle
+    } else {
+        k < rigids
+    };
+    if ok {
+        return Ok(());
+    }
+    let what = if a.is_muscle() {
+        "muscle section"
+    } else {
+        "rigid component"
+    };
+    Err(Error::input(
+        format!("{name}[{i}]"),
+        format!("no {what} {k}"),
+    ))
 }

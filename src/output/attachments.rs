@@ -18,7 +18,7 @@ use std::path::Path;
 use glam::{Affine3A, Vec3};
 
 use crate::body::Skeleton;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::import::Attachment;
 use crate::io::obj::ObjMesh;
 use crate::render::{AnatomyMeshes, PartKind};
@@ -26,7 +26,10 @@ use crate::render::{AnatomyMeshes, PartKind};
 /// An attachment with the segment that carries it.
 #[derive(Clone, Debug)]
 pub struct Carried<'a> {
+    /// The attachment as imported, its positions in the glTF's bind pose.
     pub attachment: &'a Attachment,
+    /// Index of the carrying body segment (the first of the attachment's `joint_path` the rig
+    /// has).
     pub segment: usize,
     /// The segment's world transform at rest.
     pub rest: Affine3A,
@@ -60,7 +63,10 @@ pub fn carriers<'a>(
 /// One attachment's positions and normals in one frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Placed {
+    /// The attachment's vertices moved rigidly with its segment, in its own order.
     pub positions: Vec<[f32; 3]>,
+    /// Per vertex, its area-weighted unit normal on `positions` (`render::vertex_normals`;
+    /// zero where the vertex touches no area).
     pub normals: Vec<[f32; 3]>,
 }
 
@@ -111,14 +117,14 @@ pub fn write_obj_frame(
     if carried.is_empty() {
         return crate::io::obj::write_obj(path, positions, normals, mesh);
     }
+    // The attachments' faces name normals by vertex index, so the skin needs all of its own.
     if positions.len() != mesh.positions.len() || normals.len() != positions.len() {
-        return Err(Error::Runtime(format!(
-            "{}: writing an OBJ of {} vertices with {} positions and {} normals",
-            path.display(),
-            mesh.positions.len(),
+        return Err(crate::io::obj::size_mismatch(
+            path,
+            mesh,
             positions.len(),
-            normals.len()
-        )));
+            normals.len(),
+        ));
     }
     crate::io::write_atomically(path, |w| {
         crate::io::obj::write_obj_to(w, positions, normals, mesh)?;

@@ -16,18 +16,24 @@ use crate::import::appearance::{Appearance, ImageData};
 /// One deformed frame in the output (input-skin) vertex order.
 #[derive(Clone, Copy)]
 pub struct MorphFrame<'a> {
+    /// Deformed positions, one per base vertex; written as deltas from the base's.
     pub positions: &'a [[f32; 3]],
+    /// Deformed normals, one per base vertex; written as deltas from the base's.
     pub normals: &'a [[f32; 3]],
 }
 
 /// Base mesh in output vertex order.
 #[derive(Clone, Copy)]
 pub struct BaseMesh<'a> {
+    /// Rest positions: the `POSITION` attribute (with its min/max bounds).
     pub positions: &'a [[f32; 3]],
+    /// Rest normals: the `NORMAL` attribute.
     pub normals: &'a [[f32; 3]],
     /// The triangles of a mesh with one primitive (used when `parts` is empty).
     pub indices: &'a [u32],
+    /// Per-vertex UVs written as `TEXCOORD_0`; `None` writes no texture coordinates.
     pub texcoords: Option<&'a [[f32; 2]]>,
+    /// Per-vertex RGBA written as `COLOR_0`; `None` writes no vertex colours.
     pub colors: Option<&'a [[f32; 4]]>,
     /// One primitive each, with its material (an index into the file's [`Appearance`]).
     pub parts: &'a [Part<'a>],
@@ -54,7 +60,9 @@ impl<'a> BaseMesh<'a> {
 /// One primitive of a [`BaseMesh`]: its triangles and its material.
 #[derive(Clone, Copy, Debug)]
 pub struct Part<'a> {
+    /// The primitive's triangles, flattened: three indices into the base mesh's vertices each.
     pub indices: &'a [u32],
+    /// Index into the `Appearance`'s materials; `None` for glTF's default material.
     pub material: Option<usize>,
 }
 
@@ -127,8 +135,11 @@ pub fn animation_glb(base: &BaseMesh, frames: &[MorphFrame], fps: f32) -> Vec<u8
 
 /// One mesh of the file and its frames (every mesh of a file has the same number).
 pub struct AnimatedMesh<'a> {
+    /// The glTF node's `name` (`skin` for the skin).
     pub name: &'a str,
+    /// The rest mesh the morph targets are relative to.
     pub base: BaseMesh<'a>,
+    /// One morph target per frame; fewer than the file's frame count repeat the last one.
     pub frames: Vec<MorphFrame<'a>>,
 }
 

@@ -12,17 +12,24 @@ use std::collections::HashMap;
 /// One primitive: triangles (flattened) over output vertices, and its material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OutputPart {
+    /// Three indices per triangle into the output vertices (`position_of`), not welded ones.
     pub indices: Vec<u32>,
+    /// Index into `OutputSurface::look`'s materials; `None`: glTF's default material (an OBJ
+    /// skin, or a primitive without one).
     pub material: Option<usize>,
 }
 
+/// The output vertices of a skin (welded positions split at UV seams) and its primitives.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OutputSurface {
     /// Per output vertex, the skin mesh position (an index into `ObjMesh::positions`, the
     /// order frames are written in) it shows.
     pub position_of: Vec<u32>,
+    /// Per output vertex, its texture coordinate; `None` when the skin has none.
     pub texcoords: Option<Vec<[f32; 2]>>,
+    /// Per output vertex, its `COLOR_0` RGBA (glTF skins that have it); `None` otherwise.
     pub colors: Option<Vec<[f32; 4]>>,
+    /// The primitives: one per glTF input primitive, one for an OBJ skin.
     pub parts: Vec<OutputPart>,
     /// The materials the parts use (empty for an OBJ skin).
     pub look: Appearance,

@@ -16,8 +16,11 @@ use crate::model::{FrameInput, Model, PackedMuscles};
 /// What a part is; it decides the part's colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PartKind {
+    /// A bone (ellipsoid or mesh), drawn opaque in the palette's ivory bone colour.
     Bone,
+    /// Generalized tissue (an ellipsoid), drawn opaque in the palette's stuffing colour.
     Stuffing,
+    /// A muscle's drawn mesh for this frame's slice frames, drawn opaque in muscle red.
     Muscle,
     /// An unskinned mesh carried by a joint (`import::attachments`), drawn opaque in the skin's
     /// colour.
@@ -31,11 +34,13 @@ pub type Part = (Vec<[f32; 3]>, Vec<[u32; 3]>, PartKind);
 /// component order (bones, stuffing, muscles).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AnatomyMeshes {
+    /// The parts: `from_body` gives the body's component order, [`AnatomyMeshes::push`] appends.
     pub parts: Vec<Part>,
 }
 
 /// Tessellation of an ellipsoid: rings of latitude between the poles, and points per ring.
 pub const ELLIPSOID_STACKS: usize = 14;
+/// Points per ring of latitude of an ellipsoid's UV sphere (its longitudes).
 pub const ELLIPSOID_SLICES: usize = 28;
 
 impl AnatomyMeshes {
@@ -166,6 +171,7 @@ impl AnatomyMeshes {
         self.parts.push((positions, triangles, kind));
     }
 
+    /// Triangles of all parts together: what a picture of this anatomy draws.
     pub fn triangle_count(&self) -> usize {
         self.parts.iter().map(|p| p.1.len()).sum()
     }

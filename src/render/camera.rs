@@ -15,11 +15,17 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 /// A pinhole camera. `fov_y` is the full vertical field of view in radians.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
+    /// Where the camera is, in world (skin) units; two-sided parts turn their normals toward it.
     pub eye: Vec3,
+    /// The world point it looks at, drawn at the picture's center.
     pub target: Vec3,
+    /// Which way is up in the picture; need not be orthogonal to the view direction.
     pub up: Vec3,
+    /// Full vertical field of view, radians; the horizontal one follows from the aspect ratio.
     pub fov_y: f32,
+    /// Distance from the eye to the near clip plane (depth 0), world units, > 0.
     pub near: f32,
+    /// Distance from the eye to the far clip plane (depth 1), world units, > `near`.
     pub far: f32,
 }
 
@@ -179,6 +185,7 @@ impl Camera {
         )
     }
 
+    /// [`Camera::projection`] times [`Camera::view`]: world to clip space, the shaders' matrix.
     pub fn view_projection(&self, aspect: f32) -> Mat4 {
         self.projection(aspect) * self.view()
     }

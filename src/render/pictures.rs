@@ -1,7 +1,7 @@
 //! Pictures on disk: PNG stills, a contact sheet of many frames, and an animated GIF.
 //!
 //! Every file is encoded into memory first and then written whole through
-//! [`crate::output::write_atomic`] (a temporary file, then a rename), so a reader never sees
+//! [`crate::io::write_atomic`] (a temporary file, then a rename), so a reader never sees
 //! half a picture. Pictures are output, so an existing file of the same name is replaced.
 
 use std::io::Cursor;
@@ -12,10 +12,11 @@ use image::codecs::png::PngEncoder;
 use image::{Delay, ExtendedColorType, Frame, ImageEncoder, Rgba, RgbaImage};
 
 use crate::error::{Error, Result};
-use crate::output::write_atomic;
+use crate::io::write_atomic;
 
 /// Pixels between the cells of a contact sheet, and their colour.
 pub const SHEET_GAP: u32 = 4;
+/// The colour of those gaps, and of whatever a smaller image or a missing one leaves of its cell.
 pub const SHEET_GAP_COLOR: Rgba<u8> = Rgba([160, 160, 160, 255]);
 
 /// GIF frames larger than this on their longer side are scaled down to it: a GIF holds 256

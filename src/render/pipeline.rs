@@ -22,6 +22,7 @@ pub const READABLE_FORMATS: [wgpu::TextureFormat; 4] = [
     wgpu::TextureFormat::Bgra8UnormSrgb,
     wgpu::TextureFormat::Bgra8Unorm,
 ];
+/// The depth attachment's format: cleared to 1 (far) for every pass and discarded after it.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// One draw's uniforms. WGSL twin: `struct Draw` in `shaders/render/shaded.wgsl`.
@@ -36,7 +37,7 @@ pub struct DrawUniform {
     pub light: [f32; 4],
     /// Linear rgb and opacity.
     pub color: [f32; 4],
-    /// x: 1 = two-sided lighting; yzw unused.
+    /// x: 1 = two-sided lighting; y: 1 = heat colours from the position's w; zw unused.
     pub flags: [f32; 4],
 }
 const _: () = assert!(std::mem::size_of::<DrawUniform>() == 128);
@@ -44,6 +45,7 @@ const _: () = assert!(std::mem::size_of::<DrawUniform>() == 128);
 /// Uniform slots, one per colour a picture uses, at this stride (the largest
 /// `min_uniform_buffer_offset_alignment` wgpu allows, so it suits every adapter).
 pub const SLOT_STRIDE: u64 = 256;
+/// How many slots: skin opaque, skin translucent, bone, stuffing, muscle (`draw`'s slots).
 pub const SLOTS: usize = 5;
 
 /// Vertex layout shared with the engine's output: two `vec4<f32>` streams, stride 16.
@@ -67,10 +69,15 @@ pub enum Pass {
     Translucent,
 }
 
+/// The renderer's two render pipelines and the uniform slots they both read.
 pub struct Pipelines {
+    /// For [`Pass::Opaque`]: writes depth, culls no faces, replaces the colour (no blending).
     pub opaque: wgpu::RenderPipeline,
+    /// For [`Pass::Translucent`]: depth test without writes, front faces only, alpha-blended.
     pub translucent: wgpu::RenderPipeline,
+    /// [`SLOTS`] [`DrawUniform`]s, [`SLOT_STRIDE`] bytes apart, rewritten for every picture.
     pub uniforms: wgpu::Buffer,
+    /// Binds one slot of `uniforms`; a draw picks it with the dynamic offset `slot * SLOT_STRIDE`.
     pub bind_group: wgpu::BindGroup,
 }
 
@@ -220,15 +227,23 @@ impl Pipelines {
 /// multisampling, the pass draws into `samples`-per-pixel colour and depth and resolves into
 /// `color`, the single-sample texture that is read back.
 pub struct Target {
+    /// In pixels: every picture, and every caller's destination texture, has this size.
     pub width: u32,
+    /// In pixels, as `width`.
     pub height: u32,
+    /// Samples per pixel, 1 or 4; with 4 the pass resolves into `color`.
     pub samples: u32,
+    /// The colour format, one of [`READABLE_FORMATS`].
     pub format: wgpu::TextureFormat,
+    /// The single-sample picture: drawn or resolved into, then copied out (`COPY_SRC`).
     pub color: wgpu::Texture,
+    /// View of `color`: the attachment with one sample, the resolve target with more.
     pub color_view: wgpu::TextureView,
     /// The multisampled colour attachment (`None` with one sample: draw into `color`).
     pub msaa_view: Option<wgpu::TextureView>,
+    /// The depth attachment, [`DEPTH_FORMAT`], at `samples` per pixel.
     pub depth_view: wgpu::TextureView,
+    /// Where [`Target::copy_out`] copies `color` for [`Target::read`].
     pub readback: Readback,
 }
 
@@ -303,15 +318,20 @@ impl Target {
 /// A mappable buffer that a `width` x `height` texture of one of [`READABLE_FORMATS`] is
 /// copied into and read back from as an RGBA picture (BGRA swizzled).
 pub struct Readback {
+    /// `MAP_READ | COPY_DST`, `padded_row * height` bytes.
     pub buffer: wgpu::Buffer,
+    /// The copied texture's width, pixels.
     pub width: u32,
+    /// The copied texture's height, pixels: rows in `buffer`.
     pub height: u32,
+    /// The copied texture's format; BGRA ones are swizzled to RGBA on read.
     pub format: wgpu::TextureFormat,
     /// Bytes per row in `buffer`: `4 * width` rounded up to 256, as copies require.
     pub padded_row: u32,
 }
 
 impl Readback {
+    /// A read-back buffer for `width` x `height` textures in `format`, rows padded to 256 bytes.
     pub fn new(
         device: &wgpu::Device,
         width: u32,
@@ -408,6 +428,7 @@ pub struct Reusable {
 }
 
 impl Reusable {
+    /// Nothing allocated until the first write; `usage` (plus `COPY_DST`); `label` names errors.
     pub fn new(label: &'static str, usage: wgpu::BufferUsages) -> Reusable {
         Reusable {
             label,
@@ -463,6 +484,7 @@ pub struct ErrorScope {
 }
 
 impl ErrorScope {
+    /// Pushes an out-of-memory and a validation scope on `device`; [`ErrorScope::pop`] both.
     pub fn push(device: &wgpu::Device) -> ErrorScope {
         let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);

@@ -394,6 +394,12 @@ fn build_animation(a: &AnimationDef, names: &Resolved) -> Animation {
             key
         })
         .collect();
+    animation_of(a, keys)
+}
+
+/// The animation of `keys` with the timing the rig's `animation` item gives (`fps`,
+/// `interpolation`, `looping`), wherever the keys came from (the file or a glTF clip).
+fn animation_of(a: &AnimationDef, keys: Vec<Key>) -> Animation {
     Animation {
         fps: a.fps,
         interpolation: match a.interpolation {
@@ -628,15 +634,7 @@ fn gltf_animation(
         }
         keys.push(key);
     }
-    Ok(Animation {
-        fps: a.fps,
-        interpolation: match a.interpolation {
-            InterpolationDef::Linear => Interpolation::Linear,
-            InterpolationDef::Smooth => Interpolation::Smooth,
-        },
-        looping: a.looping,
-        keys,
-    })
+    Ok(animation_of(a, keys))
 }
 
 /// Of the two XYZ Euler triples of one rotation, `e` and `(a + π, π - b, c + π)` (each angle

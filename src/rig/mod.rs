@@ -20,12 +20,11 @@ pub use load::{build_rig, load_rig, parse_rig};
 pub use schema::RigFile;
 pub use validate::MAX_MUSCLE_DIVISIONS;
 
-use crate::anchor::{try_build_model_restricted, AnchorReport, BoneRestriction};
+use crate::anchor::{BoneRestriction, BuildOptions};
 use crate::animation::Animation;
 use crate::body::Body;
 use crate::error::{Error, Result};
 use crate::io::obj::ObjMesh;
-use crate::model::Model;
 use crate::model::SkinParams;
 use crate::skin::Skin;
 
@@ -37,6 +36,8 @@ pub struct Rig {
     pub body: Body,
     /// The skin as read, in the file's own vertex order (for writing frames back).
     pub skin_mesh: ObjMesh,
+    /// The file's `skin_params`, ranges checked (`rig::validate`); absent fields take
+    /// `SkinParams::default`.
     pub params: SkinParams,
     /// Keys indexed by body segment order.
     pub animation: Animation,
@@ -69,55 +70,52 @@ impl Rig {
         Skin::new(&self.skin_mesh.positions, &self.skin_mesh.triangles)
     }
 
-    /// Anchors the rig's skin to its body, honouring `skin.bones_by_weights`, and builds the
-    /// model.
-    pub fn build_model(&self) -> Result<(Model, AnchorReport)> {
-        self.build_model_for(self.skin())
-    }
-
-    /// [`Rig::build_model`] with the rig's skin already built (`Rig::skin`).
-    pub fn build_model_for(&self, skin: Skin) -> Result<(Model, AnchorReport)> {
-        let bones = self.bone_restriction.as_ref().map(|r| {
-            // A welded vertex may use the bones of any of its file vertices (any bone at all
-            // when one of them is unrestricted, an empty list).
-            let mut lists: Vec<Option<Vec<u32>>> = vec![Some(Vec::new()); skin.vertex_count()];
-            let mut unrestricted = vec![false; skin.vertex_count()];
-            for (file_vertex, &v) in skin.source_to_vertex.iter().enumerate() {
-                let own = r.of(file_vertex);
-                if own.is_empty() {
-                    unrestricted[v as usize] = true;
-                }
-                if let Some(l) = &mut lists[v as usize] {
-                    l.extend_from_slice(own);
-                }
-            }
-            for (l, &any) in lists.iter_mut().zip(&unrestricted) {
-                if any {
-                    *l = None;
-                }
-            }
-            let lists: Vec<Vec<u32>> = lists
-                .into_iter()
-                .map(|l| {
-                    let mut l = l.unwrap_or_default();
-                    l.sort_unstable();
-                    l.dedup();
-                    l
-                })
-                .collect();
-            BoneRestriction::from_lists(&lists)
-        });
-        let (mut model, report) = try_build_model_restricted(
-            self.body.clone(),
-            skin,
-            self.params.clone(),
-            bones.as_ref(),
-        )?;
-        if let Some(weights) = &self.skin_weights {
-            model.set_lbs_blend(weights, self.params.lbs_blend);
+    /// What [`build_model`](crate::anchor::build_model) needs of the rig besides its body,
+    /// skin and parameters: the bones each welded vertex of `skin` (the rig's skin,
+    /// [`Rig::skin`], or one like it) may follow, from `skin.bones_by_weights`, and the glTF
+    /// skin's weights for `skin_params.lbs_blend`.
+    pub fn build_options(&self, skin: &Skin) -> BuildOptions {
+        BuildOptions {
+            bones: self
+                .bone_restriction
+                .as_ref()
+                .map(|r| welded_bone_restriction(r, skin)),
+            lbs_weights: self.skin_weights.clone(),
+            anchors: None,
         }
-        Ok((model, report))
     }
+}
+
+/// A file-vertex bone restriction on the welded vertices of `skin`: a welded vertex may use
+/// the bones of any of its file vertices (any bone at all when one of them is unrestricted,
+/// an empty list).
+fn welded_bone_restriction(r: &BoneRestriction, skin: &Skin) -> BoneRestriction {
+    let mut lists: Vec<Option<Vec<u32>>> = vec![Some(Vec::new()); skin.vertex_count()];
+    let mut unrestricted = vec![false; skin.vertex_count()];
+    for (file_vertex, &v) in skin.source_to_vertex.iter().enumerate() {
+        let own = r.of(file_vertex);
+        if own.is_empty() {
+            unrestricted[v as usize] = true;
+        }
+        if let Some(l) = &mut lists[v as usize] {
+            l.extend_from_slice(own);
+        }
+    }
+    for (l, &any) in lists.iter_mut().zip(&unrestricted) {
+        if any {
+            *l = None;
+        }
+    }
+    let lists: Vec<Vec<u32>> = lists
+        .into_iter()
+        .map(|l| {
+            let mut l = l.unwrap_or_default();
+            l.sort_unstable();
+            l.dedup();
+            l
+        })
+        .collect();
+    BoneRestriction::from_lists(&lists)
 }
 
 /// Writes a rig file, whole or not at all (temporary file, then rename).

@@ -20,16 +20,23 @@ pub struct RigFile {
     pub format: String,
     /// Always 1.
     pub version: u32,
+    /// `skin`: the mesh to deform (an OBJ or a glTF file).
     pub skin: SkinDef,
+    /// `segments`: the hierarchy's nodes; a parent may come after its children in the file.
     pub segments: Vec<SegmentDef>,
+    /// `bones` (absent: none): ellipsoids or OBJ meshes; at least one bone or stuffing needed.
     #[serde(default)]
     pub bones: Vec<BoneDef>,
+    /// `stuffing` (absent: none): generalized-tissue ellipsoids, each moving with a segment.
     #[serde(default)]
     pub stuffing: Vec<StuffingDef>,
+    /// `muscles` (absent: none): deformed cylinders between two bones (SPEC §3).
     #[serde(default)]
     pub muscles: Vec<MuscleDef>,
+    /// `skin_params`: the springs' and relaxation's constants (SPEC §5); absent: all defaults.
     #[serde(default)]
     pub skin_params: SkinParams,
+    /// `animation`: keys or a glTF clip; absent: the rest pose as the only frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub animation: Option<AnimationDef>,
 }
@@ -38,8 +45,10 @@ pub struct RigFile {
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SkinDef {
+    /// `skin.obj`: path of an OBJ triangle mesh, relative to the rig file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub obj: Option<String>,
+    /// `skin.gltf`: path of a glTF/GLB whose skinned mesh is the skin (its weights are read).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gltf: Option<String>,
     /// Extension, `gltf` skins only (SPEC §6 welcomes per-vertex pinning): a bone holds a
@@ -55,10 +64,12 @@ pub struct SkinDef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SegmentDef {
+    /// Unique name; `parent`, components' `segment` and animation keys refer to it.
     pub name: String,
     /// `null` (or absent) for a root.
     #[serde(default)]
     pub parent: Option<String>,
+    /// Rest transform in the parent's frame (absent: identity).
     #[serde(default)]
     pub rest: RestDef,
     /// Absent: the joint is free (no limits).
@@ -70,8 +81,10 @@ pub struct SegmentDef {
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RestDef {
+    /// Offset from the parent's origin, in skin units (absent: 0).
     #[serde(default)]
     pub translation: [f32; 3],
+    /// Euler angles in degrees, intrinsic X then Y then Z (absent: 0).
     #[serde(default)]
     pub rotation_deg: [f32; 3],
 }
@@ -80,7 +93,9 @@ pub struct RestDef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LimitsDef {
+    /// Lowest angle of each DOF, at most 0 (the rest pose); smaller pose angles are clamped.
     pub min: [f32; 3],
+    /// Highest angle of each DOF, at least `min` and 0; larger pose angles are clamped.
     pub max: [f32; 3],
 }
 
@@ -88,9 +103,12 @@ pub struct LimitsDef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EllipsoidDef {
+    /// Centre in the segment's frame, in skin units (absent: the segment's origin).
     #[serde(default)]
     pub center: [f32; 3],
+    /// Semi-axes along the ellipsoid's own X, Y, Z, in skin units; each must be positive.
     pub radii: [f32; 3],
+    /// Orientation in the segment's frame: Euler degrees, X then Y then Z (absent: 0).
     #[serde(default)]
     pub rotation_deg: [f32; 3],
 }
@@ -99,11 +117,15 @@ pub struct EllipsoidDef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshDef {
+    /// Path of the bone's OBJ mesh, relative to the rig file.
     pub obj: String,
+    /// `T`: offset in the segment's frame, in skin units (absent: 0).
     #[serde(default)]
     pub translation: [f32; 3],
+    /// `R`: Euler degrees, intrinsic X then Y then Z (absent: 0).
     #[serde(default)]
     pub rotation_deg: [f32; 3],
+    /// `S`: per-axis scale of the OBJ's coordinates, none of them 0 (absent: `[1, 1, 1]`).
     #[serde(default = "ones")]
     pub scale: [f32; 3],
 }
@@ -116,10 +138,14 @@ fn ones() -> [f32; 3] {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoneDef {
+    /// Unique among bones and stuffing; muscles' `origins` and `insertions` name it.
     pub name: String,
+    /// Name of the segment the bone moves rigidly with.
     pub segment: String,
+    /// The bone as an ellipsoid in the segment's frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ellipsoid: Option<EllipsoidDef>,
+    /// The bone as an OBJ mesh placed in the segment's frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<MeshDef>,
 }
@@ -128,8 +154,11 @@ pub struct BoneDef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StuffingDef {
+    /// Unique among bones and stuffing; muscles may not attach to stuffing.
     pub name: String,
+    /// Name of the segment the stuffing moves rigidly with.
     pub segment: String,
+    /// Its shape, in the segment's frame.
     pub ellipsoid: EllipsoidDef,
 }
 
@@ -137,7 +166,10 @@ pub struct StuffingDef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AttachDef {
+    /// Name of the bone (not stuffing) the point is on; it moves with that bone's segment.
     pub bone: String,
+    /// Parameters `[u, v, w]` on the bone: ellipsoid `center + R (radii ⊙ at)`, mesh
+    /// `bbox_center + bbox_half ⊙ at`.
     pub at: [f32; 3],
 }
 
@@ -145,16 +177,25 @@ pub struct AttachDef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MuscleDef {
+    /// The muscle's name, as reports and error paths give it.
     pub name: String,
+    /// Exactly two points `o1`, `o2`; their midpoint `O` is where the muscle's axis starts.
     #[serde(deserialize_with = "two_points")]
     pub origins: [AttachDef; 2],
+    /// Exactly two points `i1`, `i2` on bones the origins do not use; the axis ends at their
+    /// midpoint `I`.
     #[serde(deserialize_with = "two_points")]
     pub insertions: [AttachDef; 2],
+    /// Slices `N`, 2 to 1024 (absent: 8); the muscle has `N - 1` sections.
     #[serde(default = "default_slices")]
     pub slices: u32,
+    /// Vertices per slice of the drawn mesh (which anchoring measures against), 3 to 1024
+    /// (absent: 12).
     #[serde(default = "default_ring")]
     pub ring: u32,
+    /// Width at mid-belly (`u = 0.5`, before `scale`): twice the X radius there, in skin units.
     pub belly_width: f32,
+    /// Every slice's Y radius over its X radius, in (0, 1] (absent: 0.6).
     #[serde(default = "default_thickness_ratio")]
     pub thickness_ratio: f32,
     /// Per slice `[sx, sy]`; `null` or absent: all 1.
@@ -166,6 +207,8 @@ pub struct MuscleDef {
     /// Per slice twist about the axis, degrees; `null` or absent: none.
     #[serde(default)]
     pub twist_deg: Option<Vec<f32>>,
+    /// `γ`: interior slices scale by `(L0 / L)^(γ/2)`; 1 (absent) keeps the volume, 0 is off,
+    /// at most 10.
     #[serde(default = "default_volume_exponent")]
     pub volume_exponent: f32,
 }
@@ -199,8 +242,10 @@ fn default_volume_exponent() -> f32 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum InterpolationDef {
+    /// `"linear"`: straight lines between neighbouring keys (the default).
     #[default]
     Linear,
+    /// `"smooth"`: a Catmull-Rom spline through the keys.
     #[serde(alias = "catmull-rom")]
     Smooth,
 }
@@ -212,15 +257,19 @@ pub struct AnimationDef {
     /// Frames per second: frame k is the pose at time k / fps.
     #[serde(default = "default_fps")]
     pub fps: f32,
+    /// How poses between `keys` are made (absent: `"linear"`).
     #[serde(default)]
     pub interpolation: InterpolationDef,
     /// Whether time wraps from the last key back to the first.
     #[serde(default)]
     pub looping: bool,
+    /// Keyframes in increasing time order; give either these or `gltf`, not both.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub keys: Option<Vec<KeyDef>>,
+    /// Path of a glTF whose clip `clip` is played, relative to the rig file (may be the skin's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gltf: Option<String>,
+    /// Name of the glTF animation to play: required with `gltf`, refused without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clip: Option<String>,
 }
@@ -234,13 +283,17 @@ fn default_fps() -> f32 {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KeyDef {
+    /// The key's time in seconds: 0 or more, and after the previous key's.
     pub time: f32,
+    /// Joint angles `(a, b, c)` in degrees by segment name, clamped to the segment's limits.
     #[serde(
         default,
         deserialize_with = "unique_names",
         skip_serializing_if = "BTreeMap::is_empty"
     )]
     pub angles_deg: BTreeMap<String, [f32; 3]>,
+    /// Translation offsets in skin units by segment name, after the rest transform (a root's
+    /// moves the whole body).
     #[serde(
         default,
         deserialize_with = "unique_names",

@@ -9,7 +9,7 @@
 //! pair, skin that meets only in a pose (a hand on a thigh) is seen, and any skin size runs.
 //!
 //! `rest_gaps` walks a bounding-volume hierarchy of the rest skin nearest box first
-//! (`anchor::bvh::TriangleBvh::k_nearest`), skipping every node whose triangles all face the
+//! (`crate::bvh::TriangleBvh::k_nearest`), skipping every node whose triangles all face the
 //! vertex's way (their normal cone, `NearSkin`): the result is the brute-force definition,
 //! exactly (`tests/contact.rs`).
 
@@ -17,7 +17,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::Skin;
-use crate::anchor::bvh::TriangleBvh;
+use crate::bvh::TriangleBvh;
 
 /// Rest distance, in thicknesses, below which a pair keeps the side and gap it had at rest.
 pub const MEMORY_THICKNESSES: f32 = 10.0;
@@ -68,6 +68,8 @@ pub struct ContactRest {
 }
 
 impl ContactRest {
+    /// The rest side of `skin` for `contact_thickness` = `thickness` (skin units) and
+    /// `contact_steps` = `steps`, which cap each `w` at `steps × max_push`.
     pub fn new(skin: &Skin, thickness: f32, steps: u32) -> ContactRest {
         let normals = rest_normals(skin);
         let full = DEPTH_THICKNESSES * thickness;

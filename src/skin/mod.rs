@@ -10,6 +10,7 @@
 pub mod clearance;
 pub mod contact;
 pub mod implicit;
+pub mod order;
 
 use std::collections::HashMap;
 
@@ -54,13 +55,29 @@ pub struct Skin {
     pub source_to_vertex: Vec<u32>,
     /// CSR 1-ring: neighbours of i are `neighbours[neighbour_offsets[i]..neighbour_offsets[i+1]]`.
     pub neighbour_offsets: Vec<u32>,
+    /// Welded vertex indices: each vertex's 1-ring (the other ends of its edges), one list per
+    /// vertex; the order the springs and `rest_lengths` follow.
     pub neighbours: Vec<u32>,
     /// |rest_i - rest_j| per entry of `neighbours`.
     pub rest_lengths: Vec<f32>,
     /// CSR of the triangles around each vertex, in ascending triangle order.
     pub triangle_offsets: Vec<u32>,
+    /// Indices into `triangles` of each vertex's triangles, indexed by `triangle_offsets`.
     pub vertex_triangles: Vec<u32>,
+    /// What building the skin dropped or merged rather than refused (welded vertices,
+    /// degenerate triangles, boundary edges, …).
     pub warnings: SkinWarnings,
+}
+
+/// What a [`Skin`] is made of before its per-vertex triangle lists (`Skin::assemble`).
+struct SkinParts {
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    source_to_vertex: Vec<u32>,
+    neighbour_offsets: Vec<u32>,
+    neighbours: Vec<u32>,
+    rest_lengths: Vec<f32>,
+    warnings: SkinWarnings,
 }
 
 /// Per-vertex lists flattened into a CSR index `(offsets, items)`: vertex `i`'s items are
@@ -161,24 +178,40 @@ impl Skin {
             neighbour_offsets.push(neighbours.len() as u32);
         }
 
-        let (triangle_offsets, vertex_triangles) = vertex_triangle_lists(n, &tris);
-        warnings.isolated_vertices = (0..n)
-            .filter(|&i| triangle_offsets[i] == triangle_offsets[i + 1])
-            .count();
-
-        Skin {
+        let mut skin = Skin::assemble(SkinParts {
             positions: welded,
             triangles: tris,
             source_to_vertex,
             neighbour_offsets,
             neighbours,
             rest_lengths,
+            warnings,
+        });
+        let offsets = &skin.triangle_offsets;
+        skin.warnings.isolated_vertices = (0..n).filter(|&i| offsets[i] == offsets[i + 1]).count();
+        skin
+    }
+
+    /// The skin of `parts`, with the triangle lists around each vertex derived from its
+    /// triangles: where [`Skin::new`] and [`order::permute_skin`] put a skin together.
+    fn assemble(parts: SkinParts) -> Skin {
+        let (triangle_offsets, vertex_triangles) =
+            vertex_triangle_lists(parts.positions.len(), &parts.triangles);
+        Skin {
+            positions: parts.positions,
+            triangles: parts.triangles,
+            source_to_vertex: parts.source_to_vertex,
+            neighbour_offsets: parts.neighbour_offsets,
+            neighbours: parts.neighbours,
+            rest_lengths: parts.rest_lengths,
             triangle_offsets,
             vertex_triangles,
-            warnings,
+            warnings: parts.warnings,
         }
     }
 
+    /// The number of welded vertices: what anchors, springs and the passes count (fewer than
+    /// the input's where positions coincided).
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
     }

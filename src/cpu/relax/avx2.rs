@@ -16,7 +16,7 @@ use std::arch::x86_64::{
     _mm256_sqrt_ps, _mm256_storeu_ps, _mm256_sub_ps, _CMP_GT_OQ,
 };
 
-use super::{LaneStart, SpringBlocks, COINCIDENT_EPS2, LANES, SWITCH_BAND};
+use super::{BlockStep, LaneStart, SpringBlocks, COINCIDENT_EPS2, LANES, SWITCH_BAND};
 use crate::cpu::vec3::{dot, scale};
 use crate::layout::RelaxParams;
 
@@ -83,17 +83,12 @@ struct Block {
 }
 
 impl Block {
-    /// Lanes `0..lanes` from vertices `base..`, the rest zero: `num = k_a A_i`, `den = k_a`.
+    /// The portable update's start (`LaneStart::new`: `num = k_a A_i`, `den = k_a`, unused
+    /// lanes zero) in registers.
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn load(
-        params: &RelaxParams,
-        anchors: &[[f32; 4]],
-        x: &[[f32; 4]],
-        base: usize,
-        lanes: usize,
-    ) -> Block {
-        let LaneStart { xi, ai, num, den } = LaneStart::new(params, anchors, x, base, lanes);
+    fn load(start: LaneStart) -> Block {
+        let LaneStart { xi, ai, num, den } = start;
         Block {
             xi: [load(&xi[0], 0), load(&xi[1], 0), load(&xi[2], 0)],
             ai,
@@ -123,18 +118,17 @@ impl Block {
 ///
 /// # Safety
 ///
-/// The CPU has AVX2 ([`available`]) and [`fits`]`(blocks, anchors, x)` holds.
+/// The CPU has AVX2 ([`available`]) and [`fits`]`(step.blocks, step.anchors, step.x)` holds.
 #[target_feature(enable = "avx2")]
-pub unsafe fn relax_block(
-    params: &RelaxParams,
-    anchors: &[[f32; 4]],
-    blocks: &SpringBlocks,
-    block: usize,
-    x: &[[f32; 4]],
-    out: &mut [[f32; 4]],
-) {
+pub unsafe fn relax_block(step: &BlockStep, block: usize, out: &mut [[f32; 4]]) {
+    let BlockStep {
+        params,
+        anchors,
+        blocks,
+        x,
+    } = *step;
     let splat = Splat::new(params);
-    let mut b = Block::load(params, anchors, x, block * LANES, out.len());
+    let mut b = Block::load(LaneStart::new(step, block, out.len()));
     let start = blocks.start[block] as usize;
     for s in 0..blocks.slots[block] as usize {
         // SAFETY: as this function's (the caller's promise is passed on).

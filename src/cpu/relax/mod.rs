@@ -17,7 +17,7 @@
 //! re-laid slot-major, padded with springs that add exactly nothing), so that the compiler can
 //! use vector instructions; each vertex still sums its springs in CSR order, and the result is
 //! the per-vertex one bit for bit (a unit test holds that). ~25 % faster on the 256k creature.
-//! Where the CPU has AVX2, [`avx2`] runs each slot's eight lanes in single instructions (the
+//! Where the CPU has AVX2, `avx2` runs each slot's eight lanes in single instructions (the
 //! same operations, bit for bit; [`BlockKernel`] says which update runs).
 
 use rayon::prelude::*;
@@ -63,8 +63,8 @@ pub fn compress_weight(compress_ratio: f32, dist: f32, rest_length: f32) -> f32 
 /// One spring's term of the update of vertex `i`: `(w (x_j + r d), w)`, with `d` the unit
 /// direction from `x_j` to `x_i` — or, where the two coincide, from the neighbour's anchor
 /// (`anchor_j`, read only then) to `A_i` — and `w` the stiffness times [`compress_weight`].
-/// The loop body of `relax.wgsl` and `relax_patch.wgsl`, and of [`relax_vertex`] and
-/// `patches::relax_local`.
+/// The loop body of `relax.wgsl` and `relax_patch.wgsl`, and of `vertex_update` (so of
+/// [`relax_vertex`] and `patches::relax_local`).
 #[inline]
 pub(crate) fn spring_pull(
     compress_ratio: f32,
@@ -91,9 +91,20 @@ pub(crate) fn spring_pull(
     (scale(add(xj, scale(dir, spring.rest_length)), w), w)
 }
 
-/// Lanes `0..lanes` of a block starting at vertex `base`, each a vertex's position and anchor
-/// and the update's starting sums (`num = k_a A_i`, `den = k_a`); the other lanes zero. Where
-/// both forms of the blocked update begin.
+/// What one blocked iteration reads (Jacobi: the positions `x` of the iteration before), the
+/// same for every block: both forms of the blocked update, `relax_block` and
+/// `avx2::relax_block`, take it with the index of the block they write.
+#[derive(Clone, Copy)]
+pub(crate) struct BlockStep<'a> {
+    pub(crate) params: &'a RelaxParams,
+    pub(crate) anchors: &'a [[f32; 4]],
+    pub(crate) blocks: &'a SpringBlocks,
+    pub(crate) x: &'a [[f32; 4]],
+}
+
+/// Lanes `0..lanes` of a block, each a vertex's position and anchor and the update's starting
+/// sums (`num = k_a A_i`, `den = k_a`); the other lanes zero. Where both forms of the blocked
+/// update begin.
 pub(crate) struct LaneStart {
     pub(crate) xi: [[f32; LANES]; 3],
     pub(crate) ai: [[f32; LANES]; 3],
@@ -102,14 +113,13 @@ pub(crate) struct LaneStart {
 }
 
 impl LaneStart {
+    /// The start of block `block` of `step`, whose first `lanes` lanes are vertices.
     #[inline]
-    pub(crate) fn new(
-        params: &RelaxParams,
-        anchors: &[[f32; 4]],
-        x: &[[f32; 4]],
-        base: usize,
-        lanes: usize,
-    ) -> LaneStart {
+    pub(crate) fn new(step: &BlockStep, block: usize, lanes: usize) -> LaneStart {
+        let BlockStep {
+            params, anchors, x, ..
+        } = *step;
+        let base = block * LANES;
         let mut s = LaneStart {
             xi: [[0.0; LANES]; 3],
             ai: [[0.0; LANES]; 3],
@@ -131,6 +141,34 @@ impl LaneStart {
     }
 }
 
+/// The Jacobi update of one vertex at `xi` with anchor `anchor` over its `springs`, summed in
+/// their order: `(k_a A + Σ w (x_j + r d)) / (k_a + Σ w)`. `xj(j)` and `aj(j)` read neighbour
+/// `j`'s position and anchor (`aj` only for coincident ends), by the springs' indices, so the
+/// same statements serve the skin's arrays ([`relax_vertex`], `relax.wgsl`) and a patch's local
+/// ones (`patches::relax_local`, `relax_patch.wgsl`).
+#[inline]
+pub(crate) fn vertex_update(
+    params: &RelaxParams,
+    xi: [f32; 3],
+    anchor: [f32; 4],
+    springs: &[Spring],
+    xj: impl Fn(usize) -> [f32; 3],
+    aj: impl Fn(usize) -> [f32; 3],
+) -> [f32; 3] {
+    let ai = xyz(anchor);
+    // A.w scales the anchor stiffness per vertex (1 except near seams, see `seams`).
+    let ka = params.anchor_stiffness * anchor[3];
+    let mut num = scale(ai, ka);
+    let mut den = ka;
+    for spring in springs {
+        let j = spring.neighbour as usize;
+        let (pull, w) = spring_pull(params.compress_ratio, xi, ai, xj(j), spring, || aj(j));
+        num = add(num, pull);
+        den += w;
+    }
+    scale(num, 1.0 / den)
+}
+
 /// One Jacobi update of vertex `i`. Same statements, in the same order, as `relax.wgsl`.
 #[inline]
 pub fn relax_vertex(
@@ -141,21 +179,15 @@ pub fn relax_vertex(
     x: &[[f32; 4]],
     i: usize,
 ) -> [f32; 4] {
-    let xi = xyz(x[i]);
-    let ai = xyz(anchors[i]);
-    // A.w scales the anchor stiffness per vertex (1 except near seams, see `seams`).
-    let ka = params.anchor_stiffness * anchors[i][3];
-    let mut num = scale(ai, ka);
-    let mut den = ka;
-    for spring in &springs[offsets[i] as usize..offsets[i + 1] as usize] {
-        let j = spring.neighbour as usize;
-        let (pull, w) = spring_pull(params.compress_ratio, xi, ai, xyz(x[j]), spring, || {
-            xyz(anchors[j])
-        });
-        num = add(num, pull);
-        den += w;
-    }
-    let r = scale(num, 1.0 / den);
+    let own = &springs[offsets[i] as usize..offsets[i + 1] as usize];
+    let r = vertex_update(
+        params,
+        xyz(x[i]),
+        anchors[i],
+        own,
+        |j| xyz(x[j]),
+        |j| xyz(anchors[j]),
+    );
     [r[0], r[1], r[2], 1.0]
 }
 
@@ -255,23 +287,22 @@ impl SpringBlocks {
     }
 }
 
-/// One Jacobi update of the block of vertices `base..base + out.len()`: [`relax_vertex`] for
-/// each, lanes side by side, the same operations in the same order.
-fn relax_block(
-    params: &RelaxParams,
-    anchors: &[[f32; 4]],
-    blocks: &SpringBlocks,
-    block: usize,
-    x: &[[f32; 4]],
-    out: &mut [[f32; 4]],
-) {
+/// One Jacobi update of block `block` (vertices `block * LANES ..` + `out.len()`):
+/// [`relax_vertex`] for each, lanes side by side, the same operations in the same order.
+fn relax_block(step: &BlockStep, block: usize, out: &mut [[f32; 4]]) {
+    let BlockStep {
+        params,
+        anchors,
+        blocks,
+        x,
+    } = *step;
     let lanes = out.len();
     let LaneStart {
         xi,
         ai,
         mut num,
         mut den,
-    } = LaneStart::new(params, anchors, x, block * LANES, lanes);
+    } = LaneStart::new(step, block, lanes);
     let cr = params.compress_ratio;
     let start = blocks.start[block] as usize;
     for s in 0..blocks.slots[block] as usize {
@@ -388,6 +419,12 @@ pub fn relax_step_blocked_with(
     x: &[[f32; 4]],
     out: &mut [[f32; 4]],
 ) -> BlockKernel {
+    let step = BlockStep {
+        params,
+        anchors,
+        blocks,
+        x,
+    };
     #[cfg(target_arch = "x86_64")]
     if kernel == BlockKernel::Avx2
         && avx2::available()
@@ -398,14 +435,14 @@ pub fn relax_step_blocked_with(
             .enumerate()
             .with_min_len(4096 / LANES)
             // SAFETY: the CPU has AVX2 and `fits` holds, as checked just above.
-            .for_each(|(b, o)| unsafe { avx2::relax_block(params, anchors, blocks, b, x, o) });
+            .for_each(|(b, o)| unsafe { avx2::relax_block(&step, b, o) });
         return BlockKernel::Avx2;
     }
     let _ = kernel;
     out.par_chunks_mut(LANES)
         .enumerate()
         .with_min_len(4096 / LANES)
-        .for_each(|(b, o)| relax_block(params, anchors, blocks, b, x, o));
+        .for_each(|(b, o)| relax_block(&step, b, o));
     BlockKernel::Portable
 }
 
@@ -436,16 +473,7 @@ pub fn residual(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
         .reduce(|| 0.0f32, f32::max)
 }
 
-/// How a relaxation ended.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RelaxOutcome {
-    /// Iterations run (<= the requested count).
-    pub iterations: u32,
-    /// The largest step at the last check.
-    pub residual: f32,
-    /// True when the loop stopped because the step fell below the threshold.
-    pub converged: bool,
-}
+use crate::frame::RelaxOutcome;
 
 /// Runs up to `iterations` Jacobi steps from `x` (which holds the start and receives the
 /// result), checking the step every `check_every` iterations and after the last one.
@@ -493,7 +521,43 @@ pub fn relax(
 mod tests {
     use super::*;
     use crate::math::SplitMix64;
+    use crate::model::{Model, SkinParams};
     use crate::testgen::{random_body, RandomBodyOptions};
+
+    /// What the bit-for-bit tests (here and in `patches`) relax: the model of
+    /// `testgen::random_body` of `seed` near `target_vertices`, with skin params whose
+    /// `compress_ratio` of 0.3 puts the springs on both sides of the switch band (`params`
+    /// sets the rest).
+    pub(super) fn random_model(seed: u64, target_vertices: usize, params: SkinParams) -> Model {
+        let (body, skin) = random_body(&RandomBodyOptions {
+            seed,
+            target_vertices,
+            ..RandomBodyOptions::default()
+        });
+        let params = SkinParams {
+            compress_ratio: 0.3,
+            ..params
+        };
+        crate::anchor::build_model(body, skin, params, Default::default())
+            .expect("a random body anchors")
+            .0
+    }
+
+    /// Anchors off the rest positions by up to ±0.05 (a stream of `seed`), each `w` drawn by
+    /// `w` after its offset: a pose that moves every vertex, with no two runs alike.
+    pub(super) fn jittered_anchors(
+        rest: &[[f32; 4]],
+        seed: u64,
+        mut w: impl FnMut(&mut SplitMix64) -> f32,
+    ) -> Vec<[f32; 4]> {
+        let mut rng = SplitMix64(seed);
+        rest.iter()
+            .map(|p| {
+                let j = rng.range(-0.05, 0.05);
+                [p[0] + j, p[1] - j, p[2] + 0.5 * j, w(&mut rng)]
+            })
+            .collect()
+    }
 
     /// The blocked update is the per-vertex one, bit for bit: random skins (vertex counts not a
     /// multiple of the lanes, valences from 3 up), random start positions, some vertices put
@@ -502,28 +566,14 @@ mod tests {
     fn blocked_step_is_the_per_vertex_step_bit_for_bit() {
         let mut partial_blocks = 0;
         for seed in 0..4u64 {
-            let (body, skin) = random_body(&RandomBodyOptions {
-                seed,
-                target_vertices: 1500 + 700 * seed as usize,
-                ..RandomBodyOptions::default()
-            });
-            let params = crate::model::SkinParams {
-                compress_ratio: 0.3,
+            let stiff = SkinParams {
                 anchor_stiffness: 0.7,
                 ..Default::default()
             };
-            let model = crate::anchor::build_model(body, skin, params).0;
+            let model = random_model(seed, 1500 + 700 * seed as usize, stiff);
             let n = model.vertex_count();
             partial_blocks += usize::from(!n.is_multiple_of(LANES));
-            let mut rng = SplitMix64(seed);
-            let anchors: Vec<[f32; 4]> = model
-                .rest_positions
-                .iter()
-                .map(|p| {
-                    let j = rng.range(-0.05, 0.05);
-                    [p[0] + j, p[1] - j, p[2] + 0.5 * j, rng.range(0.2, 1.0)]
-                })
-                .collect();
+            let anchors = jittered_anchors(&model.rest_positions, seed, |r| r.range(0.2, 1.0));
             let mut x: Vec<[f32; 4]> = model
                 .rest_positions
                 .iter()
@@ -531,17 +581,17 @@ mod tests {
                 .collect();
             // Coincident neighbours, and coincident anchors too for a few.
             for i in (0..n).step_by(97) {
-                let j = model.springs[model.spring_offsets[i] as usize].neighbour as usize;
+                let j = model.springs[model.spring_offsets()[i] as usize].neighbour as usize;
                 x[i] = x[j];
             }
-            let blocks = SpringBlocks::new(&model.spring_offsets, &model.springs);
+            let blocks = SpringBlocks::new(model.spring_offsets(), &model.springs);
             let p = &model.relax_params;
             let mut a = vec![[0.0f32; 4]; n];
             let mut b = vec![[0.0f32; 4]; n];
             relax_step(
                 p,
                 &anchors,
-                &model.spring_offsets,
+                model.spring_offsets(),
                 &model.springs,
                 &x,
                 &mut a,
@@ -556,7 +606,7 @@ mod tests {
                 "the AVX2 update runs wherever the CPU has AVX2"
             );
             assert_eq!(
-                SpringBlocks::entries(&model.spring_offsets),
+                SpringBlocks::entries(model.spring_offsets()),
                 blocks.gpu_layout().1.len(),
                 "the planned size is the laid-out size"
             );

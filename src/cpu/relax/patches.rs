@@ -18,8 +18,8 @@
 
 use crate::layout::{RelaxParams, Spring};
 
-use super::spring_pull;
-use crate::cpu::vec3::{add, dot, scale, sub, xyz};
+use super::vertex_update;
+use crate::cpu::vec3::{dot, sub, xyz};
 
 /// Invocations of one `relax_patch` workgroup.
 pub const PATCH_THREADS: usize = 256;
@@ -55,9 +55,16 @@ pub struct RelaxPatches {
     pub rings: u32,
     /// True when one patch holds the whole skin (then any number of iterations is exact).
     pub whole: bool,
+    /// Per patch, [`stride`](Self::stride) entries: its first local vertex, then its local
+    /// vertex counts up to each ring.
     pub info: Vec<u32>,
+    /// Per local vertex, the skin vertex it is (a halo vertex appears in several patches).
     pub local_vertex: Vec<u32>,
+    /// CSR offsets of `local_springs`, one more than the local vertices (none for a vertex of
+    /// the last ring).
     pub local_offsets: Vec<u32>,
+    /// The springs of the updated local vertices, in the skin's CSR order, each `neighbour` a
+    /// local index within the same patch.
     pub local_springs: Vec<Spring>,
 }
 
@@ -306,31 +313,24 @@ fn relax_local(
     pos: &[[f32; 3]],
 ) -> [f32; 3] {
     let i = plan.local_vertex[first + l] as usize;
-    let xi = pos[l];
-    let ai = xyz(anchors[i]);
-    let ka = params.anchor_stiffness * anchors[i][3];
-    let mut num = scale(ai, ka);
-    let mut den = ka;
     let k = first + l;
-    for spring in
-        &plan.local_springs[plan.local_offsets[k] as usize..plan.local_offsets[k + 1] as usize]
-    {
-        let m = spring.neighbour as usize;
-        let (pull, w) = spring_pull(params.compress_ratio, xi, ai, pos[m], spring, || {
-            xyz(anchors[plan.local_vertex[first + m] as usize])
-        });
-        num = add(num, pull);
-        den += w;
-    }
-    scale(num, 1.0 / den)
+    let own =
+        &plan.local_springs[plan.local_offsets[k] as usize..plan.local_offsets[k + 1] as usize];
+    vertex_update(
+        params,
+        pos[l],
+        anchors[i],
+        own,
+        |m| pos[m],
+        |m| xyz(anchors[plan.local_vertex[first + m] as usize]),
+    )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::cpu::relax::relax_step;
-    use crate::math::SplitMix64;
-    use crate::testgen::{random_body, RandomBodyOptions};
+    use crate::cpu::relax::tests::{jittered_anchors, random_model};
 
     /// Patched iterations are plain Jacobi iterations bit for bit, on a skin of one patch (any
     /// count of iterations) and on skins of many patches (up to the plan's rings); every
@@ -343,19 +343,10 @@ mod tests {
             (6, 3000, 512, vec![1, 2, 3]),
             (7, 9000, 1365, vec![3]),
         ] {
-            let (body, skin) = random_body(&RandomBodyOptions {
-                seed,
-                target_vertices: target,
-                ..RandomBodyOptions::default()
-            });
-            let params = crate::model::SkinParams {
-                compress_ratio: 0.3,
-                ..Default::default()
-            };
-            let model = crate::anchor::build_model(body, skin, params).0;
+            let model = random_model(seed, target, Default::default());
             let n = model.vertex_count();
             let plan =
-                RelaxPatches::new(&model.spring_offsets, &model.springs, capacity).expect("plan");
+                RelaxPatches::new(model.spring_offsets(), &model.springs, capacity).expect("plan");
             assert_eq!(plan.whole, n <= capacity, "{n} vertices");
             if !plan.whole {
                 assert!(plan.patch_count() > 1);
@@ -371,15 +362,7 @@ mod tests {
             }
             assert!(cores.iter().all(|&c| c == 1), "each vertex in one core");
 
-            let mut rng = SplitMix64(seed);
-            let anchors: Vec<[f32; 4]> = model
-                .rest_positions
-                .iter()
-                .map(|p| {
-                    let j = rng.range(-0.05, 0.05);
-                    [p[0] + j, p[1] - j, p[2] + 0.5 * j, 1.0]
-                })
-                .collect();
+            let anchors = jittered_anchors(&model.rest_positions, seed, |_| 1.0);
             let p = &model.relax_params;
             for &k in &counts {
                 let mut plain = anchors.clone();
@@ -388,7 +371,7 @@ mod tests {
                     relax_step(
                         p,
                         &anchors,
-                        &model.spring_offsets,
+                        model.spring_offsets(),
                         &model.springs,
                         &plain,
                         &mut next,

@@ -6,7 +6,8 @@
 //! then holds, per pose and in order: copies of that pose's transforms (and of the
 //! relaxation's initial arguments and control state, which a frame consumes) into the buffers
 //! the passes bind, the frame's passes exactly as [`Engine::frame_with`] records them, and
-//! copies of the positions, normals, anchors and control state into one read-back buffer.
+//! copies of the frame's results (`Engine::frame_parts`: slice frames, anchors, positions,
+//! normals, control state) into one read-back buffer.
 //! Commands in one submit run in order, so each pose sees only its own inputs; the results
 //! are those of one `frame_with` per pose, bit for bit (`tests/batch.rs`), and they come back
 //! in ONE mapping.
@@ -16,28 +17,21 @@
 
 use wgpu::util::DeviceExt;
 
-use super::{Engine, ErrorScope, FrameResult, Stages};
+use super::readback::{copy_parts, split_parts, unpack_frame};
+use super::{Engine, ErrorScope, Stages};
 use crate::error::{Error, Result};
+use crate::frame::Frame;
 use crate::gpu::schedule::ControlGpu;
 use crate::model::FrameInput;
 
-/// The most bytes of results one batch submit reads back (positions, normals and anchors:
-/// 48 bytes per vertex and pose). Larger batches are split.
+/// The most bytes of results one batch submit reads back (anchors, positions and normals:
+/// 48 bytes per vertex and pose, and the slice frames). Larger batches are split.
 pub const READBACK_BUDGET_BYTES: u64 = 256 << 20;
-
-/// One pose of a batch, in welded vertex order.
-#[derive(Clone, Debug, PartialEq)]
-pub struct BatchFrame {
-    /// The frame's positions, normals and relaxation outcome (no pass times in a batch).
-    pub result: FrameResult,
-    /// The virtual anchors `A` of the pose.
-    pub anchors: Vec<[f32; 4]>,
-}
 
 impl Engine {
     /// Every pose of `inputs` with the model's relaxation schedule, as few submits as the
     /// read-back budget allows (one for any batch of a paper-size skin).
-    pub fn frames(&mut self, inputs: &[FrameInput]) -> Result<Vec<BatchFrame>> {
+    pub fn frames(&mut self, inputs: &[FrameInput]) -> Result<Vec<Frame>> {
         self.frames_with(inputs, self.schedule)
     }
 
@@ -46,7 +40,7 @@ impl Engine {
         &mut self,
         inputs: &[FrameInput],
         run: crate::gpu::RelaxRun,
-    ) -> Result<Vec<BatchFrame>> {
+    ) -> Result<Vec<Frame>> {
         for (k, input) in inputs.iter().enumerate() {
             self.check_transforms(input)
                 .map_err(|e| Error::input(format!("batch pose {k}"), e.to_string()))?;
@@ -61,9 +55,9 @@ impl Engine {
         Ok(out)
     }
 
-    /// Bytes one pose reads back: positions, normals, anchors, then the control state.
+    /// Bytes one pose reads back: its [`Engine::frame_parts`].
     fn batch_pose_bytes(&self) -> u64 {
-        3 * 16 * self.vertex_count as u64 + std::mem::size_of::<ControlGpu>() as u64
+        self.frame_parts().iter().map(|p| p.1).sum()
     }
 
     /// One submit of `inputs` (as many poses as the read-back budget allows) and its one
@@ -72,7 +66,7 @@ impl Engine {
         &mut self,
         inputs: &[FrameInput],
         run: crate::gpu::RelaxRun,
-    ) -> Result<Vec<BatchFrame>> {
+    ) -> Result<Vec<Frame>> {
         let _ = self.device.poll(wgpu::PollType::Poll);
         crate::gpu::context::check_lost(&self.lost)?;
         self.ensure_args(&run)?;
@@ -80,7 +74,6 @@ impl Engine {
         use wgpu::BufferUsages as U;
         let uploads = self.batch_upload(inputs, &run);
         let per_pose = self.batch_pose_bytes();
-        let v = 16 * self.vertex_count as u64;
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("batch read-back"),
             size: per_pose * inputs.len() as u64,
@@ -96,7 +89,7 @@ impl Engine {
         let scope = ErrorScope::push(&self.device);
         let bytes = self.map_front(&readback, readback.size())?;
         scope.pop("reading a batch of frames back")?;
-        Ok(batch_unpack(&bytes, per_pose, v))
+        Ok(self.batch_unpack(&bytes, per_pose))
     }
 
     /// Uploads every pose's transforms, one buffer per kind, and the relaxation's initial
@@ -168,52 +161,39 @@ impl Engine {
             args_bytes,
             control_bytes,
         } = uploads;
-        let per_pose = self.batch_pose_bytes();
-        let v = 16 * self.vertex_count as u64;
+        let parts = self.frame_parts();
+        let per_pose: u64 = parts.iter().map(|p| p.1).sum();
+        // Per input: its upload, the bytes each pose steps on in it (0: every pose starts its
+        // relaxation from the same arguments and control state), its size, where it is bound.
+        let pose_inputs = [
+            (
+                segments,
+                segment_bytes,
+                segment_bytes,
+                &self.buffers.anatomy.segments,
+            ),
+            (
+                components,
+                component_bytes,
+                component_bytes,
+                &self.buffers.anatomy.components,
+            ),
+            (args, 0, args_bytes, &self.buffers.relax.args),
+            (control, 0, control_bytes, &self.buffers.relax.control),
+        ];
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("sinew batch"),
             });
         for k in 0..poses {
-            if segment_bytes > 0 {
-                encoder.copy_buffer_to_buffer(
-                    segments,
-                    k * segment_bytes,
-                    &self.buffers.anatomy.segments,
-                    0,
-                    segment_bytes,
-                );
+            for (upload, stride, bytes, bound) in pose_inputs {
+                if bytes > 0 {
+                    encoder.copy_buffer_to_buffer(upload, k * stride, bound, 0, bytes);
+                }
             }
-            if component_bytes > 0 {
-                encoder.copy_buffer_to_buffer(
-                    components,
-                    k * component_bytes,
-                    &self.buffers.anatomy.components,
-                    0,
-                    component_bytes,
-                );
-            }
-            encoder.copy_buffer_to_buffer(args, 0, &self.buffers.relax.args, 0, args_bytes);
-            encoder.copy_buffer_to_buffer(
-                control,
-                0,
-                &self.buffers.relax.control,
-                0,
-                control_bytes,
-            );
             self.record(&mut encoder, Stages::ALL, run, false);
-            let at = k * per_pose;
-            encoder.copy_buffer_to_buffer(&self.buffers.skin.positions, 0, readback, at, v);
-            encoder.copy_buffer_to_buffer(&self.buffers.skin.normals, 0, readback, at + v, v);
-            encoder.copy_buffer_to_buffer(&self.buffers.skin.anchors, 0, readback, at + 2 * v, v);
-            encoder.copy_buffer_to_buffer(
-                &self.buffers.relax.control,
-                0,
-                readback,
-                at + 3 * v,
-                control_bytes,
-            );
+            copy_parts(&mut encoder, &parts, readback, k * per_pose);
         }
         encoder
     }
@@ -231,24 +211,13 @@ struct BatchUploads {
     control_bytes: u64,
 }
 
-/// Splits a batch's read-back into its poses (`per_pose` bytes each, `v` bytes per array).
-fn batch_unpack(bytes: &[u8], per_pose: u64, v: u64) -> Vec<BatchFrame> {
-    bytes
-        .chunks_exact(per_pose as usize)
-        .map(|pose| {
-            let v = v as usize;
-            let control: ControlGpu = bytemuck::pod_read_unaligned(&pose[3 * v..]);
-            BatchFrame {
-                result: FrameResult {
-                    positions: bytemuck::pod_collect_to_vec(&pose[..v]),
-                    normals: bytemuck::pod_collect_to_vec(&pose[v..2 * v]),
-                    iterations: control.iterations,
-                    residual: control.residual,
-                    converged: control.converged != 0,
-                    pass_ms: None,
-                },
-                anchors: bytemuck::pod_collect_to_vec(&pose[2 * v..3 * v]),
-            }
-        })
-        .collect()
+impl Engine {
+    /// Splits a batch's read-back into its poses' frames (`per_pose` bytes each).
+    fn batch_unpack(&self, bytes: &[u8], per_pose: u64) -> Vec<Frame> {
+        let parts = self.frame_parts();
+        bytes
+            .chunks_exact(per_pose as usize)
+            .map(|pose| unpack_frame(&split_parts(pose, &parts)))
+            .collect()
+    }
 }

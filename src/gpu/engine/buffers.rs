@@ -322,7 +322,7 @@ fn relax(
     // The springs slot-major in blocks of `cpu::relax::LANES` vertices (relax.wgsl), in
     // as many buffers as the binding limit asks for (`chunks`).
     let (blocks, blocked) =
-        crate::cpu::relax::SpringBlocks::new(&model.spring_offsets, &model.springs).gpu_layout();
+        crate::cpu::relax::SpringBlocks::new(model.spring_offsets(), &model.springs).gpu_layout();
     let spring_blocks = up.init(
         "spring blocks",
         bytemuck::cast_slice(&Model::padded(&blocks, [0u32; 2])),
@@ -403,7 +403,7 @@ fn patch_buffers(
     capacity: usize,
 ) -> Option<PatchBuffers> {
     let plan =
-        crate::cpu::relax::RelaxPatches::new(&model.spring_offsets, &model.springs, capacity)?;
+        crate::cpu::relax::RelaxPatches::new(model.spring_offsets(), &model.springs, capacity)?;
     let largest = [
         4 * plan.info.len() as u64,
         4 * plan.local_vertex.len() as u64,
@@ -517,7 +517,7 @@ fn contact(up: &Upload, model: &Model) -> ContactBuffers {
         (1, 1)
     };
     let entries = if on {
-        crate::cpu::contact::table_entries(p) as u64
+        crate::layout::table_entries(p) as u64
     } else {
         1
     };

@@ -11,7 +11,9 @@ use crate::model::Model;
 /// The buffer limits the engine checks before it creates anything.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BufferLimits {
+    /// The largest storage buffer binding, in bytes (128 MiB on lavapipe).
     pub max_storage_buffer_binding_size: u64,
+    /// The largest buffer the device creates, in bytes; a binding also fits under it.
     pub max_buffer_size: u64,
 }
 
@@ -88,7 +90,7 @@ impl BufferPlan {
                 16 * t.max(1),
                 advice.into(),
             ));
-            let entries = crate::cpu::contact::table_entries(&model.contact_params) as u64;
+            let entries = crate::layout::table_entries(&model.contact_params) as u64;
             items.push((
                 format!("contact hash table ({entries} entries x 4 bytes)"),
                 4 * (entries + 1),

@@ -1,8 +1,9 @@
 //! Getting results to the host: waiting for the device, and the copies of a frame's outputs
 //! into one staging buffer, mapped once.
 
-use super::{Engine, ErrorScope, FrameResult, PassMs, TIMESTAMP_BYTES};
+use super::{Engine, ErrorScope, TIMESTAMP_BYTES};
 use crate::error::{Error, Result};
+use crate::frame::{Frame, PassMs, RelaxOutcome};
 use crate::gpu::schedule::ControlGpu;
 use crate::layout::SliceFrame;
 
@@ -16,50 +17,59 @@ impl Engine {
             .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))
     }
 
-    /// Positions, normals and the relaxation's outcome of the last submit, copied to the host.
-    pub fn read_back(&mut self) -> Result<FrameResult> {
+    /// The last submit's frame, copied to the host in one mapping: slice frames, anchors,
+    /// positions, normals, the relaxation's outcome and (after a whole frame, on a device
+    /// with timestamp queries) the pass times. After a single pass (`run_*`) the parts that
+    /// pass does not write hold what the buffers held before.
+    pub fn read_back(&mut self) -> Result<Frame> {
         crate::gpu::context::check_lost(&self.lost)?;
-        let v = 16 * self.vertex_count as u64;
-        let control_size = std::mem::size_of::<ControlGpu>() as u64;
         let ts = self
             .timestamps
             .as_ref()
             .filter(|_| self.last_was_frame)
             .map(|t| t.resolve.clone());
-        let mut parts: Vec<(&wgpu::Buffer, u64)> = vec![
-            (&self.buffers.skin.positions, v),
-            (&self.buffers.skin.normals, v),
-            (&self.buffers.relax.control, control_size),
-        ];
-        if let Some(ts) = &ts {
+        let mut parts = self.frame_parts();
+        if let Some(ts) = ts {
             parts.push((ts, TIMESTAMP_BYTES));
         }
-        let parts: Vec<(wgpu::Buffer, u64)> =
-            parts.into_iter().map(|(b, s)| (b.clone(), s)).collect();
         let bytes = self.read_buffers(&parts)?;
-        let control: ControlGpu = bytemuck::pod_read_unaligned(&bytes[2]);
-        let pass_ms = (bytes.len() > 3).then(|| {
-            let t: Vec<u64> = bytes[3]
-                .chunks_exact(8)
-                .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
-                .collect();
-            let period = self.timestamps.as_ref().map_or(1.0, |t| t.period_ns);
-            let ms = |k: usize| t[2 * k + 1].saturating_sub(t[2 * k]) as f64 * period * 1e-6;
-            PassMs {
-                slice_frames: ms(0),
-                forward_map: ms(1),
-                relax: ms(2),
-                normals: ms(3),
-            }
-        });
-        Ok(FrameResult {
-            positions: bytemuck::pod_collect_to_vec(&bytes[0]),
-            normals: bytemuck::pod_collect_to_vec(&bytes[1]),
-            iterations: control.iterations,
-            residual: control.residual,
-            converged: control.converged != 0,
-            pass_ms,
-        })
+        let mut frame = unpack_frame(&bytes[..FRAME_PARTS]);
+        frame.pass_ms = bytes.get(FRAME_PARTS).map(|t| self.pass_ms(t));
+        Ok(frame)
+    }
+
+    /// The buffers one frame's results are copied from, `(buffer, bytes)` in the order
+    /// [`unpack_frame`] reads them: slice frames, anchors, positions, normals, control.
+    pub(super) fn frame_parts(&self) -> Vec<(wgpu::Buffer, u64)> {
+        let v = 16 * self.vertex_count as u64;
+        let slices = self.slice_count as u64 * std::mem::size_of::<SliceFrame>() as u64;
+        let b = &self.buffers;
+        vec![
+            (b.anatomy.frames.clone(), slices),
+            (b.skin.anchors.clone(), v),
+            (b.skin.positions.clone(), v),
+            (b.skin.normals.clone(), v),
+            (
+                b.relax.control.clone(),
+                std::mem::size_of::<ControlGpu>() as u64,
+            ),
+        ]
+    }
+
+    /// The pass times from the resolved timestamp queries (begin, end per pass).
+    fn pass_ms(&self, bytes: &[u8]) -> PassMs {
+        let t: Vec<u64> = bytes
+            .chunks_exact(8)
+            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        let period = self.timestamps.as_ref().map_or(1.0, |t| t.period_ns);
+        let ms = |k: usize| t[2 * k + 1].saturating_sub(t[2 * k]) as f64 * period * 1e-6;
+        PassMs {
+            slice_frames: ms(0),
+            forward_map: ms(1),
+            relax: ms(2),
+            normals: ms(3),
+        }
     }
 
     /// The slice frames of the last slice_frames pass (or as uploaded by `run_forward_map`).
@@ -91,7 +101,9 @@ impl Engine {
                     needed: total,
                     limit: "max_buffer_size",
                     available: self.limits.max_buffer_size,
-                    advice: "read positions and normals from their buffers on the device instead"
+                    advice: "draw or copy the positions and normals from their buffers on the \
+                        device (Engine::positions_buffer, normals_buffer) instead of reading the \
+                        whole frame back"
                         .into(),
                 });
             }
@@ -111,19 +123,13 @@ impl Engine {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("sinew read-back"),
             });
-        let mut offset = 0;
-        for (buffer, size) in parts {
-            encoder.copy_buffer_to_buffer(buffer, 0, staging, offset, *size);
-            offset += size;
-        }
+        copy_parts(&mut encoder, parts, staging, 0);
         self.queue.submit([encoder.finish()]);
         let whole = self.map_front(staging, total)?;
-        let mut out = Vec::with_capacity(parts.len());
-        let mut at = 0usize;
-        for (_, size) in parts {
-            out.push(whole[at..at + *size as usize].to_vec());
-            at += *size as usize;
-        }
+        let out = split_parts(&whole, parts)
+            .into_iter()
+            .map(<[u8]>::to_vec)
+            .collect();
         scope.pop("reading results back")?;
         Ok(out)
     }
@@ -149,5 +155,57 @@ impl Engine {
             .to_vec();
         buffer.unmap();
         Ok(bytes)
+    }
+}
+
+/// Copies `(buffer, bytes)` parts one after the other into `destination` from byte `at` on
+/// (a zero-sized part takes no copy: wgpu has no buffer to copy from there).
+pub(super) fn copy_parts(
+    encoder: &mut wgpu::CommandEncoder,
+    parts: &[(wgpu::Buffer, u64)],
+    destination: &wgpu::Buffer,
+    at: u64,
+) {
+    let mut offset = at;
+    for (buffer, size) in parts {
+        if *size > 0 {
+            encoder.copy_buffer_to_buffer(buffer, 0, destination, offset, *size);
+        }
+        offset += size;
+    }
+}
+
+/// `bytes` cut into the parts [`copy_parts`] laid out from its start.
+pub(super) fn split_parts<'b>(mut bytes: &'b [u8], parts: &[(wgpu::Buffer, u64)]) -> Vec<&'b [u8]> {
+    parts
+        .iter()
+        .map(|(_, size)| {
+            let (part, rest) = bytes.split_at(*size as usize);
+            bytes = rest;
+            part
+        })
+        .collect()
+}
+
+/// How many parts [`Engine::frame_parts`] lists.
+pub(super) const FRAME_PARTS: usize = 5;
+
+/// A frame from the bytes of its [`Engine::frame_parts`], in that order (no pass times).
+pub(super) fn unpack_frame<B: AsRef<[u8]>>(parts: &[B]) -> Frame {
+    let [slices, anchors, positions, normals, control] = parts else {
+        unreachable!("a frame is read back in {FRAME_PARTS} parts")
+    };
+    let control: ControlGpu = bytemuck::pod_read_unaligned(control.as_ref());
+    Frame {
+        slice_frames: bytemuck::pod_collect_to_vec(slices.as_ref()),
+        anchors: bytemuck::pod_collect_to_vec(anchors.as_ref()),
+        positions: bytemuck::pod_collect_to_vec(positions.as_ref()),
+        normals: bytemuck::pod_collect_to_vec(normals.as_ref()),
+        relax: RelaxOutcome {
+            iterations: control.iterations,
+            residual: control.residual,
+            converged: control.converged != 0,
+        },
+        pass_ms: None,
     }
 }

@@ -74,7 +74,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         return Err(Error::input("--frames", "must be at least 1"));
     }
     if let Some(path) = &args.screenshot {
-        crate::output::refuse_existing(path, args.force)?;
+        crate::io::refuse_existing(path, args.force)?;
     }
     // Bad input first (cheap), then the display (before the seconds a fit takes).
     scene::check_readable(&args.model)?;

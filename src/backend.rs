@@ -2,33 +2,25 @@
 //!
 //! `auto` takes a GPU adapter when there is one and otherwise the CPU reference, saying so on
 //! stderr; `gpu` fails with the adapter error (which says how to get one); `cpu` never opens a
-//! device. Both give the same `Deformed` frame, in welded vertex order.
+//! device. Both give the same `frame::Frame`, in welded vertex order.
 
 use crate::cpu;
 use crate::error::Result;
-use crate::gpu::{Engine, GpuContext, PassMs};
+use crate::frame::Frame;
+use crate::gpu::{Engine, GpuContext};
 use crate::model::{FrameInput, Model};
 
 /// The `--backend` choice.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BackendChoice {
+    /// A GPU adapter when one opens, else the CPU reference (said on stderr)
     #[default]
     Auto,
+    /// A GPU adapter, or the error that says why none opened; never the CPU
     Gpu,
+    /// The CPU reference; no device is opened
     Cpu,
-}
-
-/// One deformed frame, whichever backend made it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Deformed {
-    pub positions: Vec<[f32; 4]>,
-    pub normals: Vec<[f32; 4]>,
-    /// The virtual anchors this frame (`A`), for the anchor-distance measure.
-    pub anchors: Vec<[f32; 4]>,
-    pub iterations: u32,
-    pub residual: f32,
-    pub pass_ms: Option<PassMs>,
 }
 
 /// A model bound to a backend. (One per run: the GPU variant's size does not matter.)
@@ -37,12 +29,18 @@ pub struct Deformed {
     reason = "one per run: the GPU variant's size does not matter"
 )]
 pub enum Deformer<'m> {
+    /// The CPU reference (`cpu::frame`), reading the model directly.
     Cpu {
+        /// The model deformed, validated when the backend opened.
         model: &'m Model,
     },
+    /// The GPU engine, its buffers uploaded from the model once.
     Gpu {
+        /// The model deformed (what the engine was built from).
         model: &'m Model,
+        /// The pipelines and the model's buffers on `ctx`'s device.
         engine: Box<Engine>,
+        /// The adapter, device and queue the engine runs on.
         ctx: GpuContext,
     },
 }
@@ -84,7 +82,7 @@ impl<'m> Deformer<'m> {
         })
     }
 
-    /// "cpu" or the adapter's description.
+    /// `"cpu"` or `"gpu"`: the `backend` field of the deform and compare reports.
     pub fn backend_name(&self) -> &'static str {
         match self {
             Deformer::Cpu { .. } => "cpu",
@@ -92,6 +90,8 @@ impl<'m> Deformer<'m> {
         }
     }
 
+    /// The reports' `adapter` field: the GPU adapter's summary, or the CPU reference and its
+    /// thread count.
     pub fn adapter(&self) -> String {
         match self {
             Deformer::Cpu { .. } => {
@@ -109,6 +109,7 @@ impl<'m> Deformer<'m> {
         }
     }
 
+    /// The model this deformer was opened on, either backend.
     pub fn model(&self) -> &Model {
         match self {
             Deformer::Cpu { model } | Deformer::Gpu { model, .. } => model,
@@ -116,31 +117,12 @@ impl<'m> Deformer<'m> {
     }
 
     /// Deforms one frame and brings the result to the CPU.
-    pub fn frame(&mut self, input: &FrameInput) -> Result<Deformed> {
+    pub fn frame(&mut self, input: &FrameInput) -> Result<Frame> {
         match self {
-            Deformer::Cpu { model } => {
-                let out = cpu::frame(model, input, None);
-                Ok(Deformed {
-                    positions: out.positions,
-                    normals: out.normals,
-                    anchors: out.anchors,
-                    iterations: out.relax.iterations,
-                    residual: out.relax.residual,
-                    pass_ms: None,
-                })
-            }
+            Deformer::Cpu { model } => Ok(cpu::frame(model, input, None)),
             Deformer::Gpu { engine, .. } => {
                 engine.frame(input)?;
-                let r = engine.read_back()?;
-                let anchors = engine.read_anchors()?;
-                Ok(Deformed {
-                    positions: r.positions,
-                    normals: r.normals,
-                    anchors,
-                    iterations: r.iterations,
-                    residual: r.residual,
-                    pass_ms: r.pass_ms,
-                })
+                engine.read_back()
             }
         }
     }
@@ -148,21 +130,10 @@ impl<'m> Deformer<'m> {
     /// Deforms every pose of `inputs` and brings the results to the CPU: on the GPU in as
     /// few submits as the engine's read-back budget allows (`Engine::frames`), on the CPU one
     /// after the other. The same frames as [`Deformer::frame`] per pose, without pass times.
-    pub fn frames(&mut self, inputs: &[FrameInput]) -> Result<Vec<Deformed>> {
+    pub fn frames(&mut self, inputs: &[FrameInput]) -> Result<Vec<Frame>> {
         match self {
             Deformer::Cpu { .. } => inputs.iter().map(|i| self.frame(i)).collect(),
-            Deformer::Gpu { engine, .. } => Ok(engine
-                .frames(inputs)?
-                .into_iter()
-                .map(|f| Deformed {
-                    positions: f.result.positions,
-                    normals: f.result.normals,
-                    anchors: f.anchors,
-                    iterations: f.result.iterations,
-                    residual: f.result.residual,
-                    pass_ms: None,
-                })
-                .collect()),
+            Deformer::Gpu { engine, .. } => engine.frames(inputs),
         }
     }
 }

@@ -17,6 +17,7 @@ use crate::render::pipeline::ErrorScope;
 /// The side-by-side state, as the overlay reports it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Baselines {
+    /// Not asked for: one panel, sinew alone (toggled with B).
     Off,
     /// Three panels, left to right sinew | LBS | DQS.
     On,
@@ -26,21 +27,32 @@ pub enum Baselines {
 
 /// What the overlay shows this frame.
 pub struct Status<'a> {
+    /// The scene's title, first line of the status box (bold).
     pub title: &'a str,
+    /// The adapter's summary (name, backend, driver); shown only with the key help.
     pub adapter: &'a str,
+    /// The frame shown, 0-based (shown 1-based, as `frame k/n`).
     pub frame: usize,
+    /// Frames in the clip, at least 1.
     pub frames: usize,
+    /// The shown frame's time in the clip, seconds.
     pub time: f32,
+    /// Whether the clip plays (`false`: paused, stepping with the arrow keys).
     pub playing: bool,
     /// Smoothed wall time between frames, and its inverse.
     pub frame_ms: f64,
+    /// `1000 / frame_ms`, frames per second; 0 before the first frame time is known.
     pub fps: f64,
-    /// This frame's deformation (GPU passes, waited for) and drawing, milliseconds; the
-    /// deformation is 0 when the frame did not change (paused).
+    /// This frame's deformation (GPU passes, waited for), milliseconds; 0 when the frame did
+    /// not change (paused).
     pub deform_ms: f64,
+    /// The previous frame's drawing, milliseconds: panels, overlay, present (and a capture).
     pub draw_ms: f64,
+    /// The anatomy is shown under the translucent skin (A): marked "(on)" in the key help.
     pub anatomy: bool,
+    /// Whether the LBS and DQS panels are shown, and why not when asked for in vain.
     pub baselines: Baselines,
+    /// Show the key help and the adapter (H toggles).
     pub help: bool,
 }
 

@@ -7,8 +7,9 @@
 //! (*Real-Time Collision Detection*, §5.1.5): find which of the seven Voronoi regions (3
 //! vertices, 3 edges, the face) holds the point from six dot products, then project.
 //!
-//! Mesh bones and the muscles' drawn meshes use it at anchoring time; f32 throughout, as the
-//! skin is.
+//! Anchoring measures mesh bones and the muscles' drawn meshes with it, the fit its surface
+//! queries (`fit::surface`), and the contact term the skin's rest gaps (`skin::contact`);
+//! f32 throughout, as the skin is.
 
 use glam::Vec3;
 
@@ -89,7 +90,9 @@ pub fn box_distance_squared(p: Vec3, lo: Vec3, hi: Vec3) -> f32 {
 /// A nearest-point answer.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
+    /// Distance from the query to `point`, in the mesh's units (skin units at anchoring).
     pub distance: f32,
+    /// The nearest point, on triangle `triangle`, in the mesh's (world) frame.
     pub point: Vec3,
     /// Index of the triangle in the input list.
     pub triangle: usize,
@@ -147,6 +150,7 @@ impl TriangleBvh {
         }
     }
 
+    /// The number of triangles stored (all the input's, degenerate ones included).
     pub fn triangle_count(&self) -> usize {
         self.corners.len()
     }

@@ -9,7 +9,7 @@
 //!
 //! The surface is configured in an 8-bit RGBA or BGRA format; when it has no sRGB one, its
 //! texture is viewed as sRGB (a view format), so the shading comes out exactly as in the
-//! headless pictures. A screenshot ([`Gfx::capture`]) is the window's own picture: the
+//! headless pictures. A screenshot ([`Gfx::frame`] with `capture`) is the window's own picture: the
 //! frame's surface texture, 3D panels and overlay, copied into a buffer before it is
 //! presented — when the surface allows `COPY_SRC` usage (lavapipe's X11 surfaces do). Where it
 //! does not, the same frame is drawn a second time into an offscreen texture of the surface's
@@ -36,13 +36,17 @@ const SAMPLES: u32 = 4;
 pub struct Panels<'a> {
     /// The anatomy under the translucent skin (with the attachments), or `None`: the skin.
     pub anatomy: Option<&'a AnatomyMeshes>,
+    /// Meshes the joints carry (antlers; may be empty), drawn opaque beside the sinew skin.
     pub attached: &'a AnatomyMeshes,
     /// LBS and DQS, drawn right of sinew in panels of a third of the width each.
     pub baselines: Option<&'a [HostSkin; 2]>,
+    /// The camera of every panel this frame (the orbit's), framed at the panels' aspect.
     pub camera: crate::render::Camera,
 }
 
+/// The window's GPU side: its surface, and the device that deforms, draws and overlays into it.
 pub struct Gfx {
+    /// The window drawn into; shared with the event loop, which owns its events.
     pub window: Arc<Window>,
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
@@ -50,15 +54,20 @@ pub struct Gfx {
     view_format: wgpu::TextureFormat,
     /// The surface can be copied from (screenshots read it directly).
     copy_src: bool,
+    /// The device, opened on an adapter that can present to the window's surface.
     pub ctx: GpuContext,
+    /// Deforms the scene's skin on `ctx`'s device; its output buffers are drawn in place.
     pub engine: Engine,
+    /// Draws the 3D panels into the surface texture, in `view_format`, the window's size.
     pub renderer: Renderer,
+    /// The text drawn over the panels (status line, key help), painted after them.
     pub overlay: Overlay,
 }
 
 /// Whether a frame reached the window.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Outcome {
+    /// The frame was drawn and presented (and captured, if asked).
     Presented,
     /// The surface had no texture to give (occluded, timed out, reconfigured): try again.
     NotNow,
@@ -151,6 +160,7 @@ impl Gfx {
         }
     }
 
+    /// The surface's `[width, height]` in pixels, as configured (at least 1 each).
     pub fn size(&self) -> [u32; 2] {
         [self.config.width, self.config.height]
     }
@@ -303,5 +313,5 @@ fn configure(
 
 /// Writes the screenshot (refusing to replace a file unless `force`).
 pub fn save(path: &Path, image: &image::RgbaImage, force: bool) -> Result<()> {
-    crate::output::write_atomic(path, &crate::render::encode_png(image)?, force)
+    crate::io::write_atomic(path, &crate::render::encode_png(image)?, force)
 }

@@ -91,12 +91,15 @@ pub fn parse_keys(keys: &str) -> crate::Result<Vec<Action>> {
 /// The orbiting camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Orbit {
+    /// The world point orbited and looked at; panning slides it in the view plane.
     pub target: Vec3,
+    /// From the target to the eye, world units; zooming scales it, within [1e-4, 1e6].
     pub distance: f32,
     /// Radians about +Y, 0 looking from +Z toward -Z.
     pub yaw: f32,
     /// Radians above the horizon, kept inside ±[`Orbit::MAX_PITCH`].
     pub pitch: f32,
+    /// Full vertical field of view, radians, kept from the camera it started as.
     pub fov_y: f32,
     /// The camera it started as, for `R`; its near and far planes scale with the distance.
     home: Camera,

@@ -39,16 +39,22 @@ enum Source {
 
 /// A skin drawn from the host: `vec4` positions and normals, welded order.
 pub struct HostSkin {
+    /// One position per welded skin vertex, world units, w = 1.
     pub positions: Vec<[f32; 4]>,
+    /// Area-weighted vertex normals of those positions (`render::vertex_normals`), w = 0.
     pub normals: Vec<[f32; 4]>,
 }
 
+/// What the window plays: the model built from the input, and where its frames' poses come from.
 pub struct Scene {
     /// The input, as given, and its clip: the window's title.
     pub title: String,
+    /// The anchored model the engine deforms: the rig's, or the glTF fitted on load.
     pub model: Model,
     source: Source,
+    /// Frames in one loop: the rig animation's `frame_count`, or a glTF clip's duration x fps.
     pub frames: usize,
+    /// Frames per second the clip plays at: the rig animation's, or [`GLTF_FPS`].
     pub fps: f32,
 }
 
@@ -76,7 +82,9 @@ impl Scene {
         let rig = crate::rig::load_rig(path)?;
         let skin = rig.skin();
         crate::app::commands::print_warnings(path, &rig, &skin);
-        let (model, _) = rig.build_model_for(skin)?;
+        let options = rig.build_options(&skin);
+        let (model, _) =
+            crate::anchor::build_model(rig.body.clone(), skin, rig.params.clone(), options)?;
         let frames = rig.animation.frame_count();
         Ok(Scene {
             title: path.display().to_string(),
