@@ -30,102 +30,110 @@ fn segment(name: String, parent: Option<usize>, t: Vec3) -> Segment {
     }
 }
 
-/// The creature: segments, one bone per segment along the segment's offset to its child,
-/// stuffing around the trunk and upper legs, muscles across joints.
-fn creature() -> Body {
-    let mut segs: Vec<Segment> = Vec::new();
-    // Each entry: (segment, direction and length of the bone inside it).
-    let mut bone_dirs: Vec<Vec3> = Vec::new();
-    // Spine: 10 segments along +X.
-    for i in 0..10 {
-        let t = if i == 0 {
-            Vec3::new(0.0, 1.0, 0.0)
-        } else {
-            Vec3::new(0.3, 0.0, 0.0)
+/// The creature's segment tree, each segment with the direction and length of its bone.
+struct Tree {
+    segs: Vec<Segment>,
+    bone_dirs: Vec<Vec3>,
+}
+
+impl Tree {
+    /// The spine: 10 segments along +X, the first 1 m above the origin.
+    fn spine() -> Tree {
+        let mut tree = Tree {
+            segs: Vec::new(),
+            bone_dirs: Vec::new(),
         };
-        segs.push(segment(
-            format!("spine{i}"),
-            if i == 0 { None } else { Some(i - 1) },
-            t,
-        ));
-        bone_dirs.push(Vec3::new(0.3, 0.0, 0.0));
+        for i in 0..10 {
+            let t = if i == 0 {
+                Vec3::new(0.0, 1.0, 0.0)
+            } else {
+                Vec3::new(0.3, 0.0, 0.0)
+            };
+            tree.segs.push(segment(
+                format!("spine{i}"),
+                if i == 0 { None } else { Some(i - 1) },
+                t,
+            ));
+            tree.bone_dirs.push(Vec3::new(0.3, 0.0, 0.0));
+        }
+        tree
     }
-    // Neck and head off the front, tail off the back.
-    let chain = |segs: &mut Vec<Segment>,
-                 dirs: &mut Vec<Vec3>,
-                 name: &str,
-                 parent: usize,
-                 step: Vec3,
-                 n: usize| {
+
+    /// `n` segments in a row off `parent`, each `step` long (the first starts half a step out).
+    fn chain(&mut self, name: &str, parent: usize, step: Vec3, n: usize) {
         let mut p = parent;
         for k in 0..n {
-            segs.push(segment(
+            self.segs.push(segment(
                 format!("{name}{k}"),
                 Some(p),
                 if k == 0 { step * 0.5 } else { step },
             ));
-            dirs.push(step);
-            p = segs.len() - 1;
+            self.bone_dirs.push(step);
+            p = self.segs.len() - 1;
         }
-    };
-    chain(
-        &mut segs,
-        &mut bone_dirs,
-        "neck",
-        9,
-        Vec3::new(0.2, 0.15, 0.0),
-        3,
-    );
-    chain(
-        &mut segs,
-        &mut bone_dirs,
-        "tail",
-        0,
-        Vec3::new(-0.25, -0.05, 0.0),
-        3,
-    );
-    for (spine, side) in [(2usize, 1.0f32), (2, -1.0), (8, 1.0), (8, -1.0)] {
-        let first = segs.len();
-        segs.push(segment(
+    }
+
+    /// A three-segment leg off spine segment `spine`, on the `side` (±1) of Z.
+    fn leg(&mut self, spine: usize, side: f32) {
+        let first = self.segs.len();
+        self.segs.push(segment(
             format!("leg{spine}_{side}_0"),
             Some(spine),
             Vec3::new(0.0, -0.1, 0.18 * side),
         ));
-        bone_dirs.push(Vec3::new(0.0, -0.35, 0.0));
-        segs.push(segment(
+        self.bone_dirs.push(Vec3::new(0.0, -0.35, 0.0));
+        self.segs.push(segment(
             format!("leg{spine}_{side}_1"),
             Some(first),
             Vec3::new(0.0, -0.35, 0.0),
         ));
-        bone_dirs.push(Vec3::new(0.0, -0.35, 0.0));
-        segs.push(segment(
+        self.bone_dirs.push(Vec3::new(0.0, -0.35, 0.0));
+        self.segs.push(segment(
             format!("leg{spine}_{side}_2"),
             Some(first + 1),
             Vec3::new(0.0, -0.35, 0.0),
         ));
-        bone_dirs.push(Vec3::new(0.05, -0.3, 0.0));
+        self.bone_dirs.push(Vec3::new(0.05, -0.3, 0.0));
     }
-    assert_eq!(segs.len(), 28);
+}
 
-    let mut rng = SplitMix64(99);
-    let mut rigids = Vec::new();
-    // One bone per segment: an ellipsoid along the bone direction, from the segment origin.
-    for (s, d) in bone_dirs.iter().enumerate() {
-        let len = d.length();
-        rigids.push(Rigid {
-            name: format!("bone{s}"),
-            kind: TissueKind::Bone,
-            segment: s,
-            shape: RigidShape::Ellipsoid(Ellipsoid {
-                center: *d * 0.5,
-                rotation: Quat::from_rotation_arc(Vec3::X, *d / len),
-                radii: Vec3::new(0.5 * len, 0.035, 0.035),
-            }),
-        });
+/// The 28 segments: the spine, neck and head off the front, tail off the back, four legs.
+fn skeleton() -> Tree {
+    let mut tree = Tree::spine();
+    tree.chain("neck", 9, Vec3::new(0.2, 0.15, 0.0), 3);
+    tree.chain("tail", 0, Vec3::new(-0.25, -0.05, 0.0), 3);
+    for (spine, side) in [(2usize, 1.0f32), (2, -1.0), (8, 1.0), (8, -1.0)] {
+        tree.leg(spine, side);
     }
-    let bone_count = rigids.len();
-    // Stuffing: two per spine segment (belly and back), one per upper leg segment, and the rest
-    // on the neck and head.
+    assert_eq!(tree.segs.len(), 28);
+    tree
+}
+
+/// One bone per segment: an ellipsoid along the bone direction, from the segment origin.
+fn bones(bone_dirs: &[Vec3]) -> Vec<Rigid> {
+    bone_dirs
+        .iter()
+        .enumerate()
+        .map(|(s, d)| {
+            let len = d.length();
+            Rigid {
+                name: format!("bone{s}"),
+                kind: TissueKind::Bone,
+                segment: s,
+                shape: RigidShape::Ellipsoid(Ellipsoid {
+                    center: *d * 0.5,
+                    rotation: Quat::from_rotation_arc(Vec3::X, *d / len),
+                    radii: Vec3::new(0.5 * len, 0.035, 0.035),
+                }),
+            }
+        })
+        .collect()
+}
+
+/// Adds the stuffing after the `bone_count` bones: two per spine segment (belly and back),
+/// one per upper leg segment, and the rest on the neck and head.
+fn add_stuffing(rigids: &mut Vec<Rigid>, bone_count: usize) {
+    let mut rng = SplitMix64(99);
     let mut stuff = |segment: usize, center: Vec3, radii: Vec3| {
         rigids.push(Rigid {
             name: format!("stuffing{}", rigids.len() - bone_count),
@@ -154,15 +162,11 @@ fn creature() -> Body {
     for s in [10, 11, 12, 12] {
         stuff(s, Vec3::new(0.1, 0.05, 0.0), Vec3::new(0.13, 0.08, 0.08));
     }
-    assert_eq!(rigids.len(), 60);
+}
 
-    let mut body = Body {
-        skeleton: Skeleton { segments: segs },
-        rigids,
-        bone_count,
-        muscles: Vec::new(),
-    };
-    // Muscles across joints: every child bone to its parent's bone, two for the first 12 joints.
+/// Adds muscles across joints: every child bone to its parent's bone, two for the first 12
+/// joints.
+fn add_muscles(body: &mut Body) {
     let joints: Vec<(usize, usize)> = (1..28)
         .map(|s| (body.skeleton.segments[s].parent.unwrap(), s))
         .collect();
@@ -179,6 +183,23 @@ fn creature() -> Body {
         body.muscles
             .push(Muscle::new(&format!("muscle{j}"), o, i, 0.14));
     }
+}
+
+/// The creature: segments, one bone per segment along the segment's offset to its child,
+/// stuffing around the trunk and upper legs, muscles across joints.
+fn creature() -> Body {
+    let Tree { segs, bone_dirs } = skeleton();
+    let mut rigids = bones(&bone_dirs);
+    let bone_count = rigids.len();
+    add_stuffing(&mut rigids, bone_count);
+    assert_eq!(rigids.len(), 60);
+    let mut body = Body {
+        skeleton: Skeleton { segments: segs },
+        rigids,
+        bone_count,
+        muscles: Vec::new(),
+    };
+    add_muscles(&mut body);
     assert_eq!(body.component_count(), 100);
     body
 }

@@ -212,7 +212,7 @@ fn b3_frame(c: &mut Criterion) {
         });
     }
     g.bench_function(format!("cpu/{v}"), |bench| {
-        bench.iter(|| sinew::cpu::frame(&model, &input, Some(64)));
+        bench.iter(|| sinew::cpu::frame(&model, &input, Some(64)).expect("CPU frame"));
     });
     g.finish();
 }

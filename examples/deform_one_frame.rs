@@ -72,8 +72,9 @@ fn main() -> sinew::Result<()> {
     );
 
     // 8. The CPU reference, the GPU's twin, gives the same frame to within the conformance
-    //    bounds (`sinew conformance` checks every pass).
-    let cpu = sinew::cpu::frame(&model, &input, None);
+    //    bounds (`sinew conformance` checks every pass). Like the engine it checks the model
+    //    and the input first, with the same errors.
+    let cpu = sinew::cpu::frame(&model, &input, None)?;
     let worst = sinew::conformance::max_point_error(&gpu.positions, &cpu.positions);
     println!(
         "GPU vs CPU reference: largest difference {worst:.2e} ({:.1e} of the skin's extent)",

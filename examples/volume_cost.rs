@@ -81,7 +81,7 @@ fn main() -> sinew::Result<()> {
         }
         for model in [&off, &on, &clear, &contact] {
             row.push(best_ms(runs, || {
-                std::hint::black_box(sinew::cpu::frame(model, &input, Some(64)));
+                std::hint::black_box(sinew::cpu::frame(model, &input, Some(64)).unwrap());
             }));
         }
         println!(

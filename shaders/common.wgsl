@@ -230,6 +230,12 @@ const CELL_SIZE_FACTOR: f32 = 1.001;
 const CELL_LIMIT: f32 = 1048576.0;
 const RADIUS_LIMIT: f32 = 1e30;
 const SAME_FACING_COS: f32 = 0.7;
+// The cell hash's multipliers (cpu::contact::CELL_HASH).
+const CELL_HASH_X: u32 = 73856093u;
+const CELL_HASH_Y: u32 = 19349663u;
+const CELL_HASH_Z: u32 = 83492791u;
+// Most runs of consecutive classes a vertex reads (cpu::contact::MAX_CLASS_RUNS).
+const MAX_CLASS_RUNS: u32 = 12u;
 
 fn contact_cell_size(p: ContactParams, radius: f32) -> f32 {
     return CELL_SIZE_FACTOR * (p.reach + radius);
@@ -241,7 +247,7 @@ fn contact_cell_coord(x: f32, h: f32) -> f32 {
 
 fn contact_bucket(c: vec3<i32>, buckets: u32) -> u32 {
     let u = bitcast<vec3<u32>>(c);
-    return ((u.x * 73856093u) ^ (u.y * 19349663u) ^ (u.z * 83492791u)) & (buckets - 1u);
+    return ((u.x * CELL_HASH_X) ^ (u.y * CELL_HASH_Y) ^ (u.z * CELL_HASH_Z)) & (buckets - 1u);
 }
 
 fn normal_class(n: vec3<f32>) -> u32 {

@@ -112,7 +112,7 @@ fn contact_vertex(i: u32) -> vec4<f32> {
         i32(contact_cell_coord(x.z, h)),
     );
     // The runs of classes the vertex reads, each one range of slots in a bucket.
-    var runs: array<vec2<u32>, 12>;
+    var runs: array<vec2<u32>, MAX_CLASS_RUNS>;
     var run_count = 0u;
     var cls = 0u;
     while cls < NORMAL_CLASSES {

@@ -26,8 +26,8 @@ const SPRING_LANES: u32 = 8u;
 @group(0) @binding(2) var<storage, read> spring_blocks: array<vec2<u32>>;
 @group(0) @binding(3) var<storage, read> springs: array<Spring>;
 @group(0) @binding(4) var<storage, read> x: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read_write> x_out: array<vec4<f32>>;
-@group(0) @binding(6) var<uniform> chunk: RelaxChunk;
+@group(0) @binding(5) var<uniform> chunk: RelaxChunk;
+@group(0) @binding(6) var<storage, read_write> x_out: array<vec4<f32>>;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn main(

@@ -10,10 +10,13 @@
 @group(0) @binding(4) var<storage, read> clearance_triangles: array<u32>;
 @group(0) @binding(5) var<storage, read_write> clearance: array<f32>;
 
+// Rust's f32::MAX (WGSL names no such constant): "no triangle seen yet".
+const F32_MAX: f32 = 3.4028235e38;
+
 // Twin of cpu::volume::clearance_weight.
 fn clearance_weight(i: u32) -> f32 {
     let x = positions[i].xyz;
-    var nearest = 3.4028235e38;
+    var nearest = F32_MAX;
     let end = clearance_offsets[i + 1u];
     for (var e = clearance_offsets[i]; e < end; e++) {
         let t = clearance_triangles[e];

@@ -29,7 +29,8 @@ pub enum BackendChoice {
     reason = "one per run: the GPU variant's size does not matter"
 )]
 pub enum Deformer<'m> {
-    /// The CPU reference (`cpu::frame`), reading the model directly.
+    /// The CPU reference (`cpu::frame`), reading the model directly: validated once here,
+    /// each frame's input checked as `cpu::frame` checks it.
     Cpu {
         /// The model deformed, validated when the backend opened.
         model: &'m Model,
@@ -119,7 +120,11 @@ impl<'m> Deformer<'m> {
     /// Deforms one frame and brings the result to the CPU.
     pub fn frame(&mut self, input: &FrameInput) -> Result<Frame> {
         match self {
-            Deformer::Cpu { model } => Ok(cpu::frame(model, input, None)),
+            Deformer::Cpu { model } => {
+                // Validated when the backend opened; the input is checked on every frame.
+                model.check_input(input)?;
+                Ok(cpu::frame_checked(model, input, None))
+            }
             Deformer::Gpu { engine, .. } => {
                 engine.frame(input)?;
                 engine.read_back()

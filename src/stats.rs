@@ -20,8 +20,9 @@ pub struct FrameStats {
     pub max_anchor_distance: f64,
 }
 
-fn xyz(a: &[f32; 4]) -> glam::DVec3 {
-    glam::DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64)
+/// A GPU `vec4`'s point in f64, where the statistics sum.
+fn xyz_f64(a: &[f32; 4]) -> glam::DVec3 {
+    crate::math::vec3::point(a).as_dvec3()
 }
 
 /// Enclosed volume of the model's skin at the given positions.
@@ -31,7 +32,7 @@ pub fn volume(model: &Model, positions: &[[f32; 4]]) -> f64 {
         .triangles
         .iter()
         .map(|t| {
-            let [a, b, c] = t.map(|i| xyz(&positions[i as usize]));
+            let [a, b, c] = t.map(|i| xyz_f64(&positions[i as usize]));
             a.dot(b.cross(c)) / 6.0
         })
         .sum()
@@ -52,7 +53,8 @@ pub fn frame_stats(
             let j = model.skin.neighbours[e] as usize;
             let r = model.skin.rest_lengths[e] as f64;
             if j > i && r > 0.0 {
-                let s = ((xyz(&positions[i]) - xyz(&positions[j])).length() / r - 1.0).abs();
+                let s =
+                    ((xyz_f64(&positions[i]) - xyz_f64(&positions[j])).length() / r - 1.0).abs();
                 sum += s;
                 max = max.max(s);
                 count += 1;
@@ -62,7 +64,7 @@ pub fn frame_stats(
     let max_anchor_distance = positions
         .iter()
         .zip(anchors)
-        .map(|(p, a)| (xyz(p) - xyz(a)).length())
+        .map(|(p, a)| (xyz_f64(p) - xyz_f64(a)).length())
         .fold(0.0, f64::max);
     FrameStats {
         volume: vol,

@@ -700,7 +700,8 @@ fn build_model_anchors_the_skin_and_reports() {
         build_model(body, skin, SkinParams::default(), Default::default()).unwrap();
     assert_eq!(model.anchors.len(), n);
     assert_eq!(report.vertices, n);
-    let out = sinew::cpu::frame(&model, &model.frame_input(&Pose::rest(2)), None);
+    let out =
+        sinew::cpu::frame(&model, &model.frame_input(&Pose::rest(2)), None).expect("CPU frame");
     let extent = model.skin.extent();
     for (p, r) in out.positions.iter().zip(&model.skin.positions) {
         assert!((v3(*p) - *r).length() <= 1e-6 * extent);

@@ -1,10 +1,13 @@
 //! The crate's layering, checked: the top-level modules of `src/` (`anchor`, `cpu`, `model`,
-//! …) depend on each other without cycles, so each can be read knowing only those below it.
+//! …) depend on each other without cycles, so each can be read knowing only those below it;
+//! and inside each of them, its own submodules (`import::gltf`, `import::lbs`, …) do too.
 //!
 //! Dependencies are read from the source text: every `crate::<module>` (and each module of a
 //! grouped `crate::{a, b::c}`) outside comments, string literals and `#[cfg(test)]` modules.
 //! (`super::` never leaves a top-level module in this crate: its files' `super` is their own
-//! module's.) A cycle fails the test with the files that make each of its edges.
+//! module's.) Inside a top-level module, `super::` and `crate::` paths are resolved against
+//! each file's own module; a submodule may use its parent's items (its `mod.rs`), and the
+//! parent its children. A cycle fails the test with the files that make each of its edges.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -231,6 +234,153 @@ fn the_top_level_modules_depend_on_each_other_without_cycles() {
     assert!(found.is_empty(), "{message}");
 }
 
+/// A file's module path under `src/`: `import/gltf/mod.rs` and `import/gltf.rs` are
+/// `["import", "gltf"]`; `lib.rs` and `main.rs` are the root, `[]`.
+fn module_path(src: &Path, file: &Path) -> Vec<String> {
+    let rel = file.strip_prefix(src).unwrap().with_extension("");
+    let mut path: Vec<String> = rel
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    if matches!(
+        path.last().map(String::as_str),
+        Some("mod" | "lib" | "main")
+    ) {
+        path.pop();
+    }
+    path
+}
+
+/// The identifier at the very start of `text` (no leading space).
+fn ident_at(text: &str) -> &str {
+    let end = text
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(text.len());
+    &text[..end]
+}
+
+/// Every path `code` names through `crate::` or `super::`, from the crate root: `super::`
+/// resolved against `own`, the file's module; a `{…}` group gives one path per item (its
+/// first name).
+fn module_references(code: &str, own: &[String]) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    while at < code.len() {
+        let rest = &code[at..];
+        let starts_path = code[..at]
+            .chars()
+            .next_back()
+            .is_none_or(|c| !(c.is_alphanumeric() || c == '_' || c == ':' || c == '$'));
+        let base = if starts_path && rest.starts_with("crate::") {
+            at += "crate::".len();
+            Some(Vec::new())
+        } else if starts_path && rest.starts_with("super::") {
+            let mut base = own[..own.len().saturating_sub(1)].to_vec();
+            at += "super::".len();
+            while code[at..].starts_with("super::") {
+                base.pop();
+                at += "super::".len();
+            }
+            Some(base)
+        } else {
+            None
+        };
+        let Some(mut path) = base else {
+            at += rest.chars().next().map_or(1, char::len_utf8);
+            continue;
+        };
+        loop {
+            let name = ident_at(&code[at..]);
+            if name.is_empty() {
+                break;
+            }
+            path.push(name.to_string());
+            at += name.len();
+            if !code[at..].starts_with("::") {
+                break;
+            }
+            at += 2;
+        }
+        if code[at..].starts_with('{') {
+            // The group alone, to its closing brace.
+            let mut depth = 0;
+            let end = code[at..]
+                .char_indices()
+                .find(|&(_, c)| {
+                    depth += match c {
+                        '{' => 1,
+                        '}' => -1,
+                        _ => 0,
+                    };
+                    depth == 0
+                })
+                .map_or(code.len(), |(i, _)| at + i + 1);
+            for item in crate_references(&format!("crate::{}", &code[at..end])) {
+                out.push([path.clone(), vec![item]].concat());
+            }
+        } else {
+            out.push(path);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_submodules_of_each_top_level_module_depend_on_each_other_without_cycles() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let files = rust_files(&src);
+    let second: BTreeSet<Vec<String>> = files
+        .iter()
+        .map(|f| module_path(&src, f))
+        .filter(|p| p.len() >= 2)
+        .map(|p| p[..2].to_vec())
+        .collect();
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let mut why: BTreeMap<(String, String), Vec<String>> = BTreeMap::new();
+    for file in &files {
+        let own = module_path(&src, file);
+        if own.len() < 2 {
+            continue;
+        }
+        let from = own[..2].join("::");
+        let code = code_of(&std::fs::read_to_string(file).unwrap());
+        for target in module_references(&code, &own) {
+            if target.len() < 2 || target[0] != own[0] || !second.contains(&target[..2]) {
+                continue;
+            }
+            let to = target[..2].join("::");
+            if to != from {
+                graph.entry(from.clone()).or_default().insert(to.clone());
+                let rel = file.strip_prefix(&src).unwrap().display().to_string();
+                why.entry((from.clone(), to)).or_default().push(rel);
+            }
+        }
+    }
+    // The reader sees real edges, through `super::` and through `crate::`.
+    for (from, to) in [
+        ("import::lbs", "import::gltf"),
+        ("import::dqs", "import::lbs"),
+        ("gpu::engine", "gpu::pipelines"),
+    ] {
+        assert!(
+            graph.get(from).is_some_and(|d| d.contains(to)),
+            "{from} -> {to} not found: {graph:?}"
+        );
+    }
+    let found = cycles(&graph);
+    let mut message = String::new();
+    for component in &found {
+        message += &format!("cycle among {component:?}:\n");
+        for a in component {
+            for b in graph[a].iter().filter(|b| component.contains(b)) {
+                let files = &why[&(a.clone(), b.clone())];
+                message += &format!("  {a} -> {b} ({})\n", files.join(", "));
+            }
+        }
+    }
+    assert!(found.is_empty(), "{message}");
+}
+
 /// The checker itself finds a cycle and reads past comments and strings.
 #[test]
 fn the_checker_sees_a_cycle_and_ignores_comments_and_strings() {
@@ -253,4 +403,20 @@ fn the_checker_sees_a_cycle_and_ignores_comments_and_strings() {
     .map(|(k, v)| (k.to_string(), v.into_iter().map(String::from).collect()))
     .collect();
     assert_eq!(cycles(&graph), vec![vec!["a", "b", "c"]]);
+    // Paths inside a module: `super::` chains resolve against the file's own module.
+    let own = ["import", "gltf", "hierarchy"].map(String::from);
+    let code = code_of("use super::super::clip::LocalTrs;\nuse super::{JointNode, x};\nlet y = crate::import::lbs::f();");
+    let paths: Vec<String> = module_references(&code, &own)
+        .iter()
+        .map(|p| p.join("::"))
+        .collect();
+    assert_eq!(
+        paths,
+        [
+            "import::clip::LocalTrs",
+            "import::gltf::JointNode",
+            "import::gltf::x",
+            "import::lbs::f"
+        ]
+    );
 }

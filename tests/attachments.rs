@@ -12,7 +12,7 @@ use std::process::Command;
 
 use glam::{DAffine3, DQuat, DVec3, Vec3};
 use serde_json::json;
-use sinew::import::{lbs, load_gltf, GltfAsset};
+use sinew::import::{load_gltf, GltfAsset};
 
 const HEAD_NODE: usize = 8;
 const HALF: f32 = 0.05;
@@ -247,7 +247,7 @@ fn obj_objects(text: &str, name: &str) -> (Vec<Vec3>, Vec<Vec3>) {
 fn head_motion(asset: &GltfAsset, t: f32) -> DAffine3 {
     let head = asset.joints.iter().position(|j| j.name == "Head").unwrap();
     let now = asset.global_transforms(&asset.sample_clip("Gallop", t).unwrap())[head];
-    now.as_daffine3() * lbs::bind_globals(asset)[head].inverse()
+    now.as_daffine3() * asset.bind_globals()[head].inverse()
 }
 
 #[test]

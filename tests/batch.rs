@@ -119,7 +119,7 @@ fn every_pose_of_a_batch_is_its_frame_alone_bit_for_bit() {
     let mut exact = model.clone();
     exact.relax_params.step_threshold = 0.0;
     for (k, (f, input)) in frames.iter().zip(&inputs).enumerate() {
-        let cpu = sinew::cpu::frame(&exact, input, Some(16));
+        let cpu = sinew::cpu::frame(&exact, input, Some(16)).expect("CPU frame");
         assert_eq!(f.relax.iterations, 16);
         let worst = sinew::conformance::max_point_error(&f.positions, &cpu.positions);
         let extent = model.skin.extent() as f64;

@@ -214,11 +214,15 @@ fn sinew_compare_draws_the_three_deformers_side_by_side() {
     let worst_time = r.rows[worst].time;
     let pose = sinew::compare::pose_for(&fitted.asset, &fitted.model, "Run", worst_time).unwrap();
     let input = fitted.model.frame_input(&pose);
-    let on = sinew::cpu::frame(&fitted.model, &input, None).positions;
+    let on = sinew::cpu::frame(&fitted.model, &input, None)
+        .expect("CPU frame, terms on")
+        .positions;
     let mut plain = fitted.model.clone();
     plain.params.volume_projections = 0;
     plain.params.contact_steps = 0;
-    let off = sinew::cpu::frame(&plain, &input, None).positions;
+    let off = sinew::cpu::frame(&plain, &input, None)
+        .expect("CPU frame, terms off")
+        .positions;
     let largest = on
         .iter()
         .zip(&off)

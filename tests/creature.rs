@@ -533,7 +533,8 @@ fn anchoring_the_creature_is_clean() {
         &model,
         &model.frame_input(&Pose::rest(model.body.skeleton.len())),
         Some(0),
-    );
+    )
+    .expect("CPU frame");
     let err = out
         .anchors
         .iter()
@@ -616,7 +617,8 @@ fn trot_keeps_the_skin_near_its_anchors_and_volume() {
             &model,
             &model.frame_input(&animation.sample_frame(n, k)),
             None,
-        );
+        )
+        .expect("CPU frame");
         let stats = sinew::stats::frame_stats(&model, rest_volume, &out.positions, &out.anchors);
         worst_anchor = worst_anchor.max(stats.max_anchor_distance);
         worst_volume = worst_volume.max(stats.volume_change.abs());

@@ -30,7 +30,8 @@ fn rest_pose_returns_the_input_skin() {
     for seed in [1u64, 2, 3, 4] {
         let m = model(seed, 3000, SkinParams::default());
         let extent = m.skin.extent();
-        let out = cpu::frame(&m, &m.frame_input(&Pose::rest(m.body.skeleton.len())), None);
+        let out = cpu::frame(&m, &m.frame_input(&Pose::rest(m.body.skeleton.len())), None)
+            .expect("CPU frame");
         let worst = out
             .positions
             .iter()
@@ -88,14 +89,14 @@ fn moving_the_root_moves_the_skin_rigidly() {
         let mut base = base;
         base.angles[root] = Vec3::ZERO;
         base.translations = vec![Vec3::ZERO; n];
-        let a = cpu::frame(&m, &m.frame_input(&base), None);
+        let a = cpu::frame(&m, &m.frame_input(&base), None).expect("CPU frame");
 
         let (t, r) = (
             Vec3::new(0.3, -0.2, 0.5) * extent,
             Vec3::new(0.2, -0.3, 0.25),
         );
         let moved = moved_root_pose(&m, &base, t, r);
-        let b = cpu::frame(&m, &m.frame_input(&moved), None);
+        let b = cpu::frame(&m, &m.frame_input(&moved), None).expect("CPU frame");
 
         // The root's world map with and without the motion gives the rigid map between them.
         let seg = &m.body.skeleton.segments[root];
@@ -154,7 +155,7 @@ fn relaxation_reaches_equilibrium_below_tolerance() {
     };
     let m = model(8, 3000, params);
     let pose = random_pose(&m.body, 8, 0.8);
-    let out = cpu::frame(&m, &m.frame_input(&pose), None);
+    let out = cpu::frame(&m, &m.frame_input(&pose), None).expect("CPU frame");
     assert!(
         out.relax.converged,
         "did not converge in 4000 iterations: residual {}",
@@ -213,8 +214,8 @@ fn compress_ratio_lets_compressed_skin_give_way() {
     };
     let (m1, m2) = (model(seed, 4000, stiff), model(seed, 4000, soft));
     let pose = random_pose(&m1.body, seed, 0.9);
-    let a = cpu::frame(&m1, &m1.frame_input(&pose), None);
-    let b = cpu::frame(&m2, &m2.frame_input(&pose), None);
+    let a = cpu::frame(&m1, &m1.frame_input(&pose), None).expect("CPU frame");
+    let b = cpu::frame(&m2, &m2.frame_input(&pose), None).expect("CPU frame");
     // The edges that the pose compresses (shorter than rest at the anchors, before relaxing).
     let at_anchors = edge_lengths(&m1, &a.anchors);
     let compressed: Vec<bool> = at_anchors.iter().map(|(l, r)| l < r).collect();
@@ -275,8 +276,8 @@ fn prestretch_makes_the_skin_taut_and_smoother() {
     };
     let (m0, m1) = (model(seed, 4000, base), model(seed, 4000, taut));
     let rest = Pose::rest(m0.body.skeleton.len());
-    let a = cpu::frame(&m0, &m0.frame_input(&rest), None);
-    let b = cpu::frame(&m1, &m1.frame_input(&rest), None);
+    let a = cpu::frame(&m0, &m0.frame_input(&rest), None).expect("CPU frame");
+    let b = cpu::frame(&m1, &m1.frame_input(&rest), None).expect("CPU frame");
     let (sa, sb) = (
         total_strain(edge_lengths(&m0, &a.positions).into_iter()),
         total_strain(edge_lengths(&m1, &b.positions).into_iter()),
@@ -321,11 +322,11 @@ fn results_do_not_depend_on_the_thread_count() {
         .num_threads(1)
         .build()
         .unwrap()
-        .install(|| cpu::frame(&m, &input, None));
+        .install(|| cpu::frame(&m, &input, None).expect("CPU frame"));
     let two = rayon::ThreadPoolBuilder::new()
         .num_threads(3)
         .build()
         .unwrap()
-        .install(|| cpu::frame(&m, &input, None));
+        .install(|| cpu::frame(&m, &input, None).expect("CPU frame"));
     assert_eq!(one, two);
 }

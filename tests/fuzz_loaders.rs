@@ -274,7 +274,8 @@ fn check_deforms(rig: &sinew::rig::Rig) -> Result<(), TestCaseError> {
     for k in [0, last] {
         let input = model.frame_input(&rig.animation.sample_frame(segments, k));
         // A few iterations are enough to show a NaN; a mutated count must not make this slow.
-        let out = sinew::cpu::frame(&model, &input, Some(model.params.iterations.min(8)));
+        let out = sinew::cpu::frame(&model, &input, Some(model.params.iterations.min(8)))
+            .map_err(|e| TestCaseError::fail(format!("frame {k}: built model refused: {e}")))?;
         let bad = out
             .positions
             .iter()

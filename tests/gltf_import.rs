@@ -195,7 +195,7 @@ fn hierarchy_matches_horse_skeleton_json() {
     }
 
     let rest_globals = a.global_transforms(&a.rest_locals());
-    let bind_globals = lbs::bind_globals(&a);
+    let bind_globals = a.bind_globals();
     let mut worst = 0.0f64;
     for (k, want) in joints.iter().enumerate() {
         let ji = a.skin_joints[k];
@@ -363,7 +363,7 @@ fn fk_of_pose_at_reproduces_the_gltf_globals() {
     let skeleton = a.skeleton();
     assert_eq!(skeleton.len(), a.joints.len());
     // The skeleton's rest pose is the bind pose.
-    let bind_globals = lbs::bind_globals(&a);
+    let bind_globals = a.bind_globals();
     let bounds = rigid_bounds(&a);
     let mut worst_rest = 0.0f64;
     for (i, (w, b)) in skeleton.rest_world().iter().zip(&bind_globals).enumerate() {

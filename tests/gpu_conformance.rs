@@ -258,7 +258,7 @@ fn blended_anchors_survive_the_locality_reordering() {
     assert!(model.vertex_count() >= sinew::model::REORDER_MIN_VERTICES);
     assert!(model.blend_weights.iter().filter(|&&w| w > 0.0).count() > 1000);
     let rest = model.frame_input(&sinew::body::Pose::rest(model.body.skeleton.len()));
-    let out = sinew::cpu::frame(&model, &rest, Some(0));
+    let out = sinew::cpu::frame(&model, &rest, Some(0)).expect("CPU frame");
     let extent = model.skin.extent();
     let worst = out
         .anchors
@@ -592,7 +592,7 @@ fn handful_of_vertices_and_edge_cases() {
     let input = &hand_poses(&model)[1];
     engine.frame(input).unwrap();
     let out = engine.read_back().unwrap();
-    let cpu_out = cpu::frame(&model, input, None);
+    let cpu_out = cpu::frame(&model, input, None).expect("CPU frame");
     assert_eq!(
         out.positions, cpu_out.anchors,
         "without springs relax returns the anchors exactly"
@@ -658,7 +658,7 @@ fn relax_really_moves_the_skin() {
     // springs move vertices by far more than the conformance bound.
     let model = random_model(61, 3000, SkinParams::default());
     let input = &poses(&model, 61, 1)[0];
-    let out = cpu::frame(&model, input, Some(64));
+    let out = cpu::frame(&model, input, Some(64)).expect("CPU frame");
     let moved = max_point_error(&out.anchors, &out.positions);
     let bound = conformance::RELAX_BOUND * model.skin.extent() as f64;
     assert!(
@@ -696,7 +696,7 @@ fn early_stop_matches_the_cpu_on_both_parities() {
         let model = random_model(seed, 2500, params);
         let input = &poses(&model, seed, 1)[0];
         let extent = model.skin.extent() as f64;
-        let want = cpu::frame(&model, input, None);
+        let want = cpu::frame(&model, input, None).expect("CPU frame");
         let mut engine = Engine::new(ctx(), &model).unwrap();
         engine.run_relax(&want.anchors, engine.schedule()).unwrap();
         let got = engine.read_back().unwrap();
@@ -785,7 +785,7 @@ fn rest_pose_is_a_fixed_point() {
         moved <= 1e-6 * extent,
         "the rest pose moved the skin by {moved} (extent {extent})"
     );
-    let want = cpu::frame(&model, &input, None);
+    let want = cpu::frame(&model, &input, None).expect("CPU frame");
     eprintln!(
         "rest pose: GPU {} iterations (residual {:e}), CPU {} ({:e}), threshold {:e}",
         got.relax.iterations,
@@ -913,7 +913,7 @@ fn two_dimensional_dispatch_grid() {
     };
     let model = random_model(111, 1500, params);
     let mut engine = Engine::with_options(ctx(), &model, &options).unwrap();
-    let want = cpu::frame(&model, &inputs[0], None);
+    let want = cpu::frame(&model, &inputs[0], None).expect("CPU frame");
     engine.run_relax(&want.anchors, engine.schedule()).unwrap();
     let got = engine.read_back().unwrap();
     assert!(
@@ -1120,7 +1120,9 @@ fn several_iterations_per_dispatch_are_the_plain_iterations() {
                 assert_eq!(a.relax.converged, b.relax.converged);
                 eprintln!("seed {seed}, {patches} patches, {k} iterations per dispatch, {run:?}: patched vs plain {err:.2e} (bound {bound:.2e})");
                 if run == RelaxRun::exactly(64) {
-                    let cpu = cpu::frame(&model, input, Some(64)).positions;
+                    let cpu = cpu::frame(&model, input, Some(64))
+                        .expect("CPU frame")
+                        .positions;
                     let err = max_point_error(&cpu, &b.positions);
                     assert!(err <= bound, "seed {seed}: patched vs CPU {err:e}");
                 }

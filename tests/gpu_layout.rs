@@ -303,7 +303,7 @@ fn bindings_match_the_pipeline_table() {
     // slice_frames 4, forward_map 10, relax 5, residual 2, control 1, finalize 2, normals 5,
     // volume_gradient 8, volume_lambda 1, volume_apply 2, volume_clearance 5, contact_bounds
     // 3, contact_count 5, contact_scan_sums 2, contact_scan_chunks 3, contact_scan_starts 3,
-    // contact_scatter 7, contact 9.
+    // contact_scatter 7, contact 9, relax_patch 7.
     assert_eq!(arrays, 84, "bound arrays whose stride was checked");
 }
 
@@ -351,7 +351,16 @@ fn workgroup_size_is_the_override() {
 fn constants_of_both_twins_agree() {
     use naga::Literal;
     use sinew::cpu::contact as c;
-    let cases: [(&str, &str, Literal); 15] = [
+    let cases: [(&str, &str, Literal); 20] = [
+        ("contact", "CELL_HASH_X", Literal::U32(c::CELL_HASH[0])),
+        ("contact", "CELL_HASH_Y", Literal::U32(c::CELL_HASH[1])),
+        ("contact", "CELL_HASH_Z", Literal::U32(c::CELL_HASH[2])),
+        (
+            "contact",
+            "MAX_CLASS_RUNS",
+            Literal::U32(c::MAX_CLASS_RUNS as u32),
+        ),
+        ("volume_clearance", "F32_MAX", Literal::F32(f32::MAX)),
         (
             "contact",
             "NORMAL_CLASSES",

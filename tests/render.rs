@@ -153,7 +153,7 @@ fn shader_validates_and_its_uniform_matches_the_rust_twin() {
         .types
         .iter()
         .find_map(|(_, ty)| match (&ty.name, &ty.inner) {
-            (Some(n), naga::TypeInner::Struct { members, span }) if n == "Draw" => Some((
+            (Some(n), naga::TypeInner::Struct { members, span }) if n == "DrawUniform" => Some((
                 *span,
                 members
                     .iter()
@@ -162,7 +162,7 @@ fn shader_validates_and_its_uniform_matches_the_rust_twin() {
             )),
             _ => None,
         })
-        .expect("struct Draw");
+        .expect("struct DrawUniform (the Rust twin's name)");
     use std::mem::offset_of;
     assert_eq!(span as usize, std::mem::size_of::<DrawUniform>());
     let rust = [
@@ -178,6 +178,39 @@ fn shader_validates_and_its_uniform_matches_the_rust_twin() {
             .map(|(n, o)| (n.to_string(), *o as u32))
             .collect::<Vec<_>>()
     );
+}
+
+/// The heat ramp's colours, written in WGSL and in Rust, are the same numbers bit for bit.
+#[test]
+fn heat_colours_of_both_twins_agree() {
+    let module = naga::front::wgsl::parse_str(SHADED_WGSL)
+        .unwrap_or_else(|e| panic!("shaded.wgsl: {}", e.emit_to_string(SHADED_WGSL)));
+    let literal = |h: naga::Handle<naga::Expression>| match module.global_expressions[h] {
+        naga::Expression::Literal(naga::Literal::F32(v)) => v,
+        ref other => panic!("shaded.wgsl: a heat colour component is not an f32: {other:?}"),
+    };
+    for (name, rust) in [
+        ("HEAT_COLD", sinew::render::HEAT_COLD),
+        ("HEAT_WARM", sinew::render::HEAT_WARM),
+        ("HEAT_HOT", sinew::render::HEAT_HOT),
+    ] {
+        let (_, constant) = module
+            .constants
+            .iter()
+            .find(|(_, c)| c.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("shaded.wgsl has no constant {name}"));
+        let wgsl: Vec<f32> = match &module.global_expressions[constant.init] {
+            naga::Expression::Compose { components, .. } => {
+                components.iter().map(|&c| literal(c)).collect()
+            }
+            other => panic!("shaded.wgsl: {name} is not a vec3 literal: {other:?}"),
+        };
+        assert_eq!(
+            wgsl.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            rust.map(f32::to_bits).to_vec(),
+            "{name}: WGSL {wgsl:?}, Rust {rust:?}"
+        );
+    }
 }
 
 #[test]
@@ -992,7 +1025,7 @@ fn engine_output_buffers_render_like_the_cpu_frame() {
     let input = model.frame_input(&random_pose(&model.body, 5, 0.6));
     let mut engine = sinew::gpu::Engine::new(ctx(), &model).unwrap();
     engine.frame(&input).unwrap();
-    let cpu = sinew::cpu::frame(&model, &input, None);
+    let cpu = sinew::cpu::frame(&model, &input, None).expect("CPU frame");
 
     let mut r = Renderer::with_samples(ctx(), W, H, 1).unwrap();
     r.frame_points(&model.skin.positions, Camera::THREE_QUARTER);

@@ -311,11 +311,15 @@ fn on_the_horse_the_volume_term_stays_near_the_leg_that_moves() {
     }
     assert_eq!(found, leg.len(), "the horse's leg joints");
     let input = model.frame_input(&pose);
-    let on = sinew::cpu::frame(model, &input, None).positions;
+    let on = sinew::cpu::frame(model, &input, None)
+        .expect("CPU frame, terms on")
+        .positions;
     let mut off_model = model.clone();
     off_model.params.volume_projections = 0;
     off_model.params.contact_steps = 0;
-    let off = sinew::cpu::frame(&off_model, &input, None).positions;
+    let off = sinew::cpu::frame(&off_model, &input, None)
+        .expect("CPU frame, terms off")
+        .positions;
 
     // The leg's skin: vertices the artist weighted mostly to the leg's joints.
     let asset = &fitted.asset;

@@ -4,11 +4,11 @@
 //
 // Vertex buffers are the engine's output layout: `vec4<f32>` positions (w = 1) and normals
 // (w = 0), stride 16, one per welded vertex; a renderer on the same device draws them as they
-// are. A heat picture (`flags.y`) reads a value in [0, 1] from each position's w instead. One `Draw` uniform per draw call (a dynamic offset into one buffer) carries the camera,
+// are. A heat picture (`flags.y`) reads a value in [0, 1] from each position's w instead. One `DrawUniform` per draw call (a dynamic offset into one buffer) carries the camera,
 // the light and the colour.
 
 // Rust twin: `render::pipeline::DrawUniform`.
-struct Draw {
+struct DrawUniform {
     view_proj: mat4x4<f32>,
     // xyz: the eye in world space.
     eye: vec4<f32>,
@@ -21,7 +21,7 @@ struct Draw {
     flags: vec4<f32>,
 }
 
-@group(0) @binding(0) var<uniform> draw: Draw;
+@group(0) @binding(0) var<uniform> draw: DrawUniform;
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
@@ -30,17 +30,20 @@ struct VertexOut {
     @location(2) heat: f32,
 }
 
+// The heat ramp's colours, linear (render::palette::HEAT_COLD, HEAT_WARM, HEAT_HOT; compared
+// by tests/render.rs).
+const HEAT_COLD: vec3<f32> = vec3<f32>(0.05, 0.15, 0.60);
+const HEAT_WARM: vec3<f32> = vec3<f32>(0.90, 0.75, 0.10);
+const HEAT_HOT: vec3<f32> = vec3<f32>(0.80, 0.03, 0.02);
+
 // Rust twin: `render::heat_color`. Blue (0), yellow (0.5), red (1), linear between, in
 // linear colour.
 fn heat_color(h: f32) -> vec3<f32> {
     let t = clamp(h, 0.0, 1.0);
-    let cold = vec3<f32>(0.05, 0.15, 0.60);
-    let warm = vec3<f32>(0.90, 0.75, 0.10);
-    let hot = vec3<f32>(0.80, 0.03, 0.02);
     if (t < 0.5) {
-        return mix(cold, warm, 2.0 * t);
+        return mix(HEAT_COLD, HEAT_WARM, 2.0 * t);
     }
-    return mix(warm, hot, 2.0 * t - 1.0);
+    return mix(HEAT_WARM, HEAT_HOT, 2.0 * t - 1.0);
 }
 
 @vertex

@@ -104,7 +104,7 @@ pub fn deform(args: &super::DeformArgs) -> Result<()> {
         render: args.render,
         report: args.output.report.clone(),
         backend: args.backend,
-        force: args.output.force,
+        force: args.output.overwrite.force,
         warnings: &warnings,
         attachments: &rig.attachments,
         batch: args.batch as usize,

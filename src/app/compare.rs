@@ -91,11 +91,11 @@ pub fn run(args: &CompareArgs) -> Result<CompareReport> {
     if let Some(path) = &args.output.report {
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Error::Runtime(format!("report: {e}")))?;
-        write_atomic(path, text.as_bytes(), args.output.force)?;
+        write_atomic(path, text.as_bytes(), args.output.overwrite.force)?;
     }
     if let (Some(path), Some(ctx), Some(worst)) = (&picture, &render_ctx, &comparison.lbs_worst) {
         let image = side_by_side(ctx, worst, &model.skin.triangles)?;
-        write_atomic(path, &encode_png(&image)?, args.output.force)?;
+        write_atomic(path, &encode_png(&image)?, args.output.overwrite.force)?;
         eprintln!(
             "sinew: {}: frame {} (t = {:.3} s, LBS's largest volume change), left to right sinew | LBS | DQS",
             path.display(),
@@ -105,7 +105,7 @@ pub fn run(args: &CompareArgs) -> Result<CompareReport> {
         let pose = crate::compare::pose_for(asset, model, &args.clip, worst.time)?;
         let (image, largest) = correction_picture(ctx, model, &pose, worst)?;
         let path = correction.as_ref().expect("with --pictures");
-        write_atomic(path, &encode_png(&image)?, args.output.force)?;
+        write_atomic(path, &encode_png(&image)?, args.output.overwrite.force)?;
         let extent = model.skin.extent();
         eprintln!(
             "sinew: {}: the volume and contact terms' correction at frame {} (blue none, red the largest: {largest:.3e}, {:.3} % of the extent)",
@@ -137,7 +137,7 @@ fn check_inputs(args: &CompareArgs, picture: Option<&Path>) -> Result<()> {
         .map(PathBuf::as_path)
         .chain(picture)
     {
-        crate::io::refuse_existing(p, args.output.force)?;
+        crate::io::refuse_existing(p, args.output.overwrite.force)?;
     }
     Ok(())
 }
@@ -204,11 +204,11 @@ pub fn correction_picture(
     skins: &FramePositions,
 ) -> Result<(RgbaImage, f32)> {
     let input = model.frame_input(pose);
-    let on = crate::cpu::frame(model, &input, None).positions;
+    let on = crate::cpu::frame(model, &input, None)?.positions;
     let mut plain = model.clone();
     plain.params.volume_projections = 0;
     plain.params.contact_steps = 0;
-    let off = crate::cpu::frame(&plain, &input, None).positions;
+    let off = crate::cpu::frame(&plain, &input, None)?.positions;
     let size: Vec<f32> = on
         .iter()
         .zip(&off)

@@ -17,6 +17,7 @@ use crate::frame::PassMs;
 use crate::import::Attachment;
 use crate::io::obj::ObjMesh;
 use crate::io::write_atomic;
+use crate::math::vec3::point;
 use crate::model::Model;
 use crate::output::attachments::{self as attached, Carried, Placed};
 use crate::output::gltf_anim::{animated_meshes_glb, AnimatedMesh, BaseMesh, MorphFrame, Part};
@@ -159,10 +160,6 @@ pub fn parse_frames(text: Option<&str>, frame_count: usize) -> Result<Range<usiz
         return Err(bad());
     }
     Ok(a..b)
-}
-
-fn xyz(a: &[f32; 4]) -> Vec3 {
-    Vec3::new(a[0], a[1], a[2])
 }
 
 /// Runs the job; returns the report it also wrote.
@@ -357,11 +354,11 @@ fn finish_frame(
     let source_to_vertex = &model.skin.source_to_vertex;
     let positions: Vec<Vec3> = source_to_vertex
         .iter()
-        .map(|&v| xyz(&d.positions[v as usize]))
+        .map(|&v| point(&d.positions[v as usize]))
         .collect();
     let normals: Vec<Vec3> = source_to_vertex
         .iter()
-        .map(|&v| xyz(&d.normals[v as usize]))
+        .map(|&v| point(&d.normals[v as usize]))
         .collect();
     if job.format == OutputFormat::Obj || job.also_obj {
         let frames_dir = cx.frames_dir;
@@ -447,12 +444,12 @@ fn write_glb(
         model,
         &model.frame_input(&crate::body::Pose::rest(model.body.skeleton.len())),
         Some(0),
-    );
+    )?;
     let rest_normals: Vec<[f32; 3]> = model
         .skin
         .source_to_vertex
         .iter()
-        .map(|&v| xyz(&rest.normals[v as usize]).to_array())
+        .map(|&v| point(&rest.normals[v as usize]).to_array())
         .collect();
     let base_positions = surface.expand(&rest_positions);
     let base_normals = surface.expand(&rest_normals);

@@ -54,6 +54,15 @@ pub enum Command {
     Info,
 }
 
+/// `--force`, shared (flattened) by every command that writes files: without it a file that
+/// exists is an error that says so (`io::refuse_existing`), never silently replaced.
+#[derive(clap::Args, Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Overwrite {
+    /// Replace existing output files (without it, a file that exists is an error).
+    #[arg(long)]
+    pub force: bool,
+}
+
 /// `--report FILE` and `--force`, shared (flattened) by every command that writes a JSON report.
 #[derive(clap::Args, Debug, Clone, Default, PartialEq, Eq)]
 pub struct ReportArgs {
@@ -61,9 +70,9 @@ pub struct ReportArgs {
     /// write none without it).
     #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Replace existing output files (without it, a file that exists is an error).
-    #[arg(long)]
-    pub force: bool,
+    /// `--force`.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
 }
 
 /// `sinew demo`'s options.
@@ -81,9 +90,9 @@ pub struct DemoArgs {
     /// What deforms: auto (a GPU adapter if there is one, else the CPU reference), gpu or cpu.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
-    /// Replace existing output files.
-    #[arg(long)]
-    pub force: bool,
+    /// `--force`: replace existing output files.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
 }
 
 /// `sinew anchor RIG`'s options.
@@ -107,9 +116,9 @@ pub struct FitArgs {
     /// The rig file to write.
     #[arg(long)]
     pub out: PathBuf,
-    /// Replace the rig file if it exists.
-    #[arg(long)]
-    pub force: bool,
+    /// `--force`: replace the rig file if it exists.
+    #[command(flatten)]
+    pub overwrite: Overwrite,
 }
 
 /// `sinew conformance [RIG]`'s options.
@@ -183,27 +192,32 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Info => info::run(),
         Command::Fit(a) => {
-            crate::io::refuse_existing(&a.out, a.force)?;
+            crate::io::refuse_existing(&a.out, a.overwrite.force)?;
             let r = crate::fit::fit_gltf(&a.gltf, a.clip.as_deref(), &a.out)?;
             eprint!("{}", r.summary());
             Ok(())
         }
-        Command::Demo(a) => commands::demo(a.out, a.frames, a.resolution, a.backend, a.force),
+        Command::Demo(a) => {
+            commands::demo(a.out, a.frames, a.resolution, a.backend, a.overwrite.force)
+        }
         Command::Deform(args) => commands::deform(&args),
         Command::Bench(a) => crate::bench::run(
             &a.sizes,
             a.frame_sizes.as_deref(),
             a.iterations,
             a.output.report.as_deref(),
-            a.output.force,
+            a.output.overwrite.force,
         ),
         Command::Compare(args) => compare::run(&args).map(|_| ()),
         Command::View(args) => view::run(&args),
-        Command::Conformance(a) => {
-            conformance::run(a.rig.as_deref(), a.output.report.as_deref(), a.output.force)
-        }
+        Command::Conformance(a) => conformance::run(
+            a.rig.as_deref(),
+            a.output.report.as_deref(),
+            a.output.overwrite.force,
+        ),
         Command::Anchor(a) => {
-            commands::anchor(&a.rig, a.output.report.as_deref(), a.output.force).map(|_| ())
+            commands::anchor(&a.rig, a.output.report.as_deref(), a.output.overwrite.force)
+                .map(|_| ())
         }
     }
 }

@@ -589,8 +589,12 @@ fn frame_times(
             Err(e) => return Err(e),
         }
     }
+    // Checked once here, so the times are of the frame alone (as the GPU's, whose engine
+    // validated the model when it was built).
+    model.validate()?;
+    model.check_input(input)?;
     let cpu = best_ms(repeats, || {
-        std::hint::black_box(crate::cpu::frame(model, input, Some(iterations)));
+        std::hint::black_box(crate::cpu::frame_checked(model, input, Some(iterations)));
         Ok(())
     })?;
     Ok(FrameTimes {

@@ -66,9 +66,9 @@
 
 use rayon::prelude::*;
 
-use super::vec3::{add, cross, dot, scale, sub, xyz, V3};
 use crate::layout::ContactParams;
 use crate::layout::{table_entries, NORMAL_CLASSES, SCAN_CHUNK};
+use crate::math::vec3::{add, cross, dot, scale, sub, xyz, V3};
 
 /// Most contact steps a rig may ask for (each is nine GPU passes).
 pub const MAX_STEPS: u32 = 16;
@@ -97,11 +97,20 @@ pub fn contact_cell_coord(x: f32, h: f32) -> f32 {
     (x / h).floor().clamp(-CELL_LIMIT, CELL_LIMIT)
 }
 
+/// The cell hash's multipliers, one per axis: three large primes (Teschner et al., *Optimized
+/// Spatial Hashing for Collision Detection of Deformable Objects*, 2003), so cells that differ
+/// in one coordinate land in unrelated buckets.
+pub const CELL_HASH: [u32; 3] = [73_856_093, 19_349_663, 83_492_791];
+
+/// Most runs of consecutive classes one vertex reads: a run needs a skipped class after it,
+/// so `NORMAL_CLASSES` (24) classes hold at most 12.
+pub const MAX_CLASS_RUNS: usize = NORMAL_CLASSES as usize / 2;
+
 /// The bucket of cell `c` (`buckets` a power of two).
 #[inline]
 pub fn contact_bucket(c: [i32; 3], buckets: u32) -> u32 {
     let [x, y, z] = c.map(|k| k as u32);
-    (x.wrapping_mul(73_856_093) ^ y.wrapping_mul(19_349_663) ^ z.wrapping_mul(83_492_791))
+    (x.wrapping_mul(CELL_HASH[0]) ^ y.wrapping_mul(CELL_HASH[1]) ^ z.wrapping_mul(CELL_HASH[2]))
         & (buckets - 1)
 }
 
@@ -495,7 +504,7 @@ pub fn contact_vertex(inputs: &ContactInputs, i: usize) -> [f32; 4] {
     let mask = facing_classes(nv);
     let cell = x.map(|c| contact_cell_coord(c, h) as i32);
     // The runs of classes the vertex reads, each one range of slots in a bucket.
-    let mut runs = [(0u32, 0u32); 12];
+    let mut runs = [(0u32, 0u32); MAX_CLASS_RUNS];
     let mut run_count = 0;
     let mut class = 0;
     while class < NORMAL_CLASSES {

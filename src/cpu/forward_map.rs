@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use crate::layout::{Affine34, SkinInfluence, SliceFrame, VertexAnchor};
 
-use super::vec3::{add, scale, sub, xyz};
+use crate::math::vec3::{add, scale, sub, xyz};
 
 /// Bilinear blend of a slice's four corners at (s, t), in the shader's order of operations.
 ///

@@ -9,7 +9,6 @@ pub mod forward_map;
 pub mod normals;
 pub mod relax;
 pub mod slice_frames;
-mod vec3;
 pub mod volume;
 
 pub use forward_map::forward_map;
@@ -17,6 +16,7 @@ pub use normals::normals;
 pub use relax::{relax, residual};
 pub use slice_frames::slice_frames;
 
+use crate::error::Result;
 use crate::frame::Frame;
 use crate::layout::SliceFrame;
 use crate::model::{FrameInput, Model};
@@ -59,7 +59,22 @@ pub fn model_forward_map(
 /// One whole frame on the CPU: slice_frames, forward_map, relax (starting from `x = A`), the
 /// volume projections, the contact steps (then the projections again), normals.
 /// `iterations` overrides the model's schedule when given.
-pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Frame {
+///
+/// The model is checked first (`Model::validate`) and so is the input (`Model::check_input`),
+/// so a bad hand-built model or a frame input with the wrong number of transforms is the same
+/// error here as from `gpu::Engine`, not a panic. The checks cost a few linear passes over
+/// the model's arrays on every call; a caller deforming many frames of one model should use
+/// `backend::Deformer`, which validates the model once when it opens and then checks only
+/// each input.
+pub fn frame(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Result<Frame> {
+    model.validate()?;
+    model.check_input(input)?;
+    Ok(frame_checked(model, input, iterations))
+}
+
+/// [`frame()`] without its checks: `model` must have passed `Model::validate` and `input`
+/// `Model::check_input` (else it may panic). The same numbers as [`frame()`].
+pub(crate) fn frame_checked(model: &Model, input: &FrameInput, iterations: Option<u32>) -> Frame {
     let mut frames = vec![SliceFrame::default(); model.packed.slices.len()];
     let mut anchors = vec![[0.0f32; 4]; model.vertex_count()];
     virtual_anchors(model, input, &mut frames, &mut anchors);

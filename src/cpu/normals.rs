@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use super::vec3::{add, cross, dot, scale, sub, xyz};
+use crate::math::vec3::{add, cross, dot, scale, sub, xyz};
 
 /// Vertex `i`'s area vector: `Σ (b − a) × (c − a)` over its triangles in ascending order
 /// (twice the area around it, along its normal). `normals` normalizes it; the volume term

@@ -13,7 +13,7 @@ pub const ACROSS_EPS: f32 = 1e-6;
 /// Y axis is used instead.
 pub const ACROSS_FALLBACK_EPS: f32 = 1e-3;
 
-use super::vec3::{add, cross, dot, scale, sub, xyz, V3};
+use crate::math::vec3::{add, cross, dot, scale, sub, xyz, V3};
 
 /// `v` with its component along unit `z` removed.
 #[inline]

@@ -77,9 +77,9 @@
 use rayon::prelude::*;
 
 use super::normals::area_vector;
-use super::vec3::{add, dot, scale, sub, xyz};
 use crate::layout::VolumeParams;
 use crate::layout::WORKGROUP_SIZE;
+use crate::math::vec3::{add, dot, scale, sub, xyz};
 
 /// Most projections a rig may ask for (each is three GPU passes).
 pub const MAX_PROJECTIONS: u32 = 16;

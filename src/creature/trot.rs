@@ -32,23 +32,35 @@ pub const KEYS_PER_STRIDE: usize = 10;
 mod amp {
     /// Shoulder and hip swing: ± about the rest angle.
     pub const SHOULDER_SWING: f32 = 20.0;
+    /// Hip swing: ± about the rest angle.
     pub const HIP_SWING: f32 = 18.0;
-    /// Peak flexion during swing (signs follow each joint's flexing direction).
+    /// Peak elbow flexion during swing (signs follow each joint's flexing direction).
     pub const ELBOW_FLEX: f32 = -45.0;
+    /// Peak knee (carpus) flexion during swing.
     pub const KNEE_FLEX: f32 = 60.0;
+    /// Peak stifle flexion during swing.
     pub const STIFLE_FLEX: f32 = 35.0;
+    /// Peak hock flexion during swing.
     pub const HOCK_FLEX: f32 = -35.0;
+    /// Peak fetlock flexion during swing.
     pub const FETLOCK_FLEX: f32 = 50.0;
     /// Fetlock sinking (dorsiflexion) at mid-stance.
     pub const FETLOCK_SINK: f32 = -15.0;
-    /// Neck and head pitch bob (twice per stride), neck yaw, tail yaw, trunk sway.
+    /// Neck pitch bob (twice per stride).
     pub const NECK_BOB: f32 = 4.0;
+    /// Head pitch bob (twice per stride; its sign opposite the neck's).
     pub const HEAD_BOB: f32 = -3.0;
+    /// Neck yaw (once per stride).
     pub const NECK_YAW: f32 = 3.0;
+    /// Tail yaw per tail segment, growing toward the tip.
     pub const TAIL_YAW: [f32; 3] = [8.0, 10.0, 12.0];
+    /// Tail pitch bob.
     pub const TAIL_PITCH: f32 = 3.0;
+    /// Trunk sway: pelvis roll.
     pub const PELVIS_ROLL: f32 = 2.0;
+    /// Trunk sway: pelvis yaw.
     pub const PELVIS_YAW: f32 = 1.5;
+    /// Trunk sway: yaw of each spine segment.
     pub const SPINE_YAW: f32 = 1.5;
 }
 

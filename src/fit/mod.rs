@@ -37,8 +37,11 @@
 //!   at it, and the muscles go on across it (the horse's fetlocks and pasterns), so that the
 //!   skin there is carried by muscles spanning both bones rather than split between them.
 //!
-//! `fit_asset` runs these as phases, one function each in `phases` (segments, bone axes and
-//! chains, limbs, bones, stuffing, the body, muscles, the rig file), in that order.
+//! `fit_asset` runs these as phases, in this order (`phases`): the skin to fit inside; the
+//! segments, whose skeleton the joints are read at; then a `Fit` over that skin and those
+//! joints (with each joint's bone axis and the chains they form), one method per phase: limbs,
+//! bones, stuffing, the body so far, muscles, and the rig file with its report. Each phase
+//! takes the earlier phases' results it needs and returns its own.
 //!
 //! Nothing sticks out at rest: every ellipsoid's sampled surface and every vertex of every
 //! drawn muscle is inside the skin by a margin (the winding-number test of [`surface`]); the
@@ -48,6 +51,7 @@ pub mod joints;
 mod phases;
 pub mod shapes;
 pub mod surface;
+mod write;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -65,8 +69,8 @@ use crate::math::{euler_deg_from_quat, quat_from_euler_deg, v3};
 use crate::model::PackedMuscles;
 use crate::rig::schema::*;
 use joints::Joints;
-use phases::*;
-use shapes::{Fitter, ELLIPSOID_SAMPLES};
+use phases::{fit_segments, Fit, FitSkin};
+use shapes::ELLIPSOID_SAMPLES;
 
 /// Every tested point must be inside the skin by this fraction of the skin's extent.
 pub const MARGIN_FRACTION: f32 = 1e-3;
@@ -318,86 +322,25 @@ pub fn fit_gltf(path: &Path, clip: Option<&str>, out_rig: &Path) -> Result<FitRe
 
 /// The fitted rig (without skin or animation references) and its report, from a loaded asset.
 ///
-/// The phases, in order (each a function below): the segments of the glTF's joints
-/// (`fit_segments`); each joint's bone axis, continued through a detached joint where one
-/// continues a chain end (`Chains::new`); the limbs (`find_limbs`); a bone inside the
-/// skin along each axis (`fit_bones`); stuffing along the spine (`fit_stuffing`); the
-/// body so far (`assemble_body`); muscles across the joints of every limb
-/// (`fit_muscles`); and the rig file with its report (`write_rig`).
+/// The phases, in order: the skin to fit inside (`FitSkin::new`, an error when it has no
+/// triangles); the segments of the glTF's joints and the skeleton they give (`fit_segments`);
+/// the joints at that skeleton (`Joints::new`); then a `Fit` over them, which finds each
+/// joint's bone axis, continued through a detached joint where one continues a chain end, and
+/// runs the rest as its methods: the limbs (`find_limbs`), a bone inside the skin along each
+/// axis (`fit_bones`), stuffing along the spine (`fit_stuffing`), the body so far
+/// (`assemble_body`), muscles across the joints of every limb (`fit_muscles`), and the rig
+/// file with its report (`write_rig`).
 pub fn fit_asset(asset: &GltfAsset) -> Result<(RigFile, FitReport)> {
-    let skin = asset.skin();
-    if skin.triangles.is_empty() {
-        return Err(Error::input(
-            &asset.source,
-            "the skinned mesh has no triangles to fit inside",
-        ));
-    }
-    let extent = skin.extent();
-    let margin = MARGIN_FRACTION * extent;
-    // What the loader noticed reaches the user with what the fit noticed.
-    let mut warnings = asset.warnings.clone();
-    if skin.warnings.boundary_edges > 0 || skin.warnings.non_manifold_edges > 0 {
-        warnings.push(format!(
-            "the skin is not closed ({} boundary and {} non-manifold edges): \"inside\" is only approximate near them",
-            skin.warnings.boundary_edges, skin.warnings.non_manifold_edges
-        ));
-    }
-    let surface = SkinSurface::new(&skin.positions, &skin.triangles);
-    let (segments, skeleton, round_trip) = fit_segments(asset);
-    let joints = Joints::new(asset, &skeleton, &skin.positions, extent);
-    let fitter = Fitter {
-        surface: &surface,
-        positions: &skin.positions,
-        joints: &joints,
-        margin,
-        unit_sphere: shapes::default_samples(),
-    };
-    let mut skipped = Vec::new();
-    let chains = Chains::new(&joints, &skin.positions);
-    let spine = joints.spine();
-    let limbs = find_limbs(&joints, &chains, &spine, extent);
-    let (bones, bone_of) = fit_bones(&fitter, &joints, &chains, &mut skipped);
-    if limbs.is_empty() {
-        warnings.push(format!(
-            "no limbs: no left/right branch of the spine (\"{}\") has bones adding up to {LIMB_FRACTION} of the skin's extent, so no muscles",
-            spine.iter().map(|&j| joints.names[j].as_str()).collect::<Vec<_>>().join(" > ")
-        ));
-    }
-    let stuffs = fit_stuffing(&fitter, &joints, &spine, &limbs, &mut skipped);
-    let body = assemble_body(skeleton, &joints, &bones, &stuffs);
-    let ends = BoneEnds {
-        bones: &bones,
-        bone_of: &bone_of,
-        spine: &spine,
-    };
-    let muscles = fit_muscles(&fitter, &body, &joints, &limbs, &ends, &mut skipped);
-    let (rig, components) = write_rig(segments, &body, &joints, &bones, &stuffs, &muscles, extent);
-    let report = FitReport {
-        gltf: asset.source.clone(),
-        rig: String::new(),
-        clip: None,
-        fps: None,
-        skin_vertices: skin.vertex_count(),
-        skin_triangles: skin.triangles.len(),
-        extent,
-        margin,
-        segments: rig.segments.len(),
-        bones: rig.bones.len(),
-        stuffing: rig.stuffing.len(),
-        muscles: rig.muscles.len(),
-        rest_rotation_round_trip_deg: round_trip,
-        components,
-        continued: chains
-            .detached
-            .iter()
-            .enumerate()
-            .filter_map(|(j, k)| k.map(|k| [joints.names[j].clone(), joints.names[k].clone()]))
-            .collect(),
-        skipped,
-        warnings,
-        seconds: 0.0,
-    };
-    Ok((rig, report))
+    let skin = FitSkin::new(asset)?;
+    let (segments, skeleton) = fit_segments(asset);
+    let joints = Joints::new(asset, &skeleton, &skin.mesh.positions, skin.extent);
+    let mut fit = Fit::new(asset, &skin, &joints);
+    let limbs = fit.find_limbs();
+    let bones = fit.fit_bones();
+    let stuffing = fit.fit_stuffing(&limbs);
+    let body = fit.assemble_body(skeleton, &bones, &stuffing);
+    let muscles = fit.fit_muscles(&body, &limbs, &bones);
+    Ok(fit.write_rig(segments, &body, &muscles))
 }
 
 /// Per component of `body` (bones, stuffing, muscles), the smallest clearance to the skin at
@@ -487,6 +430,7 @@ fn relative_reference(from: &Path, target: &Path) -> Result<String> {
 
 #[cfg(test)]
 mod tests {
+    use super::phases::{number_repeats, spine_role};
     use super::*;
 
     #[test]

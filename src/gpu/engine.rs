@@ -508,29 +508,10 @@ impl Engine {
         Ok(())
     }
 
-    /// One transform per segment and per rigid component, as the engine was built for.
+    /// One transform per segment and per rigid component, as the engine was built for: the
+    /// check `Model::check_input` makes for the CPU reference, with the same error.
     fn check_transforms(&self, input: &FrameInput) -> Result<()> {
-        if input.segment_world.len() != self.segment_count {
-            return Err(Error::input(
-                "frame input: segment_world",
-                format!(
-                    "{} transforms given, the body has {} segments",
-                    input.segment_world.len(),
-                    self.segment_count
-                ),
-            ));
-        }
-        if input.component_world.len() != self.component_count {
-            return Err(Error::input(
-                "frame input: component_world",
-                format!(
-                    "{} transforms given, the body has {} rigid components",
-                    input.component_world.len(),
-                    self.component_count
-                ),
-            ));
-        }
-        Ok(())
+        crate::model::check_transform_counts(input, self.segment_count, self.component_count)
     }
 
     /// Grows the indirect-arguments buffer (and the one bind group that holds it) when a run

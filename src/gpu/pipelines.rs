@@ -158,10 +158,10 @@ pub const PIPELINES: [PipelineDecl; 19] = [
             ReadOnly, ReadWrite
         ]
     ),
-    // params, anchors A, spring blocks, springs (of the chunk), x -> x_out; the chunk
+    // params, anchors A, spring blocks, springs (of the chunk), x, the chunk -> x_out
     pipeline!(
         relax,
-        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, ReadWrite, Uniform]
+        [Uniform, ReadOnly, ReadOnly, ReadOnly, ReadOnly, Uniform, ReadWrite]
     ),
     // x_new, x_old -> control (atomic max of the step)
     pipeline!(residual, [ReadOnly, ReadOnly, ReadWrite]),
@@ -433,7 +433,7 @@ mod tests {
         );
         let chunk = std::mem::size_of::<RelaxChunk>() as u64;
         assert_eq!(
-            min_binding_sizes(PipelineId::Relax.decl()).unwrap()[6],
+            min_binding_sizes(PipelineId::Relax.decl()).unwrap()[5],
             chunk
         );
         let volume = std::mem::size_of::<VolumeParams>() as u64;
@@ -446,6 +446,27 @@ mod tests {
         // positions, normals, rest, rest normals: vec4; bounds, starts: u32; corners: vec4<u32>;
         // planes, push: vec4.
         assert_eq!(&contact[1..], &[16, 16, 16, 16, 4, 4, 16, 16, 16]);
+    }
+
+    /// Every pass binds its inputs first and its outputs (read-write storage) last, so a
+    /// reader finds a pass's results at the end of its binding list, in the table and in WGSL.
+    #[test]
+    fn every_pass_binds_its_outputs_last() {
+        for decl in &PIPELINES {
+            let first_output = decl
+                .bindings
+                .iter()
+                .position(|&b| b == BindingKind::ReadWrite)
+                .unwrap_or_else(|| panic!("{}: no output", decl.name));
+            assert!(
+                decl.bindings[first_output..]
+                    .iter()
+                    .all(|&b| b == BindingKind::ReadWrite),
+                "{}: an input after an output: {:?}",
+                decl.name,
+                decl.bindings
+            );
+        }
     }
 
     /// Every id names its own row: the enum and the table cannot drift apart.

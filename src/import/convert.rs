@@ -27,7 +27,7 @@ impl GltfAsset {
     /// 0.007 (1e-3 of the extent). Where a file's inverse bind matrices are not rigid (the
     /// horse's tail carries a 1.1e-5 non-uniform scale), the TRS locals hold the nearest TRS.
     pub fn bind_locals(&self) -> Vec<LocalTrs> {
-        rigid_locals(&self.joints, &super::lbs::bind_globals(self))
+        rigid_locals(&self.joints, &self.bind_globals())
     }
 
     /// The joint hierarchy as sinew's skeleton: one segment per joint node, same index and
@@ -71,7 +71,7 @@ impl GltfAsset {
     /// then equal translations need `t_rest + r_rest p = t_anim`, so `p = r_rest⁻¹ (t_anim - t_rest)`.
     pub fn pose_at(&self, clip: &str, t: f32) -> Result<Pose> {
         let locals = self.sample_clip(clip, t)?;
-        let globals = super::lbs::global_transforms(&self.joints, &locals);
+        let globals = super::gltf::global_transforms(&self.joints, &locals);
         Ok(self.pose_from_locals(&self.bind_locals(), &rigid_locals(&self.joints, &globals)))
     }
 

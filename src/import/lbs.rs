@@ -14,41 +14,7 @@ use glam::{DAffine3, DVec3, Vec3};
 use rayon::prelude::*;
 
 use super::clip::LocalTrs;
-use super::gltf::{GltfAsset, Influences, JointNode};
-
-/// World transform of every node of a parents-first hierarchy for the given local transforms:
-/// `global(i) = global(parent(i)) * local(i)`.
-pub fn global_transforms(joints: &[JointNode], locals: &[LocalTrs]) -> Vec<DAffine3> {
-    let mut out: Vec<DAffine3> = Vec::with_capacity(joints.len());
-    for (j, l) in joints.iter().zip(locals) {
-        let local = l.to_daffine();
-        out.push(match j.parent {
-            Some(p) => out[p] * local,
-            None => local,
-        });
-    }
-    out
-}
-
-/// World transform of every node at the bind pose: a skin joint's is its inverse bind
-/// matrix inverted; any other node's follows from its parent and its rest transform.
-pub fn bind_globals(asset: &GltfAsset) -> Vec<DAffine3> {
-    let mut out: Vec<DAffine3> = Vec::with_capacity(asset.joints.len());
-    for j in &asset.joints {
-        let g = match j.skin_joint {
-            Some(k) => asset.inverse_bind[k].as_daffine3().inverse(),
-            None => {
-                let local = j.rest.to_daffine();
-                match j.parent {
-                    Some(p) => out[p] * local,
-                    None => local,
-                }
-            }
-        };
-        out.push(g);
-    }
-    out
-}
+use super::gltf::{global_transforms, GltfAsset, Influences};
 
 /// Per skin joint, the skinning matrix `global(joint) * inverse_bind`.
 pub fn joint_matrices(asset: &GltfAsset, locals: &[LocalTrs]) -> Vec<DAffine3> {

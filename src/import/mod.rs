@@ -18,7 +18,7 @@
 //! - [`clip`] samples a clip at a time `t` (LINEAR, STEP, CUBICSPLINE; rotations slerped).
 //! - [`lbs`] evaluates node globals, joint matrices and linear blend skinning: the baseline the
 //!   anatomical deformer is compared against, and a way to check an import end to end.
-//! - [`attachments`] reads the unskinned meshes under the joints (antlers, a hat, eyes), which
+//! - [`gltf::attachments`] reads the unskinned meshes under the joints (antlers, a hat, eyes), which
 //!   move rigidly with their joint.
 //! - [`appearance`] carries the skin's materials, textures, images and vertex colours
 //!   through to the glTF output.
@@ -26,13 +26,12 @@
 //!   baseline, rigid blends without LBS's collapse under twists.
 
 pub mod appearance;
-pub mod attachments;
 pub mod clip;
 pub mod convert;
 pub mod dqs;
 pub mod gltf;
 pub mod lbs;
 
-pub use self::attachments::{place, Attachment};
 pub use self::clip::{Channel, ChannelTarget, Clip, Interpolation, LocalTrs};
+pub use self::gltf::attachments::{place, Attachment};
 pub use self::gltf::{load_gltf, GltfAsset, Influences, JointNode, PrimitiveRange};

@@ -18,7 +18,7 @@ use crate::skin::order::{locality_order, permute_skin};
 use crate::skin::{EdgeWeights, Skin};
 
 mod validate;
-pub(crate) use validate::check_anchor;
+pub(crate) use validate::{check_anchor, check_transform_counts};
 
 /// The skin's mechanical parameters and the relaxation schedule: the rig file's `skin_params`
 /// as read and written (every field optional there, defaulting to [`SkinParams::default`];

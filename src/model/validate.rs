@@ -5,14 +5,53 @@
 
 use crate::error::{Error, Result};
 use crate::layout::{SliceGpu, VertexAnchor};
-use crate::model::Model;
+use crate::model::{FrameInput, Model};
 
 impl Model {
-    /// Checks every index the frame's passes follow (see the module doc). `gpu::Engine` calls
-    /// it before uploading, `backend::Deformer` before a CPU frame, and `anchor::build_model` on every model it makes.
+    /// Checks every index the frame's passes follow (see the module doc). Both backends call
+    /// it: `gpu::Engine` before uploading, `cpu::frame` before every frame (and
+    /// `backend::Deformer` once when it opens the CPU reference); `anchor::build_model` calls
+    /// it on every model it makes.
     pub fn validate(&self) -> Result<()> {
         validate_model(self)
     }
+
+    /// Checks that `input` has one transform per segment and per rigid component of this
+    /// model's body: the check both backends make on every frame input (`cpu::frame`,
+    /// `backend::Deformer`, `gpu::Engine`), with the same error.
+    pub fn check_input(&self, input: &FrameInput) -> Result<()> {
+        check_transform_counts(input, self.body.skeleton.len(), self.body.rigids.len())
+    }
+}
+
+/// [`Model::check_input`] against counts stored apart from the model (the GPU engine keeps
+/// only its body's segment and rigid-component counts).
+pub(crate) fn check_transform_counts(
+    input: &FrameInput,
+    segment_count: usize,
+    component_count: usize,
+) -> Result<()> {
+    if input.segment_world.len() != segment_count {
+        return Err(Error::input(
+            "frame input: segment_world",
+            format!(
+                "{} transforms given, the body has {} segments",
+                input.segment_world.len(),
+                segment_count
+            ),
+        ));
+    }
+    if input.component_world.len() != component_count {
+        return Err(Error::input(
+            "frame input: component_world",
+            format!(
+                "{} transforms given, the body has {} rigid components",
+                input.component_world.len(),
+                component_count
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn validate_model(model: &Model) -> Result<()> {

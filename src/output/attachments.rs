@@ -1,4 +1,4 @@
-//! The attachments (unskinned meshes under the joints, [`crate::import::attachments`]) in a
+//! The attachments (unskinned meshes under the joints, [`crate::import::gltf::attachments`]) in a
 //! run's outputs: each is carried by one body segment, placed rigidly every frame, and written
 //! after the skin.
 //!

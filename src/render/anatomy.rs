@@ -22,7 +22,7 @@ pub enum PartKind {
     Stuffing,
     /// A muscle's drawn mesh for this frame's slice frames, drawn opaque in muscle red.
     Muscle,
-    /// An unskinned mesh carried by a joint (`import::attachments`), drawn opaque in the skin's
+    /// An unskinned mesh carried by a joint (`import::gltf::attachments`), drawn opaque in the skin's
     /// colour.
     Attachment,
 }

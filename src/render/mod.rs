@@ -44,7 +44,9 @@ pub use anatomy::{uv_sphere, vertex_normals, AnatomyMeshes, Part, PartKind};
 pub use camera::{Camera, Shading};
 use draw::Dest;
 pub use draw::Destination;
-pub use palette::{heat_color, linear_to_srgb, srgb_to_linear, Palette};
+pub use palette::{
+    heat_color, linear_to_srgb, srgb_to_linear, Palette, HEAT_COLD, HEAT_HOT, HEAT_WARM,
+};
 pub use pictures::{contact_sheet, encode_gif, encode_png, write_gif, write_png};
 
 use pipeline::{ErrorScope, Pass, Pipelines, Reusable, Target};

@@ -65,17 +65,22 @@ pub fn srgb_to_linear(c: u8) -> f32 {
 /// at 0, yellow at 0.5, red at 1, linear between (clamped). WGSL twin: `heat_color` in
 /// `shaders/render/shaded.wgsl`.
 pub fn heat_color(h: f32) -> [f32; 3] {
-    const COLD: [f32; 3] = [0.05, 0.15, 0.60];
-    const WARM: [f32; 3] = [0.90, 0.75, 0.10];
-    const HOT: [f32; 3] = [0.80, 0.03, 0.02];
     let t = h.clamp(0.0, 1.0);
     let mix = |a: [f32; 3], b: [f32; 3], s: f32| std::array::from_fn(|k| a[k] + (b[k] - a[k]) * s);
     if t < 0.5 {
-        mix(COLD, WARM, 2.0 * t)
+        mix(HEAT_COLD, HEAT_WARM, 2.0 * t)
     } else {
-        mix(WARM, HOT, 2.0 * t - 1.0)
+        mix(HEAT_WARM, HEAT_HOT, 2.0 * t - 1.0)
     }
 }
+
+/// The heat ramp at 0 (blue), linear. WGSL twin: the constant of the same name in
+/// `shaders/render/shaded.wgsl` (compared by `tests/render.rs`).
+pub const HEAT_COLD: [f32; 3] = [0.05, 0.15, 0.60];
+/// The heat ramp at 0.5 (yellow), linear; WGSL twin of the same name.
+pub const HEAT_WARM: [f32; 3] = [0.90, 0.75, 0.10];
+/// The heat ramp at 1 (red), linear; WGSL twin of the same name.
+pub const HEAT_HOT: [f32; 3] = [0.80, 0.03, 0.02];
 
 /// Linear intensity -> sRGB byte (clamped to [0, 1] first), as the sRGB target encodes it.
 pub fn linear_to_srgb(c: f32) -> u8 {

@@ -25,7 +25,7 @@ pub const READABLE_FORMATS: [wgpu::TextureFormat; 4] = [
 /// The depth attachment's format: cleared to 1 (far) for every pass and discarded after it.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// One draw's uniforms. WGSL twin: `struct Draw` in `shaders/render/shaded.wgsl`.
+/// One draw's uniforms. WGSL twin: `struct DrawUniform` in `shaders/render/shaded.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct DrawUniform {

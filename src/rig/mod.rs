@@ -53,7 +53,7 @@ pub struct Rig {
     /// `anchor` print them and `report.json` carries them.
     pub warnings: Vec<String>,
     /// The glTF skin's unskinned meshes under its joints, which move rigidly with them
-    /// (`crate::import::attachments`); empty for an OBJ skin.
+    /// (`crate::import::gltf::attachments`); empty for an OBJ skin.
     pub attachments: Vec<crate::import::Attachment>,
     /// A glTF skin's output layout and look (seams, materials, textures, vertex colours), for
     /// the glTF output; `None` for an OBJ skin.

@@ -56,9 +56,9 @@ pub struct ViewArgs {
     /// (play/pause), > and < (step), r (reset camera), h (key help), q (quit).
     #[arg(long, default_value = "")]
     pub keys: String,
-    /// Replace an existing screenshot.
-    #[arg(long)]
-    pub force: bool,
+    /// `--force`: replace an existing screenshot.
+    #[command(flatten)]
+    pub overwrite: crate::app::Overwrite,
 }
 
 /// Advice for a machine without a display.
@@ -74,7 +74,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         return Err(Error::input("--frames", "must be at least 1"));
     }
     if let Some(path) = &args.screenshot {
-        crate::io::refuse_existing(path, args.force)?;
+        crate::io::refuse_existing(path, args.overwrite.force)?;
     }
     // Bad input first (cheap), then the display (before the seconds a fit takes).
     scene::check_readable(&args.model)?;
@@ -427,7 +427,7 @@ impl<'a> App<'a> {
         self.last = Some(now);
         self.drawn += 1;
         if let (Some(image), Some(path)) = (picture, &self.args.screenshot) {
-            gfx::save(path, &image, self.args.force)?;
+            gfx::save(path, &image, self.args.overwrite.force)?;
             self.saved = true;
             eprintln!(
                 "sinew: view: {} ({} x {}, frame {} of {}, {})",

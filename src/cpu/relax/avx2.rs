@@ -17,8 +17,8 @@ use std::arch::x86_64::{
 };
 
 use super::{BlockStep, LaneStart, SpringBlocks, COINCIDENT_EPS2, LANES, SWITCH_BAND};
-use crate::cpu::vec3::{dot, scale};
 use crate::layout::RelaxParams;
+use crate::math::vec3::{dot, scale};
 
 /// Does this CPU run [`relax_block`]? (`std` caches the answer after the first call.)
 pub fn available() -> bool {

@@ -24,7 +24,7 @@ use rayon::prelude::*;
 
 use crate::layout::{RelaxParams, Spring};
 
-use super::vec3::{add, dot, scale, sub, xyz};
+use crate::math::vec3::{add, dot, scale, sub, xyz};
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;

@@ -19,7 +19,7 @@
 use crate::layout::{RelaxParams, Spring};
 
 use super::vertex_update;
-use crate::cpu::vec3::{dot, sub, xyz};
+use crate::math::vec3::{dot, sub, xyz};
 
 /// Invocations of one `relax_patch` workgroup.
 pub const PATCH_THREADS: usize = 256;

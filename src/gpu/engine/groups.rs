@@ -141,8 +141,8 @@ fn relax_groups(bind: &Binder, b: &Buffers) -> RelaxGroups {
                         &b.relax.spring_blocks,
                         springs,
                         side(src),
-                        side(dst),
                         chunk,
+                        side(dst),
                     ],
                 )
             })

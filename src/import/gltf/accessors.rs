@@ -5,7 +5,7 @@
 //! `gltf` crate's readers trust all of that and panic or misread when it is wrong, so every
 //! accessor is checked here first ([`check_accessor`]) and a failed read becomes an error
 //! naming the item ([`unreadable`]). The skinned mesh and the attachments
-//! (`crate::import::attachments`) share these readers.
+//! (`crate::import::gltf::attachments`) share these readers.
 
 use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::Semantic;
@@ -55,7 +55,7 @@ pub(super) fn unreadable(loc: &str, acc: &::gltf::Accessor) -> Error {
 }
 
 /// Checks what the `gltf` crate's readers assume (and would panic or misread on otherwise);
-/// the attachments' reader (`crate::import::attachments`) checks its accessors with it too.
+/// the attachments' reader (`crate::import::gltf::attachments`) checks its accessors with it too.
 pub(in crate::import) fn check_accessor(
     acc: &::gltf::Accessor,
     dims: &[Dimensions],
@@ -92,7 +92,7 @@ pub(in crate::import) fn check_accessor(
 
 /// Primitive `p`'s POSITION (at `loc`, `file: meshes[i].primitives[k]`), checked, read and
 /// appended to `out`, every coordinate finite; returns how many. The skinned mesh and the
-/// attachments (`crate::import::attachments`) read theirs with it.
+/// attachments (`crate::import::gltf::attachments`) read theirs with it.
 pub(in crate::import) fn read_positions<'s>(
     p: &::gltf::Primitive,
     get: &(impl Fn(::gltf::Buffer) -> Option<&'s [u8]> + Clone),

@@ -9,11 +9,45 @@
 
 use std::collections::HashMap;
 
-use glam::{Quat, Vec3};
+use glam::{DAffine3, Quat, Vec3};
 
 use super::super::clip::LocalTrs;
-use super::JointNode;
+use super::{GltfAsset, JointNode};
 use crate::error::{Error, Result};
+
+/// World transform of every node of a parents-first hierarchy for the given local transforms:
+/// `global(i) = global(parent(i)) * local(i)`, chained in f64 (rounded once by the caller).
+pub fn global_transforms(joints: &[JointNode], locals: &[LocalTrs]) -> Vec<DAffine3> {
+    let mut out: Vec<DAffine3> = Vec::with_capacity(joints.len());
+    for (j, l) in joints.iter().zip(locals) {
+        out.push(chained(j.parent, l.to_daffine(), &out));
+    }
+    out
+}
+
+impl GltfAsset {
+    /// World transform of every node at the bind pose: a skin joint's is its inverse bind
+    /// matrix inverted; any other node's follows from its parent and its rest transform.
+    pub fn bind_globals(&self) -> Vec<DAffine3> {
+        let mut out: Vec<DAffine3> = Vec::with_capacity(self.joints.len());
+        for j in &self.joints {
+            out.push(match j.skin_joint {
+                Some(k) => self.inverse_bind[k].as_daffine3().inverse(),
+                None => chained(j.parent, j.rest.to_daffine(), &out),
+            });
+        }
+        out
+    }
+}
+
+/// One step of the parent chain: `global(parent) * local`, or `local` at a root. `done` holds
+/// the globals of the nodes before this one (parents come first).
+fn chained(parent: Option<usize>, local: DAffine3, done: &[DAffine3]) -> DAffine3 {
+    match parent {
+        Some(p) => done[p] * local,
+        None => local,
+    }
+}
 
 /// The skin's joints and all their ancestors, parents first.
 pub(super) fn build_hierarchy(

@@ -16,6 +16,8 @@
 //! - **Clips**: every animation's translation, rotation and scale channels on those nodes
 //!   (morph-weight channels are skipped with a warning), sampled by [`crate::import::clip`].
 //!   See `clips`.
+//! - **Attachments**: the unskinned meshes hung under the joints (antlers, a hat, eyes), which
+//!   move rigidly with their joint. See [`attachments`].
 //!
 //! What the `gltf` crate's readers assume of an accessor (type, dimensions, stride, at least one
 //! element) is checked before reading (`accessors`), so a malformed file gives an error, not a
@@ -25,6 +27,7 @@
 //! warning (`document`).
 
 mod accessors;
+pub mod attachments;
 mod clips;
 mod document;
 mod hierarchy;
@@ -40,6 +43,7 @@ use super::clip::{Clip, LocalTrs};
 use crate::error::{Error, Result};
 
 pub(super) use self::accessors::{check_accessor, read_indices, read_positions};
+pub use self::hierarchy::global_transforms;
 
 /// One node of the joint hierarchy.
 #[derive(Clone, Debug, PartialEq)]
@@ -136,8 +140,8 @@ pub struct GltfAsset {
     /// What was ignored or repaired while loading, one line each.
     pub warnings: Vec<String>,
     /// Unskinned meshes under the joints, which move rigidly with them
-    /// ([`super::attachments`]).
-    pub attachments: Vec<super::attachments::Attachment>,
+    /// ([`attachments`]).
+    pub attachments: Vec<attachments::Attachment>,
     /// Materials, textures, images and vertex colours, for the glTF output.
     pub appearance: super::appearance::Appearance,
 }
@@ -210,7 +214,7 @@ pub fn load_gltf(path: &Path) -> Result<GltfAsset> {
         warnings,
         attachments: Vec::new(),
     };
-    let (attachments, ignored) = super::attachments::read_attachments(&doc, &get, &asset)?;
+    let (attachments, ignored) = attachments::read_attachments(&doc, &get, &asset)?;
     asset.attachments = attachments;
     asset.warnings.extend(ignored);
     Ok(asset)
@@ -294,7 +298,7 @@ impl GltfAsset {
 
     /// Global (world) transforms of the joint nodes for the given locals, f32.
     pub fn global_transforms(&self, locals: &[LocalTrs]) -> Vec<Affine3A> {
-        super::lbs::global_transforms(&self.joints, locals)
+        global_transforms(&self.joints, locals)
             .iter()
             .map(|m| m.as_affine3a())
             .collect()

@@ -1,4 +1,4 @@
-//! The vector arithmetic of the CPU twins: `[f32; 3]` operations written as the shaders write
+//! The vector arithmetic of the CPU twins (and of `point_triangle_distance`): `[f32; 3]` operations written as the shaders write
 //! them (`a + b`, `dot` summed x, y, z in that order, no fused multiply-add), so that a twin's
 //! statement rounds as its WGSL line does, whatever the target's SIMD (glam's `Vec3A` may
 //! reduce a dot product in another order). Shared by every twin, owned by none.
@@ -29,7 +29,14 @@ pub(crate) fn cross(a: V3, b: V3) -> V3 {
         a[0] * b[1] - a[1] * b[0],
     ]
 }
+/// The point of a GPU `vec4` (its w dropped).
 #[inline]
 pub(crate) fn xyz(a: [f32; 4]) -> V3 {
     [a[0], a[1], a[2]]
+}
+
+/// The point of a GPU `vec4` as a glam vector, for the statistics and outputs (not the twins).
+#[inline]
+pub(crate) fn point(a: &[f32; 4]) -> glam::Vec3 {
+    glam::Vec3::new(a[0], a[1], a[2])
 }

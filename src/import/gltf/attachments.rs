@@ -10,7 +10,7 @@
 //!   such node at or above it. A mesh node under no joint at all (a static prop at the scene
 //!   root) is not part of the character: it is ignored, with a warning naming it.
 //! - **Where its vertices are.** In world space at the *bind pose*, the frame the skinned mesh is
-//!   stored in: the joint's bind-pose global ([`super::lbs::bind_globals`]) times the local
+//!   stored in: the joint's bind-pose global ([`bind_globals`](super::GltfAsset::bind_globals)) times the local
 //!   transforms of the nodes from below the joint down to the mesh node itself, applied to the
 //!   mesh's positions (all primitives merged, triangulated, not welded).
 //! - **How it moves.** Nodes between the joint and the mesh are not animated by anything sinew
@@ -35,7 +35,7 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{Affine3A, DAffine3, DQuat, Quat, Vec3};
 
-use super::gltf::{check_accessor, read_indices, read_positions, GltfAsset};
+use super::{check_accessor, read_indices, read_positions, GltfAsset};
 use crate::error::{Error, Result};
 
 /// An unskinned mesh that moves rigidly with a joint of the hierarchy.
@@ -103,7 +103,7 @@ pub(crate) fn read_attachments<'s>(
         .enumerate()
         .map(|(i, j)| (j.node, i))
         .collect();
-    let bind = super::lbs::bind_globals(asset);
+    let bind = asset.bind_globals();
     let nodes: Vec<::gltf::Node> = doc.nodes().collect();
     let mut out = Vec::new();
     let mut warnings = Vec::new();

@@ -4,6 +4,8 @@
 //! dot(r1, [p,1]), dot(r2, [p,1]))`. The CPU reference evaluates them with exactly that
 //! formula, so both sides round the same way up to FMA contraction.
 
+pub(crate) mod vec3;
+
 use bytemuck::{Pod, Zeroable};
 use glam::{Affine3A, EulerRot, Mat3, Quat, Vec3};
 
@@ -171,14 +173,12 @@ impl PartialOrd for Nearest {
 
 /// Distance from `p` to the triangle `(a, b, c)` (its closest point by Voronoi region, as in
 /// Ericson, *Real-Time Collision Detection* §5.1.5), in the order of operations of
-/// `point_triangle_distance` in `volume_gradient.wgsl`. A degenerate triangle gives the
+/// `point_triangle_distance` in `common.wgsl`. A degenerate triangle gives the
 /// distance to its nearest edge or corner.
 pub fn point_triangle_distance(p: [f32; 3], a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> f32 {
-    let sub = |u: [f32; 3], v: [f32; 3]| [u[0] - v[0], u[1] - v[1], u[2] - v[2]];
-    let dot = |u: [f32; 3], v: [f32; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    use vec3::{add, dot, scale, sub};
     let len = |u: [f32; 3]| dot(u, u).sqrt();
-    let along =
-        |o: [f32; 3], e: [f32; 3], t: f32| [o[0] + e[0] * t, o[1] + e[1] * t, o[2] + e[2] * t];
+    let along = |o: [f32; 3], e: [f32; 3], t: f32| add(o, scale(e, t));
     let ab = sub(b, a);
     let ac = sub(c, a);
     let ap = sub(p, a);
