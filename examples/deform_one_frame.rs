@@ -61,7 +61,7 @@ fn main() -> sinew::Result<()> {
     let input = model.frame_input(&pose);
 
     // 6. One submit: slice_frames, forward_map, the relaxation (with its own early stop on the
-    //    device), the volume term when the rig asks for it, normals.
+    //    device), the volume term and the contact steps when the rig asks for them, normals.
     engine.frame(&input)?;
 
     // 7. Read back (optional: a renderer would draw the buffers in place).

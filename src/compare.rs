@@ -249,11 +249,7 @@ pub fn run_comparison(
         let skins = FramePositions {
             frame: k,
             time: t,
-            sinew: d
-                .positions
-                .iter()
-                .map(|p| Vec3::new(p[0], p[1], p[2]))
-                .collect(),
+            sinew: d.positions.iter().map(crate::math::vec3::point).collect(),
             lbs: crate::import::lbs::skin_clip(asset, clip, t)?,
             dqs: crate::import::dqs::skin_clip(asset, clip, t)?,
         };

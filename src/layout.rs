@@ -2,8 +2,9 @@
 //! (`shaders/*.wgsl`) read and write. Every struct here has a twin of the same name in
 //! `shaders/common.wgsl`; the layouts are checked against naga's reflection in the tests.
 //!
-//! Rules (see ENVIRONMENT.md): `#[repr(C)]`, `Pod`, only `u32/f32/[f32; N]` fields, padding
-//! written out, sizes asserted. No glam types cross this boundary.
+//! Rules (see the team's `../shared/ENVIRONMENT.md`, outside this repository): `#[repr(C)]`,
+//! `Pod`, only `u32/f32/[f32; N]` fields, padding written out, sizes asserted. No glam types
+//! cross this boundary.
 
 use bytemuck::{Pod, Zeroable};
 

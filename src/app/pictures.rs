@@ -140,7 +140,7 @@ pub fn clip_points_of(
         crate::cpu::virtual_anchors(model, &input, &mut slice_frames, &mut anchors);
         let frame: Vec<Vec3> = anchors
             .iter()
-            .map(|a| Vec3::new(a[0], a[1], a[2]))
+            .map(crate::math::vec3::point)
             .filter(|p| p.is_finite())
             .collect();
         let Some((lo, hi)) = bounding_box(&frame) else {

@@ -1,8 +1,9 @@
 //! `sinew bench` (SPEC §9): how fast the deformer runs on this machine, as ratios measured in
 //! one run.
 //!
-//! Absolute times on a shared machine drift (ENVIRONMENT.md: up to 2x between runs), so every
-//! figure that matters is a ratio of two things measured minutes apart in the same process:
+//! Absolute times on a shared machine drift (`../shared/ENVIRONMENT.md`: up to 2x between
+//! runs), so every figure that matters is a ratio of two things measured minutes apart in the
+//! same process:
 //!
 //! - B0: the adapter, and STREAM copy/triad bandwidth ([`stream`]), the denominator of
 //!   "how close to the machine's limit";

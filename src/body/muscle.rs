@@ -162,7 +162,7 @@ pub struct InverseResult {
 impl TriAffine {
     /// The section between slice frames `k` and `k1` (the next slice), from their corners.
     pub fn from_frames(k: &SliceFrame, k1: &SliceFrame) -> TriAffine {
-        let c = |f: &SliceFrame| f.corners.map(|p| Vec3::new(p[0], p[1], p[2]));
+        let c = |f: &SliceFrame| f.corners.map(|p| crate::math::vec3::point(&p));
         TriAffine {
             corners: [c(k), c(k1)],
         }

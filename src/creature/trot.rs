@@ -20,6 +20,7 @@ use glam::Vec3;
 use super::anatomy::{front_leg_segments, hind_leg_segments, Side, TAIL_SEGMENTS};
 use crate::animation::{Animation, Interpolation, Key};
 use crate::body::Skeleton;
+use crate::math::radians;
 
 /// Frames per second of the trot.
 pub const FPS: f32 = 24.0;
@@ -88,10 +89,6 @@ pub fn load(psi: f32) -> f32 {
     }
 }
 
-fn deg(v: [f32; 3]) -> Vec3 {
-    Vec3::from(v) * (std::f32::consts::PI / 180.0)
-}
-
 /// The pose of the trot at stride phase `phi` in `[0, 1)`: per-segment angles (radians) and
 /// translations, indexed as in `skeleton`.
 pub fn pose_at(skeleton: &Skeleton, phi: f32) -> (Vec<Vec3>, Vec<Vec3>) {
@@ -100,7 +97,7 @@ pub fn pose_at(skeleton: &Skeleton, phi: f32) -> (Vec<Vec3>, Vec<Vec3>) {
     let mut translations = vec![Vec3::ZERO; n];
     let mut set = |name: &str, a: [f32; 3]| {
         if let Some(i) = skeleton.index_of(name) {
-            angles[i] = deg(a);
+            angles[i] = radians(a);
         }
     };
     let stride = (TAU * phi).sin();

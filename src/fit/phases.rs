@@ -91,8 +91,8 @@ pub(super) fn fit_segments(asset: &GltfAsset) -> (Segments, Skeleton) {
                 parent: s.parent,
                 rest_translation: v3(d.rest.translation),
                 rest_rotation: quat_from_euler_deg(d.rest.rotation_deg),
-                limits_min: v3([-LIMIT_DEG; 3]) * (std::f32::consts::PI / 180.0),
-                limits_max: v3([LIMIT_DEG; 3]) * (std::f32::consts::PI / 180.0),
+                limits_min: crate::math::radians([-LIMIT_DEG; 3]),
+                limits_max: crate::math::radians([LIMIT_DEG; 3]),
             })
             .collect(),
     };

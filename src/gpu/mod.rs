@@ -26,8 +26,8 @@ pub use engine::{
 pub use schedule::RelaxRun;
 
 /// Build shader modules with wgpu's runtime bounds checks off (`create_shader_module_trusted`).
-/// A speed lever for these internal, validated shaders (ENVIRONMENT.md measured ~15% on relax
-/// through lavapipe). Safe because `Engine` checks every index it uploads (neighbours,
+/// A speed lever for these internal, validated shaders (`../shared/ENVIRONMENT.md` measured
+/// ~15% on relax through lavapipe). Safe because `Engine` checks every index it uploads (neighbours,
 /// triangles, anchors' components and sections) before any dispatch; the conformance suite
 /// runs with it.
 pub const TRUSTED_SHADERS: bool = true;

@@ -72,9 +72,14 @@ impl Affine34 {
     }
 }
 
+/// Three angles in degrees (a rig file's Euler angles and joint limits) in radians.
+pub fn radians(deg: [f32; 3]) -> Vec3 {
+    Vec3::from(deg) * (std::f32::consts::PI / 180.0)
+}
+
 /// `Rx(a) * Ry(b) * Rz(c)` from degrees (SPEC §1; glam's `EulerRot::XYZ`).
 pub fn quat_from_euler_deg(deg: [f32; 3]) -> Quat {
-    quat_from_euler_rad(Vec3::from(deg) * (std::f32::consts::PI / 180.0))
+    quat_from_euler_rad(radians(deg))
 }
 
 /// `Rx(a) * Ry(b) * Rz(c)` from radians.

@@ -300,10 +300,7 @@ fn build_skeleton(source: &RigFile, names: &Resolved) -> Skeleton {
         .map(|&f| {
             let s = &source.segments[f];
             let (min, max) = match &s.limits_deg {
-                Some(l) => (
-                    v3(l.min) * (std::f32::consts::PI / 180.0),
-                    v3(l.max) * (std::f32::consts::PI / 180.0),
-                ),
+                Some(l) => (crate::math::radians(l.min), crate::math::radians(l.max)),
                 None => (Vec3::NEG_INFINITY, Vec3::INFINITY),
             };
             Segment {
@@ -386,7 +383,7 @@ fn build_animation(a: &AnimationDef, names: &Resolved) -> Animation {
                 translations: vec![Vec3::ZERO; n],
             };
             for (name, deg) in &k.angles_deg {
-                key.angles[names.segment[name]] = v3(*deg) * (std::f32::consts::PI / 180.0);
+                key.angles[names.segment[name]] = crate::math::radians(*deg);
             }
             for (name, t) in &k.translations {
                 key.translations[names.segment[name]] = v3(*t);

@@ -1,13 +1,18 @@
 //! Helpers shared by several test files (each test file is its own crate; include with
-//! `mod common;`). Items carry `#[allow(dead_code)]`, not `#[expect]`: each test crate uses
-//! some of them, so an expectation would go unfulfilled in the others.
+//! `mod common;`). The module allows dead code, rather than expecting it, because each test
+//! crate uses only some of the helpers: an expectation would go unfulfilled in the crates that
+//! use them all.
+
+#![allow(
+    dead_code,
+    reason = "each test crate uses some of these helpers, never the same ones"
+)]
 
 pub mod pixels;
 
 /// The horse's glTF JSON with a `TEXCOORD_0` on every primitive that reads the (x, y) of its
 /// normals through a strided view over the normal data, so that the expected coordinates are
 /// known and welded vertices on hard edges carry several of them.
-#[allow(dead_code)]
 pub fn horse_with_normal_texcoords(mut j: serde_json::Value) -> serde_json::Value {
     let n_prims = j["meshes"][0]["primitives"].as_array().unwrap().len();
     for p in 0..n_prims {
@@ -35,7 +40,6 @@ pub fn horse_with_normal_texcoords(mut j: serde_json::Value) -> serde_json::Valu
 /// Fits a rig to `gltf` for `clip` (as `sinew fit` does) as `dir/rig.json`, then runs the
 /// `sinew` binary's `deform` on it into `dir/out` with the extra `args`, which must succeed;
 /// returns `dir/out`.
-#[allow(dead_code)]
 pub fn fit_and_deform(
     gltf: &std::path::Path,
     clip: &str,
@@ -63,7 +67,6 @@ pub fn fit_and_deform(
 /// Generalized winding number of a closed triangle mesh around `p`: 1 inside, 0 outside (the
 /// sum of the solid angles of its triangles, Van Oosterom & Strackee, over 4π, in f64). An
 /// inside test independent of the library's own.
-#[allow(dead_code)]
 pub fn winding_number(vertices: &[glam::Vec3], triangles: &[[u32; 3]], p: glam::Vec3) -> f64 {
     let p = p.as_dvec3();
     let mut total = 0.0;
@@ -79,7 +82,6 @@ pub fn winding_number(vertices: &[glam::Vec3], triangles: &[[u32; 3]], p: glam::
 
 /// A leg's skeleton: thigh (segment 0) hanging from the origin, shank (segment 1) below the
 /// knee at y = -1, no rest rotation, limits ±2 rad.
-#[allow(dead_code)]
 pub fn thigh_and_shank() -> sinew::body::Skeleton {
     let seg = |name: &str, parent, t: glam::Vec3| sinew::body::Segment {
         name: name.into(),

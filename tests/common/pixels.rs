@@ -1,8 +1,6 @@
-//! Pixels classified by colour (HSV) against the palette of `src/render/mod.rs`: the pale warm
+//! Pixels classified by colour (HSV) against the palette of `src/render/palette.rs`: the pale warm
 //! skin, ivory bone, yellow-orange stuffing, muscle red; the background and grey text fall in
 //! none of the classes.
-
-#![allow(dead_code)]
 
 use image::{Rgba, RgbaImage};
 

@@ -8,6 +8,7 @@ use glam::{Quat, Vec3};
 use super::landmarks as lm;
 use super::{front_leg_segments, hind_leg_segments, Side, TAIL_SEGMENTS};
 use crate::body::{Body, Ellipsoid, Rigid, RigidShape, Segment, Skeleton, TissueKind};
+use crate::math::radians;
 
 /// Collects segments and ellipsoids in world rest coordinates and converts them into each
 /// segment's frame.
@@ -17,10 +18,6 @@ pub(super) struct Builder {
     joint: Vec<Vec3>,
     bones: Vec<Rigid>,
     stuffing: Vec<Rigid>,
-}
-
-fn rad(deg: [f32; 3]) -> Vec3 {
-    Vec3::from(deg) * (std::f32::consts::PI / 180.0)
 }
 
 impl Builder {
@@ -66,8 +63,8 @@ impl Builder {
             parent,
             rest_translation,
             rest_rotation: Quat::IDENTITY,
-            limits_min: rad(min_deg),
-            limits_max: rad(max_deg),
+            limits_min: radians(min_deg),
+            limits_max: radians(max_deg),
         });
         self.joint.push(joint);
         self.skeleton.len() - 1

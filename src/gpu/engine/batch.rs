@@ -110,8 +110,9 @@ impl Engine {
                     usage: U::COPY_SRC,
                 })
         };
-        let segment_bytes = 48 * self.segment_count as u64;
-        let component_bytes = 48 * self.component_count as u64;
+        let transform = std::mem::size_of::<crate::layout::Affine34>() as u64;
+        let segment_bytes = transform * self.segment_count as u64;
+        let component_bytes = transform * self.component_count as u64;
         let segments: Vec<crate::layout::Affine34> = inputs
             .iter()
             .flat_map(|i| i.segment_world.iter().copied())
