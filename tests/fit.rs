@@ -19,6 +19,7 @@ use sinew::body::{Body, RigidShape};
 use sinew::fit::{self, FitReport, SkinSurface};
 use sinew::import::{self, GltfAsset};
 use sinew::rig::{self, Rig};
+use sinew::skin::Skin;
 use sinew::Error;
 
 fn horse_path() -> PathBuf {
@@ -125,10 +126,23 @@ fn component_points(body: &Body, n: usize) -> Vec<(String, Vec<Vec3>)> {
     out
 }
 
+/// The fitted rig, loaded once and shared by the tests that only read it.
+fn gallop_rig() -> &'static Rig {
+    static RIG: OnceLock<Rig> = OnceLock::new();
+    RIG.get_or_init(loaded)
+}
+
+/// Horse.gltf, loaded once and shared by the tests that only read it.
+fn horse_asset() -> &'static GltfAsset {
+    static ASSET: OnceLock<GltfAsset> = OnceLock::new();
+    ASSET.get_or_init(asset)
+}
+
+/// Segments are the glTF joints, and the component counts are the file's and a real anatomy's.
 #[test]
-fn the_fitted_rig_loads_and_nothing_sticks_out() {
+fn the_fitted_rig_loads_with_the_gltf_joints() {
     sinew::require_assets!();
-    let (path, report) = gallop_fit();
+    let (_, report) = gallop_fit();
     print!("{}", report.summary());
     println!(
         "fit: {} segments, {} bones, {} stuffing, {} muscles in {:.3} s; skipped {}",
@@ -139,8 +153,7 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
         report.seconds,
         report.skipped.len()
     );
-    let rig = loaded();
-    let a = asset();
+    let (rig, a) = (gallop_rig(), horse_asset());
 
     // Segments are the glTF joints, by name and parent, in the same order.
     assert_eq!(report.segments, a.joints.len());
@@ -157,6 +170,14 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
     assert!(report.bones >= 36, "{}", report.bones);
     assert!(report.stuffing >= 6, "{}", report.stuffing);
     assert!(report.muscles >= 24, "{}", report.muscles);
+}
+
+/// Every ear joint but the tip has a bone; the tip has one too or the report says why not.
+#[test]
+fn the_ears_keep_the_clips_motion() {
+    sinew::require_assets!();
+    let (_, report) = gallop_fit();
+    let rig = gallop_rig();
     // The ears keep the clip's motion: a bone on every joint of each ear chain but the tip,
     // which is too thin for one inside the margin; the report says so, and its skin goes to
     // the bone before it (`bones_by_weights`).
@@ -175,6 +196,14 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
             "{tip}: neither a bone nor a reason"
         );
     }
+}
+
+/// The IK feet continue the legs: reported, crossed by muscles, aimed at by the legs' bones.
+#[test]
+fn the_ik_feet_continue_the_legs() {
+    sinew::require_assets!();
+    let (_, report) = gallop_fit();
+    let rig = gallop_rig();
     // The IK feet (parented to the armature, not to the leg) continue the legs: the report
     // says so, each leg's last bone aims at its IK joint, and muscles cross from it to the IK
     // foot and below.
@@ -190,60 +219,76 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
         ]
         .map(|p| p.map(String::from))
     );
-    let rest_world = rig.body.skeleton.rest_world();
     for (leg, ik, toe) in [
         ("BackLowerLeg", "IKBackLeg", "FFB"),
         ("FrontLowerLeg", "IKFrontLeg", "FF"),
     ] {
         for side in ["L", "R"] {
-            for (from, to) in [(leg, ik), (ik, toe)] {
-                for part in ["anterior", "posterior"] {
-                    let name = format!("{to}.{side}_{part}");
-                    let m = rig
-                        .body
-                        .muscles
-                        .iter()
-                        .find(|m| m.name == name)
-                        .unwrap_or_else(|| panic!("no muscle {name}"));
-                    let bone_name =
-                        |a: &sinew::body::Attachment| rig.body.rigids[a.bone].name.clone();
-                    assert_eq!(bone_name(&m.origins[0]), format!("{from}.{side}_bone"));
-                    assert_eq!(bone_name(&m.insertions[0]), format!("{to}.{side}_bone"));
-                }
-            }
-            // The leg's bone lies along the line from its joint to the IK joint.
-            let b = &rig.body.rigids[rig.body.bone_index(&format!("{leg}.{side}_bone")).unwrap()];
-            let seg = rig
-                .body
-                .skeleton
-                .index_of(&format!("{leg}.{side}"))
-                .unwrap();
-            let ik_seg = rig.body.skeleton.index_of(&format!("{ik}.{side}")).unwrap();
-            let (head, ik_head): (Vec3, Vec3) = (
-                rest_world[seg].translation.into(),
-                rest_world[ik_seg].translation.into(),
-            );
-            let world = rest_world[seg] * b.local_transform();
-            let long_axis: Vec3 = {
-                let RigidShape::Ellipsoid(e) = &b.shape else {
-                    panic!("ellipsoid")
-                };
-                let k = if e.radii.x >= e.radii.y && e.radii.x >= e.radii.z {
-                    Vec3::X
-                } else if e.radii.y >= e.radii.z {
-                    Vec3::Y
-                } else {
-                    Vec3::Z
-                };
-                world.transform_vector3(k).normalize()
-            };
-            let toward = (ik_head - head).normalize();
-            assert!(
-                long_axis.dot(toward).abs() > 0.999,
-                "{leg}.{side}: bone along {long_axis}, IK joint toward {toward}"
-            );
+            assert_muscles_cross_to_the_ik_foot(rig, [leg, ik, toe], side);
+            assert_the_leg_bone_aims_at_the_ik_joint(rig, leg, ik, side);
         }
     }
+}
+
+/// Muscles run from the leg's bone to the IK foot's, and from the IK foot's to the toe's.
+fn assert_muscles_cross_to_the_ik_foot(rig: &Rig, [leg, ik, toe]: [&str; 3], side: &str) {
+    for (from, to) in [(leg, ik), (ik, toe)] {
+        for part in ["anterior", "posterior"] {
+            let name = format!("{to}.{side}_{part}");
+            let m = rig
+                .body
+                .muscles
+                .iter()
+                .find(|m| m.name == name)
+                .unwrap_or_else(|| panic!("no muscle {name}"));
+            let bone_name = |a: &sinew::body::Attachment| rig.body.rigids[a.bone].name.clone();
+            assert_eq!(bone_name(&m.origins[0]), format!("{from}.{side}_bone"));
+            assert_eq!(bone_name(&m.insertions[0]), format!("{to}.{side}_bone"));
+        }
+    }
+}
+
+/// The leg's bone lies along the line from its joint to the IK joint.
+fn assert_the_leg_bone_aims_at_the_ik_joint(rig: &Rig, leg: &str, ik: &str, side: &str) {
+    let rest_world = rig.body.skeleton.rest_world();
+    let b = &rig.body.rigids[rig.body.bone_index(&format!("{leg}.{side}_bone")).unwrap()];
+    let seg = rig
+        .body
+        .skeleton
+        .index_of(&format!("{leg}.{side}"))
+        .unwrap();
+    let ik_seg = rig.body.skeleton.index_of(&format!("{ik}.{side}")).unwrap();
+    let (head, ik_head): (Vec3, Vec3) = (
+        rest_world[seg].translation.into(),
+        rest_world[ik_seg].translation.into(),
+    );
+    let world = rest_world[seg] * b.local_transform();
+    let long_axis: Vec3 = {
+        let RigidShape::Ellipsoid(e) = &b.shape else {
+            panic!("ellipsoid")
+        };
+        let k = if e.radii.x >= e.radii.y && e.radii.x >= e.radii.z {
+            Vec3::X
+        } else if e.radii.y >= e.radii.z {
+            Vec3::Y
+        } else {
+            Vec3::Z
+        };
+        world.transform_vector3(k).normalize()
+    };
+    let toward = (ik_head - head).normalize();
+    assert!(
+        long_axis.dot(toward).abs() > 0.999,
+        "{leg}.{side}: bone along {long_axis}, IK joint toward {toward}"
+    );
+}
+
+/// Stuffing on the rump, barrel, chest, head and neck; the file's degrees give the bind back.
+#[test]
+fn the_stuffing_is_there_and_the_rest_rotations_round_trip() {
+    sinew::require_assets!();
+    let (_, report) = gallop_fit();
+    let rig = gallop_rig();
     for role in ["rump", "barrel", "chest", "head"] {
         assert!(
             rig.body.rigids.iter().any(|r| r.name == role),
@@ -257,26 +302,15 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
         "{}",
         report.rest_rotation_round_trip_deg
     );
+}
 
-    // Joints that move no skin are segments without components, and are listed.
-    let weighted: Vec<bool> = (0..a.joints.len())
-        .map(|j| {
-            a.skin_joints.iter().position(|&s| s == j).is_some_and(|k| {
-                (0..a.positions.len()).any(|v| {
-                    a.influences
-                        .of(v)
-                        .any(|(jj, w)| jj as usize == k && w > 0.0)
-                })
-            })
-        })
-        .collect();
-    let unweighted: Vec<&str> = a
-        .joints
-        .iter()
-        .zip(&weighted)
-        .filter(|(_, w)| !**w)
-        .map(|(j, _)| j.name.as_str())
-        .collect();
+/// Joints that move no skin are segments without components, and are listed.
+#[test]
+fn joints_that_move_no_skin_hold_nothing_and_are_reported() {
+    sinew::require_assets!();
+    let (_, report) = gallop_fit();
+    let (rig, a) = (gallop_rig(), horse_asset());
+    let unweighted = unweighted_joints(a);
     assert_eq!(
         unweighted,
         [
@@ -299,7 +333,35 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
             "{name} not reported"
         );
     }
+}
 
+/// The names of the glTF joints that no vertex has a positive weight on, in joint order.
+fn unweighted_joints(a: &GltfAsset) -> Vec<&str> {
+    let weighted: Vec<bool> = (0..a.joints.len())
+        .map(|j| {
+            a.skin_joints.iter().position(|&s| s == j).is_some_and(|k| {
+                (0..a.positions.len()).any(|v| {
+                    a.influences
+                        .of(v)
+                        .any(|(jj, w)| jj as usize == k && w > 0.0)
+                })
+            })
+        })
+        .collect();
+    a.joints
+        .iter()
+        .zip(&weighted)
+        .filter(|(_, w)| !**w)
+        .map(|(j, _)| j.name.as_str())
+        .collect()
+}
+
+/// The skin is the glTF's welded mesh, and the skin and clip are referenced relative to the rig.
+#[test]
+fn the_skin_is_the_gltf_mesh_referenced_relative_to_the_rig() {
+    sinew::require_assets!();
+    let (path, _) = gallop_fit();
+    let (rig, a) = (gallop_rig(), horse_asset());
     // The skin is the glTF's welded mesh in its order, with its texture seams.
     assert_eq!(rig.skin_mesh.positions, a.positions);
     assert_eq!(rig.skin_mesh.triangles, a.triangles);
@@ -323,7 +385,14 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
         (anim.gltf.as_deref(), anim.clip.as_deref()),
         (Some(reference), Some("Gallop"))
     );
+}
 
+/// Every component point is inside the skin by both tests, and clear of it by the margin.
+#[test]
+fn nothing_sticks_out() {
+    sinew::require_assets!();
+    let (_, report) = gallop_fit();
+    let rig = gallop_rig();
     // Nothing sticks out: every point inside by the winding number, confirmed by ray parity,
     // and no nearer to the skin than the report says (the report's clearances are of coarser
     // samples, so a denser one may find a hair less).
@@ -340,27 +409,35 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
             c.min_clearance,
             report.margin
         );
-        // (Points in parallel: three rays over every triangle for every point add up.)
-        let outside: Vec<String> = pts
-            .par_iter()
-            .filter_map(|&p| {
-                let d = surface.distance(p);
-                if !surface.contains(p) {
-                    Some(format!("{p} is outside the skin"))
-                } else if !inside_by_parity(&skin.positions, &skin.triangles, p) {
-                    Some(format!("{p} is outside by ray parity"))
-                } else if d < 0.9 * report.margin {
-                    Some(format!("{p} is {d} from the skin"))
-                } else {
-                    None
-                }
-            })
-            .collect();
+        let outside = points_not_inside(&surface, &skin, pts, report.margin);
         assert!(outside.is_empty(), "{name}: {outside:?}");
         tested += pts.len();
     }
     println!("{tested} points inside the skin");
-    // The ray-parity check is not vacuous: points outside are found outside.
+    assert_parity_finds_points_outside(&surface, &skin);
+}
+
+/// Describes each of `pts` outside by either test, or within 0.9 `margin` of the skin.
+fn points_not_inside(surface: &SkinSurface, skin: &Skin, pts: &[Vec3], margin: f32) -> Vec<String> {
+    // (Points in parallel: three rays over every triangle for every point add up.)
+    pts.par_iter()
+        .filter_map(|&p| {
+            let d = surface.distance(p);
+            if !surface.contains(p) {
+                Some(format!("{p} is outside the skin"))
+            } else if !inside_by_parity(&skin.positions, &skin.triangles, p) {
+                Some(format!("{p} is outside by ray parity"))
+            } else if d < 0.9 * margin {
+                Some(format!("{p} is {d} from the skin"))
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// The ray-parity check is not vacuous: points outside are found outside.
+fn assert_parity_finds_points_outside(surface: &SkinSurface, skin: &Skin) {
     let (lo, hi) = sinew::skin::bounding_box(&skin.positions).unwrap();
     for p in [
         hi + Vec3::splat(0.1),
@@ -373,8 +450,13 @@ fn the_fitted_rig_loads_and_nothing_sticks_out() {
             "{p}"
         );
     }
+}
 
-    // Fast: well under a few seconds in release (about 0.2 s when measured).
+/// Fast: well under a few seconds in release (about 0.2 s when measured).
+#[test]
+fn the_fit_is_fast() {
+    sinew::require_assets!();
+    let (_, report) = gallop_fit();
     if !cfg!(debug_assertions) {
         assert!(report.seconds < 3.0, "fit took {} s", report.seconds);
     }

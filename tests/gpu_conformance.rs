@@ -1267,6 +1267,17 @@ fn a_renderer_on_the_same_device_draws_the_outputs() {
     let mut engine = Engine::new(&shared, &model).unwrap();
     engine.frame(&poses(&model, 151, 1)[0]).unwrap();
     let positions = engine.read_back().unwrap().positions;
+    let (center, half) = square_around(&positions);
+    let pipeline = point_pipeline(&shared.device, center, half);
+    let lit = draw_outputs(&shared, &pipeline, &engine, model.vertex_count() as u32);
+    assert_vertices_are_the_lit_pixels(&positions, &lit, center, half);
+}
+
+/// Side of the square target that the renderer test draws into, in pixels.
+const RENDER_SIZE: u32 = 64;
+
+/// The renderer's view: center and half side of a square 10% wider than the skin's xy extent.
+fn square_around(positions: &[[f32; 4]]) -> ([f32; 2], f32) {
     let (lo, hi) = positions
         .iter()
         .fold(([f32::MAX; 2], [f32::MIN; 2]), |(lo, hi), p| {
@@ -1275,12 +1286,14 @@ fn a_renderer_on_the_same_device_draws_the_outputs() {
                 [hi[0].max(p[0]), hi[1].max(p[1])],
             )
         });
-    let (center, half) = (
+    (
         [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0],
         0.55 * (hi[0] - lo[0]).max(hi[1] - lo[1]),
-    );
+    )
+}
 
-    let device = &shared.device;
+/// A point-list pipeline reading positions and normals as two `Float32x4` buffers, stride 16.
+fn point_pipeline(device: &wgpu::Device, center: [f32; 2], half: f32) -> wgpu::RenderPipeline {
     let source = format!(
         "struct Out {{ @builtin(position) clip: vec4<f32>, @location(0) n: vec3<f32> }}
          @vertex fn vs(@location(0) p: vec4<f32>, @location(1) n: vec4<f32>) -> Out {{
@@ -1306,7 +1319,7 @@ fn a_renderer_on_the_same_device_draws_the_outputs() {
         step_mode: wgpu::VertexStepMode::Vertex,
         attributes,
     };
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: None,
         layout: None,
         vertex: wgpu::VertexState {
@@ -1329,13 +1342,22 @@ fn a_renderer_on_the_same_device_draws_the_outputs() {
         }),
         multiview_mask: None,
         cache: None,
-    });
-    const SIZE: u32 = 64;
+    })
+}
+
+/// Draws the engine's output buffers, bound as they are, and reads back which pixels are lit.
+fn draw_outputs(
+    shared: &GpuContext,
+    pipeline: &wgpu::RenderPipeline,
+    engine: &Engine,
+    vertices: u32,
+) -> Vec<bool> {
+    let device = &shared.device;
     let target = device.create_texture(&wgpu::TextureDescriptor {
         label: None,
         size: wgpu::Extent3d {
-            width: SIZE,
-            height: SIZE,
+            width: RENDER_SIZE,
+            height: RENDER_SIZE,
             depth_or_array_layers: 1,
         },
         mip_level_count: 1,
@@ -1346,12 +1368,6 @@ fn a_renderer_on_the_same_device_draws_the_outputs() {
         view_formats: &[],
     });
     let view = target.create_view(&Default::default());
-    let readback = device.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size: (SIZE * SIZE * 4) as u64,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
     let mut encoder = device.create_command_encoder(&Default::default());
     {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -1370,14 +1386,30 @@ fn a_renderer_on_the_same_device_draws_the_outputs() {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&pipeline);
+        pass.set_pipeline(pipeline);
         pass.set_vertex_buffer(0, engine.positions_buffer().slice(..));
         pass.set_vertex_buffer(1, engine.normals_buffer().slice(..));
-        pass.draw(0..model.vertex_count() as u32, 0..1);
+        pass.draw(0..vertices, 0..1);
     }
+    read_lit(shared, &target, encoder)
+}
+
+/// Copies `target` out after `encoder`'s work and maps it: per pixel, whether alpha is 255.
+fn read_lit(
+    shared: &GpuContext,
+    target: &wgpu::Texture,
+    mut encoder: wgpu::CommandEncoder,
+) -> Vec<bool> {
+    let device = &shared.device;
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: (RENDER_SIZE * RENDER_SIZE * 4) as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
-            texture: &target,
+            texture: target,
             mip_level: 0,
             origin: wgpu::Origin3d::ZERO,
             aspect: wgpu::TextureAspect::All,
@@ -1386,13 +1418,13 @@ fn a_renderer_on_the_same_device_draws_the_outputs() {
             buffer: &readback,
             layout: wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some(SIZE * 4),
+                bytes_per_row: Some(RENDER_SIZE * 4),
                 rows_per_image: None,
             },
         },
         wgpu::Extent3d {
-            width: SIZE,
-            height: SIZE,
+            width: RENDER_SIZE,
+            height: RENDER_SIZE,
             depth_or_array_layers: 1,
         },
     );
@@ -1401,29 +1433,37 @@ fn a_renderer_on_the_same_device_draws_the_outputs() {
         .slice(..)
         .map_async(wgpu::MapMode::Read, |r| r.unwrap());
     device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-    let lit: Vec<bool> = readback
+    readback
         .slice(..)
         .get_mapped_range()
         .unwrap()
         .chunks_exact(4)
         .map(|px| px[3] == 255)
-        .collect();
+        .collect()
+}
 
+/// Every vertex lands on a lit pixel, over 50 are lit, and every lit pixel holds a vertex.
+fn assert_vertices_are_the_lit_pixels(
+    positions: &[[f32; 4]],
+    lit: &[bool],
+    center: [f32; 2],
+    half: f32,
+) {
     // Where each vertex should land (clip y up, texture rows down), with a pixel of slack.
     let pixel = |p: &[f32; 4]| {
         let ndc = [(p[0] - center[0]) / half, (p[1] - center[1]) / half];
         (
-            ((ndc[0] * 0.5 + 0.5) * SIZE as f32) as i32,
-            ((0.5 - ndc[1] * 0.5) * SIZE as f32) as i32,
+            ((ndc[0] * 0.5 + 0.5) * RENDER_SIZE as f32) as i32,
+            ((0.5 - ndc[1] * 0.5) * RENDER_SIZE as f32) as i32,
         )
     };
     let near = |x: i32, y: i32, f: &dyn Fn(i32, i32) -> bool| {
         (-1..=1).any(|dy| (-1..=1).any(|dx| f(x + dx, y + dy)))
     };
     let is_lit = |x: i32, y: i32| {
-        (0..SIZE as i32).contains(&x)
-            && (0..SIZE as i32).contains(&y)
-            && lit[(y * SIZE as i32 + x) as usize]
+        (0..RENDER_SIZE as i32).contains(&x)
+            && (0..RENDER_SIZE as i32).contains(&y)
+            && lit[(y * RENDER_SIZE as i32 + x) as usize]
     };
     let expected: Vec<(i32, i32)> = positions.iter().map(pixel).collect();
     assert!(
@@ -1432,8 +1472,8 @@ fn a_renderer_on_the_same_device_draws_the_outputs() {
     );
     let count = lit.iter().filter(|&&l| l).count();
     assert!(count > 50, "{count} pixels lit");
-    for y in 0..SIZE as i32 {
-        for x in 0..SIZE as i32 {
+    for y in 0..RENDER_SIZE as i32 {
+        for x in 0..RENDER_SIZE as i32 {
             if is_lit(x, y) {
                 assert!(
                     near(x, y, &|a, b| expected.contains(&(a, b))),

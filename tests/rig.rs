@@ -8,7 +8,7 @@ use glam::{Quat, Vec3};
 use serde_json::{json, Value};
 use sinew::animation::Interpolation;
 use sinew::body::RigidShape;
-use sinew::rig::{load_rig, save_rig};
+use sinew::rig::{load_rig, save_rig, Rig};
 use sinew::skin::EdgeWeights;
 use sinew::Error;
 
@@ -44,9 +44,15 @@ fn close(a: Vec3, b: Vec3, tol: f32) -> bool {
 
 const DEG: f32 = std::f32::consts::PI / 180.0;
 
+/// The example rig, loaded (a few hundred vertices: cheap enough to load in every test).
+fn example_rig() -> Rig {
+    load_rig(&example_path()).unwrap()
+}
+
+/// Segments: parents first, rest transforms and limits in radians, FK at rest.
 #[test]
-fn example_loads_into_the_expected_body() {
-    let rig = load_rig(&example_path()).unwrap();
+fn example_loads_the_skeleton() {
+    let rig = example_rig();
     let sk = &rig.body.skeleton;
     // Listed tail, body, foot, leg; parents come first, the file's order otherwise.
     let names: Vec<&str> = sk.segments.iter().map(|s| s.name.as_str()).collect();
@@ -81,8 +87,12 @@ fn example_loads_into_the_expected_body() {
         Vec3::new(0.0, 0.25, 0.3),
         1e-6
     ));
+}
 
-    // Components: bones in file order, then stuffing.
+/// Components: bones in file order, then stuffing, on their segments, ellipsoids as given.
+#[test]
+fn example_loads_the_components_in_order() {
+    let rig = example_rig();
     let body = &rig.body;
     assert_eq!(body.bone_count, 4);
     let comp: Vec<&str> = (0..body.component_count())
@@ -111,9 +121,15 @@ fn example_loads_into_the_expected_body() {
         }
         other => panic!("{other:?}"),
     }
+}
+
+/// The mesh bone: its OBJ cube scaled, turned and moved as the file says.
+#[test]
+fn example_loads_the_mesh_bone_transformed() {
+    let rig = example_rig();
     // The mesh bone: the cube [-1, 1]^3 scaled by (0.1, 0.05, 0.2), turned 90 degrees about Y
     // ((x, y, z) -> (z, y, -x)) and moved by (0, -0.05, 0.05).
-    match &body.rigids[2].shape {
+    match &rig.body.rigids[2].shape {
         RigidShape::Mesh(m) => {
             assert_eq!(m.vertices.len(), 8);
             assert_eq!(m.triangles.len(), 12);
@@ -136,7 +152,13 @@ fn example_loads_into_the_expected_body() {
         }
         other => panic!("{other:?}"),
     }
+}
 
+/// Muscles: attachments resolved on their bones, the file's shape fields, defaults elsewhere.
+#[test]
+fn example_loads_the_muscles() {
+    let rig = example_rig();
+    let body = &rig.body;
     // Muscles: attachments resolved on their bones (center + rotation * (radii ⊙ at)).
     let thigh = &body.muscles[0];
     assert_eq!((thigh.origins[0].bone, thigh.insertions[1].bone), (0, 1));
@@ -175,10 +197,16 @@ fn example_loads_into_the_expected_body() {
     assert!(lift.scale.is_empty());
     assert_eq!(lift.offset[1], Vec3::new(0.0, 0.01, 0.0));
     assert!((lift.twist[3] - 15.0 * DEG).abs() < 1e-7);
+}
+
+/// The second muscle's rest length, from the segments' rest places (computed by hand).
+#[test]
+fn example_loads_the_muscle_rest_length() {
+    let rig = example_rig();
     // Its rest length, from the segments' rest places: origins' midpoint on the spine at
     // (0, 1 + 0.04, -0.35); insertions' midpoint on the tail bone, in the tail's frame
     // (0, 0.018, -0.075), turned 10 degrees about X and moved to (0, 1.1, -0.6).
-    let packed = sinew::model::PackedMuscles::new(body);
+    let packed = sinew::model::PackedMuscles::new(&rig.body);
     let (s, c) = (10.0 * DEG).sin_cos();
     let ins = Vec3::new(
         0.0,
@@ -191,8 +219,12 @@ fn example_loads_into_the_expected_body() {
         "{} vs {expected}",
         packed.rest[1].rest_length
     );
+}
 
-    // Parameters: given values, the rest from SkinParams::default().
+/// Parameters: the given values, the rest from `SkinParams::default()`.
+#[test]
+fn example_loads_the_skin_params() {
+    let rig = example_rig();
     let p = &rig.params;
     assert_eq!(
         (
@@ -204,8 +236,12 @@ fn example_loads_into_the_expected_body() {
         (2.0, 0.4, EdgeWeights::Area, 32)
     );
     assert_eq!((p.prestretch, p.check_every), (0.0, 8));
+}
 
-    // Animation: keys by body segment index, radians; absent segments at rest.
+/// Animation: keys by body segment index, in radians; absent segments at rest.
+#[test]
+fn example_loads_the_animation() {
+    let rig = example_rig();
     let a = &rig.animation;
     assert_eq!(
         (a.fps, a.interpolation, a.looping, a.keys.len()),
@@ -231,8 +267,12 @@ fn example_loads_into_the_expected_body() {
     assert_eq!(a.keys[2].angles[3], Vec3::new(10.0 * DEG, 0.0, 0.0));
     let pose = a.sample(4, 0.5);
     assert!(close(pose.angles[2], Vec3::new(30.0, 0.0, 0.0) * DEG, 1e-6));
+}
 
-    // The skin: the file's 162 vertices, a closed mesh once built.
+/// The skin: the file's 162 vertices and their texture coordinates, a closed mesh once built.
+#[test]
+fn example_loads_the_closed_skin() {
+    let rig = example_rig();
     assert_eq!(rig.skin_mesh.positions.len(), 162);
     assert_eq!(rig.skin_mesh.triangles.len(), 320);
     assert!(rig.skin_mesh.has_texcoords());

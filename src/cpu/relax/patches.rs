@@ -110,7 +110,7 @@ impl RelaxPatches {
                 ..RelaxPatches::default()
             };
             let core: Vec<usize> = (0..n).collect();
-            plan.push_patch(&[core], offsets, springs);
+            plan.push_patch(&[core], offsets, springs, &mut vec![u32::MAX; n]);
             return Some(plan);
         }
         let rings = PATCH_RINGS as usize;
@@ -120,8 +120,13 @@ impl RelaxPatches {
             ..RelaxPatches::default()
         };
         let mut assigned = vec![false; n];
-        // Ring of each vertex in the patch being built (usize::MAX: not in it).
+        // Scratch per skin vertex, back to "none" after each patch (dense arrays, not hash
+        // sets: a million-vertex skin plans in a fraction of the time): the ring of each vertex
+        // in the patch being built (usize::MAX: not in it), whether the core's search has seen
+        // it, and its local index in the patch (u32::MAX: none).
         let mut ring_of = vec![usize::MAX; n];
+        let mut seen = vec![false; n];
+        let mut local_of = vec![u32::MAX; n];
         let mut target = capacity / 2;
         for seed in 0..n {
             if assigned[seed] {
@@ -129,7 +134,7 @@ impl RelaxPatches {
             }
             // Grow a core breadth-first over unassigned vertices, then its halo; shrink the
             // core until core and halo fit.
-            let order = grow_core(seed, capacity, &assigned, &neighbours);
+            let order = grow_core(seed, capacity, &assigned, &mut seen, &neighbours);
             let mut size = target.min(order.len());
             let layers = loop {
                 let layers = layers_of(&order[..size], rings, &mut ring_of, &neighbours);
@@ -150,21 +155,27 @@ impl RelaxPatches {
             for &v in &layers[0] {
                 assigned[v] = true;
             }
-            plan.push_patch(&layers, offsets, springs);
+            plan.push_patch(&layers, offsets, springs, &mut local_of);
         }
         Some(plan)
     }
 
     /// Appends one patch whose local vertices are `layers` (core, then ring 1, 2, ...).
-    fn push_patch(&mut self, layers: &[Vec<usize>], offsets: &[u32], springs: &[Spring]) {
+    /// `local_of` is scratch, one entry per skin vertex, all `u32::MAX` on entry and on return.
+    fn push_patch(
+        &mut self,
+        layers: &[Vec<usize>],
+        offsets: &[u32],
+        springs: &[Spring],
+        local_of: &mut [u32],
+    ) {
         let first = self.local_vertex.len();
         self.info.push(first as u32);
-        let mut local_of = std::collections::HashMap::new();
         let mut count = 0u32;
         for d in 0..=self.rings as usize {
             if let Some(layer) = layers.get(d) {
                 for &v in layer {
-                    local_of.insert(v, count);
+                    local_of[v] = count;
                     self.local_vertex.push(v as u32);
                     count += 1;
                 }
@@ -183,25 +194,34 @@ impl RelaxPatches {
             if l < updated {
                 let v = self.local_vertex[first + l] as usize;
                 for s in &springs[offsets[v] as usize..offsets[v + 1] as usize] {
-                    let j = local_of[&(s.neighbour as usize)];
+                    let j = local_of[s.neighbour as usize];
+                    assert_ne!(
+                        j,
+                        u32::MAX,
+                        "an updated vertex's neighbours are in its patch"
+                    );
                     self.local_springs.push(Spring { neighbour: j, ..*s });
                 }
             }
             self.local_offsets.push(self.local_springs.len() as u32);
         }
+        for &v in &self.local_vertex[first..] {
+            local_of[v as usize] = u32::MAX;
+        }
     }
 }
 
 /// Up to `limit` unassigned vertices breadth-first from `seed` (sorted, so that the core's
-/// writes are in skin order).
+/// writes are in skin order). `seen` is scratch, all `false` on entry and on return.
 fn grow_core<I: Iterator<Item = usize>>(
     seed: usize,
     limit: usize,
     assigned: &[bool],
+    seen: &mut [bool],
     neighbours: &impl Fn(usize) -> I,
 ) -> Vec<usize> {
     let mut order = vec![seed];
-    let mut seen = std::collections::HashSet::from([seed]);
+    seen[seed] = true;
     let mut head = 0;
     while head < order.len() && order.len() < limit {
         let v = order[head];
@@ -210,10 +230,14 @@ fn grow_core<I: Iterator<Item = usize>>(
             if order.len() >= limit {
                 break;
             }
-            if !assigned[j] && seen.insert(j) {
+            if !assigned[j] && !seen[j] {
+                seen[j] = true;
                 order.push(j);
             }
         }
+    }
+    for &v in &order {
+        seen[v] = false;
     }
     order
 }
