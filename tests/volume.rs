@@ -3,7 +3,7 @@
 //! rest volume (and onto the sphere itself: the step is along the normals), rigid motions
 //! left alone, 0 projections changing nothing, and with `locality` the correction confined to
 //! the skin that is off its anchors. The GPU twin is compared with it in
-//! `tests/gpu_conformance.rs` (the fitted horse holds its volume).
+//! `tests/gpu_conformance/` (the fitted horse holds its volume).
 
 use glam::{Quat, Vec3};
 use sinew::cpu::volume::{enclosed_volume, project_volume};
@@ -280,7 +280,7 @@ fn locality_confines_the_correction_to_skin_off_its_anchors() {
 /// With the volume and contact terms on (the fit's 3 projections, with its locality, and its 2
 /// contact steps), skin farther than 25 % of the extent from that leg's skin moves by less than
 /// 0.1 % of the extent compared with both off; the leg's own skin does move (the term is on there). CPU reference; the GPU twin
-/// is held to it by tests/gpu_conformance.rs.
+/// is held to it by tests/gpu_conformance/.
 #[test]
 fn on_the_horse_the_volume_term_stays_near_the_leg_that_moves() {
     sinew::require_assets!();

@@ -31,7 +31,7 @@ struct VertexOut {
 }
 
 // The heat ramp's colours, linear (render::palette::HEAT_COLD, HEAT_WARM, HEAT_HOT; compared
-// by tests/render.rs).
+// by tests/render/shader.rs).
 const HEAT_COLD: vec3<f32> = vec3<f32>(0.05, 0.15, 0.60);
 const HEAT_WARM: vec3<f32> = vec3<f32>(0.90, 0.75, 0.10);
 const HEAT_HOT: vec3<f32> = vec3<f32>(0.80, 0.03, 0.02);

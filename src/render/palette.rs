@@ -75,7 +75,7 @@ pub fn heat_color(h: f32) -> [f32; 3] {
 }
 
 /// The heat ramp at 0 (blue), linear. WGSL twin: the constant of the same name in
-/// `shaders/render/shaded.wgsl` (compared by `tests/render.rs`).
+/// `shaders/render/shaded.wgsl` (compared by `tests/render/shader.rs`).
 pub const HEAT_COLD: [f32; 3] = [0.05, 0.15, 0.60];
 /// The heat ramp at 0.5 (yellow), linear; WGSL twin of the same name.
 pub const HEAT_WARM: [f32; 3] = [0.90, 0.75, 0.10];

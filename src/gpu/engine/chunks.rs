@@ -5,7 +5,7 @@
 //! relaxes vertex `first_vertex + k` and reads its springs at `block.x - spring_base`. A skin
 //! whose springs fit one binding has one chunk, and the relaxation is the unchunked one; with
 //! several, each vertex still runs the same statements on the same springs in the same order,
-//! so the result is the same bit for bit (tests/gpu_conformance.rs holds that).
+//! so the result is the same bit for bit (tests/gpu_conformance/ holds that).
 //!
 //! On lavapipe (128 MiB bindings) this is what lets a 4M-vertex skin relax on the GPU: its
 //! springs take ~350 MB, every other buffer under 100 MB.
