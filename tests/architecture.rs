@@ -198,8 +198,7 @@ fn the_top_level_modules_depend_on_each_other_without_cycles() {
         "the crate's modules were not found under {}: {modules:?}",
         src.display()
     );
-    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    let mut why: BTreeMap<(String, String), Vec<String>> = BTreeMap::new();
+    let mut deps = Dependencies::default();
     for file in &files {
         let Some(from) = top_module(&src, file) else {
             continue;
@@ -207,31 +206,58 @@ fn the_top_level_modules_depend_on_each_other_without_cycles() {
         let code = code_of(&std::fs::read_to_string(file).unwrap());
         for to in crate_references(&code) {
             if to != from && modules.contains(&to) {
-                graph.entry(from.clone()).or_default().insert(to.clone());
-                let rel = file.strip_prefix(&src).unwrap().display().to_string();
-                why.entry((from.clone(), to)).or_default().push(rel);
+                deps.add(&from, &to, &src, file);
             }
         }
     }
     // The reader sees the crate's real edges (a reader that saw none could never fail).
-    for (from, to) in [("anchor", "model"), ("gpu", "cpu"), ("app", "backend")] {
-        assert!(
-            graph.get(from).is_some_and(|d| d.contains(to)),
-            "{from} -> {to} not found: {graph:?}"
-        );
+    deps.assert_acyclic(&[("anchor", "model"), ("gpu", "cpu"), ("app", "backend")]);
+}
+
+/// Module dependencies, each edge with the files that make it.
+#[derive(Default)]
+struct Dependencies {
+    graph: BTreeMap<String, BTreeSet<String>>,
+    why: BTreeMap<(String, String), Vec<String>>,
+}
+
+impl Dependencies {
+    /// Records that `file` (under `src`) makes module `from` depend on `to`.
+    fn add(&mut self, from: &str, to: &str, src: &Path, file: &Path) {
+        self.graph
+            .entry(from.to_string())
+            .or_default()
+            .insert(to.to_string());
+        let rel = file.strip_prefix(src).unwrap().display().to_string();
+        self.why
+            .entry((from.to_string(), to.to_string()))
+            .or_default()
+            .push(rel);
     }
-    let found = cycles(&graph);
-    let mut message = String::new();
-    for component in &found {
-        message += &format!("cycle among {component:?}:\n");
-        for a in component {
-            for b in graph[a].iter().filter(|b| component.contains(b)) {
-                let files = &why[&(a.clone(), b.clone())];
-                message += &format!("  {a} -> {b} ({})\n", files.join(", "));
+
+    /// Fails unless every edge of `seen` was found (so the reader reads real edges) and the
+    /// graph has no cycle; a cycle is reported with the files that make each of its edges.
+    fn assert_acyclic(&self, seen: &[(&str, &str)]) {
+        let graph = &self.graph;
+        for (from, to) in seen {
+            assert!(
+                graph.get(*from).is_some_and(|d| d.contains(*to)),
+                "{from} -> {to} not found: {graph:?}"
+            );
+        }
+        let found = cycles(graph);
+        let mut message = String::new();
+        for component in &found {
+            message += &format!("cycle among {component:?}:\n");
+            for a in component {
+                for b in graph[a].iter().filter(|b| component.contains(b)) {
+                    let files = &self.why[&(a.clone(), b.clone())];
+                    message += &format!("  {a} -> {b} ({})\n", files.join(", "));
+                }
             }
         }
+        assert!(found.is_empty(), "{message}");
     }
-    assert!(found.is_empty(), "{message}");
 }
 
 /// A file's module path under `src/`: `import/gltf/mod.rs` and `import/gltf.rs` are
@@ -335,8 +361,7 @@ fn the_submodules_of_each_top_level_module_depend_on_each_other_without_cycles()
         .filter(|p| p.len() >= 2)
         .map(|p| p[..2].to_vec())
         .collect();
-    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    let mut why: BTreeMap<(String, String), Vec<String>> = BTreeMap::new();
+    let mut deps = Dependencies::default();
     for file in &files {
         let own = module_path(&src, file);
         if own.len() < 2 {
@@ -350,35 +375,16 @@ fn the_submodules_of_each_top_level_module_depend_on_each_other_without_cycles()
             }
             let to = target[..2].join("::");
             if to != from {
-                graph.entry(from.clone()).or_default().insert(to.clone());
-                let rel = file.strip_prefix(&src).unwrap().display().to_string();
-                why.entry((from.clone(), to)).or_default().push(rel);
+                deps.add(&from, &to, &src, file);
             }
         }
     }
     // The reader sees real edges, through `super::` and through `crate::`.
-    for (from, to) in [
+    deps.assert_acyclic(&[
         ("import::lbs", "import::gltf"),
         ("import::dqs", "import::lbs"),
         ("gpu::engine", "gpu::pipelines"),
-    ] {
-        assert!(
-            graph.get(from).is_some_and(|d| d.contains(to)),
-            "{from} -> {to} not found: {graph:?}"
-        );
-    }
-    let found = cycles(&graph);
-    let mut message = String::new();
-    for component in &found {
-        message += &format!("cycle among {component:?}:\n");
-        for a in component {
-            for b in graph[a].iter().filter(|b| component.contains(b)) {
-                let files = &why[&(a.clone(), b.clone())];
-                message += &format!("  {a} -> {b} ({})\n", files.join(", "));
-            }
-        }
-    }
-    assert!(found.is_empty(), "{message}");
+    ]);
 }
 
 /// The checker itself finds a cycle and reads past comments and strings.

@@ -7,17 +7,8 @@
 #[test]
 fn a_corrupt_model_is_the_same_named_error_on_the_cpu_and_the_gpu() {
     use sinew::backend::{BackendChoice, Deformer};
-    use sinew::gpu::{Engine, GpuContext};
-    let ctx = GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
-    eprintln!("adapter: {}", ctx.summary());
-    let creature = sinew::creature::Creature::new(1_000);
-    let (model, _) = sinew::anchor::build_model(
-        creature.body,
-        creature.skin,
-        creature.params,
-        Default::default(),
-    )
-    .unwrap();
+    use sinew::gpu::Engine;
+    let (ctx, model) = gpu_and_creature();
     assert!(model.contact_steps() > 0, "the creature has contact");
     let v = model.vertex_count() as u32;
     type Corrupt = Box<dyn Fn(&mut sinew::model::Model)>;
@@ -51,6 +42,7 @@ fn a_corrupt_model_is_the_same_named_error_on_the_cpu_and_the_gpu() {
             Box::new(|m| m.packed.muscles[0].slice_count = 1),
         ),
     ];
+    let input = model.frame_input(&sinew::body::Pose::rest(model.body.skeleton.len()));
     for (field, corrupt) in cases {
         let mut bad = model.clone();
         corrupt(&mut bad);
@@ -64,7 +56,6 @@ fn a_corrupt_model_is_the_same_named_error_on_the_cpu_and_the_gpu() {
         assert_eq!(cpu, gpu, "{field}: the two backends say different things");
 
         // The same through the bare entry points: `cpu::frame` validates on every call.
-        let input = model.frame_input(&sinew::body::Pose::rest(model.body.skeleton.len()));
         let frame = match sinew::cpu::frame(&bad, &input, None) {
             Ok(_) => panic!("{field}: cpu::frame took the corrupt model"),
             Err(e) => e,
@@ -92,17 +83,8 @@ fn a_corrupt_model_is_the_same_named_error_on_the_cpu_and_the_gpu() {
 #[test]
 fn a_wrong_length_frame_input_is_the_same_error_on_the_cpu_and_the_gpu() {
     use sinew::backend::{BackendChoice, Deformer};
-    use sinew::gpu::{Engine, GpuContext};
-    let ctx = GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
-    eprintln!("adapter: {}", ctx.summary());
-    let creature = sinew::creature::Creature::new(1_000);
-    let (model, _) = sinew::anchor::build_model(
-        creature.body,
-        creature.skin,
-        creature.params,
-        Default::default(),
-    )
-    .unwrap();
+    use sinew::gpu::Engine;
+    let (ctx, model) = gpu_and_creature();
     let segments = model.body.skeleton.len();
     let rigids = model.body.rigids.len();
     assert!(
@@ -171,4 +153,21 @@ fn a_wrong_length_frame_input_is_the_same_error_on_the_cpu_and_the_gpu() {
     engine
         .frame(&good)
         .expect("GPU frame after the refused inputs");
+}
+
+/// A GPU context (the test fails without an adapter) and the small built-in creature's model,
+/// the one every test here corrupts or feeds wrong inputs.
+fn gpu_and_creature() -> (sinew::gpu::GpuContext, sinew::model::Model) {
+    let ctx =
+        sinew::gpu::GpuContext::new().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
+    eprintln!("adapter: {}", ctx.summary());
+    let creature = sinew::creature::Creature::new(1_000);
+    let (model, _) = sinew::anchor::build_model(
+        creature.body,
+        creature.skin,
+        creature.params,
+        Default::default(),
+    )
+    .unwrap();
+    (ctx, model)
 }

@@ -238,18 +238,7 @@ fn zero_iterations_return_the_anchors() {
     // ... and those are the forward map of the GPU's own slice frames.
     let frames = engine.read_slice_frames().unwrap();
     let mut want = vec![[0.0f32; 4]; model.vertex_count()];
-    cpu::forward_map(
-        &input.component_world,
-        &frames,
-        &model.anchors,
-        &model.anchor_weights,
-        &model.blend_anchors,
-        &model.blend_weights,
-        &input.segment_world,
-        &model.lbs_influences,
-        &model.lbs_local,
-        &mut want,
-    );
+    cpu::model_forward_map(&model, input, &frames, &mut want);
     assert!(
         max_point_error(&anchors, &want)
             <= conformance::FORWARD_MAP_BOUND * model.skin.extent() as f64
